@@ -1,0 +1,1 @@
+"""Autopilot: the flight and dive controller (built in a later issue)."""

@@ -1,0 +1,1 @@
+"""Ground-station command-line client (built in a later issue)."""

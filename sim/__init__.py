@@ -1,0 +1,1 @@
+"""Hybrid-medium physics simulator: the octo-quad in air, in water and across the surface."""

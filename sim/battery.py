@@ -1,0 +1,44 @@
+"""A LiPo pack: open-circuit voltage by state of charge, internal resistance, coulomb counting."""
+
+from __future__ import annotations
+
+from typing import Any
+
+# Open-circuit volts per LiPo cell at state of charge 0, 0.1, ..., 1.0 (typical discharge curve).
+_OCV_CELL_V = (3.27, 3.61, 3.69, 3.71, 3.73, 3.77, 3.80, 3.84, 3.92, 4.03, 4.20)
+
+
+def ocv_cell_v(soc: float) -> float:
+    """Open-circuit cell voltage (V) at state of charge soc in [0, 1]."""
+    x = min(max(soc, 0.0), 1.0) * 10.0
+    k = min(int(x), 9)
+    return _OCV_CELL_V[k] + (x - k) * (_OCV_CELL_V[k + 1] - _OCV_CELL_V[k])
+
+
+class Battery:
+    """Terminal voltage = cells * OCV(soc) - R * current; soc falls by current * dt / capacity."""
+
+    def __init__(self, p: dict[str, Any]) -> None:
+        self.cells = int(p["battery_cells"])
+        self.capacity_as = p["battery_capacity_mah"] * 3.6
+        self.resistance_ohm = p["battery_resistance_ohm"]
+        self.avionics_a = p["avionics_current_a"]
+        self.soc = p["battery_soc_initial"]
+        self.current_a = self.avionics_a
+        self.consumed_mah = 0.0
+        self.energy_j = 0.0
+        self.voltage_v = self.open_circuit_v() - self.resistance_ohm * self.current_a
+
+    def open_circuit_v(self) -> float:
+        return self.cells * ocv_cell_v(self.soc)
+
+    def step(self, load_a: float, dt: float) -> float:
+        """Draw load_a (A, motors; negative charges) plus avionics for dt s; return volts."""
+        i = load_a + self.avionics_a
+        self.current_a = i
+        self.soc = max(0.0, self.soc - i * dt / self.capacity_as)
+        self.consumed_mah += i * dt / 3.6
+        v = self.open_circuit_v() - self.resistance_ohm * i
+        self.voltage_v = v if v > 0.0 else 0.0
+        self.energy_j += self.voltage_v * i * dt
+        return self.voltage_v

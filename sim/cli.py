@@ -1,0 +1,111 @@
+"""hauv-sim: the physics process (`hauv-sim --help`); `hauv-sim bench` times it."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from params import ParamError
+
+
+def _hostport(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    return host or "127.0.0.1", int(port)
+
+
+def _start(text: str) -> tuple[float, float, float]:
+    try:
+        n, e, u = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected N,E,U in metres, got {text!r}") from None
+    return n, e, u
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="hauv-sim",
+        description="Hybrid air-water octo-quad physics on PX4's HIL MAVLink link. Sends "
+                    "HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION, DEBUG_FLOAT_ARRAY 'ESC' (rotor "
+                    "speed and current) and BATTERY_STATUS to the autopilot; takes "
+                    "HIL_ACTUATOR_CONTROLS (controls[0..7] = rotor speed / 773.1 rad/s, applied "
+                    "while mode has the armed flag). 'hauv-sim bench' runs the benchmark.")
+    ap.add_argument("--autopilot", type=_hostport, default=("127.0.0.1", 4560), metavar="HOST:PORT",
+                    help="where the autopilot listens for HIL messages (default 127.0.0.1:4560)")
+    ap.add_argument("--bind", type=_hostport, default=("127.0.0.1", 0), metavar="HOST:PORT",
+                    help="the sim's own UDP address (default 127.0.0.1, any free port)")
+    ap.add_argument("--speedup", type=float, default=1.0, metavar="S",
+                    help="sim time per wall time: 1 real time (default), 0 as fast as "
+                         "lockstep allows")
+    ap.add_argument("--start", type=_start, default=None, metavar="N,E,U",
+                    help="start position in metres from home, at rest and level; U < 0 is a "
+                         "depth (default: standing on the launch pad)")
+    ap.add_argument("--yaw", type=float, default=0.0, metavar="DEG", help="start heading")
+    ap.add_argument("--rate", type=float, default=400.0, metavar="HZ",
+                    help="frame (lockstep) rate: one HIL_SENSOR per frame (default 400)")
+    ap.add_argument("--substeps", type=int, default=1, metavar="N",
+                    help="physics steps per frame (default 1)")
+    ap.add_argument("--seed", type=int, default=0, metavar="N",
+                    help="sensor noise seed (default 0)")
+    ap.add_argument("--world", default=None, metavar="FILE",
+                    help="YAML overrides of params/world.yaml (any declared name: value)")
+    ap.add_argument("--vehicle", default=None, metavar="FILE",
+                    help="YAML overrides of params/vehicle.yaml")
+    ap.add_argument("--duration", type=float, default=None, metavar="S",
+                    help="stop after this much sim time (default: run until stopped)")
+    ap.add_argument("--truth-rate", type=float, default=None, metavar="HZ",
+                    help="HIL_STATE_QUATERNION ground-truth rate (default: every frame)")
+    ap.add_argument("--resend", type=float, default=0.1, metavar="S",
+                    help="lockstep: resend the frame after this much wall time without a reply")
+    ap.add_argument("--no-lockstep", action="store_true",
+                    help="free-run on the wall clock with the latest commands (needs speedup > 0)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["bench"]:
+        from sim.bench import main as bench_main
+        return bench_main(argv[1:])
+    args = parser().parse_args(argv)
+    from sim.model import load_config
+    from sim.server import SimServer, log
+    from sim.simulator import Simulator
+
+    try:
+        cfg = load_config(args.world, args.vehicle)
+        start = None if args.start is None else (args.start[0], args.start[1], -args.start[2])
+        sim = Simulator(cfg, start_ned_m=start, seed=args.seed, rate_hz=args.rate,
+                        substeps=args.substeps, yaw_rad=args.yaw * 3.141592653589793 / 180)
+        server = SimServer(sim, args.autopilot, bind=args.bind, speedup=args.speedup,
+                           lockstep=not args.no_lockstep, resend_s=args.resend,
+                           truth_rate_hz=args.truth_rate)
+    except (ParamError, ValueError) as exc:
+        print(f"hauv-sim: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"hauv-sim: cannot bind {args.bind[0]}:{args.bind[1]}: {exc.strerror}",
+              file=sys.stderr)
+        return 2
+
+    def _on_signal(_sig: int, _frm: object) -> None:
+        server.stop()
+
+    signal.signal(signal.SIGTERM, _on_signal)
+    signal.signal(signal.SIGINT, _on_signal)
+    host, port = server.address
+    log(f"hauv-sim: {host}:{port} -> autopilot {args.autopilot[0]}:{args.autopilot[1]}, "
+        f"{args.rate:g} Hz, speedup {args.speedup:g}, "
+        f"{'lockstep' if not args.no_lockstep else 'free-running'}")
+    try:
+        server.run(duration_s=args.duration)
+    finally:
+        log(server.summary())
+        server.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,307 @@
+"""6-DOF rigid body across air and water: Newton-Euler (paper eqs 4-7), fixed-step RK4.
+
+State, plain floats: [n, e, d (m, NED), vn, ve, vd (m/s, NED), qw, qx, qy, qz (body FRD -> NED,
+Hamilton, scalar first), p, q, r (rad/s, body FRD)]. Home is on the water surface, so d > 0 is
+under water. Per step the rotor speeds and motor torques are held (they come from the motor
+model); within the step every RK4 stage recomputes each rotor's height from the full pose
+(eq 18 with attitude), its density across a smooth surface band, the immersed hull volume and
+its centre, drag, added mass, damping and contact. Far from the surface, deck and floor the
+same physics takes a fast path with per-step sums, which is exact there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sim.frames import quat_from_euler, rotation
+from sim.model import Model, smoothstep
+
+N_STATE = 13
+
+
+@dataclass(frozen=True, slots=True)
+class Effects:
+    """Switches for the effects beyond the paper's equations (all on by default)."""
+
+    gyroscopic: bool = True
+    added_mass: bool = True
+    angular_damping: bool = True
+    drag: bool = True
+    buoyancy_torque: bool = True  # off: buoyancy acts at the CG, the paper's g_water
+    ventilation: bool = True
+    contact: bool = True
+    ideal_motors: bool = False  # the paper's model: rotor speed = command, no ESC or inertia
+
+
+def initial_state(pos_ned_m: tuple[float, float, float], yaw_rad: float = 0.0,
+                  pitch_rad: float = 0.0, roll_rad: float = 0.0) -> list[float]:
+    """State at rest at pos_ned_m with the given 3-2-1 Euler attitude."""
+    return [*pos_ned_m, 0.0, 0.0, 0.0, *quat_from_euler(roll_rad, pitch_rad, yaw_rad),
+            0.0, 0.0, 0.0]
+
+
+def band_signal(t: float, phase: float, hz: float) -> float:
+    """Deterministic unsteady signal in [-1, 1] for the surface band (two incommensurate tones)."""
+    w = 2.0 * math.pi * hz * t
+    return 0.6 * math.sin(w + phase) + 0.4 * math.sin(2.37 * w + 1.7 * phase)
+
+
+class RigidBody:
+    """The vehicle's rigid-body state and its RK4 integration (see module docstring)."""
+
+    def __init__(self, model: Model, effects: Effects, band_phases: list[float],
+                 state: list[float]) -> None:
+        self.m = model
+        self.fx = effects
+        self.phases = band_phases
+        self.state = list(state)
+        self.rx = [r.pos_frd_m[0] for r in model.rotors]
+        self.ry = [r.pos_frd_m[1] for r in model.rotors]
+        self.rz = [r.pos_frd_m[2] for r in model.rotors]
+        self.spin = [r.spin_z for r in model.rotors]
+        self._w2 = [0.0] * len(model.rotors)
+        self._air = (0.0, 0.0, 0.0)
+        self._water = (0.0, 0.0, 0.0)
+        self._tz = 0.0
+        self._h = 0.0
+        self.immersion = 0.0  # immersed hull volume fraction at the last derivative evaluation
+
+    # --- per-rotor medium -----------------------------------------------------------------
+    def rotor_depths_m(self, s: list[float] | None = None) -> list[float]:
+        """Each rotor hub's depth below the surface (m; negative above), from the full pose."""
+        n, e, d, _, _, _, qw, qx, qy, qz = (s or self.state)[:10]
+        _, _, _, _, _, _, r20, r21, r22 = rotation(qw, qx, qy, qz)
+        return [d + r20 * x + r21 * y + r22 * z for x, y, z in zip(self.rx, self.ry, self.rz,
+                                                                   strict=True)]
+
+    def rotor_media(self, t: float, s: list[float] | None = None
+                    ) -> tuple[list[float], list[float]]:
+        """(wet fraction 0..1, thrust/torque factor) per rotor at time t (s)."""
+        m = self.m
+        band = m.surface_band_m
+        wet, factor = [], []
+        for i, depth in enumerate(self.rotor_depths_m(s)):
+            w = smoothstep((depth + band) / (2.0 * band))
+            wet.append(w)
+            factor.append(self._band_factor(w, t, i))
+        return wet, factor
+
+    def _band_factor(self, wet: float, t: float, i: int) -> float:
+        if not self.fx.ventilation or wet <= 0.0 or wet >= 1.0:
+            return 1.0
+        m = self.m
+        bump = 4.0 * wet * (1.0 - wet)
+        unsteady = m.ventilation_unsteady * band_signal(t, self.phases[i], m.ventilation_hz)
+        f = 1.0 - bump * (m.ventilation_loss + unsteady * (1.0 - m.ventilation_loss))
+        return f if f > 0.0 else 0.0
+
+    # --- integration ----------------------------------------------------------------------
+    def set_rotors(self, omega_rad_s: list[float], motor_torque_nm: list[float]) -> None:
+        """Hold rotor speeds and motor torques for the next step; precompute the fast sums."""
+        m = self.m
+        w2 = [w * w for w in omega_rad_s]
+        self._w2 = w2
+        s0 = sum(w2)
+        sx = sum(x * v for x, v in zip(self.rx, w2, strict=True))
+        sy = sum(y * v for y, v in zip(self.ry, w2, strict=True))
+        ka, kw = m.k_t_m4 * m.rho_air_kg_m3, m.k_t_m4 * m.rho_water_kg_m3
+        # thrust along -z body: force z, roll torque -y T, pitch torque +x T
+        self._air = (-ka * s0, -ka * sy, ka * sx)
+        self._water = (-kw * s0, -kw * sy, kw * sx)
+        self._tz = -sum(sp * tq for sp, tq in zip(self.spin, motor_torque_nm, strict=True))
+        self._h = (m.rotor_inertia_kg_m2 * sum(sp * w for sp, w in zip(self.spin, omega_rad_s,
+                                                                       strict=True))
+                   if self.fx.gyroscopic else 0.0)
+
+    def step(self, t: float, dt: float) -> None:
+        """Advance the state from t to t + dt (s) with classical RK4."""
+        s = self.state
+        h2 = 0.5 * dt
+        k1 = self.deriv(s, t)
+        k2 = self.deriv([a + h2 * b for a, b in zip(s, k1, strict=True)], t + h2)
+        k3 = self.deriv([a + h2 * b for a, b in zip(s, k2, strict=True)], t + h2)
+        k4 = self.deriv([a + dt * b for a, b in zip(s, k3, strict=True)], t + dt)
+        h6 = dt / 6.0
+        s = [a + h6 * (b + 2.0 * (c + d) + e)
+             for a, b, c, d, e in zip(s, k1, k2, k3, k4, strict=True)]
+        qn = 1.0 / math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
+        s[6] *= qn
+        s[7] *= qn
+        s[8] *= qn
+        s[9] *= qn
+        self.state = s
+
+    def deriv(self, s: list[float], t: float) -> list[float]:
+        """Time derivative of the state (see module docstring for the layout)."""
+        m = self.m
+        fx = self.fx
+        n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
+        rot = rotation(qw, qx, qy, qz)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+        g = m.g_m_s2
+        rho_a, rho_w = m.rho_air_kg_m3, m.rho_water_kg_m3
+        reach = m.reach_m
+
+        # rotors, hull buoyancy: fast paths away from the surface
+        tx = ty = 0.0
+        if d < -reach:
+            fz, tx, ty = self._air
+            frac = 0.0
+            buoy = 0.0
+            cbx = cby = cbz = 0.0
+        elif d > reach:
+            fz, tx, ty = self._water
+            frac = 1.0
+            buoy = rho_w * g * m.displaced_volume_m3
+            cbx, cby, cbz = m.cb_frd_m
+        else:
+            band = m.surface_band_m
+            kt = m.k_t_m4
+            fz = 0.0
+            w2 = self._w2
+            for i in range(len(w2)):
+                x, y = self.rx[i], self.ry[i]
+                depth = d + r20 * x + r21 * y + r22 * self.rz[i]
+                wet = smoothstep((depth + band) / (2.0 * band))
+                thrust = kt * (rho_a + wet * (rho_w - rho_a)) * w2[i]
+                if 0.0 < wet < 1.0:
+                    thrust *= self._band_factor(wet, t, i)
+                fz -= thrust
+                tx -= y * thrust
+                ty += x * thrust
+            vsub = sx = sy = sz = 0.0
+            for x, y, z, vol, half in zip(m.elem_x_m, m.elem_y_m, m.elem_z_m, m.elem_vol_m3,
+                                          m.elem_half_m, strict=True):
+                depth = d + r20 * x + r21 * y + r22 * z
+                if depth <= -half:
+                    continue
+                v = vol * smoothstep((depth + half) / (2.0 * half))
+                vsub += v
+                sx += v * x
+                sy += v * y
+                sz += v * z
+            frac = vsub / m.displaced_volume_m3
+            buoy = rho_w * g * vsub
+            if vsub > 0.0:
+                cbx, cby, cbz = sx / vsub, sy / vsub, sz / vsub
+            else:
+                cbx = cby = cbz = 0.0
+        self.immersion = frac
+
+        # forces in NED: gravity, thrust, buoyancy, drag
+        f_n = r02 * fz
+        f_e = r12 * fz
+        f_d = r22 * fz + m.mass_kg * g - buoy
+        if fx.drag:
+            rho = rho_a + frac * (rho_w - rho_a)
+            k = -0.5 * rho * m.cd_area_m2 * math.sqrt(vn * vn + ve * ve + vd * vd)
+            f_n += k * vn
+            f_e += k * ve
+            f_d += k * vd
+
+        # torques in body FRD: rotors, motor reaction, gyroscopic, buoyancy, damping
+        h = self._h
+        t_x = tx - q * h
+        t_y = ty + p * h
+        t_z = self._tz
+        if buoy > 0.0 and fx.buoyancy_torque:
+            # buoyancy in body axes is -buoy * (r20, r21, r22); torque = r_cb x F
+            bx, by, bz = -buoy * r20, -buoy * r21, -buoy * r22
+            t_x += cby * bz - cbz * by
+            t_y += cbz * bx - cbx * bz
+            t_z += cbx * by - cby * bx
+        if fx.angular_damping:
+            c_lin = m.ang_damp_air_nms + frac * m.ang_damp_water_nms
+            c_quad = frac * rho_w * m.ang_drag_water_m5
+            t_x -= (c_lin + c_quad * abs(p)) * p
+            t_y -= (c_lin + c_quad * abs(q)) * q
+            t_z -= (c_lin + c_quad * abs(r)) * r
+
+        if fx.contact and (d > m.floor_depth_m - reach or (
+                m.pad_half_m > 0.0 and -reach < d < m.pad_thickness_m + reach
+                and abs(n) < m.pad_half_m + reach and abs(e) < m.pad_half_m + reach)):
+            cn, ce, cd, cx, cy, cz = self._contact(s, rot)
+            f_n += cn
+            f_e += ce
+            f_d += cd
+            t_x += cx
+            t_y += cy
+            t_z += cz
+
+        # translational acceleration, with added mass along body axes in water
+        mass = m.mass_kg
+        if frac > 0.0 and fx.added_mass:
+            ma = m.added_mass_kg
+            bx = (r00 * f_n + r10 * f_e + r20 * f_d) / (mass + frac * ma[0])
+            by = (r01 * f_n + r11 * f_e + r21 * f_d) / (mass + frac * ma[1])
+            bz = (r02 * f_n + r12 * f_e + r22 * f_d) / (mass + frac * ma[2])
+            a_n = r00 * bx + r01 * by + r02 * bz
+            a_e = r10 * bx + r11 * by + r12 * bz
+            a_d = r20 * bx + r21 * by + r22 * bz
+        else:
+            a_n, a_e, a_d = f_n / mass, f_e / mass, f_d / mass
+
+        # Euler's equations (eq 7), with added inertia in water
+        scale = 1.0 + frac * m.added_inertia if fx.added_mass else 1.0
+        ix, iy, iz = m.ixx_kg_m2 * scale, m.iyy_kg_m2 * scale, m.izz_kg_m2 * scale
+        dp = (t_x - (iz - iy) * q * r) / ix
+        dq = (t_y - (ix - iz) * r * p) / iy
+        dr = (t_z - (iy - ix) * p * q) / iz
+
+        return [vn, ve, vd, a_n, a_e, a_d,
+                -0.5 * (qx * p + qy * q + qz * r),
+                0.5 * (qw * p + qy * r - qz * q),
+                0.5 * (qw * q - qx * r + qz * p),
+                0.5 * (qw * r + qx * q - qy * p),
+                dp, dq, dr]
+
+    def _contact(self, s: list[float], rot: tuple[float, ...]
+                 ) -> tuple[float, float, float, float, float, float]:
+        """Penalty contact of the feet, rotor hubs and column ends with the floor and the deck.
+
+        Returns (force NED, torque body FRD) about the CG.
+        """
+        m = self.m
+        n, e, d, vn, ve, vd, _, _, _, _, p, q, r = s
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+        k, c, mu, slip = (m.contact_stiffness_n_m, m.contact_damping_n_s_m,
+                          m.contact_friction, m.contact_slip_m_s)
+        floor, half, thick = m.floor_depth_m, m.pad_half_m, m.pad_thickness_m
+        fn = fe = fd = tx = ty = tz = 0.0
+        for x, y, z in m.contact_pts_frd_m:
+            pd = d + r20 * x + r21 * y + r22 * z
+            up = True
+            pen = pd - floor
+            if pen <= 0.0:
+                if half <= 0.0 or not 0.0 < pd < thick:
+                    continue
+                pn = n + r00 * x + r01 * y + r02 * z
+                pe = e + r10 * x + r11 * y + r12 * z
+                if abs(pn) > half or abs(pe) > half:
+                    continue
+                up = pd < thick - pd
+                pen = pd if up else thick - pd
+            # contact point velocity: v + R (w x r)
+            ox, oy, oz = q * z - r * y, r * x - p * z, p * y - q * x
+            vpn = vn + r00 * ox + r01 * oy + r02 * oz
+            vpe = ve + r10 * ox + r11 * oy + r12 * oz
+            vpd = vd + r20 * ox + r21 * oy + r22 * oz
+            normal = k * pen + c * (vpd if up else -vpd)
+            if normal <= 0.0:
+                continue
+            vt = math.sqrt(vpn * vpn + vpe * vpe)
+            ft = -mu * normal / (vt if vt > slip else slip)
+            gn, ge = ft * vpn, ft * vpe
+            gd = -normal if up else normal
+            # force into body axes, torque r x F
+            bx = r00 * gn + r10 * ge + r20 * gd
+            by = r01 * gn + r11 * ge + r21 * gd
+            bz = r02 * gn + r12 * ge + r22 * gd
+            fn += gn
+            fe += ge
+            fd += gd
+            tx += y * bz - z * by
+            ty += z * bx - x * bz
+            tz += x * by - y * bx
+        return fn, fe, fd, tx, ty, tz

@@ -1,0 +1,181 @@
+"""The sim's MAVLink HIL codec (PX4's simulator API), apart from any socket.
+
+Out, one datagram per frame, MAVLink 2, common dialect:
+  HIL_SENSOR            every frame: IMU (m/s^2, rad/s, FRD), magnetometer (gauss), absolute
+                        pressure (hPa: ISA in air, hydrostatic at the sensor under water),
+                        pressure altitude (m AMSL), temperature (degC of the medium).
+  HIL_GPS               at gps_rate_hz; under water fix_type 1 (NO_FIX) with zero position.
+  HIL_STATE_QUATERNION  ground truth at the truth rate (for tests and debugging only).
+  DEBUG_FLOAT_ARRAY "ESC" (array_id 1) at esc_telemetry_hz: data[0:8] rotor speed (rad/s),
+                        data[8:16] motor current (A), data[16] bus voltage (V), data[17] bus
+                        current (A), motor order as params/vehicle.yaml.
+  DEBUG_FLOAT_ARRAY "ROTOR_TRU" (array_id 2) with the truth: data[0:8] thrust (N),
+                        data[8:16] wet fraction (0 air .. 1 water), data[16:24] hub depth (m).
+  BATTERY_STATUS        at battery_telemetry_hz: cell voltages, current, consumed, remaining.
+In: HIL_ACTUATOR_CONTROLS: controls[0..7] rotor speed commands as fractions of
+omega_max_air, applied only while `mode` has MAV_MODE_FLAG_SAFETY_ARMED.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sim.frames import rotation
+from sim.sensors import EARTH_RADIUS_M
+from sim.simulator import Simulator
+
+SYSTEM_ID = 1
+COMPONENT_ID = mavlink.MAV_COMP_ID_USER1  # the sim is not the autopilot (compid 1)
+ESC_ARRAY_ID = 1
+TRUTH_ARRAY_ID = 2
+ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+SENSOR_FIELDS_ALL = 0x1FFF  # accel, gyro, mag, abs/diff pressure, pressure alt, temperature
+_INT16 = 32767
+
+
+def _i16(x: float) -> int:
+    return -_INT16 if x < -_INT16 else (_INT16 if x > _INT16 else int(round(x)))
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorReply:
+    """A decoded HIL_ACTUATOR_CONTROLS."""
+
+    time_usec: int
+    controls: tuple[float, ...]
+    armed: bool
+
+
+class HilCodec:
+    """Packs a Simulator's frame into one datagram; decodes replies. Counts what it rejects."""
+
+    def __init__(self, truth_rate_hz: float | None = None) -> None:
+        self.mav = mavlink.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=COMPONENT_ID)
+        self.mav.robust_parsing = True
+        self.truth_rate_hz = truth_rate_hz
+        self.bad_datagrams = 0
+        self.bad_messages = 0
+        self.invalid_controls = 0
+        self._sensor = mavlink.MAVLink_hil_sensor_message(0, *([0.0] * 13), SENSOR_FIELDS_ALL)
+        self._esc = mavlink.MAVLink_debug_float_array_message(0, b"ESC", ESC_ARRAY_ID)
+        self._truth = mavlink.MAVLink_debug_float_array_message(0, b"ROTOR_TRU", TRUTH_ARRAY_ID)
+        self._next = {"esc": 0.0, "bat": 0.0, "truth": 0.0}
+
+    def _pack(self, msg: mavlink.MAVLink_message) -> bytes:
+        buf = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        return buf
+
+    def _due(self, key: str, t_s: float, rate_hz: float) -> bool:
+        if t_s + 1e-9 < self._next[key]:
+            return False
+        period = 1.0 / rate_hz
+        nxt = self._next[key] + period
+        self._next[key] = nxt if nxt > t_s else t_s + period
+        return True
+
+    def frame(self, sim: Simulator) -> bytes:
+        """The datagram for the sim's current frame."""
+        t = sim.time_s
+        usec = sim.time_usec
+        imu = sim.imu()
+        m = self._sensor
+        m.time_usec = usec
+        m.xacc, m.yacc, m.zacc = imu.accel_frd_m_s2
+        m.xgyro, m.ygyro, m.zgyro = imu.gyro_frd_rad_s
+        m.xmag, m.ymag, m.zmag = imu.mag_frd_gauss
+        m.abs_pressure = imu.abs_pressure_hpa
+        m.pressure_alt = imu.pressure_alt_m
+        m.temperature = imu.temperature_degc
+        out = [self._pack(m)]
+        gps = sim.gps()
+        if gps is not None:
+            v = gps.vel_ned_cm_s
+            fix = gps.fix_type >= 3
+            speed = round(math.hypot(v[0], v[1])) if fix else 65535
+            cog = round(math.degrees(math.atan2(v[1], v[0])) * 100) % 36000 if fix else 65535
+            out.append(self._pack(mavlink.MAVLink_hil_gps_message(
+                usec, gps.fix_type, gps.lat_e7, gps.lon_e7, gps.alt_amsl_mm, gps.eph_cm,
+                gps.epv_cm, min(speed, 65535), v[0], v[1], v[2], cog, gps.satellites)))
+        vals = sim.cfg.values
+        if self._due("esc", t, min(vals["esc_telemetry_hz"], sim.rate_hz)):
+            mb = sim.motors
+            e = self._esc
+            e.time_usec = usec
+            e.data = [*mb.omega_rad_s, *mb.current_a, sim.battery.voltage_v, mb.bus_current_a,
+                      *([0.0] * 40)]
+            out.append(self._pack(e))
+        if self._due("bat", t, vals["battery_telemetry_hz"]):
+            out.append(self._pack(self._battery(sim)))
+        truth_rate = self.truth_rate_hz or sim.rate_hz
+        if self._due("truth", t, min(truth_rate, sim.rate_hz)):
+            out.append(self._pack(self._state(sim)))
+            rep = sim.rotors()
+            tr = self._truth
+            tr.time_usec = usec
+            tr.data = [*rep.thrust_n, *rep.wet, *sim.body.rotor_depths_m(), *([0.0] * 34)]
+            out.append(self._pack(tr))
+        return b"".join(out)
+
+    def _battery(self, sim: Simulator) -> mavlink.MAVLink_message:
+        b = sim.battery
+        cell_mv = min(65534, round(1000 * b.voltage_v / b.cells))
+        cells = [cell_mv] * min(b.cells, 10) + [65535] * (10 - min(b.cells, 10))
+        return mavlink.MAVLink_battery_status_message(
+            0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, _INT16, cells,
+            _i16(100 * b.current_a), round(b.consumed_mah), round(b.energy_j / 100),
+            max(0, min(100, round(100 * b.soc))))
+
+    def _state(self, sim: Simulator) -> mavlink.MAVLink_message:
+        s = sim.state
+        vals = sim.cfg.values
+        lat0 = math.radians(vals["home_lat_deg"])
+        lat = vals["home_lat_deg"] + math.degrees(s[0] / EARTH_RADIUS_M)
+        lon = vals["home_lon_deg"] + math.degrees(s[1] / (EARTH_RADIUS_M * math.cos(lat0)))
+        qw, qx, qy, qz = s[6:10]
+        # true specific force in body axes (mG)
+        an, ae, ad = sim.accel_ned_m_s2
+        ad -= sim.model.g_m_s2
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
+        mg = 1000.0 / 9.80665
+        speed = round(100 * math.sqrt(s[3] ** 2 + s[4] ** 2 + s[5] ** 2))
+        return mavlink.MAVLink_hil_state_quaternion_message(
+            sim.time_usec, [qw, qx, qy, qz], s[10], s[11], s[12],
+            round(lat * 1e7), round(lon * 1e7), round(1000 * (vals["surface_alt_amsl_m"] - s[2])),
+            _i16(100 * s[3]), _i16(100 * s[4]), _i16(100 * s[5]), min(speed, 65535),
+            min(speed, 65535), _i16(mg * (r00 * an + r10 * ae + r20 * ad)),
+            _i16(mg * (r01 * an + r11 * ae + r21 * ad)),
+            _i16(mg * (r02 * an + r12 * ae + r22 * ad)))
+
+    def decode(self, data: bytes) -> list[ActuatorReply]:
+        """Actuator replies in one datagram. Garbage is counted, never raised."""
+        mav = self.mav
+        try:
+            msgs = mav.parse_buffer(data) or []
+        except Exception:  # noqa: BLE001 - any malformed input: count it, drop it, go on
+            msgs = None
+        leftover = mav.buf_len() > 0
+        # a datagram carries whole messages: never let a partial one bleed into the next
+        mav.buf, mav.buf_index = bytearray(), 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        if msgs is None or leftover:
+            self.bad_datagrams += 1
+            if msgs is None:
+                return []
+        out = []
+        for msg in msgs:
+            mid = msg.get_msgId()
+            if mid < 0:  # MAVLink_bad_data
+                self.bad_messages += 1
+                continue
+            if mid != mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
+                continue
+            ctl = tuple(float(c) for c in msg.controls)
+            if not all(math.isfinite(c) for c in ctl):
+                self.invalid_controls += 1
+                continue
+            out.append(ActuatorReply(int(msg.time_usec), ctl, bool(msg.mode & ARMED_FLAG)))
+        return out

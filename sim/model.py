@@ -1,0 +1,228 @@
+"""The vehicle and world as the physics uses them: constants derived once from params/.
+
+Body frame FRD with origin at the centre of gravity; world NED with origin at home on the
+water surface (down positive, so depth_m = d). Everything here is plain floats and tuples so the
+hot path reads attributes, never dicts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import params
+
+SPIN_CCW = "ccw"
+SPIN_CW = "cw"
+
+
+@dataclass(frozen=True, slots=True)
+class Rotor:
+    """One rotor: hub position in body FRD (m) and spin axis sign along body z.
+
+    spin_z is -1 for a rotor turning counter-clockwise seen from above (its angular velocity
+    points up, -z in FRD) and +1 for clockwise.
+    """
+
+    index: int
+    pos_frd_m: tuple[float, float, float]
+    spin_z: float
+    upper: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Model:
+    """Derived constants of vehicle and world (SI units; FRD body, NED world)."""
+
+    # rigid body
+    mass_kg: float
+    ixx_kg_m2: float
+    iyy_kg_m2: float
+    izz_kg_m2: float
+    g_m_s2: float
+    rho_air_kg_m3: float
+    rho_water_kg_m3: float
+    # rotors
+    rotors: tuple[Rotor, ...]
+    k_t_m4: float
+    k_q_m5: float
+    omega_max_air_rad_s: float
+    omega_max_water_rad_s: float
+    rotor_inertia_kg_m2: float
+    # hull: buoyancy elements (body FRD position, volume, vertical half-extent)
+    displaced_volume_m3: float
+    elem_x_m: tuple[float, ...]
+    elem_y_m: tuple[float, ...]
+    elem_z_m: tuple[float, ...]
+    elem_vol_m3: tuple[float, ...]
+    elem_half_m: tuple[float, ...]
+    cb_frd_m: tuple[float, float, float]
+    # hydrodynamics
+    cd_area_m2: float
+    added_mass_kg: tuple[float, float, float]
+    added_inertia: float
+    ang_damp_air_nms: float
+    ang_damp_water_nms: float
+    ang_drag_water_m5: float
+    surface_band_m: float
+    ventilation_loss: float
+    ventilation_unsteady: float
+    ventilation_hz: float
+    # contact
+    contact_pts_frd_m: tuple[tuple[float, float, float], ...]
+    contact_stiffness_n_m: float
+    contact_damping_n_s_m: float
+    contact_friction: float
+    contact_slip_m_s: float
+    floor_depth_m: float
+    pad_half_m: float
+    pad_thickness_m: float
+    # how far from the CG anything that meets the surface, deck or floor can reach (m)
+    reach_m: float
+
+
+def smoothstep(x: float) -> float:
+    """C1 ramp: 0 for x <= 0, 1 for x >= 1, 3x^2 - 2x^3 between."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
+
+
+def displaced_volume_m3(mass_kg: float, g_m_s2: float, g_water_m_s2: float,
+                        rho_water_kg_m3: float) -> float:
+    """Hull volume implied by Table I: buoyancy = m (g_air - g_water)."""
+    return mass_kg * (g_m_s2 - g_water_m_s2) / (rho_water_kg_m3 * g_m_s2)
+
+
+def _hull_elements(p: dict[str, Any], rotors: tuple[Rotor, ...], volume_m3: float
+                   ) -> list[tuple[float, float, float, float, float]]:
+    """Column slices, arm tubes and motor pods as (x, y, z, volume, half-extent) elements.
+
+    Volumes are scaled so they sum to the Table I displaced volume: the shapes set only how
+    buoyancy is distributed, not how much there is. Each element's immersed fraction is a
+    smooth ramp over its vertical half-extent (at least 2 cm, a meniscus and ripple).
+    """
+    min_half = 0.02
+    r_col = p["hull_column_radius_m"]
+    top, bottom = p["hull_column_top_m"], p["hull_column_bottom_m"]
+    n = p["hull_column_slices"]
+    elems = []
+    length = bottom - top
+    for k in range(n):
+        z = top + (k + 0.5) * length / n
+        half = math.hypot(length / (2 * n), r_col)
+        elems.append((0.0, 0.0, z, math.pi * r_col**2 * length / n, max(half, min_half)))
+    r_arm, arm_z = p["hull_arm_radius_m"], p["arm_z_m"]
+    d = p["arm_length_m"]
+    arm_len = d - r_col
+    arms = sorted({(r.pos_frd_m[0], r.pos_frd_m[1]) for r in rotors})
+    for x, y in arms:
+        for frac in (0.25, 0.75):
+            s = (r_col + frac * arm_len) / d
+            elems.append((x * s, y * s, arm_z, math.pi * r_arm**2 * arm_len / 2,
+                          max(r_arm, min_half)))
+    r_pod, gap = p["hull_pod_radius_m"], p["column_gap_m"]
+    for x, y in arms:
+        for dz in (-gap / 4, gap / 4):
+            elems.append((x, y, arm_z + dz, math.pi * r_pod**2 * gap / 2,
+                          max(math.hypot(gap / 4, r_pod), min_half)))
+    total = sum(e[3] for e in elems)
+    scale = volume_m3 / total
+    return [(x, y, z, v * scale, h) for x, y, z, v, h in elems]
+
+
+def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Model:
+    """Build the Model from declared values (vehicle and world merged) and the rotor table."""
+    p = values
+    d, gap, arm_z = p["arm_length_m"], p["column_gap_m"], p["arm_z_m"]
+    rotors = []
+    for row in sorted(rotor_rows, key=lambda r: r["index"]):
+        a = math.radians(row["arm_angle_deg"])
+        upper = row["layer"] == "upper"
+        if row["layer"] not in ("upper", "lower") or row["spin"] not in (SPIN_CCW, SPIN_CW):
+            raise params.ParamError(f"rotor {row['index']}: layer upper|lower, spin ccw|cw")
+        z = arm_z - gap / 2 if upper else arm_z + gap / 2
+        rotors.append(Rotor(row["index"], (d * math.cos(a), d * math.sin(a), z),
+                            -1.0 if row["spin"] == SPIN_CCW else 1.0, upper))
+    if [r.index for r in rotors] != list(range(len(rotors))):
+        raise params.ParamError("rotor indices must be 0..n-1")
+    rotors_t = tuple(rotors)
+
+    vol = displaced_volume_m3(p["mass_kg"], p["g_air_m_s2"], p["g_water_m_s2"],
+                              p["rho_water_kg_m3"])
+    elems = _hull_elements(p, rotors_t, vol)
+    ev = sum(e[3] for e in elems)
+    cb = tuple(sum(e[i] * e[3] for e in elems) / ev for i in range(3))
+
+    foot_r, foot_z = p["leg_foot_radius_m"], p["leg_foot_z_m"]
+    feet = [(foot_r * math.cos(math.radians(a)), foot_r * math.sin(math.radians(a)), foot_z)
+            for a in (45.0, -45.0, -135.0, 135.0)]
+    contacts = (feet + [r.pos_frd_m for r in rotors_t]
+                + [(0.0, 0.0, p["hull_column_top_m"]), (0.0, 0.0, p["hull_column_bottom_m"])])
+    reach = max(math.sqrt(x * x + y * y + z * z) + h for x, y, z, _, h in elems)
+    reach = max(reach, max(math.sqrt(x * x + y * y + z * z) for x, y, z in contacts))
+    reach += p["surface_band_m"] + 0.01
+
+    displaced_kg = p["rho_water_kg_m3"] * vol
+    return Model(
+        mass_kg=p["mass_kg"], ixx_kg_m2=p["ixx_kg_m2"], iyy_kg_m2=p["iyy_kg_m2"],
+        izz_kg_m2=p["izz_kg_m2"], g_m_s2=p["g_air_m_s2"], rho_air_kg_m3=p["rho_air_kg_m3"],
+        rho_water_kg_m3=p["rho_water_kg_m3"],
+        rotors=rotors_t, k_t_m4=p["k_t_m4"], k_q_m5=p["k_q_m5"],
+        omega_max_air_rad_s=p["omega_max_air_rad_s"],
+        omega_max_water_rad_s=p["omega_max_water_rad_s"],
+        rotor_inertia_kg_m2=p["rotor_inertia_kg_m2"],
+        displaced_volume_m3=vol,
+        elem_x_m=tuple(e[0] for e in elems), elem_y_m=tuple(e[1] for e in elems),
+        elem_z_m=tuple(e[2] for e in elems), elem_vol_m3=tuple(e[3] for e in elems),
+        elem_half_m=tuple(e[4] for e in elems), cb_frd_m=cb,  # type: ignore[arg-type]
+        cd_area_m2=p["drag_coefficient"] * p["area_m2"],
+        added_mass_kg=(p["added_mass_x"] * displaced_kg, p["added_mass_y"] * displaced_kg,
+                       p["added_mass_z"] * displaced_kg),
+        added_inertia=p["added_inertia"],
+        ang_damp_air_nms=p["ang_damp_air_nms"], ang_damp_water_nms=p["ang_damp_water_nms"],
+        ang_drag_water_m5=p["ang_drag_water_m5"],
+        surface_band_m=p["surface_band_m"], ventilation_loss=p["ventilation_loss"],
+        ventilation_unsteady=p["ventilation_unsteady"], ventilation_hz=p["ventilation_hz"],
+        contact_pts_frd_m=tuple(contacts),
+        contact_stiffness_n_m=p["contact_stiffness_n_m"],
+        contact_damping_n_s_m=p["contact_damping_n_s_m"],
+        contact_friction=p["contact_friction"], contact_slip_m_s=p["contact_slip_m_s"],
+        floor_depth_m=p["water_depth_m"], pad_half_m=p["pad_size_m"] / 2,
+        pad_thickness_m=p["pad_thickness_m"], reach_m=reach,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class Config:
+    """Everything the simulator reads from params/: the merged values and the derived model."""
+
+    values: dict[str, Any]
+    model: Model
+
+
+def load_config(world_file: Path | str | None = None,
+                vehicle_file: Path | str | None = None,
+                overrides: dict[str, Any] | None = None) -> Config:
+    """Declared defaults, then the optional world and vehicle override files, then `overrides`.
+
+    Either file may set any declared name (vehicle or world); unknown names or values out of
+    bounds raise ParamError naming each one.
+    """
+    decls = {**params.load("vehicle"), **params.load("world")}
+    for path in (world_file, vehicle_file):
+        if path is not None:
+            decls = params.apply_overrides(decls, params.load_file(path), origin=str(path))
+    if overrides:
+        decls = params.apply_overrides(decls, overrides, origin="override")
+    values = {name: d.value for name, d in decls.items()}
+    return Config(values, build_model(values, params.load_table("vehicle", "rotors")))
+
+
+def with_model(cfg: Config, **changes: Any) -> Config:
+    """A copy of cfg whose model has some fields replaced (for tests and experiments)."""
+    return Config(cfg.values, replace(cfg.model, **changes))

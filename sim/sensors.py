@@ -1,0 +1,191 @@
+"""Seeded sensor models: IMU, magnetometer, absolute pressure and GPS, from the true state.
+
+Pure: each call takes the time and the state and returns a sample. Noise comes from one
+numpy Generator drawn in blocks (a row per sample) so the per-step cost stays in plain floats
+and a seed reproduces every sample.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sim.frames import rotation
+
+EARTH_RADIUS_M = 6378137.0
+ISA_T0_K = 288.15
+ISA_LAPSE_K_M = 0.0065
+ISA_EXP = 5.255877  # g M / (R L)
+GPS_FIX_NONE = 1  # GPS_FIX_TYPE_NO_FIX: receiver present, no fix (HIL_GPS: 0-1 no fix)
+GPS_FIX_3D = 3
+
+
+class NoiseBlock:
+    """Standard normal rows of fixed width, drawn from a Generator a block at a time."""
+
+    def __init__(self, rng: np.random.Generator, width: int, rows: int = 2048) -> None:
+        self._rng, self._width, self._rows = rng, width, rows
+        self._block: list[list[float]] = []
+        self._k = rows
+
+    def next(self) -> list[float]:
+        if self._k >= self._rows:
+            self._block = self._rng.standard_normal((self._rows, self._width)).tolist()
+            self._k = 0
+        row = self._block[self._k]
+        self._k += 1
+        return row
+
+
+@dataclass(frozen=True, slots=True)
+class ImuSample:
+    """One HIL_SENSOR frame: body FRD specific force, rates, field; pressure at the sensor."""
+
+    time_usec: int
+    accel_frd_m_s2: tuple[float, float, float]
+    gyro_frd_rad_s: tuple[float, float, float]
+    mag_frd_gauss: tuple[float, float, float]
+    abs_pressure_hpa: float
+    pressure_alt_m: float
+    temperature_degc: float
+
+
+@dataclass(frozen=True, slots=True)
+class GpsSample:
+    """One HIL_GPS report. Without a fix, position and velocity fields are zero."""
+
+    time_usec: int
+    fix_type: int
+    lat_e7: int
+    lon_e7: int
+    alt_amsl_mm: int
+    vel_ned_cm_s: tuple[int, int, int]
+    eph_cm: int
+    epv_cm: int
+    satellites: int
+
+
+def isa_pressure_hpa(alt_amsl_m: float, sea_level_hpa: float) -> float:
+    """ISA pressure (hPa) at an altitude above mean sea level (m)."""
+    return sea_level_hpa * (1.0 - ISA_LAPSE_K_M * alt_amsl_m / ISA_T0_K) ** ISA_EXP
+
+
+def isa_altitude_m(pressure_hpa: float, sea_level_hpa: float) -> float:
+    """ISA altitude AMSL (m) of a pressure (hPa), as a barometer would report it."""
+    ratio = max(pressure_hpa, 1e-3) / sea_level_hpa
+    return ISA_T0_K / ISA_LAPSE_K_M * (1.0 - ratio ** (1.0 / ISA_EXP))
+
+
+class Sensors:
+    """IMU, magnetometer, pressure and GPS models for one vehicle (state layout: dynamics)."""
+
+    def __init__(self, values: dict[str, Any], rho_water: float, g: float,
+                 rng: np.random.Generator, gps_has_fix: bool) -> None:
+        p = values
+        self.p = p
+        self.rho_water, self.g = rho_water, g
+        self.noise = NoiseBlock(rng, 16)
+        self._rng = rng
+        gb, ab = p["imu_gyro_bias_init_rad_s"], p["imu_accel_bias_init_m_s2"]
+        init = rng.standard_normal(6).tolist()
+        self.gyro_bias = [gb * v for v in init[:3]]
+        self.accel_bias = [ab * v for v in init[3:]]
+        incl, decl = math.radians(p["mag_inclination_deg"]), math.radians(p["mag_declination_deg"])
+        h = p["mag_intensity_gauss"] * math.cos(incl)
+        self.mag_ned = (h * math.cos(decl), h * math.sin(decl),
+                        p["mag_intensity_gauss"] * math.sin(incl))
+        self.baro_frd = (p["baro_x_m"], p["baro_y_m"], p["baro_z_m"])
+        self.p_surface_hpa = isa_pressure_hpa(p["surface_alt_amsl_m"], p["sea_level_pressure_hpa"])
+        # GPS
+        self.gps_period_s = 1.0 / p["gps_rate_hz"]
+        self.next_gps_s = 0.0
+        self.gps_fix = gps_has_fix
+        self._surfaced_at: float | None = None  # when the antenna last left the water
+        sh, sv = p["gps_pos_noise_m"], p["gps_alt_noise_m"]
+        e = rng.standard_normal(3).tolist()
+        self.gps_err = [sh * e[0], sh * e[1], sv * e[2]]
+        self.lat0 = math.radians(p["home_lat_deg"])
+        self.lon0 = math.radians(p["home_lon_deg"])
+
+    def pressure_hpa(self, depth_m: float) -> tuple[float, float]:
+        """True (pressure hPa, temperature degC) at a point depth_m below the surface."""
+        p = self.p
+        if depth_m > 0.0:
+            return (self.p_surface_hpa + self.rho_water * self.g * depth_m / 100.0,
+                    p["water_temperature_degc"])
+        return (isa_pressure_hpa(p["surface_alt_amsl_m"] - depth_m, p["sea_level_pressure_hpa"]),
+                p["air_temperature_degc"])
+
+    def imu(self, time_usec: int, s: list[float], accel_ned_m_s2: tuple[float, float, float],
+            dt: float) -> ImuSample:
+        """HIL_SENSOR sample at the state s, given the true acceleration over the last step."""
+        p = self.p
+        _, _, d, _, _, _, qw, qx, qy, qz, wp, wq, wr = s
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
+        w = self.noise.next()
+        rate = 1.0 / dt
+        sg = p["imu_gyro_noise_rad_s_rthz"] * math.sqrt(rate)
+        sa = p["imu_accel_noise_m_s2_rthz"] * math.sqrt(rate)
+        bg = p["imu_gyro_bias_walk_rad_s2_rthz"] * math.sqrt(dt)
+        ba = p["imu_accel_bias_walk_m_s3_rthz"] * math.sqrt(dt)
+        gb, ab = self.gyro_bias, self.accel_bias
+        for i in range(3):
+            gb[i] += bg * w[6 + i]
+            ab[i] += ba * w[9 + i]
+        fn, fe, fd = accel_ned_m_s2[0], accel_ned_m_s2[1], accel_ned_m_s2[2] - self.g
+        acc = (r00 * fn + r10 * fe + r20 * fd + ab[0] + sa * w[0],
+               r01 * fn + r11 * fe + r21 * fd + ab[1] + sa * w[1],
+               r02 * fn + r12 * fe + r22 * fd + ab[2] + sa * w[2])
+        gyro = (wp + gb[0] + sg * w[3], wq + gb[1] + sg * w[4], wr + gb[2] + sg * w[5])
+        mn, me, md = self.mag_ned
+        sm = p["mag_noise_gauss"]
+        mag = (r00 * mn + r10 * me + r20 * md + sm * w[12],
+               r01 * mn + r11 * me + r21 * md + sm * w[13],
+               r02 * mn + r12 * me + r22 * md + sm * w[14])
+        bx, by, bz = self.baro_frd
+        pres, temp = self.pressure_hpa(d + r20 * bx + r21 * by + r22 * bz)
+        pres += p["baro_noise_hpa"] * w[15]
+        return ImuSample(time_usec, acc, gyro, mag, pres,
+                         isa_altitude_m(pres, p["sea_level_pressure_hpa"]), temp)
+
+    def gps(self, t_s: float, time_usec: int, s: list[float]) -> GpsSample | None:
+        """HIL_GPS sample when one is due at t_s (s), else None. No fix under water."""
+        if t_s + 1e-9 < self.next_gps_s:
+            return None
+        self.next_gps_s += self.gps_period_s
+        p = self.p
+        n, e, d, vn, ve, vd, qw, qx, qy, qz = s[:10]
+        _, _, r02, _, _, r12, _, _, r22 = rotation(qw, qx, qy, qz)
+        ant_z = p["gps_antenna_z_m"]
+        ant_n, ant_e, ant_d = n + r02 * ant_z, e + r12 * ant_z, d + r22 * ant_z
+        if ant_d > 0.0:
+            self.gps_fix, self._surfaced_at = False, None
+        elif not self.gps_fix:
+            if self._surfaced_at is None:
+                self._surfaced_at = t_s
+            if t_s - self._surfaced_at >= p["gps_reacquire_s"]:
+                self.gps_fix = True
+        # Gauss-Markov position error runs whether or not there is a fix
+        a = math.exp(-self.gps_period_s / p["gps_noise_tau_s"])
+        b = math.sqrt(1.0 - a * a)
+        w = self._rng.standard_normal(6).tolist()
+        sh, sv = p["gps_pos_noise_m"], p["gps_alt_noise_m"]
+        err = self.gps_err
+        err[0] = a * err[0] + b * sh * w[0]
+        err[1] = a * err[1] + b * sh * w[1]
+        err[2] = a * err[2] + b * sv * w[2]
+        if not self.gps_fix:
+            return GpsSample(time_usec, GPS_FIX_NONE, 0, 0, 0, (0, 0, 0), 65535, 65535, 0)
+        lat = self.lat0 + (ant_n + err[0]) / EARTH_RADIUS_M
+        lon = self.lon0 + (ant_e + err[1]) / (EARTH_RADIUS_M * math.cos(self.lat0))
+        alt = p["surface_alt_amsl_m"] - ant_d + err[2]
+        sv_ = p["gps_vel_noise_m_s"]
+        vel = (round(100 * (vn + sv_ * w[3])), round(100 * (ve + sv_ * w[4])),
+               round(100 * (vd + sv_ * w[5])))
+        return GpsSample(time_usec, GPS_FIX_3D, round(math.degrees(lat) * 1e7),
+                         round(math.degrees(lon) * 1e7), round(alt * 1000.0), vel,
+                         max(1, round(100 * sh)), max(1, round(100 * sv)),
+                         int(p["gps_satellites"]))

@@ -1,0 +1,153 @@
+"""The sim's UDP shell: lockstep with the autopilot, pacing to the wall clock, resend on loss.
+
+Lockstep (default): the sim sends the frame for time t_k and advances to t_{k+1} only after a
+HIL_ACTUATOR_CONTROLS reply for that frame arrives. A reply counts for the current frame if
+its time_usec equals the frame's, is 0 (unstamped), or matches none of the recent frames (an
+autopilot on its own clock); one carrying an older frame's time is stale and ignored. With no
+reply within `resend_s` of wall time the same frame is sent again: a lost datagram never
+deadlocks.
+`speedup` S > 0 keeps sim time at most S times wall time; 0 runs as fast as replies come.
+Without lockstep the sim steps on the wall clock with the latest commands it has.
+"""
+
+from __future__ import annotations
+
+import errno
+import select
+import socket
+import sys
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from sim.hil import HilCodec
+from sim.simulator import Simulator
+
+
+@dataclass
+class LinkStats:
+    """Counters of one run, printed at exit."""
+
+    frames: int = 0
+    resends: int = 0
+    stale_replies: int = 0
+    late_frames: int = 0
+    datagrams_in: int = 0
+    send_errors: int = 0
+
+
+class SimServer:
+    """Runs a Simulator against one autopilot over UDP."""
+
+    def __init__(self, sim: Simulator, autopilot: tuple[str, int],
+                 bind: tuple[str, int] = ("127.0.0.1", 0), speedup: float = 1.0,
+                 lockstep: bool = True, resend_s: float = 0.1,
+                 truth_rate_hz: float | None = None) -> None:
+        if not lockstep and speedup <= 0:
+            raise ValueError("without lockstep the sim needs a wall-clock pace (speedup > 0)")
+        self.sim = sim
+        self.autopilot = autopilot
+        self.speedup = speedup
+        self.lockstep = lockstep
+        self.resend_s = resend_s
+        self.codec = HilCodec(truth_rate_hz)
+        self.stats = LinkStats()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(bind)
+        self.sock.setblocking(False)
+        self._controls: tuple[float, ...] = (0.0,) * len(sim.model.rotors)
+        self._armed = False
+        self._recent: deque[int] = deque(maxlen=16)
+        self._stop = False
+
+    @property
+    def address(self) -> tuple[str, int]:
+        return self.sock.getsockname()
+
+    def stop(self) -> None:
+        self._stop = True
+
+    def close(self) -> None:
+        self.sock.close()
+
+    def _send(self, datagram: bytes) -> None:
+        try:
+            self.sock.sendto(datagram, self.autopilot)
+        except OSError:
+            self.stats.send_errors += 1
+
+    def _drain(self, frame_usec: int) -> bool:
+        """Read every waiting datagram; True if one held a reply for the current frame."""
+        got = False
+        while True:
+            try:
+                data = self.sock.recv(65535)
+            except (BlockingIOError, InterruptedError):
+                return got
+            except OSError as exc:  # ICMP port unreachable before the autopilot is up
+                if exc.errno in (errno.ECONNREFUSED, errno.EHOSTUNREACH, errno.ENETUNREACH):
+                    continue
+                raise
+            self.stats.datagrams_in += 1
+            for reply in self.codec.decode(data):
+                t = reply.time_usec
+                if t != frame_usec and t != 0 and t in self._recent:
+                    self.stats.stale_replies += 1
+                    continue
+                self._controls, self._armed = reply.controls, reply.armed
+                got = True
+
+    def run(self, duration_s: float | None = None,
+            should_stop: Callable[[], bool] | None = None) -> LinkStats:
+        """Run until duration_s of sim time, stop(), or should_stop() returns True."""
+        sim, stats = self.sim, self.stats
+        wall0 = time.monotonic()
+        sim_t0 = sim.time_s
+        frame = self.codec.frame(sim)
+        self._send(frame)
+        sent_at = time.monotonic()
+        while not self._stop and not (should_stop and should_stop()):
+            if duration_s is not None and sim.time_s >= duration_s - 1e-9:
+                break
+            if self.lockstep:
+                wait = self.resend_s - (time.monotonic() - sent_at)
+                if wait > 0:
+                    readable, _, _ = select.select([self.sock], [], [], wait)
+                else:
+                    readable = []
+                if not readable or not self._drain(sim.time_usec):
+                    if time.monotonic() - sent_at >= self.resend_s:
+                        self._send(frame)
+                        stats.resends += 1
+                        sent_at = time.monotonic()
+                    continue
+            else:
+                self._drain(-1)
+            self._recent.append(sim.time_usec)
+            sim.step(self._controls, self._armed)
+            stats.frames += 1
+            if self.speedup > 0:
+                target = wall0 + (sim.time_s - sim_t0) / self.speedup
+                lag = target - time.monotonic()
+                if lag > 0:
+                    time.sleep(lag)
+                elif lag < -sim.dt_s:
+                    stats.late_frames += 1
+                    if lag < -0.5:  # far behind (suspended?): re-anchor instead of bursting
+                        wall0 -= lag
+            frame = self.codec.frame(sim)
+            self._send(frame)
+            sent_at = time.monotonic()
+        return stats
+
+    def summary(self) -> str:
+        s, c = self.stats, self.codec
+        return (f"hauv-sim: t={self.sim.time_s:.3f} s frames={s.frames} resends={s.resends} "
+                f"stale={s.stale_replies} late={s.late_frames} in={s.datagrams_in} "
+                f"bad_datagrams={c.bad_datagrams} bad_messages={c.bad_messages} "
+                f"invalid_controls={c.invalid_controls} send_errors={s.send_errors}")
+
+
+def log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)

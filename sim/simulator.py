@@ -1,0 +1,125 @@
+"""The simulator core: rigid body, motors, battery and sensors advanced one frame at a time.
+
+Pure: no sockets, no clocks. `step(controls, armed)` applies one frame of actuator commands
+(fractions of omega_max_air, motor order of params/vehicle.yaml) and advances the sim time by
+1/rate_hz, in `substeps` physics steps. The server wraps this in the MAVLink HIL link.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.battery import Battery
+from sim.dynamics import Effects, RigidBody, initial_state
+from sim.model import Config
+from sim.motors import MotorBank, MotorParams
+from sim.sensors import GpsSample, ImuSample, Sensors
+
+
+@dataclass(frozen=True, slots=True)
+class RotorReport:
+    """Per-rotor truth at the end of a frame (motor order)."""
+
+    omega_rad_s: tuple[float, ...]
+    current_a: tuple[float, ...]
+    thrust_n: tuple[float, ...]
+    wet: tuple[float, ...]  # 0 in air, 1 in water, between inside the surface band
+
+
+def pad_start_ned_m(cfg: Config) -> tuple[float, float, float]:
+    """Where the vehicle stands on the pad: feet on the deck at home."""
+    return (0.0, 0.0, -cfg.values["leg_foot_z_m"])
+
+
+class Simulator:
+    """One vehicle in the world. Time starts at 0 and advances only through step()."""
+
+    def __init__(self, cfg: Config, start_ned_m: tuple[float, float, float] | None = None,
+                 seed: int = 0, rate_hz: float = 400.0, substeps: int = 1,
+                 effects: Effects | None = None, yaw_rad: float = 0.0,
+                 pitch_rad: float = 0.0) -> None:
+        if rate_hz <= 0 or substeps < 1:
+            raise ValueError("rate_hz must be > 0 and substeps >= 1")
+        self.cfg = cfg
+        self.model = cfg.model
+        self.effects = effects or Effects()
+        self.rate_hz = rate_hz
+        self.substeps = substeps
+        self.dt_s = 1.0 / rate_hz
+        self.frame = 0
+        self.time_s = 0.0
+        rng = np.random.default_rng(seed)
+        phases = (rng.uniform(0.0, 2.0 * math.pi, len(self.model.rotors))).tolist()
+        start = start_ned_m if start_ned_m is not None else pad_start_ned_m(cfg)
+        self.body = RigidBody(self.model, self.effects, phases,
+                              initial_state(start, yaw_rad=yaw_rad, pitch_rad=pitch_rad))
+        self.motors = MotorBank(MotorParams.from_values(cfg.values), len(self.model.rotors),
+                                ideal=self.effects.ideal_motors)
+        self.battery = Battery(cfg.values)
+        gps_ant_d = start[2] + cfg.values["gps_antenna_z_m"]
+        self.sensors = Sensors(cfg.values, self.model.rho_water_kg_m3, self.model.g_m_s2, rng,
+                               gps_has_fix=gps_ant_d <= 0.0)
+        self.accel_ned_m_s2 = (0.0, 0.0, 0.0)
+        self._cmd = [0.0] * len(self.model.rotors)
+        self._load = [0.0] * len(self.model.rotors)
+        self._thrust = [0.0] * len(self.model.rotors)
+        self._wet = [0.0] * len(self.model.rotors)
+
+    @property
+    def time_usec(self) -> int:
+        return round(self.time_s * 1e6)
+
+    @property
+    def state(self) -> list[float]:
+        return self.body.state
+
+    def step(self, controls: Sequence[float], armed: bool) -> None:
+        """Apply one frame of commands (fractions of omega_max_air) and advance 1/rate_hz."""
+        m = self.model
+        wmax = m.omega_max_air_rad_s
+        cmd = self._cmd
+        for i in range(len(cmd)):
+            c = controls[i] if armed else 0.0
+            cmd[i] = (0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax))
+        h = self.dt_s / self.substeps
+        v0 = self.body.state[3:6]
+        kq, rho_a, drho = m.k_q_m5, m.rho_air_kg_m3, m.rho_water_kg_m3 - m.rho_air_kg_m3
+        for _ in range(self.substeps):
+            t = self.time_s
+            wet, factor = self.body.rotor_media(t)
+            load = self._load
+            for i in range(len(load)):
+                load[i] = kq * (rho_a + wet[i] * drho) * factor[i]
+            bus = self.motors.step(cmd, load, self.battery.voltage_v, h)
+            self.battery.step(bus, h)
+            self.body.set_rotors(self.motors.omega_rad_s, self.motors.torque_nm)
+            self.body.step(t, h)
+            self.time_s = t + h
+            self._wet = wet
+            kt = m.k_t_m4
+            om = self.motors.omega_rad_s
+            self._thrust = [kt * (load[i] / kq) * om[i] * om[i] for i in range(len(load))]
+        self.frame += 1
+        self.time_s = self.frame * self.dt_s  # no drift from summing h
+        v1 = self.body.state[3:6]
+        inv = 1.0 / self.dt_s
+        self.accel_ned_m_s2 = ((v1[0] - v0[0]) * inv, (v1[1] - v0[1]) * inv,
+                               (v1[2] - v0[2]) * inv)
+
+    def imu(self) -> ImuSample:
+        """The HIL_SENSOR sample for the current time."""
+        return self.sensors.imu(self.time_usec, self.body.state, self.accel_ned_m_s2, self.dt_s)
+
+    def gps(self) -> GpsSample | None:
+        """The HIL_GPS sample if one is due now (gps_rate_hz), else None."""
+        return self.sensors.gps(self.time_s, self.time_usec, self.body.state)
+
+    def rotors(self) -> RotorReport:
+        """Per-rotor truth: speed, motor current, thrust at the last step, wet fraction."""
+        mb = self.motors
+        return RotorReport(tuple(mb.omega_rad_s), tuple(mb.current_a), tuple(self._thrust),
+                           tuple(self._wet))
