@@ -55,8 +55,9 @@ def parser() -> argparse.ArgumentParser:
                     help="YAML overrides of params/vehicle.yaml")
     ap.add_argument("--duration", type=float, default=None, metavar="S",
                     help="stop after this much sim time (default: run until stopped)")
-    ap.add_argument("--truth-rate", type=float, default=None, metavar="HZ",
-                    help="HIL_STATE_QUATERNION ground-truth rate (default: every frame)")
+    ap.add_argument("--truth-rate", type=float, default=50.0, metavar="HZ",
+                    help="rate of the ground truth (HIL_STATE_QUATERNION and the ROTOR_TRU "
+                         "array), capped at the frame rate (default 50)")
     ap.add_argument("--resend", type=float, default=0.1, metavar="S",
                     help="lockstep: resend the frame after this much wall time without a reply")
     ap.add_argument("--no-lockstep", action="store_true",

@@ -61,6 +61,8 @@ class RigidBody:
         self.rz = [r.pos_frd_m[2] for r in model.rotors]
         self.spin = [r.spin_z for r in model.rotors]
         self._w2 = [0.0] * len(model.rotors)
+        self._dry = [0.0] * len(model.rotors)  # shared, never mutated
+        self._ones = [1.0] * len(model.rotors)
         self._air = (0.0, 0.0, 0.0)
         self._water = (0.0, 0.0, 0.0)
         self._tz = 0.0
@@ -79,6 +81,11 @@ class RigidBody:
                     ) -> tuple[list[float], list[float]]:
         """(wet fraction 0..1, thrust/torque factor) per rotor at time t (s)."""
         m = self.m
+        d = (s or self.state)[2]
+        if d < -m.reach_m:
+            return self._dry, self._ones
+        if d > m.reach_m:
+            return self._ones, self._ones
         band = m.surface_band_m
         wet, factor = [], []
         for i, depth in enumerate(self.rotor_depths_m(s)):
@@ -102,29 +109,32 @@ class RigidBody:
         m = self.m
         w2 = [w * w for w in omega_rad_s]
         self._w2 = w2
-        s0 = sum(w2)
-        sx = sum(x * v for x, v in zip(self.rx, w2, strict=True))
-        sy = sum(y * v for y, v in zip(self.ry, w2, strict=True))
+        s0 = sx = sy = tz = h = 0.0
+        for x, y, sp, v, w, tq in zip(self.rx, self.ry, self.spin, w2, omega_rad_s,
+                                      motor_torque_nm):
+            s0 += v
+            sx += x * v
+            sy += y * v
+            tz -= sp * tq
+            h += sp * w
         ka, kw = m.k_t_m4 * m.rho_air_kg_m3, m.k_t_m4 * m.rho_water_kg_m3
         # thrust along -z body: force z, roll torque -y T, pitch torque +x T
         self._air = (-ka * s0, -ka * sy, ka * sx)
         self._water = (-kw * s0, -kw * sy, kw * sx)
-        self._tz = -sum(sp * tq for sp, tq in zip(self.spin, motor_torque_nm, strict=True))
-        self._h = (m.rotor_inertia_kg_m2 * sum(sp * w for sp, w in zip(self.spin, omega_rad_s,
-                                                                       strict=True))
-                   if self.fx.gyroscopic else 0.0)
+        self._tz = tz
+        self._h = m.rotor_inertia_kg_m2 * h if self.fx.gyroscopic else 0.0
 
     def step(self, t: float, dt: float) -> None:
         """Advance the state from t to t + dt (s) with classical RK4."""
         s = self.state
         h2 = 0.5 * dt
         k1 = self.deriv(s, t)
-        k2 = self.deriv([a + h2 * b for a, b in zip(s, k1, strict=True)], t + h2)
-        k3 = self.deriv([a + h2 * b for a, b in zip(s, k2, strict=True)], t + h2)
-        k4 = self.deriv([a + dt * b for a, b in zip(s, k3, strict=True)], t + dt)
+        k2 = self.deriv([a + h2 * b for a, b in zip(s, k1)], t + h2)
+        k3 = self.deriv([a + h2 * b for a, b in zip(s, k2)], t + h2)
+        k4 = self.deriv([a + dt * b for a, b in zip(s, k3)], t + dt)
         h6 = dt / 6.0
         s = [a + h6 * (b + 2.0 * (c + d) + e)
-             for a, b, c, d, e in zip(s, k1, k2, k3, k4, strict=True)]
+             for a, b, c, d, e in zip(s, k1, k2, k3, k4)]
         qn = 1.0 / math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
         s[6] *= qn
         s[7] *= qn

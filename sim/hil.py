@@ -5,7 +5,7 @@ Out, one datagram per frame, MAVLink 2, common dialect:
                         pressure (hPa: ISA in air, hydrostatic at the sensor under water),
                         pressure altitude (m AMSL), temperature (degC of the medium).
   HIL_GPS               at gps_rate_hz; under water fix_type 1 (NO_FIX) with zero position.
-  HIL_STATE_QUATERNION  ground truth at the truth rate (for tests and debugging only).
+  HIL_STATE_QUATERNION  ground truth at the truth rate, default 50 Hz (tests and debugging only).
   DEBUG_FLOAT_ARRAY "ESC" (array_id 1) at esc_telemetry_hz: data[0:8] rotor speed (rad/s),
                         data[8:16] motor current (A), data[16] bus voltage (V), data[17] bus
                         current (A), motor order as params/vehicle.yaml.
@@ -52,7 +52,7 @@ class ActuatorReply:
 class HilCodec:
     """Packs a Simulator's frame into one datagram; decodes replies. Counts what it rejects."""
 
-    def __init__(self, truth_rate_hz: float | None = None) -> None:
+    def __init__(self, truth_rate_hz: float = 50.0) -> None:
         self.mav = mavlink.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=COMPONENT_ID)
         self.mav.robust_parsing = True
         self.truth_rate_hz = truth_rate_hz
@@ -110,8 +110,7 @@ class HilCodec:
             out.append(self._pack(e))
         if self._due("bat", t, vals["battery_telemetry_hz"]):
             out.append(self._pack(self._battery(sim)))
-        truth_rate = self.truth_rate_hz or sim.rate_hz
-        if self._due("truth", t, min(truth_rate, sim.rate_hz)):
+        if self._due("truth", t, min(self.truth_rate_hz, sim.rate_hz)):
             out.append(self._pack(self._state(sim)))
             rep = sim.rotors()
             tr = self._truth

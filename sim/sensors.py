@@ -98,6 +98,8 @@ class Sensors:
         self.mag_ned = (h * math.cos(decl), h * math.sin(decl),
                         p["mag_intensity_gauss"] * math.sin(incl))
         self.baro_frd = (p["baro_x_m"], p["baro_y_m"], p["baro_z_m"])
+        self._sigma_dt = -1.0  # dt the noise scales below were computed for
+        self._sg = self._sa = self._bg = self._ba = 0.0
         self.p_surface_hpa = isa_pressure_hpa(p["surface_alt_amsl_m"], p["sea_level_pressure_hpa"])
         # GPS
         self.gps_period_s = 1.0 / p["gps_rate_hz"]
@@ -126,11 +128,14 @@ class Sensors:
         _, _, d, _, _, _, qw, qx, qy, qz, wp, wq, wr = s
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
         w = self.noise.next()
-        rate = 1.0 / dt
-        sg = p["imu_gyro_noise_rad_s_rthz"] * math.sqrt(rate)
-        sa = p["imu_accel_noise_m_s2_rthz"] * math.sqrt(rate)
-        bg = p["imu_gyro_bias_walk_rad_s2_rthz"] * math.sqrt(dt)
-        ba = p["imu_accel_bias_walk_m_s3_rthz"] * math.sqrt(dt)
+        if dt != self._sigma_dt:
+            rate = 1.0 / dt
+            self._sg = p["imu_gyro_noise_rad_s_rthz"] * math.sqrt(rate)
+            self._sa = p["imu_accel_noise_m_s2_rthz"] * math.sqrt(rate)
+            self._bg = p["imu_gyro_bias_walk_rad_s2_rthz"] * math.sqrt(dt)
+            self._ba = p["imu_accel_bias_walk_m_s3_rthz"] * math.sqrt(dt)
+            self._sigma_dt = dt
+        sg, sa, bg, ba = self._sg, self._sa, self._bg, self._ba
         gb, ab = self.gyro_bias, self.accel_bias
         for i in range(3):
             gb[i] += bg * w[6 + i]

@@ -13,8 +13,8 @@ Without lockstep the sim steps on the wall clock with the latest commands it has
 from __future__ import annotations
 
 import errno
-import select
 import socket
+import struct
 import sys
 import time
 from collections import deque
@@ -43,7 +43,7 @@ class SimServer:
     def __init__(self, sim: Simulator, autopilot: tuple[str, int],
                  bind: tuple[str, int] = ("127.0.0.1", 0), speedup: float = 1.0,
                  lockstep: bool = True, resend_s: float = 0.1,
-                 truth_rate_hz: float | None = None) -> None:
+                 truth_rate_hz: float = 50.0) -> None:
         if not lockstep and speedup <= 0:
             raise ValueError("without lockstep the sim needs a wall-clock pace (speedup > 0)")
         self.sim = sim
@@ -55,7 +55,10 @@ class SimServer:
         self.stats = LinkStats()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(bind)
-        self.sock.setblocking(False)
+        # blocking reads that time out in the kernel: one syscall per datagram in lockstep
+        sec = int(resend_s)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
+                             struct.pack("ll", sec, int((resend_s - sec) * 1e6)))
         self._controls: tuple[float, ...] = (0.0,) * len(sim.model.rotors)
         self._armed = False
         self._recent: deque[int] = deque(maxlen=16)
@@ -77,26 +80,30 @@ class SimServer:
         except OSError:
             self.stats.send_errors += 1
 
-    def _drain(self, frame_usec: int) -> bool:
-        """Read every waiting datagram; True if one held a reply for the current frame."""
+    def _receive(self, frame_usec: int, wait: bool) -> bool | None:
+        """Read one datagram (waiting up to resend_s if `wait`); None if there was none.
+
+        True if it held a reply for the current frame (its commands are then taken). Free-running
+        (no wait) takes every reply: the latest commands are the ones to fly.
+        """
+        try:
+            data = self.sock.recv(65535, 0 if wait else socket.MSG_DONTWAIT)
+        except (BlockingIOError, InterruptedError, TimeoutError):
+            return None
+        except OSError as exc:  # ICMP port unreachable before the autopilot is up
+            if exc.errno in (errno.ECONNREFUSED, errno.EHOSTUNREACH, errno.ENETUNREACH):
+                return False
+            raise
+        self.stats.datagrams_in += 1
         got = False
-        while True:
-            try:
-                data = self.sock.recv(65535)
-            except (BlockingIOError, InterruptedError):
-                return got
-            except OSError as exc:  # ICMP port unreachable before the autopilot is up
-                if exc.errno in (errno.ECONNREFUSED, errno.EHOSTUNREACH, errno.ENETUNREACH):
-                    continue
-                raise
-            self.stats.datagrams_in += 1
-            for reply in self.codec.decode(data):
-                t = reply.time_usec
-                if t != frame_usec and t != 0 and t in self._recent:
-                    self.stats.stale_replies += 1
-                    continue
-                self._controls, self._armed = reply.controls, reply.armed
-                got = True
+        for reply in self.codec.decode(data):
+            t = reply.time_usec
+            if wait and t != frame_usec and t != 0 and t in self._recent:
+                self.stats.stale_replies += 1
+                continue
+            self._controls, self._armed = reply.controls, reply.armed
+            got = True
+        return got
 
     def run(self, duration_s: float | None = None,
             should_stop: Callable[[], bool] | None = None) -> LinkStats:
@@ -111,19 +118,15 @@ class SimServer:
             if duration_s is not None and sim.time_s >= duration_s - 1e-9:
                 break
             if self.lockstep:
-                wait = self.resend_s - (time.monotonic() - sent_at)
-                if wait > 0:
-                    readable, _, _ = select.select([self.sock], [], [], wait)
-                else:
-                    readable = []
-                if not readable or not self._drain(sim.time_usec):
+                if not self._receive(sim.time_usec, wait=True):
                     if time.monotonic() - sent_at >= self.resend_s:
                         self._send(frame)
                         stats.resends += 1
                         sent_at = time.monotonic()
                     continue
             else:
-                self._drain(-1)
+                while self._receive(-1, wait=False) is not None:
+                    pass
             self._recent.append(sim.time_usec)
             sim.step(self._controls, self._armed)
             stats.frames += 1

@@ -66,7 +66,6 @@ class Simulator:
         self.accel_ned_m_s2 = (0.0, 0.0, 0.0)
         self._cmd = [0.0] * len(self.model.rotors)
         self._load = [0.0] * len(self.model.rotors)
-        self._thrust = [0.0] * len(self.model.rotors)
         self._wet = [0.0] * len(self.model.rotors)
 
     @property
@@ -100,9 +99,6 @@ class Simulator:
             self.body.step(t, h)
             self.time_s = t + h
             self._wet = wet
-            kt = m.k_t_m4
-            om = self.motors.omega_rad_s
-            self._thrust = [kt * (load[i] / kq) * om[i] * om[i] for i in range(len(load))]
         self.frame += 1
         self.time_s = self.frame * self.dt_s  # no drift from summing h
         v1 = self.body.state[3:6]
@@ -119,7 +115,8 @@ class Simulator:
         return self.sensors.gps(self.time_s, self.time_usec, self.body.state)
 
     def rotors(self) -> RotorReport:
-        """Per-rotor truth: speed, motor current, thrust at the last step, wet fraction."""
-        mb = self.motors
-        return RotorReport(tuple(mb.omega_rad_s), tuple(mb.current_a), tuple(self._thrust),
-                           tuple(self._wet))
+        """Per-rotor truth at the last step: speed, motor current, thrust, wet fraction."""
+        mb, m = self.motors, self.model
+        k = m.k_t_m4 / m.k_q_m5
+        thrust = tuple(k * ld * w * w for ld, w in zip(self._load, mb.omega_rad_s, strict=True))
+        return RotorReport(tuple(mb.omega_rad_s), tuple(mb.current_a), thrust, tuple(self._wet))

@@ -51,8 +51,9 @@ class HilPeer:
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.mav.robust_parsing = True
         self.sim_addr: tuple[str, int] | None = None
+        # ground truth every frame: the tests read it as the physics' answer
         cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{self.port}",
-               *sim_args]
+               "--truth-rate", "1000", *sim_args]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                      text=True)
         self.deadline = time.monotonic() + timeout_s
