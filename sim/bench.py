@@ -153,27 +153,32 @@ def _end(proc: subprocess.Popen, timeout_s: float = 30.0) -> str:
     return out or ""
 
 
+def pinger(port: int, round_trips: int) -> None:
+    """The floor's other end: send a packed HIL_SENSOR, parse the reply; print round trips/s."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(2.0)
+    mav = mavlink.MAVLink(None, 1, 25)
+    sensor = mavlink.MAVLink_hil_sensor_message(0, *([0.5] * 13), 0x1FFF)
+    t0 = time.perf_counter()
+    for k in range(round_trips):
+        sensor.time_usec = k * 2500
+        sock.sendto(sensor.pack(mav), ("127.0.0.1", port))
+        mav.parse_buffer(sock.recv(65535))
+    print(f"{round_trips / (time.perf_counter() - t0):.3f}", flush=True)
+
+
 def echo_floor(round_trips: int, cpu: int | None) -> float:
-    """Round trips per second of the bare pymavlink HIL ping-pong."""
+    """Round trips per second of the bare pymavlink HIL ping-pong (two fresh processes)."""
     proc, port = _start_responder(cpu, idle_s=0.5)
+    ping = subprocess.Popen([sys.executable, "-m", "sim.bench", "--role", "pinger",
+                             "--port", str(port), "--count", str(round_trips)],
+                            stdout=subprocess.PIPE, text=True)
+    _pin(ping.pid, cpu)
     try:
-        _pin(0, cpu)
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        sock.bind(("127.0.0.1", 0))
-        sock.settimeout(2.0)
-        mav = mavlink.MAVLink(None, 1, 25)
-        sensor = mavlink.MAVLink_hil_sensor_message(0, *([0.5] * 13), 0x1FFF)
-        t0 = time.perf_counter()
-        for k in range(round_trips):
-            sensor.time_usec = k * 2500
-            sock.sendto(sensor.pack(mav), ("127.0.0.1", port))
-            mav.parse_buffer(sock.recv(65535))
-        rate = round_trips / (time.perf_counter() - t0)
-        sock.close()
+        rate = float(_end(ping, timeout_s=600).split()[0])
     finally:
         _end(proc)
-        if cpu is not None and hasattr(os, "sched_setaffinity"):
-            os.sched_setaffinity(0, os.sched_getaffinity(0) | set(range(os.cpu_count() or 1)))
     return rate
 
 
@@ -204,9 +209,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--role", help=argparse.SUPPRESS)
     ap.add_argument("--port", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--idle", type=float, default=1.0, help=argparse.SUPPRESS)
+    ap.add_argument("--count", type=int, default=4000, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.role == "responder":
         responder(args.port, args.idle)
+        return 0
+    if args.role == "pinger":
+        pinger(args.port, args.count)
         return 0
 
     cpu = None

@@ -63,11 +63,19 @@ class RigidBody:
         self._w2 = [0.0] * len(model.rotors)
         self._dry = [0.0] * len(model.rotors)  # shared, never mutated
         self._ones = [1.0] * len(model.rotors)
+        self._load_air = [model.k_q_m5 * model.rho_air_kg_m3] * len(model.rotors)
+        self._load_water = [model.k_q_m5 * model.rho_water_kg_m3] * len(model.rotors)
         self._air = (0.0, 0.0, 0.0)
         self._water = (0.0, 0.0, 0.0)
         self._tz = 0.0
         self._h = 0.0
         self.immersion = 0.0  # immersed hull volume fraction at the last derivative evaluation
+        # constants of the free-flight derivative
+        self._inv_mass = 1.0 / model.mass_kg
+        self._g = model.g_m_s2
+        self._drag_air = -0.5 * model.rho_air_kg_m3 * model.cd_area_m2 if effects.drag else 0.0
+        self._damp_air = model.ang_damp_air_nms if effects.angular_damping else 0.0
+        self._inertia = (model.ixx_kg_m2, model.iyy_kg_m2, model.izz_kg_m2)
 
     # --- per-rotor medium -----------------------------------------------------------------
     def rotor_depths_m(self, s: list[float] | None = None) -> list[float]:
@@ -93,6 +101,18 @@ class RigidBody:
             wet.append(w)
             factor.append(self._band_factor(w, t, i))
         return wet, factor
+
+    def rotor_loads(self, t: float) -> tuple[list[float], list[float]]:
+        """(wet fraction, load coefficient k in Q = k omega^2 (N m s^2)) per rotor at time t."""
+        m = self.m
+        d = self.state[2]
+        if d < -m.reach_m:
+            return self._dry, self._load_air
+        if d > m.reach_m:
+            return self._ones, self._load_water
+        wet, factor = self.rotor_media(t)
+        kq, rho_a, drho = m.k_q_m5, m.rho_air_kg_m3, m.rho_water_kg_m3 - m.rho_air_kg_m3
+        return wet, [kq * (rho_a + w * drho) * f for w, f in zip(wet, factor)]
 
     def _band_factor(self, wet: float, t: float, i: int) -> float:
         if not self.fx.ventilation or wet <= 0.0 or wet >= 1.0:
@@ -128,10 +148,13 @@ class RigidBody:
         """Advance the state from t to t + dt (s) with classical RK4."""
         s = self.state
         h2 = 0.5 * dt
-        k1 = self.deriv(s, t)
-        k2 = self.deriv([a + h2 * b for a, b in zip(s, k1)], t + h2)
-        k3 = self.deriv([a + h2 * b for a, b in zip(s, k2)], t + h2)
-        k4 = self.deriv([a + dt * b for a, b in zip(s, k3)], t + dt)
+        # clear of water, deck and floor for the whole step: the free-flight derivative
+        speed = abs(s[5]) + 50.0 * dt  # bound on the vertical speed within the step (50 m/s^2)
+        f = self._deriv_air if s[2] < -self.m.reach_m - speed * dt else self.deriv
+        k1 = f(s, t)
+        k2 = f([a + h2 * b for a, b in zip(s, k1)], t + h2)
+        k3 = f([a + h2 * b for a, b in zip(s, k2)], t + h2)
+        k4 = f([a + dt * b for a, b in zip(s, k3)], t + dt)
         h6 = dt / 6.0
         s = [a + h6 * (b + 2.0 * (c + d) + e)
              for a, b, c, d, e in zip(s, k1, k2, k3, k4)]
@@ -141,6 +164,29 @@ class RigidBody:
         s[8] *= qn
         s[9] *= qn
         self.state = s
+
+    def _deriv_air(self, s: list[float], t: float) -> list[float]:
+        """deriv() where nothing touches water, deck or floor: the same physics, fewer branches."""
+        n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
+        _, _, r02, _, _, r12, _, _, r22 = rotation(qw, qx, qy, qz)
+        fz, tx, ty = self._air
+        inv_m = self._inv_mass
+        k = self._drag_air * math.sqrt(vn * vn + ve * ve + vd * vd)
+        h = self._h
+        c = self._damp_air
+        ix, iy, iz = self._inertia
+        self.immersion = 0.0
+        return [vn, ve, vd,
+                (r02 * fz + k * vn) * inv_m,
+                (r12 * fz + k * ve) * inv_m,
+                (r22 * fz + k * vd) * inv_m + self._g,
+                -0.5 * (qx * p + qy * q + qz * r),
+                0.5 * (qw * p + qy * r - qz * q),
+                0.5 * (qw * q - qx * r + qz * p),
+                0.5 * (qw * r + qx * q - qy * p),
+                (tx - q * h - c * p - (iz - iy) * q * r) / ix,
+                (ty + p * h - c * q - (ix - iz) * r * p) / iy,
+                (self._tz - c * r - (iy - ix) * p * q) / iz]
 
     def deriv(self, s: list[float], t: float) -> list[float]:
         """Time derivative of the state (see module docstring for the layout)."""

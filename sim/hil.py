@@ -53,6 +53,7 @@ class HilCodec:
     """Packs a Simulator's frame into one datagram; decodes replies. Counts what it rejects."""
 
     def __init__(self, truth_rate_hz: float = 50.0) -> None:
+        """truth_rate_hz: ground-truth rate, rounded to a whole number of frames; 0 sends none."""
         self.mav = mavlink.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=COMPONENT_ID)
         self.mav.robust_parsing = True
         self.truth_rate_hz = truth_rate_hz
@@ -62,24 +63,24 @@ class HilCodec:
         self._sensor = mavlink.MAVLink_hil_sensor_message(0, *([0.0] * 13), SENSOR_FIELDS_ALL)
         self._esc = mavlink.MAVLink_debug_float_array_message(0, b"ESC", ESC_ARRAY_ID)
         self._truth = mavlink.MAVLink_debug_float_array_message(0, b"ROTOR_TRU", TRUTH_ARRAY_ID)
-        self._next = {"esc": 0.0, "bat": 0.0, "truth": 0.0}
+        self._every: tuple[int, int, int] | None = None  # frames between ESC, battery, truth
 
     def _pack(self, msg: mavlink.MAVLink_message) -> bytes:
         buf = msg.pack(self.mav)
         self.mav.seq = (self.mav.seq + 1) & 0xFF
         return buf
 
-    def _due(self, key: str, t_s: float, rate_hz: float) -> bool:
-        if t_s + 1e-9 < self._next[key]:
-            return False
-        period = 1.0 / rate_hz
-        nxt = self._next[key] + period
-        self._next[key] = nxt if nxt > t_s else t_s + period
-        return True
+    def _decimation(self, sim: Simulator) -> tuple[int, int, int]:
+        vals = sim.cfg.values
+        rates = (vals["esc_telemetry_hz"], vals["battery_telemetry_hz"], self.truth_rate_hz)
+        return tuple(max(1, round(sim.rate_hz / r)) if r > 0 else 0 for r in rates)
 
     def frame(self, sim: Simulator) -> bytes:
         """The datagram for the sim's current frame."""
-        t = sim.time_s
+        if self._every is None:
+            self._every = self._decimation(sim)
+        esc_n, bat_n, truth_n = self._every
+        k = sim.frame
         usec = sim.time_usec
         imu = sim.imu()
         m = self._sensor
@@ -100,17 +101,16 @@ class HilCodec:
             out.append(self._pack(mavlink.MAVLink_hil_gps_message(
                 usec, gps.fix_type, gps.lat_e7, gps.lon_e7, gps.alt_amsl_mm, gps.eph_cm,
                 gps.epv_cm, min(speed, 65535), v[0], v[1], v[2], cog, gps.satellites)))
-        vals = sim.cfg.values
-        if self._due("esc", t, min(vals["esc_telemetry_hz"], sim.rate_hz)):
+        if esc_n and k % esc_n == 0:
             mb = sim.motors
             e = self._esc
             e.time_usec = usec
             e.data = [*mb.omega_rad_s, *mb.current_a, sim.battery.voltage_v, mb.bus_current_a,
                       *([0.0] * 40)]
             out.append(self._pack(e))
-        if self._due("bat", t, vals["battery_telemetry_hz"]):
+        if bat_n and k % bat_n == 0:
             out.append(self._pack(self._battery(sim)))
-        if self._due("truth", t, min(self.truth_rate_hz, sim.rate_hz)):
+        if truth_n and k % truth_n == 0:
             out.append(self._pack(self._state(sim)))
             rep = sim.rotors()
             tr = self._truth
@@ -172,9 +172,9 @@ class HilCodec:
                 continue
             if mid != mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
                 continue
-            ctl = tuple(float(c) for c in msg.controls)
-            if not all(math.isfinite(c) for c in ctl):
+            ctl = msg.controls
+            if not math.isfinite(sum(ctl)):  # float32 fields: the sum cannot overflow
                 self.invalid_controls += 1
                 continue
-            out.append(ActuatorReply(int(msg.time_usec), ctl, bool(msg.mode & ARMED_FLAG)))
+            out.append(ActuatorReply(msg.time_usec, tuple(ctl), bool(msg.mode & ARMED_FLAG)))
         return out

@@ -60,16 +60,20 @@ class MotorBank:
                                              self.duty, self._integ)
         v = v_bus if v_bus > 1e-3 else 1e-3
         bus = 0.0
-        for i in range(len(omega)):
-            w_cmd = cmd_rad_s[i]
-            k = load_k[i]
-            if self.ideal:
+        if self.ideal:
+            for i in range(len(omega)):
+                w_cmd = cmd_rad_s[i]
                 omega[i] = w_cmd
-                torque[i] = k * w_cmd * w_cmd
+                torque[i] = load_k[i] * w_cmd * w_cmd
                 cur[i] = torque[i] / ke
                 duty_l[i] = min(1.0, (ke * w_cmd + res * cur[i]) / v)
                 bus += duty_l[i] * cur[i]
-                continue
+            self.bus_current_a = bus
+            return bus
+        kv_r = ke * v / res
+        for i in range(len(omega)):
+            w_cmd = cmd_rad_s[i]
+            k = load_k[i]
             w = omega[i]
             err = w_cmd - w
             if w_cmd <= 0.0:
@@ -79,7 +83,7 @@ class MotorBank:
             # unclipped current: (I_r + dt Kt Ke/R) w' + dt k w'^2 = I_r w + dt Kt u V / R
             a = dt * k
             b = ir + dt * ke * ke / res
-            c = ir * w + dt * ke * u * v / res
+            c = ir * w + dt * kv_r * u
             w1 = 2.0 * c / (b + math.sqrt(b * b + 4.0 * a * c)) if c > 0.0 else 0.0
             i_m = (u * v - ke * w1) / res
             limited = False

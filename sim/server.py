@@ -55,6 +55,8 @@ class SimServer:
         self.stats = LinkStats()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(bind)
+        # connected: send() skips the address lookup, and only the autopilot's datagrams arrive
+        self.sock.connect(autopilot)
         # blocking reads that time out in the kernel: one syscall per datagram in lockstep
         sec = int(resend_s)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
@@ -76,7 +78,7 @@ class SimServer:
 
     def _send(self, datagram: bytes) -> None:
         try:
-            self.sock.sendto(datagram, self.autopilot)
+            self.sock.send(datagram)
         except OSError:
             self.stats.send_errors += 1
 

@@ -64,8 +64,9 @@ class Simulator:
         self.sensors = Sensors(cfg.values, self.model.rho_water_kg_m3, self.model.g_m_s2, rng,
                                gps_has_fix=gps_ant_d <= 0.0)
         self.accel_ned_m_s2 = (0.0, 0.0, 0.0)
-        self._cmd = [0.0] * len(self.model.rotors)
-        self._load = [0.0] * len(self.model.rotors)
+        self._n = len(self.model.rotors)
+        self._stopped = [0.0] * self._n
+        self._load = [0.0] * self._n
         self._wet = [0.0] * len(self.model.rotors)
 
     @property
@@ -78,33 +79,27 @@ class Simulator:
 
     def step(self, controls: Sequence[float], armed: bool) -> None:
         """Apply one frame of commands (fractions of omega_max_air) and advance 1/rate_hz."""
-        m = self.model
-        wmax = m.omega_max_air_rad_s
-        cmd = self._cmd
-        for i in range(len(cmd)):
-            c = controls[i] if armed else 0.0
-            cmd[i] = (0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax))
+        wmax = self.model.omega_max_air_rad_s
+        if armed:
+            cmd = [0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax)
+                   for c in controls[:self._n]]
+        else:
+            cmd = self._stopped
         h = self.dt_s / self.substeps
-        v0 = self.body.state[3:6]
-        kq, rho_a, drho = m.k_q_m5, m.rho_air_kg_m3, m.rho_water_kg_m3 - m.rho_air_kg_m3
+        body, motors, battery = self.body, self.motors, self.battery
+        v0n, v0e, v0d = body.state[3:6]
         for _ in range(self.substeps):
             t = self.time_s
-            wet, factor = self.body.rotor_media(t)
-            load = self._load
-            for i in range(len(load)):
-                load[i] = kq * (rho_a + wet[i] * drho) * factor[i]
-            bus = self.motors.step(cmd, load, self.battery.voltage_v, h)
-            self.battery.step(bus, h)
-            self.body.set_rotors(self.motors.omega_rad_s, self.motors.torque_nm)
-            self.body.step(t, h)
+            self._wet, self._load = body.rotor_loads(t)
+            battery.step(motors.step(cmd, self._load, battery.voltage_v, h), h)
+            body.set_rotors(motors.omega_rad_s, motors.torque_nm)
+            body.step(t, h)
             self.time_s = t + h
-            self._wet = wet
         self.frame += 1
         self.time_s = self.frame * self.dt_s  # no drift from summing h
-        v1 = self.body.state[3:6]
-        inv = 1.0 / self.dt_s
-        self.accel_ned_m_s2 = ((v1[0] - v0[0]) * inv, (v1[1] - v0[1]) * inv,
-                               (v1[2] - v0[2]) * inv)
+        _, _, _, v1n, v1e, v1d = body.state[:6]
+        inv = self.rate_hz
+        self.accel_ned_m_s2 = ((v1n - v0n) * inv, (v1e - v0e) * inv, (v1d - v0d) * inv)
 
     def imu(self) -> ImuSample:
         """The HIL_SENSOR sample for the current time."""
