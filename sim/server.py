@@ -55,8 +55,6 @@ class SimServer:
         self.stats = LinkStats()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(bind)
-        # connected: send() skips the address lookup, and only the autopilot's datagrams arrive
-        self.sock.connect(autopilot)
         # blocking reads that time out in the kernel: one syscall per datagram in lockstep
         sec = int(resend_s)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
@@ -78,7 +76,7 @@ class SimServer:
 
     def _send(self, datagram: bytes) -> None:
         try:
-            self.sock.send(datagram)
+            self.sock.sendto(datagram, self.autopilot)
         except OSError:
             self.stats.send_errors += 1
 
@@ -125,6 +123,10 @@ class SimServer:
                         self._send(frame)
                         stats.resends += 1
                         sent_at = time.monotonic()
+                        if stats.frames == 0 and stats.resends == round(2.0 / self.resend_s):
+                            host, port = self.autopilot
+                            log(f"hauv-sim: waiting for HIL_ACTUATOR_CONTROLS from the "
+                                f"autopilot at {host}:{port}")
                     continue
             else:
                 while self._receive(-1, wait=False) is not None:

@@ -5,12 +5,14 @@ from __future__ import annotations
 import math
 import os
 import random
+import socket
 import subprocess
 import sys
 import time
 
 import pytest
 from hilpeer import HilPeer
+from pymavlink.dialects.v20 import common as mavlink
 
 from sim.hil import ESC_ARRAY_ID, TRUTH_ARRAY_ID
 
@@ -75,6 +77,21 @@ def test_lockstep_no_advance_without_reply_and_resend_on_loss():
     assert "resends=" in peer.stderr and "stale=1" in peer.stderr
 
 
+def test_replies_from_another_socket_count():
+    """An autopilot may answer from a different socket than the one it listens on."""
+    with HilPeer("--speedup", "0", "--start", "5,5,10") as peer:
+        frame = peer.recv()
+        other = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            other.bind(("127.0.0.1", 0))
+            msg = mavlink.MAVLink_hil_actuator_controls_message(
+                frame.time_usec, [HOVER] * 16, 128, 0)
+            other.sendto(msg.pack(mavlink.MAVLink(None, 1, 1)), peer.sim_addr)
+        finally:
+            other.close()
+        assert peer.recv().time_usec == FRAME_US
+
+
 def _garbage(rng: random.Random, valid: bytes) -> list[bytes]:
     out = [bytes(rng.getrandbits(8) for _ in range(rng.randint(1, 300))) for _ in range(20)]
     out += [valid[: rng.randint(1, len(valid) - 1)] for _ in range(10)]  # truncated
@@ -87,8 +104,6 @@ def _garbage(rng: random.Random, valid: bytes) -> list[bytes]:
 
 
 def test_garbage_is_counted_and_never_fatal():
-    from pymavlink.dialects.v20 import common as mavlink
-
     rng = random.Random(7)
     with HilPeer("--speedup", "0", "--start", "5,5,10") as peer:
         frame = peer.recv()

@@ -11,61 +11,28 @@ import math
 
 import numpy as np
 import pytest
+from simhelpers import (
+    CFG,
+    HOVER_CMD,
+    INERTIA,
+    OFF,
+    RATE,
+    WATER_NE,
+    G,
+    M,
+    kinetic_energy,
+    lowest_contact_depth,
+    run,
+    sim_at,
+    specific_force_frd,
+    world_depth,
+)
 
 import params
 from sim.dynamics import Effects
 from sim.frames import euler_321, rotation
 from sim.model import load_config
-from sim.sensors import GPS_FIX_3D, GPS_FIX_NONE, isa_pressure_hpa
 from sim.simulator import Simulator
-
-CFG = load_config()
-M = CFG.model
-G = M.g_m_s2
-RATE = 400.0
-HOVER_CMD = 0.49994  # 386.5 rad/s / 773.1 rad/s
-OFF = [0.0] * 8
-WATER_NE = (5.0, 5.0)  # clear of the pad
-
-
-def sim_at(d: float, effects: Effects | None = None, cfg=CFG, seed: int = 1,
-           **kw) -> Simulator:
-    return Simulator(cfg, start_ned_m=(*WATER_NE, d), seed=seed, rate_hz=RATE,
-                     effects=effects, **kw)
-
-
-def run(sim: Simulator, controls, frames: int, armed: bool = True) -> None:
-    for _ in range(frames):
-        sim.step(controls, armed)
-
-
-def specific_force_frd(sim: Simulator) -> tuple[float, float, float]:
-    """True specific force R^T (a - g) from the frame's true acceleration (no sensor noise)."""
-    s = sim.state
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(*s[6:10])
-    fn, fe, fd = sim.accel_ned_m_s2[0], sim.accel_ned_m_s2[1], sim.accel_ned_m_s2[2] - G
-    return (r00 * fn + r10 * fe + r20 * fd, r01 * fn + r11 * fe + r21 * fd,
-            r02 * fn + r12 * fe + r22 * fd)
-
-
-def world_depth(s: list[float], p_frd: tuple[float, float, float]) -> float:
-    _, _, _, _, _, _, r20, r21, r22 = rotation(*s[6:10])
-    return s[2] + r20 * p_frd[0] + r21 * p_frd[1] + r22 * p_frd[2]
-
-
-def lowest_contact_depth(sim: Simulator) -> float:
-    return max(world_depth(sim.state, p) for p in M.contact_pts_frd_m)
-
-
-def kinetic_energy(s: list[float], inertia: tuple[float, float, float]) -> float:
-    v2 = s[3] ** 2 + s[4] ** 2 + s[5] ** 2
-    p, q, r = s[10:13]
-    return 0.5 * M.mass_kg * v2 + 0.5 * (inertia[0] * p * p + inertia[1] * q * q
-                                         + inertia[2] * r * r)
-
-
-INERTIA = (M.ixx_kg_m2, M.iyy_kg_m2, M.izz_kg_m2)
-
 
 # --- 1. Table I: hover at half speed, thrust-to-weight 4 -----------------------------------------
 
@@ -467,162 +434,3 @@ def test_rotor_leaving_water_over_speeds():
     assert max(peak) > 1.3 * w_cmd
     for w in sim.motors.omega_rad_s:
         assert w == pytest.approx(w_cmd, rel=0.02)
-
-
-# --- 11. pressure --------------------------------------------------------------------------------
-
-def test_pressure_air_water_and_continuity():
-    v = CFG.values
-    slp, surf_alt = v["sea_level_pressure_hpa"], v["surface_alt_amsl_m"]
-    baro_z = v["baro_z_m"]
-    p_surface = isa_pressure_hpa(surf_alt, slp)
-
-    # sensor 10 m above the water (level: its depth is d + baro_z); noise 0.012 hPa 1-sigma
-    sim = sim_at(-10.0 - baro_z, Effects())
-    sim.step(OFF, False)
-    assert sim.imu().abs_pressure_hpa == pytest.approx(isa_pressure_hpa(surf_alt + 10.0, slp),
-                                                       abs=0.1)
-    # sensor 1 m under water: hydrostatic, rho g h (98 hPa per m)
-    sim = sim_at(1.0 - baro_z, Effects())
-    sim.step(OFF, False)
-    want = p_surface + M.rho_water_kg_m3 * G * 1.0 / 100.0
-    assert sim.imu().abs_pressure_hpa == pytest.approx(want, abs=0.1)
-
-    # crossing: carry the sensor from 10 cm above to 10 cm below at 1 mm per frame (0.4 m/s)
-    sim = sim_at(-0.1 - baro_z, Effects())
-    pres = []
-    for k in range(201):
-        s = sim.body.state
-        s[2] = -0.1 - baro_z + 0.001 * k
-        s[3:6] = [0.0, 0.0, 0.0]
-        sim.step(OFF, False)
-        pres.append(sim.imu().abs_pressure_hpa)
-    steps = np.abs(np.diff(pres))
-    print(f"pressure across the surface: largest frame-to-frame step {steps.max():.3f} hPa")
-    # 1 mm of water is 0.098 hPa, plus noise; a jump at the surface would show as > 0.5 hPa
-    assert steps.max() < 0.5
-    # and every sample sits on the profile: ISA above, hydrostatic below (5 sigma of noise)
-    for k, got in enumerate(pres):
-        z = -0.1 + 0.001 * k  # sensor depth
-        want = (p_surface + M.rho_water_kg_m3 * G * z / 100.0 if z > 0.0
-                else isa_pressure_hpa(surf_alt - z, slp))
-        assert got == pytest.approx(want, abs=5 * v["baro_noise_hpa"]), z
-    assert pres[0] == pytest.approx(isa_pressure_hpa(surf_alt + 0.1, slp), abs=0.1)
-    assert pres[100] == pytest.approx(p_surface, abs=0.1)
-    assert pres[-1] == pytest.approx(p_surface + M.rho_water_kg_m3 * G * 0.1 / 100, abs=0.1)
-
-
-# --- 12. GPS -------------------------------------------------------------------------------------
-
-def gps_samples(sim: Simulator, frames: int, armed_cmd=None):
-    out = []
-    for _ in range(frames):
-        sim.step(armed_cmd or OFF, armed_cmd is not None)
-        g = sim.gps()
-        if g is not None:
-            out.append((sim.time_s, g))
-    return out
-
-
-def test_gps_fix_in_air_none_under_water_and_reacquire():
-    period = 1.0 / CFG.values["gps_rate_hz"]
-    sim = sim_at(-30.0, Effects(ideal_motors=True))
-    air = gps_samples(sim, int(2 * RATE), [HOVER_CMD] * 8)
-    times = [t for t, _ in air]
-    assert len(air) in (20, 21)  # 10 Hz over 2 s
-    assert np.allclose(np.diff(times[1:]), period, atol=1e-9)
-    assert all(g.fix_type == GPS_FIX_3D and g.lat_e7 != 0 and g.lon_e7 != 0 for _, g in air)
-
-    sim = sim_at(1.0, Effects())
-    water = gps_samples(sim, int(1 * RATE))
-    assert len(water) in (10, 11)
-    assert np.allclose(np.diff([t for t, _ in water][1:]), period, atol=1e-9)
-    assert all(g.fix_type == GPS_FIX_NONE and g.lat_e7 == 0 and g.lon_e7 == 0
-               for _, g in water)
-
-    # lift the antenna out of the water (high enough to fall for 3 s without landing)
-    t_out = sim.time_s
-    s = sim.body.state
-    s[2] = -60.0
-    s[3:6] = [0.0, 0.0, 0.0]
-    after = gps_samples(sim, int(3 * RATE))
-    assert len(after) in (30, 31)  # still 10 Hz
-    first_fix = next(t for t, g in after if g.fix_type == GPS_FIX_3D)
-    assert all(g.fix_type == GPS_FIX_3D for t, g in after if t >= first_fix)
-    reacq = CFG.values["gps_reacquire_s"]
-    print(f"fix back {first_fix - t_out:.3f} s after surfacing (gps_reacquire_s {reacq})")
-    # the first tick after surfacing starts the clock; ticks are 0.1 s apart
-    assert first_fix - t_out == pytest.approx(reacq, abs=0.15)
-
-
-# --- 13. sensor determinism and noise ------------------------------------------------------------
-
-def imu_run(seed: int, frames: int = 200):
-    sim = sim_at(-30.0, Effects(), seed=seed)
-    out = []
-    for k in range(frames):
-        sim.step([0.3 + 0.2 * math.sin(k / 20.0)] * 8, True)
-        out.append(sim.imu())
-    return out
-
-
-def test_sensors_deterministic_by_seed():
-    a, b, c = imu_run(7), imu_run(7), imu_run(8)
-    assert a == b
-    assert a != c
-    assert sum(x.accel_frd_m_s2 != y.accel_frd_m_s2 for x, y in zip(a, c, strict=True)) > 190
-
-
-def test_imu_noise_level_in_free_fall():
-    v = CFG.values
-    sim = sim_at(-200.0, Effects(drag=False), seed=11)  # free fall: true specific force 0
-    acc, gyro = [], []
-    for _ in range(800):
-        sim.step(OFF, False)
-        smp = sim.imu()
-        acc.append(smp.accel_frd_m_s2)
-        gyro.append(smp.gyro_frd_rad_s)
-    acc, gyro = np.array(acc), np.array(gyro)
-    sa = v["imu_accel_noise_m_s2_rthz"] * math.sqrt(RATE)
-    sg = v["imu_gyro_noise_rad_s_rthz"] * math.sqrt(RATE)
-    print(f"accel std {acc.std(axis=0, ddof=1)} (expected {sa:.4f}), gyro std "
-          f"{gyro.std(axis=0, ddof=1)} (expected {sg:.5f})")
-    # 800 samples estimate a std to 2.5% (1 sigma); the bias walk adds < 3%: 20% is ample
-    for k in range(3):
-        assert acc[:, k].std(ddof=1) == pytest.approx(sa, rel=0.2)
-        assert gyro[:, k].std(ddof=1) == pytest.approx(sg, rel=0.2)
-    # the mean is the turn-on bias (1-sigma 0.03 m/s^2, 3e-3 rad/s): 5 sigma
-    assert np.all(np.abs(acc.mean(axis=0)) < 5 * v["imu_accel_bias_init_m_s2"])
-    assert np.all(np.abs(gyro.mean(axis=0)) < 5 * v["imu_gyro_bias_init_rad_s"])
-
-
-# --- 14. parameters ------------------------------------------------------------------------------
-
-def test_param_errors_name_the_parameter():
-    with pytest.raises(params.ParamError, match="mass_kg"):
-        load_config(overrides={"mass_kg": -1})
-    with pytest.raises(params.ParamError, match="no_such_param"):
-        load_config(overrides={"no_such_param": 1.0})
-    with pytest.raises(params.ParamError, match="g_water_m_s2"):
-        load_config(overrides={"g_water_m_s2": "heavy"})
-
-
-def test_table_i_values():
-    v = CFG.values
-    table_i = {
-        "mass_kg": 2.00, "iyy_kg_m2": 3.46e-2, "k_t_m4": 1.34e-5, "arm_length_m": 0.3,
-        "drag_coefficient": 0.8, "area_m2": 6.16e-2, "rho_air_kg_m3": 1.225,
-        "rho_water_kg_m3": 999.97, "g_air_m_s2": 9.81, "g_water_m_s2": 0.35,
-        "omega_max_air_rad_s": 773.1, "omega_max_water_rad_s": 23.25,
-        "kp1": 1.50, "kd1": -1.70, "kp2": 1.00, "kd2": -0.84,
-    }
-    for name, want in table_i.items():
-        assert v[name] == want, name
-    # and the model uses them
-    assert (M.mass_kg, M.iyy_kg_m2, M.k_t_m4, M.g_m_s2) == (2.0, 3.46e-2, 1.34e-5, 9.81)
-    assert (M.rho_air_kg_m3, M.rho_water_kg_m3) == (1.225, 999.97)
-    assert M.cd_area_m2 == pytest.approx(0.8 * 6.16e-2, rel=1e-12)
-    assert (M.omega_max_air_rad_s, M.omega_max_water_rad_s) == (773.1, 23.25)
-    for r in M.rotors:
-        assert math.hypot(r.pos_frd_m[0], r.pos_frd_m[1]) == pytest.approx(0.3, abs=1e-12)
-    assert M.displaced_volume_m3 * 1000 == pytest.approx(1.93, abs=0.005)  # litres
