@@ -40,6 +40,7 @@ hull:
   hull_column_slices:   {value: 8,        unit: "1",       min: 1,    max: 64,     source: assumption, doc: "elements along the column for buoyancy by immersion (more: smoother partial immersion)"}
   hull_arm_radius_m:    {value: 0.010,    unit: m,         min: 0.001, max: 0.2,   source: assumption, doc: "arm tube radius; arms run from the column to each rotor axis in the arm plane"}
   hull_pod_radius_m:    {value: 0.014,    unit: m,         min: 0.001, max: 0.2,   source: assumption, doc: "motor pod (vertical cylinder at each arm tip, spanning the column gap)"}
+  hull_meniscus_m:      {value: 0.02,     unit: m,         min: 0.001, max: 0.2,   source: assumption, doc: "least half-height over which a hull element goes from dry to wet (meniscus, ripple): keeps buoyancy smooth for the integrator"}
 
 hydrodynamics:
   added_mass_x:         {value: 0.8,      unit: "1",       min: 0.0,  max: 5.0,    source: assumption, doc: "body-x added mass as a fraction of the displaced water mass (vertical column broadside: near 1)"}
@@ -92,6 +93,10 @@ sensors:
   gps_satellites:       {value: 12,       unit: "1",       min: 0,    max: 40,     source: assumption, doc: "satellites reported with a fix"}
   esc_telemetry_hz:     {value: 100.0,    unit: Hz,        min: 1.0,  max: 1000.0, source: assumption, doc: "ESC_STATUS rate (rotor speed, current, voltage); capped at the frame rate"}
   battery_telemetry_hz: {value: 10.0,     unit: Hz,        min: 0.1,  max: 100.0,  source: assumption, doc: "BATTERY_STATUS rate"}
+
+# Open-circuit voltage of one LiPo cell (V) at state of charge 0, 0.1, ..., 1.0: a typical
+# discharge curve (source: assumption).
+battery_ocv_cell_v: [3.27, 3.61, 3.69, 3.71, 3.73, 3.77, 3.80, 3.84, 3.92, 4.03, 4.20]
 
 # The X8 rotor table, in motor order: PX4 octa_cox and ArduPilot OCTAQUAD X agree on it
 # (motors 1-4 upper, 5-8 lower). Angle from body x towards body y (45 = front right);

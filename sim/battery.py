@@ -4,21 +4,21 @@ from __future__ import annotations
 
 from typing import Any
 
-# Open-circuit volts per LiPo cell at state of charge 0, 0.1, ..., 1.0 (typical discharge curve).
-_OCV_CELL_V = (3.27, 3.61, 3.69, 3.71, 3.73, 3.77, 3.80, 3.84, 3.92, 4.03, 4.20)
 
-
-def ocv_cell_v(soc: float) -> float:
-    """Open-circuit cell voltage (V) at state of charge soc in [0, 1]."""
-    x = min(max(soc, 0.0), 1.0) * 10.0
-    k = min(int(x), 9)
-    return _OCV_CELL_V[k] + (x - k) * (_OCV_CELL_V[k + 1] - _OCV_CELL_V[k])
+def ocv_cell_v(soc: float, table: tuple[float, ...]) -> float:
+    """Open-circuit cell voltage (V) at state of charge soc in [0, 1], interpolating `table`
+    (volts at evenly spaced states of charge from 0 to 1)."""
+    n = len(table) - 1
+    x = min(max(soc, 0.0), 1.0) * n
+    k = min(int(x), n - 1)
+    return table[k] + (x - k) * (table[k + 1] - table[k])
 
 
 class Battery:
     """Terminal voltage = cells * OCV(soc) - R * current; soc falls by current * dt / capacity."""
 
-    def __init__(self, p: dict[str, Any]) -> None:
+    def __init__(self, p: dict[str, Any], ocv_cell_v_table: tuple[float, ...]) -> None:
+        self.ocv_table = ocv_cell_v_table
         self.cells = int(p["battery_cells"])
         self.capacity_as = p["battery_capacity_mah"] * 3.6
         self.resistance_ohm = p["battery_resistance_ohm"]
@@ -30,7 +30,7 @@ class Battery:
         self.voltage_v = self.open_circuit_v() - self.resistance_ohm * self.current_a
 
     def open_circuit_v(self) -> float:
-        return self.cells * ocv_cell_v(self.soc)
+        return self.cells * ocv_cell_v(self.soc, self.ocv_table)
 
     def step(self, load_a: float, dt: float) -> float:
         """Draw load_a (A, motors; negative charges) plus avionics for dt s; return volts."""

@@ -104,9 +104,9 @@ def _hull_elements(p: dict[str, Any], rotors: tuple[Rotor, ...], volume_m3: floa
 
     Volumes are scaled so they sum to the Table I displaced volume: the shapes set only how
     buoyancy is distributed, not how much there is. Each element's immersed fraction is a
-    smooth ramp over its vertical half-extent (at least 2 cm, a meniscus and ripple).
+    smooth ramp over its vertical half-extent (at least hull_meniscus_m).
     """
-    min_half = 0.02
+    min_half = p["hull_meniscus_m"]
     r_col = p["hull_column_radius_m"]
     top, bottom = p["hull_column_top_m"], p["hull_column_bottom_m"]
     n = p["hull_column_slices"]
@@ -203,6 +203,7 @@ class Config:
 
     values: dict[str, Any]
     model: Model
+    battery_ocv_cell_v: tuple[float, ...]
 
 
 def load_config(world_file: Path | str | None = None,
@@ -220,9 +221,12 @@ def load_config(world_file: Path | str | None = None,
     if overrides:
         decls = params.apply_overrides(decls, overrides, origin="override")
     values = {name: d.value for name, d in decls.items()}
-    return Config(values, build_model(values, params.load_table("vehicle", "rotors")))
+    ocv = tuple(float(v) for v in params.load_table("vehicle", "battery_ocv_cell_v"))
+    if len(ocv) < 2 or any(b <= a for a, b in zip(ocv, ocv[1:])):
+        raise params.ParamError("battery_ocv_cell_v: needs >= 2 rising voltages")
+    return Config(values, build_model(values, params.load_table("vehicle", "rotors")), ocv)
 
 
 def with_model(cfg: Config, **changes: Any) -> Config:
     """A copy of cfg whose model has some fields replaced (for tests and experiments)."""
-    return Config(cfg.values, replace(cfg.model, **changes))
+    return Config(cfg.values, replace(cfg.model, **changes), cfg.battery_ocv_cell_v)

@@ -59,7 +59,7 @@ class Simulator:
                               initial_state(start, yaw_rad=yaw_rad, pitch_rad=pitch_rad))
         self.motors = MotorBank(MotorParams.from_values(cfg.values), len(self.model.rotors),
                                 ideal=self.effects.ideal_motors)
-        self.battery = Battery(cfg.values)
+        self.battery = Battery(cfg.values, cfg.battery_ocv_cell_v)
         gps_ant_d = start[2] + cfg.values["gps_antenna_z_m"]
         self.sensors = Sensors(cfg.values, self.model.rho_water_kg_m3, self.model.g_m_s2, rng,
                                gps_has_fix=gps_ant_d <= 0.0)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from simhelpers import CFG, HOVER_CMD, OFF, RATE, G, M, sim_at
+from simhelpers import CFG, HOVER_CMD, OFF, RATE, G, M, run, sim_at
 
 import params
 from sim.dynamics import Effects
@@ -171,3 +171,51 @@ def test_table_i_values():
     for r in M.rotors:
         assert math.hypot(r.pos_frd_m[0], r.pos_frd_m[1]) == pytest.approx(0.3, abs=1e-12)
     assert M.displaced_volume_m3 * 1000 == pytest.approx(1.93, abs=0.005)  # litres
+
+
+# --- 15. battery and magnetometer ----------------------------------------------------------------
+
+def test_battery_sags_under_load_and_drains():
+    hover = sim_at(-20.0)
+    full = sim_at(-20.0)
+    run(hover, [HOVER_CMD] * 8, 400)
+    run(full, [1.0] * 8, 400)
+    b_h, b_f = hover.battery, full.battery
+    ocv = b_h.open_circuit_v()
+    # terminal voltage = OCV - R I: more current, more sag
+    assert b_h.voltage_v == pytest.approx(ocv - b_h.resistance_ohm * b_h.current_a, abs=1e-9)
+    assert b_f.current_a > 4 * b_h.current_a
+    assert b_f.voltage_v < b_h.voltage_v - 0.5
+    # coulomb counting: at steady hover, 1 s more draws current * 1 s; soc follows capacity
+    before, soc0 = b_h.consumed_mah, b_h.soc
+    run(hover, [HOVER_CMD] * 8, 400)
+    assert b_h.consumed_mah - before == pytest.approx(b_h.current_a / 3.6, rel=0.01)
+    assert soc0 - b_h.soc == pytest.approx((b_h.consumed_mah - before) * 3.6
+                                           / b_h.capacity_as, rel=1e-6)
+    assert b_f.soc < b_h.soc
+    # an almost empty pack gives a lower voltage for the same load
+    low = Simulator(load_config(overrides={"battery_soc_initial": 0.05}),
+                    start_ned_m=(5.0, 5.0, -20.0), seed=1)
+    run(low, [HOVER_CMD] * 8, 400)
+    assert low.battery.voltage_v < b_h.voltage_v - 1.0
+
+
+def test_magnetometer_follows_heading():
+    vals = CFG.values
+    incl = math.radians(vals["mag_inclination_deg"])
+    decl = math.radians(vals["mag_declination_deg"])
+    h = vals["mag_intensity_gauss"] * math.cos(incl)
+    down = vals["mag_intensity_gauss"] * math.sin(incl)
+    for yaw_deg in (0.0, 90.0, -135.0):
+        sim = Simulator(CFG, start_ned_m=(5.0, 5.0, -20.0), seed=2,
+                        yaw_rad=math.radians(yaw_deg), effects=Effects(drag=False))
+        mags = []
+        for _ in range(200):
+            sim.step(OFF, False)
+            mags.append(sim.imu().mag_frd_gauss)
+        mx, my, mz = (float(np.mean([m[i] for m in mags])) for i in range(3))
+        # the horizontal field seen in the body turns opposite to the heading
+        a = decl - math.radians(yaw_deg)
+        assert mx == pytest.approx(h * math.cos(a), abs=2e-3)
+        assert my == pytest.approx(h * math.sin(a), abs=2e-3)
+        assert mz == pytest.approx(down, abs=2e-3)
