@@ -43,6 +43,11 @@ class Declaration:
 
     def checked(self, value: Any) -> float | int:
         """Return `value` coerced to this declaration's type, or raise ParamError."""
+        if isinstance(value, str):  # YAML 1.1 reads 6e-5 (no dot) as a string
+            try:
+                value = float(value)
+            except ValueError:
+                raise ParamError(f"{self.name}: {value!r} is not a number") from None
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ParamError(f"{self.name}: {value!r} is not a number")
         if not math.isfinite(value):
@@ -121,7 +126,13 @@ def load_file(path: Path | str) -> dict[str, Any]:
         else:
             items = [(key, body)]
         for name, val in items:
-            flat[name] = val["value"] if isinstance(val, dict) else val
+            if isinstance(val, dict):
+                if "value" not in val:
+                    raise ParamError(f"{path}: {name}: give a number or {{value: number}}")
+                val = val["value"]
+            if name in flat:
+                raise ParamError(f"{path}: {name} is set twice")
+            flat[name] = val
     return flat
 
 

@@ -68,6 +68,7 @@ battery:
   battery_cells:        {value: 4,        unit: "1",       min: 1,    max: 14,     source: assumption, doc: "LiPo cells in series (4S)"}
   battery_capacity_mah: {value: 3000.0,   unit: mAh,       min: 10.0, max: 100000.0, source: assumption, doc: "capacity: about 20 minutes of hover"}
   battery_resistance_ohm: {value: 0.020,  unit: ohm,       min: 0.0,  max: 2.0,    source: assumption, doc: "pack internal resistance: about 1 V of sag at full thrust"}
+  battery_empty_slope_v: {value: 10.0,    unit: V,         min: 0.0,  max: 100.0,  source: assumption, doc: "cell voltage lost per unit of charge drawn past empty (soc < 0): the knee of a spent LiPo"}
   battery_soc_initial:  {value: 1.0,      unit: "1",       min: 0.0,  max: 1.0,    source: assumption, doc: "state of charge at start"}
   avionics_current_a:   {value: 0.5,      unit: A,         min: 0.0,  max: 20.0,   source: assumption, doc: "constant draw of flight controller, radio and sensors"}
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 
@@ -21,7 +22,21 @@ def _start(text: str) -> tuple[float, float, float]:
         n, e, u = (float(x) for x in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected N,E,U in metres, got {text!r}") from None
+    if not all(math.isfinite(v) for v in (n, e, u)):
+        raise argparse.ArgumentTypeError(f"N,E,U must be finite, got {text!r}")
     return n, e, u
+
+
+def _finite(lo: float, hi: float, name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: {text!r} is not a number") from None
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise argparse.ArgumentTypeError(f"{name} must be in [{lo:g}, {hi:g}], got {text}")
+        return v
+    return parse
 
 
 def parser() -> argparse.ArgumentParser:
@@ -36,29 +51,31 @@ def parser() -> argparse.ArgumentParser:
                     help="where the autopilot listens for HIL messages (default 127.0.0.1:4560)")
     ap.add_argument("--bind", type=_hostport, default=("127.0.0.1", 0), metavar="HOST:PORT",
                     help="the sim's own UDP address (default 127.0.0.1, any free port)")
-    ap.add_argument("--speedup", type=float, default=1.0, metavar="S",
+    ap.add_argument("--speedup", type=_finite(0.0, 1e6, "speedup"), default=1.0, metavar="S",
                     help="sim time per wall time: 1 real time (default), 0 as fast as "
                          "lockstep allows")
     ap.add_argument("--start", type=_start, default=None, metavar="N,E,U",
                     help="start position in metres from home, at rest and level; U < 0 is a "
                          "depth (default: standing on the launch pad)")
-    ap.add_argument("--yaw", type=float, default=0.0, metavar="DEG", help="start heading")
-    ap.add_argument("--rate", type=float, default=400.0, metavar="HZ",
+    ap.add_argument("--yaw", type=_finite(-360.0, 360.0, "yaw"), default=0.0, metavar="DEG",
+                    help="start heading (default 0, north)")
+    ap.add_argument("--rate", type=_finite(10.0, 10000.0, "rate"), default=400.0, metavar="HZ",
                     help="frame (lockstep) rate: one HIL_SENSOR per frame (default 400)")
-    ap.add_argument("--substeps", type=int, default=1, metavar="N",
-                    help="physics steps per frame (default 1)")
+    ap.add_argument("--substeps", type=int, choices=range(1, 65), default=1, metavar="N",
+                    help="physics steps per frame (default 1); sensors run at the frame rate")
     ap.add_argument("--seed", type=int, default=0, metavar="N",
                     help="sensor noise seed (default 0)")
     ap.add_argument("--world", default=None, metavar="FILE",
                     help="YAML overrides of params/world.yaml (any declared name: value)")
     ap.add_argument("--vehicle", default=None, metavar="FILE",
                     help="YAML overrides of params/vehicle.yaml")
-    ap.add_argument("--duration", type=float, default=None, metavar="S",
+    ap.add_argument("--duration", type=_finite(0.0, 1e9, "duration"), default=None, metavar="S",
                     help="stop after this much sim time (default: run until stopped)")
-    ap.add_argument("--truth-rate", type=float, default=50.0, metavar="HZ",
+    ap.add_argument("--truth-rate", type=_finite(0.0, 1e5, "truth-rate"), default=50.0,
+                    metavar="HZ",
                     help="rate of the ground truth (HIL_STATE_QUATERNION and the ROTOR_TRU "
-                         "array), capped at the frame rate (default 50)")
-    ap.add_argument("--resend", type=float, default=0.1, metavar="S",
+                         "array), capped at the frame rate; 0 sends none (default 50)")
+    ap.add_argument("--resend", type=_finite(0.001, 60.0, "resend"), default=0.1, metavar="S",
                     help="lockstep: resend the frame after this much wall time without a reply")
     ap.add_argument("--no-lockstep", action="store_true",
                     help="free-run on the wall clock with the latest commands (needs speedup > 0)")
@@ -79,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         cfg = load_config(args.world, args.vehicle)
         start = None if args.start is None else (args.start[0], args.start[1], -args.start[2])
         sim = Simulator(cfg, start_ned_m=start, seed=args.seed, rate_hz=args.rate,
-                        substeps=args.substeps, yaw_rad=args.yaw * 3.141592653589793 / 180)
+                        substeps=args.substeps, yaw_rad=math.radians(args.yaw))
         server = SimServer(sim, args.autopilot, bind=args.bind, speedup=args.speedup,
                            lockstep=not args.no_lockstep, resend_s=args.resend,
                            truth_rate_hz=args.truth_rate)

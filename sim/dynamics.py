@@ -285,16 +285,26 @@ class RigidBody:
             t_y += cy
             t_z += cz
 
-        # translational acceleration, with added mass along body axes in water
+        # translational acceleration; in water Kirchhoff's equations with added mass along the
+        # body axes: d(M v_b)/dt + w x M v_b = F_b, and the Munk moment -v_b x M_A v_b
         mass = m.mass_kg
         if frac > 0.0 and fx.added_mass:
             ma = m.added_mass_kg
-            bx = (r00 * f_n + r10 * f_e + r20 * f_d) / (mass + frac * ma[0])
-            by = (r01 * f_n + r11 * f_e + r21 * f_d) / (mass + frac * ma[1])
-            bz = (r02 * f_n + r12 * f_e + r22 * f_d) / (mass + frac * ma[2])
+            max_, may, maz = frac * ma[0], frac * ma[1], frac * ma[2]
+            mx, my, mz = mass + max_, mass + may, mass + maz
+            ub = r00 * vn + r10 * ve + r20 * vd
+            vb = r01 * vn + r11 * ve + r21 * vd
+            wb = r02 * vn + r12 * ve + r22 * vd
+            px, py, pz = mx * ub, my * vb, mz * wb
+            bx = (r00 * f_n + r10 * f_e + r20 * f_d - (q * pz - r * py)) / mx + (q * wb - r * vb)
+            by = (r01 * f_n + r11 * f_e + r21 * f_d - (r * px - p * pz)) / my + (r * ub - p * wb)
+            bz = (r02 * f_n + r12 * f_e + r22 * f_d - (p * py - q * px)) / mz + (p * vb - q * ub)
             a_n = r00 * bx + r01 * by + r02 * bz
             a_e = r10 * bx + r11 * by + r12 * bz
             a_d = r20 * bx + r21 * by + r22 * bz
+            t_x -= vb * maz * wb - wb * may * vb
+            t_y -= wb * max_ * ub - ub * maz * wb
+            t_z -= ub * may * vb - vb * max_ * ub
         else:
             a_n, a_e, a_d = f_n / mass, f_e / mass, f_d / mass
 

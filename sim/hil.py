@@ -32,7 +32,9 @@ COMPONENT_ID = mavlink.MAV_COMP_ID_USER1  # the sim is not the autopilot (compid
 ESC_ARRAY_ID = 1
 TRUTH_ARRAY_ID = 2
 ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-SENSOR_FIELDS_ALL = 0x1FFF  # accel, gyro, mag, abs/diff pressure, pressure alt, temperature
+# accel, gyro, mag (bits 0-8), abs pressure (9), pressure alt (11), temperature (12); no
+# differential pressure (bit 10): there is no airspeed sensor
+SENSOR_FIELDS = 0x1BFF
 _INT16 = 32767
 
 
@@ -60,7 +62,7 @@ class HilCodec:
         self.bad_datagrams = 0
         self.bad_messages = 0
         self.invalid_controls = 0
-        self._sensor = mavlink.MAVLink_hil_sensor_message(0, *([0.0] * 13), SENSOR_FIELDS_ALL)
+        self._sensor = mavlink.MAVLink_hil_sensor_message(0, *([0.0] * 13), SENSOR_FIELDS)
         self._esc = mavlink.MAVLink_debug_float_array_message(0, b"ESC", ESC_ARRAY_ID)
         self._truth = mavlink.MAVLink_debug_float_array_message(0, b"ROTOR_TRU", TRUTH_ARRAY_ID)
         self._every: tuple[int, int, int] | None = None  # frames between ESC, battery, truth
@@ -126,7 +128,7 @@ class HilCodec:
         return mavlink.MAVLink_battery_status_message(
             0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, _INT16, cells,
             _i16(100 * b.current_a), round(b.consumed_mah), round(b.energy_j / 100),
-            max(0, min(100, round(100 * b.soc))))
+            max(0, min(100, round(100 * b.soc))))  # 0 % once empty
 
     def _state(self, sim: Simulator) -> mavlink.MAVLink_message:
         s = sim.state

@@ -99,6 +99,9 @@ class MotorBank:
             # integrate only while it can act (no wind-up at the duty or current limit)
             if w_cmd > 0.0 and not limited and (0.0 < u < 1.0 or (u >= 1.0) == (err < 0.0)):
                 integ[i] += ki * err * dt
+            if limited:  # the ESC lowers its duty to hold the current at the limit
+                u = (res * i_m + ke * w1) / v
+                u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
             omega[i] = w1
             cur[i] = i_m
             torque[i] = ke * i_m

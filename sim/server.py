@@ -13,6 +13,7 @@ Without lockstep the sim steps on the wall clock with the latest commands it has
 from __future__ import annotations
 
 import errno
+import math
 import socket
 import struct
 import sys
@@ -44,25 +45,32 @@ class SimServer:
                  bind: tuple[str, int] = ("127.0.0.1", 0), speedup: float = 1.0,
                  lockstep: bool = True, resend_s: float = 0.1,
                  truth_rate_hz: float = 50.0) -> None:
+        if not math.isfinite(speedup) or speedup < 0:
+            raise ValueError(f"speedup must be a finite number >= 0, got {speedup}")
         if not lockstep and speedup <= 0:
             raise ValueError("without lockstep the sim needs a wall-clock pace (speedup > 0)")
+        if not (math.isfinite(resend_s) and 0.001 <= resend_s <= 60.0):
+            raise ValueError(f"resend must be between 0.001 and 60 s, got {resend_s}")
         self.sim = sim
-        self.autopilot = autopilot
+        self.autopilot = _resolve_ipv4(autopilot)
         self.speedup = speedup
         self.lockstep = lockstep
         self.resend_s = resend_s
         self.codec = HilCodec(truth_rate_hz)
         self.stats = LinkStats()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(bind)
-        # blocking reads that time out in the kernel: one syscall per datagram in lockstep
-        sec = int(resend_s)
+        self.sock.bind(_resolve_ipv4(bind))
+        # blocking reads that time out in the kernel: one syscall per datagram in lockstep;
+        # at most 0.1 s so that a stop request is seen promptly whatever resend_s is
+        wait_s = min(resend_s, 0.1)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO,
-                             struct.pack("ll", sec, int((resend_s - sec) * 1e6)))
+                             struct.pack("ll", 0, int(wait_s * 1e6)))
         self._controls: tuple[float, ...] = (0.0,) * len(sim.model.rotors)
         self._armed = False
         self._recent: deque[int] = deque(maxlen=16)
         self._stop = False
+        self._last_reply = time.monotonic()
+        self._warned = False
 
     @property
     def address(self) -> tuple[str, int]:
@@ -103,14 +111,24 @@ class SimServer:
                 continue
             self._controls, self._armed = reply.controls, reply.armed
             got = True
+        if got:
+            self._last_reply = time.monotonic()
+            if self._warned:
+                log("hauv-sim: the autopilot answers again")
+                self._warned = False
         return got
 
     def run(self, duration_s: float | None = None,
             should_stop: Callable[[], bool] | None = None) -> LinkStats:
         """Run until duration_s of sim time, stop(), or should_stop() returns True."""
         sim, stats = self.sim, self.stats
+        if sim.frame == 0:
+            # report after one physics step (motors stopped): no frame is stamped 0, which PX4
+            # reads as "no time" and which here means an unstamped reply
+            sim.step(self._controls, False)
         wall0 = time.monotonic()
         sim_t0 = sim.time_s
+        self._last_reply = wall0
         frame = self.codec.frame(sim)
         self._send(frame)
         sent_at = time.monotonic()
@@ -123,10 +141,11 @@ class SimServer:
                         self._send(frame)
                         stats.resends += 1
                         sent_at = time.monotonic()
-                        if stats.frames == 0 and stats.resends == round(2.0 / self.resend_s):
+                        if not self._warned and sent_at - self._last_reply >= 2.0:
                             host, port = self.autopilot
-                            log(f"hauv-sim: waiting for HIL_ACTUATOR_CONTROLS from the "
+                            log(f"hauv-sim: no HIL_ACTUATOR_CONTROLS for 2 s: waiting for the "
                                 f"autopilot at {host}:{port}")
+                            self._warned = True
                     continue
             else:
                 while self._receive(-1, wait=False) is not None:
@@ -154,6 +173,16 @@ class SimServer:
                 f"stale={s.stale_replies} late={s.late_frames} in={s.datagrams_in} "
                 f"bad_datagrams={c.bad_datagrams} bad_messages={c.bad_messages} "
                 f"invalid_controls={c.invalid_controls} send_errors={s.send_errors}")
+
+
+def _resolve_ipv4(addr: tuple[str, int]) -> tuple[str, int]:
+    """(host, port) with the host resolved once to an IPv4 address; ValueError if it can't be."""
+    host, port = addr
+    try:
+        infos = socket.getaddrinfo(host, port, socket.AF_INET, socket.SOCK_DGRAM)
+    except (socket.gaierror, UnicodeError):
+        raise ValueError(f"{host}:{port} is not an IPv4 address or a known host name") from None
+    return infos[0][4][0], port
 
 
 def log(msg: str) -> None:

@@ -35,6 +35,33 @@ def pad_start_ned_m(cfg: Config) -> tuple[float, float, float]:
     return (0.0, 0.0, -cfg.values["leg_foot_z_m"])
 
 
+def place_start(cfg: Config, start_ned_m: tuple[float, float, float]
+                ) -> tuple[float, float, float]:
+    """A level start at rest, checked against the deck and the floor.
+
+    A start over the pad whose feet would be in the deck stands on the deck instead (so
+    `--start N,E,0` over the pad means "on the pad there"); one that puts any part of the vehicle
+    inside the deck from below, or below the pool floor, raises ValueError.
+    """
+    m = cfg.model
+    n, e, d = start_ned_m
+    lowest = max(z for _, _, z in m.contact_pts_frd_m)
+    if d + lowest > m.floor_depth_m:
+        raise ValueError(f"start depth {d:.2f} m puts the vehicle below the pool floor "
+                         f"({m.floor_depth_m:g} m)")
+    half, thick = m.pad_half_m, m.pad_thickness_m
+    over_pad = [half > 0 and abs(n + x) <= half and abs(e + y) <= half
+                for x, y, _ in m.contact_pts_frd_m]
+    inside = [o and 0.0 < d + z < thick for o, (_, _, z) in zip(over_pad, m.contact_pts_frd_m)]
+    if any(inside):
+        highest = min(z for _, _, z in m.contact_pts_frd_m)
+        if d + highest < thick / 2:  # mostly above the deck: stand on it
+            return (n, e, -lowest)
+        raise ValueError(f"start {n:g},{e:g} at depth {d:.2f} m is inside the launch pad "
+                         f"(deck {thick:g} m thick, {2 * half:g} m square at home)")
+    return (n, e, d)
+
+
 class Simulator:
     """One vehicle in the world. Time starts at 0 and advances only through step()."""
 
@@ -42,8 +69,8 @@ class Simulator:
                  seed: int = 0, rate_hz: float = 400.0, substeps: int = 1,
                  effects: Effects | None = None, yaw_rad: float = 0.0,
                  pitch_rad: float = 0.0) -> None:
-        if rate_hz <= 0 or substeps < 1:
-            raise ValueError("rate_hz must be > 0 and substeps >= 1")
+        if not (math.isfinite(rate_hz) and rate_hz > 0) or substeps < 1:
+            raise ValueError("rate_hz must be finite and > 0, substeps >= 1")
         self.cfg = cfg
         self.model = cfg.model
         self.effects = effects or Effects()
@@ -54,7 +81,8 @@ class Simulator:
         self.time_s = 0.0
         rng = np.random.default_rng(seed)
         phases = (rng.uniform(0.0, 2.0 * math.pi, len(self.model.rotors))).tolist()
-        start = start_ned_m if start_ned_m is not None else pad_start_ned_m(cfg)
+        start = (place_start(cfg, start_ned_m) if start_ned_m is not None
+                 else pad_start_ned_m(cfg))
         self.body = RigidBody(self.model, self.effects, phases,
                               initial_state(start, yaw_rad=yaw_rad, pitch_rad=pitch_rad))
         self.motors = MotorBank(MotorParams.from_values(cfg.values), len(self.model.rotors),
@@ -80,6 +108,8 @@ class Simulator:
     def step(self, controls: Sequence[float], armed: bool) -> None:
         """Apply one frame of commands (fractions of omega_max_air) and advance 1/rate_hz."""
         wmax = self.model.omega_max_air_rad_s
+        if len(controls) < self._n:
+            raise ValueError(f"need {self._n} rotor commands, got {len(controls)}")
         if armed:
             cmd = [0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax)
                    for c in controls[:self._n]]

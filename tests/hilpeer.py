@@ -113,3 +113,12 @@ class HilPeer:
                 return frames
             self.reply(frame, controls, armed)
             frame = self.recv()
+
+
+def latest_array(frames: list[Frame], array_id: int) -> list[float]:
+    """The newest DEBUG_FLOAT_ARRAY of that id among the frames (the ESC array is decimated)."""
+    for f in reversed(frames):
+        data = f.array(array_id)
+        if data is not None:
+            return data
+    raise AssertionError(f"no DEBUG_FLOAT_ARRAY {array_id} in {len(frames)} frames")

@@ -11,7 +11,7 @@ import sys
 import time
 
 import pytest
-from hilpeer import HilPeer
+from hilpeer import HilPeer, latest_array
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.hil import ESC_ARRAY_ID, TRUTH_ARRAY_ID
@@ -24,21 +24,21 @@ FRAME_US = 2500
 def test_hover_command_gives_386_5_rad_s_and_hovers():
     with HilPeer("--speedup", "0", "--start", "5,5,10") as peer:
         frames = peer.fly([HOVER] * 8, 3.0)
-    speeds = frames[-1].array(ESC_ARRAY_ID)[:8]
+    speeds = latest_array(frames, ESC_ARRAY_ID)[:8]
     assert all(abs(w - 386.5) < 0.1 for w in speeds), speeds
     late = [f.get("HIL_STATE_QUATERNION") for f in frames[800:]]
     # hovering: no vertical acceleration (truth zacc -1 g specific force), constant climb rate
     assert all(abs(s.zacc + 1000 * G / 9.80665) <= 3 for s in late)
     assert max(s.vz for s in late) - min(s.vz for s in late) <= 1
-    thrust = sum(frames[-1].array(TRUTH_ARRAY_ID)[:8])
+    thrust = sum(latest_array(frames, TRUTH_ARRAY_ID)[:8])
     assert thrust == pytest.approx(MASS_KG * G, rel=1e-3)
 
 
 def test_full_command_gives_thrust_to_weight_4():
     with HilPeer("--speedup", "0", "--start", "5,5,20") as peer:
         frames = peer.fly([1.0] * 8, 0.8)
-    speeds = frames[-1].array(ESC_ARRAY_ID)[:8]
-    thrust = sum(frames[-1].array(TRUTH_ARRAY_ID)[:8])
+    speeds = latest_array(frames, ESC_ARRAY_ID)[:8]
+    thrust = sum(latest_array(frames, TRUTH_ARRAY_ID)[:8])
     assert all(abs(w - 773.1) < 2.0 for w in speeds), speeds
     assert thrust / (MASS_KG * G) == pytest.approx(4.0, rel=0.01)
 
@@ -46,7 +46,7 @@ def test_full_command_gives_thrust_to_weight_4():
 def test_motors_stop_without_the_armed_flag():
     with HilPeer("--speedup", "0", "--start", "5,5,20") as peer:
         frames = peer.fly([1.0] * 8, 0.5, armed=False)
-    assert max(frames[-1].array(ESC_ARRAY_ID)[:8]) == 0.0
+    assert max(latest_array(frames, ESC_ARRAY_ID)[:8]) == 0.0
     # and it falls freely: specific force ~0 in the first instants (drag grows with speed)
     assert abs(frames[40].get("HIL_STATE_QUATERNION").zacc) < 20
 
@@ -54,27 +54,44 @@ def test_motors_stop_without_the_armed_flag():
 def test_lockstep_no_advance_without_reply_and_resend_on_loss():
     with HilPeer("--speedup", "0", "--start", "5,5,10", "--resend", "0.1") as peer:
         first = peer.recv()
-        assert first.time_usec == 0
+        # the first report comes after one physics step: no frame is stamped 0
+        assert first.time_usec == FRAME_US
         t0 = time.monotonic()
         repeats = [peer.recv(timeout_s=2.0) for _ in range(3)]
         gaps = time.monotonic() - t0
         # no reply: the same frame comes again about every 100 ms, sim time does not move
-        assert all(f.time_usec == 0 for f in repeats)
+        assert all(f.time_usec == FRAME_US for f in repeats)
         assert 0.2 <= gaps <= 1.5
-        peer.reply(first, [HOVER] * 8)
+        # replies to each copy of the frame (an autopilot answering every resend): one step only
+        for _ in range(4):
+            peer.reply(first, [HOVER] * 8)
         nxt = peer.recv()
-        assert nxt.time_usec == FRAME_US
+        assert nxt.time_usec == 2 * FRAME_US
         peer.reply(nxt, [HOVER] * 8)
         cur = peer.recv()
-        assert cur.time_usec == 2 * FRAME_US
-        # a stale reply (the previous frame's time) does not advance the sim
+        while cur.time_usec == 2 * FRAME_US:  # a resend raced the reply
+            cur = peer.recv()
+        assert cur.time_usec == 3 * FRAME_US
+        # a stale reply (an earlier frame's time) does not advance the sim
         peer.reply(nxt, [HOVER] * 8)
         again = peer.recv(timeout_s=2.0)
-        assert again.time_usec == 2 * FRAME_US
+        assert again.time_usec == 3 * FRAME_US
         # an unstamped reply (time 0) counts for the current frame
         peer.reply(again, [HOVER] * 8, time_usec=0)
-        assert peer.recv().time_usec == 3 * FRAME_US
-    assert "resends=" in peer.stderr and "stale=1" in peer.stderr
+        assert peer.recv().time_usec == 4 * FRAME_US
+    assert "resends=" in peer.stderr
+    stale = int(peer.stderr.split("stale=")[1].split()[0])
+    assert stale >= 4  # three duplicates of the first reply, one late reply
+
+
+def test_sigterm_ends_the_sim_promptly_with_its_counters():
+    with HilPeer("--speedup", "0", "--start", "5,5,10", "--resend", "5") as peer:
+        peer.fly([HOVER] * 8, 0.1)  # then stop answering: the sim waits in lockstep
+        t0 = time.monotonic()
+        peer.close()
+        assert time.monotonic() - t0 < 2.0
+    assert peer.proc.returncode == 0
+    assert "frames=" in peer.stderr and "Traceback" not in peer.stderr
 
 
 def test_replies_from_another_socket_count():
@@ -89,7 +106,10 @@ def test_replies_from_another_socket_count():
             other.sendto(msg.pack(mavlink.MAVLink(None, 1, 1)), peer.sim_addr)
         finally:
             other.close()
-        assert peer.recv().time_usec == FRAME_US
+        nxt = peer.recv()
+        while nxt.time_usec == frame.time_usec:  # a resend raced the reply
+            nxt = peer.recv()
+        assert nxt.time_usec == frame.time_usec + FRAME_US
 
 
 def _garbage(rng: random.Random, valid: bytes) -> list[bytes]:

@@ -434,3 +434,33 @@ def test_rotor_leaving_water_over_speeds():
     assert max(peak) > 1.3 * w_cmd
     for w in sim.motors.omega_rad_s:
         assert w == pytest.approx(w_cmd, rel=0.02)
+
+
+def test_energy_conserved_with_added_mass_in_water():
+    """Kirchhoff's equations: with added mass and no losses, 1/2 v.M.v + 1/2 w.I.w is constant
+    while the body translates and tumbles (neutrally buoyant, so no potential energy)."""
+    cfg = load_config(overrides={"g_water_m_s2": 0.0})
+    m = cfg.model
+    sim = Simulator(cfg, start_ned_m=(*WATER_NE, 1.5), seed=1,
+                    effects=Effects(drag=False, angular_damping=False, contact=False,
+                                    buoyancy_torque=False))
+    s = sim.body.state
+    s[3], s[10], s[11], s[12] = 1.0, 0.3, 1.0, -0.2
+    scale = 1.0 + m.added_inertia
+
+    def energy(s: list[float]) -> float:
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(*s[6:10])
+        vn, ve, vd = s[3:6]
+        vb = (r00 * vn + r10 * ve + r20 * vd, r01 * vn + r11 * ve + r21 * vd,
+              r02 * vn + r12 * ve + r22 * vd)
+        kin = sum(0.5 * (m.mass_kg + a) * v * v for a, v in zip(m.added_mass_kg, vb, strict=True))
+        return kin + 0.5 * scale * sum(i * w * w for i, w in zip(INERTIA, s[10:13], strict=True))
+
+    e0 = energy(sim.state)
+    worst = 0.0
+    for _ in range(800):
+        sim.step(OFF, False)
+        worst = max(worst, abs(energy(sim.state) / e0 - 1.0))
+    assert worst < 1e-6
+    # the anisotropic added mass makes the world velocity wander (Munk moment, w x M v)
+    assert abs(sim.state[4]) + abs(sim.state[5]) > 1e-3

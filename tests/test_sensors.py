@@ -219,3 +219,13 @@ def test_magnetometer_follows_heading():
         assert mx == pytest.approx(h * math.cos(a), abs=2e-3)
         assert my == pytest.approx(h * math.sin(a), abs=2e-3)
         assert mz == pytest.approx(down, abs=2e-3)
+
+
+def test_battery_collapses_past_empty():
+    sim = Simulator(load_config(overrides={"battery_soc_initial": 0.0}),
+                    start_ned_m=(5.0, 5.0, -20.0), seed=1)
+    run(sim, [HOVER_CMD] * 8, 400)
+    v_early = sim.battery.voltage_v
+    sim.battery.soc = -0.1  # 300 mAh past empty
+    run(sim, [HOVER_CMD] * 8, 40)
+    assert sim.battery.voltage_v < v_early - 3.0  # about 1 V per cell lower
