@@ -41,7 +41,8 @@ def _cpu_name() -> str:
 def _regimes() -> dict[str, dict]:
     return {
         "air hover": {"start": (5.0, 5.0, -10.0), "cmd": [HOVER] * 8, "armed": True},
-        "water cruise": {"start": (5.0, 5.0, 1.5), "cmd": [0.03] * 8, "armed": True},
+        "under water": {"start": (5.0, 5.0, 1.5), "cmd": [0.02] * 8, "armed": True,
+                        "pin_depth": True},
         "surface band": {"start": (5.0, 5.0, 0.0), "cmd": [0.2] * 8, "armed": True,
                          "pin_depth": True},
         "on the pad": {"start": None, "cmd": [0.0] * 8, "armed": False},
@@ -67,8 +68,8 @@ def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
                 sim.step(r["cmd"], r["armed"])
             t_phys = t_sens = t_codec = 0.0
             for _ in range(steps):
-                if r.get("pin_depth"):  # hold the CG at the surface: every stage in the band
-                    sim.body.state[2] = 0.0
+                if r.get("pin_depth"):  # hold the CG at its depth: the regime is what is timed
+                    sim.body.state[2] = r["start"][2]
                     sim.body.state[5] = 0.0
                 t0 = time.perf_counter()
                 sim.step(r["cmd"], r["armed"])
@@ -242,9 +243,8 @@ def main(argv: list[str] | None = None) -> int:
           + " ".join(f"{x:.0f}" for x in locks))
     print(f"  ratio lockstep / floor                   {lock / floor:8.2f}   (target >= 0.6)")
     print(f"  real-time factor at 400 Hz               {lock / 400:8.1f}x")
-    air = core["air hover"]
-    print(f"  air hover physics + sensors              {air['physics'] + air['sensors']:8.1f} us"
-          f"   (target <= 50)")
+    print("  physics + sensors per frame (target <= 50 us): " + ", ".join(
+        f"{name} {c['physics'] + c['sensors']:.1f}" for name, c in core.items()))
     return 0
 
 

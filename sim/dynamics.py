@@ -60,6 +60,9 @@ class RigidBody:
         self.ry = [r.pos_frd_m[1] for r in model.rotors]
         self.rz = [r.pos_frd_m[2] for r in model.rotors]
         self.spin = [r.spin_z for r in model.rotors]
+        self._rotor_xyz = [r.pos_frd_m for r in model.rotors]
+        self._elems = list(zip(model.elem_x_m, model.elem_y_m, model.elem_z_m, model.elem_vol_m3,
+                               model.elem_half_m, strict=True))
         self._w2 = [0.0] * len(model.rotors)
         self._dry = [0.0] * len(model.rotors)  # shared, never mutated
         self._ones = [1.0] * len(model.rotors)
@@ -89,10 +92,10 @@ class RigidBody:
                     ) -> tuple[list[float], list[float]]:
         """(wet fraction 0..1, thrust/torque factor) per rotor at time t (s)."""
         m = self.m
-        d = (s or self.state)[2]
-        if d < -m.reach_m:
+        medium = self._clear_of_surface(s or self.state)
+        if medium < 0:
             return self._dry, self._ones
-        if d > m.reach_m:
+        if medium > 0:
             return self._ones, self._ones
         band = m.surface_band_m
         wet, factor = [], []
@@ -105,14 +108,29 @@ class RigidBody:
     def rotor_loads(self, t: float) -> tuple[list[float], list[float]]:
         """(wet fraction, load coefficient k in Q = k omega^2 (N m s^2)) per rotor at time t."""
         m = self.m
-        d = self.state[2]
-        if d < -m.reach_m:
+        medium = self._clear_of_surface(self.state)
+        if medium < 0:
             return self._dry, self._load_air
-        if d > m.reach_m:
+        if medium > 0:
             return self._ones, self._load_water
         wet, factor = self.rotor_media(t)
         kq, rho_a, drho = m.k_q_m5, m.rho_air_kg_m3, m.rho_water_kg_m3 - m.rho_air_kg_m3
         return wet, [kq * (rho_a + w * drho) * f for w, f in zip(wet, factor)]
+
+    def _clear_of_surface(self, s: list[float]) -> int:
+        """-1 if every rotor and hull element is above the surface band, 1 if all are below it,
+        0 if any may be in it (a cheap bound from the attitude)."""
+        _, _, _, _, _, _, r20, r21, r22 = rotation(*s[6:10])
+        return self._medium_bound(s[2], r20, r21, r22)
+
+    def _medium_bound(self, d: float, r20: float, r21: float, r22: float) -> int:
+        m = self.m
+        side = math.sqrt(r20 * r20 + r21 * r21) * m.wet_r_m + m.wet_margin_m
+        lo, hi = (r22 * m.wet_zmin_m, r22 * m.wet_zmax_m) if r22 >= 0.0 else (
+            r22 * m.wet_zmax_m, r22 * m.wet_zmin_m)
+        if d + hi + side < 0.0:
+            return -1
+        return 1 if d + lo - side > 0.0 else 0
 
     def _band_factor(self, wet: float, t: float, i: int) -> float:
         if not self.fx.ventilation or wet <= 0.0 or wet >= 1.0:
@@ -199,40 +217,42 @@ class RigidBody:
         rho_a, rho_w = m.rho_air_kg_m3, m.rho_water_kg_m3
         reach = m.reach_m
 
-        # rotors, hull buoyancy: fast paths away from the surface
+        # rotors, hull buoyancy: fast paths when everything is clear of the surface band
         tx = ty = 0.0
-        if d < -reach:
+        medium = self._medium_bound(d, r20, r21, r22)
+        if medium < 0:
             fz, tx, ty = self._air
             frac = 0.0
             buoy = 0.0
             cbx = cby = cbz = 0.0
-        elif d > reach:
+        elif medium > 0:
             fz, tx, ty = self._water
             frac = 1.0
             buoy = rho_w * g * m.displaced_volume_m3
             cbx, cby, cbz = m.cb_frd_m
         else:
             band = m.surface_band_m
-            kt = m.k_t_m4
+            ktw, kta = m.k_t_m4 * (rho_w - rho_a), m.k_t_m4 * rho_a
             fz = 0.0
             w2 = self._w2
-            for i in range(len(w2)):
-                x, y = self.rx[i], self.ry[i]
-                depth = d + r20 * x + r21 * y + r22 * self.rz[i]
-                wet = smoothstep((depth + band) / (2.0 * band))
-                thrust = kt * (rho_a + wet * (rho_w - rho_a)) * w2[i]
-                if 0.0 < wet < 1.0:
-                    thrust *= self._band_factor(wet, t, i)
+            for i, (x, y, z) in enumerate(self._rotor_xyz):
+                u = (d + r20 * x + r21 * y + r22 * z + band) / (2.0 * band)
+                if u <= 0.0:
+                    thrust = kta * w2[i]
+                elif u >= 1.0:
+                    thrust = (kta + ktw) * w2[i]
+                else:  # in the band: smoothstep density and the ventilation factor
+                    wet = u * u * (3.0 - 2.0 * u)
+                    thrust = (kta + wet * ktw) * w2[i] * self._band_factor(wet, t, i)
                 fz -= thrust
                 tx -= y * thrust
                 ty += x * thrust
             vsub = sx = sy = sz = 0.0
-            for x, y, z, vol, half in zip(m.elem_x_m, m.elem_y_m, m.elem_z_m, m.elem_vol_m3,
-                                          m.elem_half_m, strict=True):
-                depth = d + r20 * x + r21 * y + r22 * z
-                if depth <= -half:
+            for x, y, z, vol, half in self._elems:
+                u = (d + r20 * x + r21 * y + r22 * z + half) / (2.0 * half)
+                if u <= 0.0:
                     continue
-                v = vol * smoothstep((depth + half) / (2.0 * half))
+                v = vol if u >= 1.0 else vol * u * u * (3.0 - 2.0 * u)  # smoothstep
                 vsub += v
                 sx += v * x
                 sy += v * y
@@ -335,12 +355,15 @@ class RigidBody:
                           m.contact_friction, m.contact_slip_m_s)
         floor, half, thick = m.floor_depth_m, m.pad_half_m, m.pad_thickness_m
         fn = fe = fd = tx = ty = tz = 0.0
+        floor_near = d > floor - m.reach_m
         for x, y, z in m.contact_pts_frd_m:
             pd = d + r20 * x + r21 * y + r22 * z
+            if pd <= 0.0:  # above the surface: nothing to touch
+                continue
             up = True
-            pen = pd - floor
+            pen = pd - floor if floor_near else -1.0
             if pen <= 0.0:
-                if half <= 0.0 or not 0.0 < pd < thick:
+                if half <= 0.0 or pd >= thick:
                     continue
                 pn = n + r00 * x + r01 * y + r02 * z
                 pe = e + r10 * x + r11 * y + r12 * z

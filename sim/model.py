@@ -81,6 +81,13 @@ class Model:
     pad_thickness_m: float
     # how far from the CG anything that meets the surface, deck or floor can reach (m)
     reach_m: float
+    # bounds for "every rotor and hull element is clear of the surface band": a point's depth
+    # is d + r22 z + (r20 x + r21 y) with z in [wet_zmin_m, wet_zmax_m], |(x, y)| <= wet_r_m,
+    # and its band at most wet_margin_m either way
+    wet_zmin_m: float
+    wet_zmax_m: float
+    wet_r_m: float
+    wet_margin_m: float
 
 
 def smoothstep(x: float) -> float:
@@ -167,6 +174,13 @@ def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Mod
     reach = max(reach, max(math.sqrt(x * x + y * y + z * z) for x, y, z in contacts))
     reach += p["surface_band_m"] + 0.01
 
+    band = p["surface_band_m"]
+    wet_pts = [(x, y, z, h) for x, y, z, _, h in elems] + [(*r.pos_frd_m, band) for r in rotors_t]
+    wet_zmin = min(z for _, _, z, _ in wet_pts)
+    wet_zmax = max(z for _, _, z, _ in wet_pts)
+    wet_r = max(math.hypot(x, y) for x, y, _, _ in wet_pts)
+    wet_margin = max(h for _, _, _, h in wet_pts)
+
     displaced_kg = p["rho_water_kg_m3"] * vol
     return Model(
         mass_kg=p["mass_kg"], ixx_kg_m2=p["ixx_kg_m2"], iyy_kg_m2=p["iyy_kg_m2"],
@@ -194,6 +208,7 @@ def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Mod
         contact_friction=p["contact_friction"], contact_slip_m_s=p["contact_slip_m_s"],
         floor_depth_m=p["water_depth_m"], pad_half_m=p["pad_size_m"] / 2,
         pad_thickness_m=p["pad_thickness_m"], reach_m=reach,
+        wet_zmin_m=wet_zmin, wet_zmax_m=wet_zmax, wet_r_m=wet_r, wet_margin_m=wet_margin,
     )
 
 
