@@ -92,7 +92,7 @@ sensors:
   gps_vel_noise_m_s:    {value: 0.05,     unit: m/s,       min: 0.0,  max: 5.0,    source: assumption, doc: "velocity white noise, 1-sigma per axis"}
   gps_reacquire_s:      {value: 2.0,      unit: s,         min: 0.0,  max: 120.0,  source: assumption, doc: "time to a new fix after the antenna leaves the water (hot start)"}
   gps_satellites:       {value: 12,       unit: "1",       min: 0,    max: 40,     source: assumption, doc: "satellites reported with a fix"}
-  esc_telemetry_hz:     {value: 100.0,    unit: Hz,        min: 1.0,  max: 1000.0, source: assumption, doc: "ESC_STATUS rate (rotor speed, current, voltage); capped at the frame rate"}
+  esc_telemetry_hz:     {value: 100.0,    unit: Hz,        min: 1.0,  max: 1000.0, source: assumption, doc: "rate of the ESC telemetry array (rotor speed, current, voltage); capped at the frame rate"}
   battery_telemetry_hz: {value: 10.0,     unit: Hz,        min: 0.1,  max: 100.0,  source: assumption, doc: "BATTERY_STATUS rate"}
 
 # Open-circuit voltage of one LiPo cell (V) at state of charge 0, 0.1, ..., 1.0: a typical

@@ -20,7 +20,7 @@ water:
   pad_thickness_m:      {value: 0.3,      unit: m,         min: 0.01,  max: 10.0,  source: assumption, doc: "deck thickness below the surface; water flows under it"}
 
 contact:
-  contact_stiffness_n_m: {value: 3000.0,  unit: N/m,       min: 10.0,  max: 1.0e6, source: assumption, doc: "penalty spring per contact point (feet, rotor hubs, column ends): 2.5 mm sag standing on four feet"}
+  contact_stiffness_n_m: {value: 3000.0,  unit: N/m,       min: 10.0,  max: 1.0e6, source: assumption, doc: "penalty spring per contact point (feet, rotor hubs, column ends): about 1.6 mm of sag standing on four feet"}
   contact_damping_n_s_m: {value: 60.0,    unit: N s/m,     min: 0.0,   max: 1.0e4, source: assumption, doc: "penalty damper per contact point (compression only)"}
   contact_friction:     {value: 0.6,      unit: "1",       min: 0.0,   max: 2.0,   source: assumption, doc: "Coulomb friction coefficient of deck and floor"}
   contact_slip_m_s:     {value: 0.1,      unit: m/s,       min: 1.0e-4, max: 1.0,  source: assumption, doc: "slip speed below which friction is linear in speed (regularised Coulomb; lower makes the RK4 step stiff)"}

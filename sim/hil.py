@@ -124,11 +124,13 @@ class HilCodec:
     def _battery(self, sim: Simulator) -> mavlink.MAVLink_message:
         b = sim.battery
         cell_mv = min(65534, round(1000 * b.voltage_v / b.cells))
-        cells = [cell_mv] * min(b.cells, 10) + [65535] * (10 - min(b.cells, 10))
+        first, ext = min(b.cells, 10), min(max(b.cells - 10, 0), 4)
+        cells = [cell_mv] * first + [65535] * (10 - first)
+        cells_ext = [cell_mv] * ext + [0] * (4 - ext)  # cells 11-14; 0 means not present
         return mavlink.MAVLink_battery_status_message(
             0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, _INT16, cells,
             _i16(100 * b.current_a), round(b.consumed_mah), round(b.energy_j / 100),
-            max(0, min(100, round(100 * b.soc))))  # 0 % once empty
+            max(0, min(100, round(100 * b.soc))), voltages_ext=cells_ext)  # 0 % once empty
 
     def _state(self, sim: Simulator) -> mavlink.MAVLink_message:
         s = sim.state

@@ -166,8 +166,8 @@ def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Mod
     cb = tuple(sum(e[i] * e[3] for e in elems) / ev for i in range(3))
 
     foot_r, foot_z = p["leg_foot_radius_m"], p["leg_foot_z_m"]
-    feet = [(foot_r * math.cos(math.radians(a)), foot_r * math.sin(math.radians(a)), foot_z)
-            for a in (45.0, -45.0, -135.0, 135.0)]
+    arm_angles = sorted({round(math.radians(row["arm_angle_deg"]), 12) for row in rotor_rows})
+    feet = [(foot_r * math.cos(a), foot_r * math.sin(a), foot_z) for a in arm_angles]  # under arms
     contacts = (feet + [r.pos_frd_m for r in rotors_t]
                 + [(0.0, 0.0, p["hull_column_top_m"]), (0.0, 0.0, p["hull_column_bottom_m"])])
     reach = max(math.sqrt(x * x + y * y + z * z) + h for x, y, z, _, h in elems)

@@ -32,6 +32,15 @@ def test_hover_command_gives_386_5_rad_s_and_hovers():
     assert max(s.vz for s in late) - min(s.vz for s in late) <= 1
     thrust = sum(latest_array(frames, TRUTH_ARRAY_ID)[:8])
     assert thrust == pytest.approx(MASS_KG * G, rel=1e-3)
+    # the accelerometer reads -g on body z while hovering (noise and turn-on bias aside)
+    acc_z = [f.get("HIL_SENSOR").zacc for f in frames[800:]]
+    assert sum(acc_z) / len(acc_z) == pytest.approx(-G, abs=0.15)
+    # the battery report agrees with the ESC array: bus current plus avionics, 4 cells
+    bat = [f.get("BATTERY_STATUS") for f in frames if f.get("BATTERY_STATUS")][-1]
+    esc = latest_array(frames, ESC_ARRAY_ID)
+    assert bat.current_battery / 100 == pytest.approx(esc[17] + 0.5, abs=0.1)
+    assert [v for v in bat.voltages if v != 65535] == [pytest.approx(esc[16] * 250, abs=2)] * 4
+    assert 90 <= bat.battery_remaining <= 100 and bat.current_consumed > 0
 
 
 def test_full_command_gives_thrust_to_weight_4():
@@ -49,6 +58,11 @@ def test_motors_stop_without_the_armed_flag():
     assert max(latest_array(frames, ESC_ARRAY_ID)[:8]) == 0.0
     # and it falls freely: specific force ~0 in the first instants (drag grows with speed)
     assert abs(frames[40].get("HIL_STATE_QUATERNION").zacc) < 20
+    # GPS sees the fall: vd follows the truth within its noise, no horizontal speed
+    for f in frames:
+        gps, truth = f.get("HIL_GPS"), f.get("HIL_STATE_QUATERNION")
+        if gps is not None and truth.vz > 100:
+            assert abs(gps.vd - truth.vz) < 25 and gps.vel < 25
 
 
 def test_lockstep_no_advance_without_reply_and_resend_on_loss():

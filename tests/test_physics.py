@@ -464,3 +464,35 @@ def test_energy_conserved_with_added_mass_in_water():
     assert worst < 1e-6
     # the anisotropic added mass makes the world velocity wander (Munk moment, w x M v)
     assert abs(sim.state[4]) + abs(sim.state[5]) > 1e-3
+
+
+# --- 16. torque signs through the actuators, and a hop off the pad -------------------------------
+
+@pytest.mark.parametrize("rotors, axis, sign", [
+    ((0, 1, 4, 5), 11, +1),  # front arms harder: nose up (+q)
+    ((0, 3, 5, 6), 10, -1),  # right arms (45 and 135 deg) harder: right side up (-p)
+    ((0, 2, 4, 6), 12, +1),  # CCW rotors harder: their reaction yaws the body clockwise (+r)
+])
+def test_actuator_torque_signs(rotors, axis, sign):
+    for ideal in (True, False):
+        sim = sim_at(-20.0, effects=Effects(ideal_motors=ideal))
+        run(sim, [HOVER_CMD] * 8, 200)
+        cmd = [HOVER_CMD + (0.02 if i in rotors else 0.0) for i in range(8)]
+        run(sim, cmd, 20)
+        assert sign * sim.state[axis] > 1e-3, (ideal, sim.state[10:13])
+        others = [a for a in (10, 11, 12) if a != axis]
+        assert all(abs(sim.state[a]) < 0.05 * abs(sim.state[axis]) for a in others)
+
+
+def test_hop_off_the_pad_and_land_back():
+    sim = Simulator(CFG, seed=1)
+    start = list(sim.state)
+    run(sim, [0.6] * 8, 300)  # 0.75 s at 1.44 x hover thrust
+    assert sim.state[2] < start[2] - 0.3
+    run(sim, OFF, 1600)  # motors off: it falls back onto the deck and settles
+    s = sim.state
+    assert abs(s[2] - start[2]) < 0.005  # feet on the deck again (small sag)
+    assert abs(s[0]) < 0.05 and abs(s[1]) < 0.05
+    assert math.sqrt(s[3] ** 2 + s[4] ** 2 + s[5] ** 2) < 0.01
+    roll, pitch, _ = euler_321(*s[6:10])
+    assert abs(math.degrees(roll)) < 1.0 and abs(math.degrees(pitch)) < 1.0
