@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sim.contact import contact_wrench
 from sim.frames import quat_from_euler, rotation
 from sim.model import Model, smoothstep
 
@@ -297,7 +298,7 @@ class RigidBody:
         if fx.contact and (d > m.floor_depth_m - reach or (
                 m.pad_half_m > 0.0 and -reach < d < m.pad_thickness_m + reach
                 and abs(n) < m.pad_half_m + reach and abs(e) < m.pad_half_m + reach)):
-            cn, ce, cd, cx, cy, cz = self._contact(s, rot)
+            cn, ce, cd, cx, cy, cz = contact_wrench(m, s, rot)
             f_n += cn
             f_e += ce
             f_d += cd
@@ -341,56 +342,3 @@ class RigidBody:
                 0.5 * (qw * q - qx * r + qz * p),
                 0.5 * (qw * r + qx * q - qy * p),
                 dp, dq, dr]
-
-    def _contact(self, s: list[float], rot: tuple[float, ...]
-                 ) -> tuple[float, float, float, float, float, float]:
-        """Penalty contact of the feet, rotor hubs and column ends with the floor and the deck.
-
-        Returns (force NED, torque body FRD) about the CG.
-        """
-        m = self.m
-        n, e, d, vn, ve, vd, _, _, _, _, p, q, r = s
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
-        k, c, mu, slip = (m.contact_stiffness_n_m, m.contact_damping_n_s_m,
-                          m.contact_friction, m.contact_slip_m_s)
-        floor, half, thick = m.floor_depth_m, m.pad_half_m, m.pad_thickness_m
-        fn = fe = fd = tx = ty = tz = 0.0
-        floor_near = d > floor - m.reach_m
-        for x, y, z in m.contact_pts_frd_m:
-            pd = d + r20 * x + r21 * y + r22 * z
-            if pd <= 0.0:  # above the surface: nothing to touch
-                continue
-            up = True
-            pen = pd - floor if floor_near else -1.0
-            if pen <= 0.0:
-                if half <= 0.0 or pd >= thick:
-                    continue
-                pn = n + r00 * x + r01 * y + r02 * z
-                pe = e + r10 * x + r11 * y + r12 * z
-                if abs(pn) > half or abs(pe) > half:
-                    continue
-                up = pd < thick - pd
-                pen = pd if up else thick - pd
-            # contact point velocity: v + R (w x r)
-            ox, oy, oz = q * z - r * y, r * x - p * z, p * y - q * x
-            vpn = vn + r00 * ox + r01 * oy + r02 * oz
-            vpe = ve + r10 * ox + r11 * oy + r12 * oz
-            vpd = vd + r20 * ox + r21 * oy + r22 * oz
-            normal = k * pen + c * (vpd if up else -vpd)
-            if normal <= 0.0:
-                continue
-            vt = math.sqrt(vpn * vpn + vpe * vpe)
-            ft = -mu * normal / (vt if vt > slip else slip)
-            gn, ge = ft * vpn, ft * vpe
-            gd = -normal if up else normal
-            # force into body axes, torque r x F
-            bx = r00 * gn + r10 * ge + r20 * gd
-            by = r01 * gn + r11 * ge + r21 * gd
-            bz = r02 * gn + r12 * ge + r22 * gd
-            fn += gn
-            fe += ge
-            fd += gd
-            tx += y * bz - z * by
-            ty += z * bx - x * bz
-            tz += x * by - y * bx
-        return fn, fe, fd, tx, ty, tz
