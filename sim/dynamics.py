@@ -18,8 +18,6 @@ from sim.contact import contact_wrench
 from sim.frames import quat_from_euler, rotation
 from sim.model import Model, smoothstep
 
-N_STATE = 13
-
 
 @dataclass(frozen=True, slots=True)
 class Effects:
