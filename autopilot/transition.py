@@ -1,0 +1,80 @@
+"""The interface throttle cut (paper Section III): each rotor slows while it crosses the surface.
+
+Pure and per rotor, with time passed in. A rotor is in the cut zone while its hub is within
+CUT_BAND_M of the surface, the zone widened by CUT_LEAD_S times its speed towards the surface
+(a braking rotor needs time to stop before it wets; leaving the water it must be slow before it
+clears). In the zone its speed bound is cut to CUT_FLOOR of its limit at once; out of it the
+bound ramps back to full over CUT_RAMP_S. The allocator gives the other rotors the thrust and
+torque the cut ones lose. The same logic serves a dive and a breach.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True, slots=True)
+class CutParams:
+    """CUT_* of params/autopilot.yaml."""
+
+    enable: bool
+    band_m: float
+    lead_s: float
+    floor: float
+    ramp_s: float
+
+    @classmethod
+    def from_values(cls, p: dict[str, Any]) -> CutParams:
+        return cls(bool(p["CUT_ENABLE"]), p["CUT_BAND_M"], p["CUT_LEAD_S"], p["CUT_FLOOR"],
+                   p["CUT_RAMP_S"])
+
+
+@dataclass(frozen=True, slots=True)
+class CutOutput:
+    """Per rotor (motor order): the factor on its speed bound, and whether it is in the zone."""
+
+    scale: tuple[float, ...]
+    in_zone: tuple[bool, ...]
+
+
+class InterfaceCut:
+    """The per-rotor state machine: CLEAR -> CUT on entering the zone -> RAMP -> CLEAR."""
+
+    def __init__(self, params: CutParams, n_rotors: int) -> None:
+        self.p = params
+        self._left_at: list[float | None] = [None] * n_rotors  # when it last left the zone
+        self._cut = [False] * n_rotors
+
+    def update(self, t_s: float, depth_m: Sequence[float], v_down_m_s: Sequence[float]
+               ) -> CutOutput:
+        """Advance to time t_s with each rotor hub's depth (m, + below the surface) and
+        vertical speed (m/s, + down)."""
+        p = self.p
+        scale, zone = [], []
+        for i, (depth, vd) in enumerate(zip(depth_m, v_down_m_s, strict=True)):
+            toward = vd if depth < 0.0 else -vd  # speed towards the surface
+            half = p.band_m + p.lead_s * (toward if toward > 0.0 else 0.0)
+            inside = abs(depth) < half
+            zone.append(inside)
+            if inside:
+                self._cut[i] = True
+                self._left_at[i] = None
+            elif self._cut[i] and self._left_at[i] is None:
+                self._left_at[i] = t_s
+            if not p.enable:
+                scale.append(1.0)
+            elif inside:
+                scale.append(p.floor)
+            elif self._left_at[i] is not None:
+                ramp = 1.0 if p.ramp_s <= 0.0 else (t_s - self._left_at[i]) / p.ramp_s
+                if ramp >= 1.0:
+                    self._cut[i] = False
+                    self._left_at[i] = None
+                    scale.append(1.0)
+                else:
+                    scale.append(p.floor + (1.0 - p.floor) * max(0.0, ramp))
+            else:
+                scale.append(1.0)
+        return CutOutput(tuple(scale), tuple(zone))

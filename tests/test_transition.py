@@ -1,0 +1,71 @@
+"""The interface throttle cut as a pure state machine, time passed in (down and up)."""
+
+import pytest
+
+import params
+from autopilot.mixing.geometry import x8_geometry
+from autopilot.transition import CutParams, InterfaceCut
+
+P = CutParams.from_values({n: d.value for n, d in params.load("autopilot").items()})
+GEOM = x8_geometry()
+DT = 0.0025
+
+
+def run_crossing(cut: InterfaceCut, d0: float, v_down: float, seconds: float):
+    """A level vehicle moving vertically at v_down: each rotor hub's depth over time."""
+    out = []
+    for k in range(round(seconds / DT) + 1):
+        t = k * DT
+        d = d0 + v_down * t
+        depths = [d + g.z_m for g in GEOM]
+        out.append((t, depths, cut.update(t, depths, [v_down] * 8)))
+    return out
+
+
+def test_dive_cuts_each_layer_before_it_wets_and_ramps_it_back():
+    cut = InterfaceCut(P, 8)
+    trace = run_crossing(cut, -0.5, 0.5, 2.0)
+    lead = P.band_m + P.lead_s * 0.5
+    for _, depths, o in trace:
+        for i, depth in enumerate(depths):
+            if -lead < depth < P.band_m:
+                assert o.scale[i] == P.floor and o.in_zone[i]  # cut ahead of the surface
+            if depth < -lead - 0.01:
+                assert o.scale[i] == 1.0  # far above: full authority
+    # lower rotors (4-7) cut first, upper (0-3) later: the layers cross one after the other
+    first_cut = [next(t for t, _, o in trace if o.in_zone[i]) for i in range(8)]
+    assert max(first_cut[4:]) < min(first_cut[:4])
+    # after the crossing everything ramps back to 1 within CUT_RAMP_S of leaving the zone
+    t_end, _, last = trace[-1]
+    assert last.scale == (1.0,) * 8
+    ramping = [o.scale[0] for t, d, o in trace if not o.in_zone[0] and d[0] > 0][:3]
+    assert 0.0 <= ramping[0] < ramping[1] < ramping[2] < 1.0
+
+
+def test_breach_is_the_same_logic_upwards():
+    cut = InterfaceCut(P, 8)
+    trace = run_crossing(cut, 0.6, -0.4, 2.5)
+    first_cut = [next(t for t, _, o in trace if o.in_zone[i]) for i in range(8)]
+    assert max(first_cut[:4]) < min(first_cut[4:])  # upper layer breaks the surface first
+    lead = P.band_m + P.lead_s * 0.4
+    for _, depths, o in trace:
+        for i, depth in enumerate(depths):
+            if -P.band_m < depth < lead:
+                assert o.scale[i] == P.floor
+    assert trace[-1][2].scale == (1.0,) * 8
+
+
+def test_ramp_uses_the_time_passed_in_only():
+    cut = InterfaceCut(P, 1)
+    assert cut.update(0.0, [0.0], [0.0]).scale == (P.floor,)
+    assert cut.update(10.0, [-1.0], [0.0]).scale == (P.floor,)  # left the zone at t = 10 s
+    mid = cut.update(10.0 + P.ramp_s / 2, [-1.0], [0.0]).scale[0]
+    assert mid == pytest.approx(P.floor + (1 - P.floor) / 2)
+    assert cut.update(10.0 + P.ramp_s, [-1.0], [0.0]).scale == (1.0,)
+
+
+def test_disabled_cut_never_limits_but_still_reports_the_zone():
+    cut = InterfaceCut(CutParams(False, P.band_m, P.lead_s, P.floor, P.ramp_s), 8)
+    for _, _, o in run_crossing(cut, -0.5, 0.5, 2.0):
+        assert o.scale == (1.0,) * 8
+    assert any(o.in_zone[0] for _, _, o in run_crossing(cut, -0.5, 0.5, 2.0))
