@@ -17,7 +17,7 @@ def contact_wrench(m: Model, s: list[float], rot: tuple[float, ...]
                    ) -> tuple[float, float, float, float, float, float]:
     """Contact of the feet, rotor hubs and column ends with the pool floor and the deck.
 
-    s is the rigid-body state (sim.dynamics layout), rot its rotation matrix (sim.frames).
+    s is the rigid-body state (sim.dynamics layout), rot its rotation matrix (hauv.frames).
     Returns (force N, E, D in N; torque about the CG in body FRD, N m).
     """
     n, e, d, vn, ve, vd, _, _, _, _, p, q, r = s

@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from hauv.frames import quat_from_euler, rotation
 from sim.contact import contact_wrench
-from sim.frames import quat_from_euler, rotation
 from sim.model import Model, smoothstep
 
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from sim.frames import rotation
+from hauv.frames import rotation
 from sim.sensors import EARTH_RADIUS_M
 from sim.simulator import Simulator
 

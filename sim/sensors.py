@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.frames import rotation
+from hauv.frames import rotation
 
 EARTH_RADIUS_M = 6378137.0
 ISA_T0_K = 288.15

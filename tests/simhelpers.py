@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from hauv.frames import rotation
 from sim.dynamics import Effects
-from sim.frames import rotation
 from sim.model import load_config
 from sim.simulator import Simulator
 

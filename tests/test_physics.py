@@ -29,8 +29,8 @@ from simhelpers import (
 )
 
 import params
+from hauv.frames import euler_321, rotation
 from sim.dynamics import Effects
-from sim.frames import euler_321, rotation
 from sim.model import load_config
 from sim.simulator import Simulator
 

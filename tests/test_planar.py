@@ -25,8 +25,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import params
+from hauv.frames import euler_321
 from sim.dynamics import Effects
-from sim.frames import euler_321
 from sim.model import load_config
 from sim.simulator import Simulator
 

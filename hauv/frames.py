@@ -1,4 +1,4 @@
-"""Frames and the one quaternion convention of the simulator.
+"""Frames and the one quaternion convention of the project (simulator and autopilot).
 
 World NED (north, east, down; origin at home on the water surface), body FRD (forward, right,
 down; origin at the CG). Quaternions are (w, x, y, z), scalar first, Hamilton, rotating body
@@ -37,3 +37,22 @@ def euler_321(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float,
     pitch = math.asin(max(-1.0, min(1.0, 2 * (qw * qy - qz * qx))))
     yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     return roll, pitch, yaw
+
+
+def quat_integrate(q: list[float] | tuple[float, ...], rate_frd_rad_s: tuple[float, float, float],
+                   dt: float) -> list[float]:
+    """q advanced by a constant body rate over dt (exact rotation of angle |w| dt), unit norm."""
+    wx, wy, wz = rate_frd_rad_s
+    angle = math.sqrt(wx * wx + wy * wy + wz * wz) * dt
+    if angle < 1e-12:
+        return list(q)
+    half = 0.5 * angle
+    s = math.sin(half) / (angle / dt)
+    dw, dx, dy, dz = math.cos(half), wx * s, wy * s, wz * s
+    qw, qx, qy, qz = q
+    out = [qw * dw - qx * dx - qy * dy - qz * dz,
+           qw * dx + qx * dw + qy * dz - qz * dy,
+           qw * dy - qx * dz + qy * dw + qz * dx,
+           qw * dz + qx * dy - qy * dx + qz * dw]
+    n = 1.0 / math.sqrt(sum(v * v for v in out))
+    return [v * n for v in out]

@@ -1,0 +1,1 @@
+"""State estimation on sensors (not truth): attitude, height through the surface."""

@@ -1,0 +1,103 @@
+"""Attitude from gyro, accelerometer and magnetometer: a Mahony complementary filter.
+
+The accelerometer pulls roll and pitch towards the measured down direction, faded out as
+|f| leaves g (thrust transients at the surface, contact); the magnetometer corrects heading
+only, about the world down axis, against the site's magnetic declination; an integral term
+tracks the gyro bias. Pure: dt is an argument.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.messages import AttitudeEstimate
+from hauv.frames import quat_integrate, rotation
+
+
+@dataclass(frozen=True, slots=True)
+class AttitudeParams:
+    kp: float
+    ki: float
+    acc_gate: float
+    mag_kp: float
+    declination_rad: float
+    g_m_s2: float
+
+    @classmethod
+    def from_values(cls, p: dict[str, Any]) -> AttitudeParams:
+        return cls(p["EST_ATT_KP"], p["EST_ATT_KI"], p["EST_ACC_GATE"], p["EST_MAG_KP"],
+                   math.radians(p["mag_declination_deg"]), p["g_air_m_s2"])
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class AttitudeFilter:
+    """q (w, x, y, z) body FRD -> NED and the gyro bias (rad/s, FRD)."""
+
+    def __init__(self, params: AttitudeParams) -> None:
+        self.p = params
+        self.q = [1.0, 0.0, 0.0, 0.0]
+        self.bias = [0.0, 0.0, 0.0]
+        self.initialised = False
+
+    def align(self, accel: tuple[float, float, float], mag: tuple[float, float, float]) -> None:
+        """Level from the accelerometer and heading from the magnetometer (vehicle at rest)."""
+        ax, ay, az = accel
+        roll = math.atan2(-ay, -az)
+        pitch = math.atan2(ax, math.hypot(ay, az))
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        mx, my, mz = mag
+        # field in the levelled frame (undo roll, then pitch)
+        hn = mx * cp + (my * sr + mz * cr) * sp
+        he = my * cr - mz * sr
+        yaw = _wrap(math.atan2(-he, hn) + self.p.declination_rad)
+        cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+        cp2, sp2 = math.cos(pitch / 2), math.sin(pitch / 2)
+        cr2, sr2 = math.cos(roll / 2), math.sin(roll / 2)
+        self.q = [cr2 * cp2 * cy + sr2 * sp2 * sy, sr2 * cp2 * cy - cr2 * sp2 * sy,
+                  cr2 * sp2 * cy + sr2 * cp2 * sy, cr2 * cp2 * sy - sr2 * sp2 * cy]
+        self.initialised = True
+
+    def update(self, dt: float, gyro: tuple[float, float, float],
+               accel: tuple[float, float, float], mag: tuple[float, float, float]
+               ) -> AttitudeEstimate:
+        """Advance by dt (s) with one IMU sample (rad/s, m/s^2 specific force, gauss; FRD)."""
+        p = self.p
+        if not self.initialised:
+            self.align(accel, mag)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(*self.q)
+        ex = ey = ez = 0.0
+        ax, ay, az = accel
+        na = math.sqrt(ax * ax + ay * ay + az * az)
+        if na > 1e-6:
+            w = 1.0 - abs(na / p.g_m_s2 - 1.0) / p.acc_gate
+            if w > 0.0:
+                # measured down (-f/|f|) x estimated down (r20, r21, r22), both in body axes
+                dx, dy, dz = -ax / na, -ay / na, -az / na
+                ex = w * (dy * r22 - dz * r21)
+                ey = w * (dz * r20 - dx * r22)
+                ez = w * (dx * r21 - dy * r20)
+        mx, my, mz = mag
+        hn = r00 * mx + r01 * my + r02 * mz
+        he = r10 * mx + r11 * my + r12 * mz
+        if hn * hn + he * he > 1e-12:
+            # heading error about world down, applied along down in body axes
+            yaw_err = _wrap(p.declination_rad - math.atan2(he, hn))
+            k = p.mag_kp / p.kp if p.kp > 0 else 0.0
+            ex += k * yaw_err * r20
+            ey += k * yaw_err * r21
+            ez += k * yaw_err * r22
+        b = self.bias
+        b[0] -= p.ki * ex * dt
+        b[1] -= p.ki * ey * dt
+        b[2] -= p.ki * ez * dt
+        wx = gyro[0] - b[0] + p.kp * ex
+        wy = gyro[1] - b[1] + p.kp * ey
+        wz = gyro[2] - b[2] + p.kp * ez
+        self.q = quat_integrate(self.q, (wx, wy, wz), dt)
+        return AttitudeEstimate(tuple(self.q), (gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2]),
+                                (b[0], b[1], b[2]))

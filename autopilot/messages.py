@@ -1,0 +1,38 @@
+"""Typed messages between the autopilot's stages (PX4's uORB topics, as frozen dataclasses).
+
+Frames: body FRD, world NED with the origin at home on the water surface; quaternions
+(w, x, y, z) rotate body FRD into NED.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class ImuFrame:
+    """One sensor frame (from HIL_SENSOR): time on the sim clock."""
+
+    time_s: float
+    accel_frd_m_s2: tuple[float, float, float]  # specific force
+    gyro_frd_rad_s: tuple[float, float, float]
+    mag_frd_gauss: tuple[float, float, float]
+    abs_pressure_hpa: float
+
+
+@dataclass(frozen=True, slots=True)
+class AttitudeEstimate:
+    """Attitude and rates, bias removed."""
+
+    quat: tuple[float, float, float, float]
+    rate_frd_rad_s: tuple[float, float, float]
+    gyro_bias_frd_rad_s: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class HeightEstimate:
+    """Height of the CG above the water surface (m, negative = depth) and its rate (m/s, up)."""
+
+    height_m: float
+    climb_m_s: float
+    sensor_in_water: bool
