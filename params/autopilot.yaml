@@ -14,9 +14,10 @@ interface_cut:
   CUT_RAMP_S:       {value: 0.15,  unit: s,     min: 0.0, max: 5.0,   source: assumption, doc: "time to ramp a rotor back to full authority once it is clear of the zone"}
 
 estimation:
-  EST_ATT_KP:       {value: 1.0,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "attitude filter: proportional gain of the accelerometer and magnetometer correction (Mahony)"}
-  EST_ATT_KI:       {value: 0.05,  unit: 1/s^2, min: 0.0, max: 5.0,   source: assumption, doc: "attitude filter: gyro-bias integral gain"}
+  EST_ATT_KP:       {value: 0.3,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "attitude filter: proportional gain of the accelerometer and magnetometer correction (Mahony)"}
+  EST_ATT_KI:       {value: 0.2,   unit: 1/s^2, min: 0.0, max: 5.0,   source: assumption, doc: "attitude filter: gyro-bias integral gain"}
   EST_ACC_GATE:     {value: 0.15,  unit: "1",   min: 0.01, max: 1.0,  source: assumption, doc: "accelerometer correction fades out as |f|/g leaves 1 by this fraction (thrust spikes, bumps)"}
   EST_MAG_KP:       {value: 0.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "attitude filter: heading correction gain from the magnetometer"}
   EST_HGT_TAU_S:    {value: 0.3,   unit: s,     min: 0.01, max: 10.0, source: assumption, doc: "height filter: time constant of the pressure correction against the integrated vertical acceleration"}
+  EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}

@@ -42,7 +42,7 @@ class AttitudeFilter:
         self.p = params
         self.q = [1.0, 0.0, 0.0, 0.0]
         self.bias = [0.0, 0.0, 0.0]
-        self.initialised = False
+        self.initialised = False  # until a sample at about 1 g levels it (see update)
 
     def align(self, accel: tuple[float, float, float], mag: tuple[float, float, float]) -> None:
         """Level from the accelerometer and heading from the magnetometer (vehicle at rest)."""
@@ -68,6 +68,10 @@ class AttitudeFilter:
         """Advance by dt (s) with one IMU sample (rad/s, m/s^2 specific force, gauss; FRD)."""
         p = self.p
         if not self.initialised:
+            ax, ay, az = accel
+            if abs(math.sqrt(ax * ax + ay * ay + az * az) / p.g_m_s2 - 1.0) > 0.5 * p.acc_gate:
+                # no gravity to level on yet (free fall, a thrust transient): wait for one
+                return AttitudeEstimate(tuple(self.q), gyro, (0.0, 0.0, 0.0))
             self.align(accel, mag)
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(*self.q)
         ex = ey = ez = 0.0

@@ -1,0 +1,86 @@
+"""Height of the CG above the water surface, signed through zero (negative = depth).
+
+One pressure sensor serves both media: above the surface pressure falls with height through
+air, below it rises with depth through water, and the surface pressure (p_s) is fixed at boot
+from the known boot height. So h_sensor = 100 (p_s - p) / (rho g) with rho = rho_air where
+p < p_s and rho_water where p > p_s: continuous and monotonic through the surface, with 816
+times the resolution under water. A second-order complementary filter fuses it with the
+vertical acceleration (specific force rotated to NED, plus g). Pure: dt is an argument.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.messages import HeightEstimate
+from hauv.frames import rotation
+
+
+@dataclass(frozen=True, slots=True)
+class HeightParams:
+    tau_s: float
+    cal_s: float
+    boot_height_m: float  # CG above the surface at boot
+    rho_air_kg_m3: float
+    rho_water_kg_m3: float
+    g_m_s2: float
+    baro_frd_m: tuple[float, float, float]
+
+    @classmethod
+    def from_values(cls, p: dict[str, Any]) -> HeightParams:
+        return cls(p["EST_HGT_TAU_S"], p["EST_BARO_CAL_S"],
+                   p["leg_foot_z_m"] + p["EST_BOOT_DH_M"],
+                   p["rho_air_kg_m3"], p["rho_water_kg_m3"], p["g_air_m_s2"],
+                   (p["baro_x_m"], p["baro_y_m"], p["baro_z_m"]))
+
+
+class HeightFilter:
+    """State: height (m, up) and climb rate (m/s) of the CG."""
+
+    def __init__(self, params: HeightParams) -> None:
+        self.p = params
+        self.p_surface_hpa: float | None = None
+        self.height_m = params.boot_height_m
+        self.climb_m_s = 0.0
+        self._cal_sum = 0.0
+        self._cal_n = 0
+        self._cal_t = 0.0
+
+    @property
+    def ready(self) -> bool:
+        """True once the boot calibration of the surface pressure is done."""
+        return self.p_surface_hpa is not None
+
+    def sensor_height_m(self, pressure_hpa: float) -> float:
+        """Height of the pressure sensor above the surface from one reading (m)."""
+        p = self.p
+        assert self.p_surface_hpa is not None
+        dp = 100.0 * (self.p_surface_hpa - pressure_hpa)  # Pa, + above the surface
+        return dp / ((p.rho_air_kg_m3 if dp > 0.0 else p.rho_water_kg_m3) * p.g_m_s2)
+
+    def update(self, dt: float, quat: tuple[float, float, float, float],
+               accel_frd_m_s2: tuple[float, float, float], pressure_hpa: float
+               ) -> HeightEstimate:
+        p = self.p
+        _, _, _, _, _, _, r20, r21, r22 = rotation(*quat)
+        bx, by, bz = p.baro_frd_m
+        sensor_below_cg = r20 * bx + r21 * by + r22 * bz  # m, + when the sensor is lower
+        if self.p_surface_hpa is None:  # boot: average the pressure at the known boot height
+            self._cal_sum += pressure_hpa
+            self._cal_n += 1
+            self._cal_t += dt
+            if self._cal_t + 1e-9 < p.cal_s:
+                return HeightEstimate(self.height_m, 0.0, False)
+            h_sensor = p.boot_height_m - sensor_below_cg
+            self.p_surface_hpa = (self._cal_sum / self._cal_n
+                                  + p.rho_air_kg_m3 * p.g_m_s2 * h_sensor / 100.0)
+        measured = self.sensor_height_m(pressure_hpa) + sensor_below_cg
+        ax, ay, az = accel_frd_m_s2
+        a_up = -(r20 * ax + r21 * ay + r22 * az + p.g_m_s2)
+        k1, k2 = 2.0 / p.tau_s, 1.0 / (p.tau_s * p.tau_s)
+        err = measured - self.height_m
+        self.height_m += (self.climb_m_s + k1 * err) * dt
+        self.climb_m_s += (a_up + k2 * err) * dt
+        return HeightEstimate(self.height_m, self.climb_m_s,
+                              pressure_hpa > self.p_surface_hpa)

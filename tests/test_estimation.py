@@ -1,0 +1,137 @@
+"""The autopilot's estimators on the simulator's seeded sensors, against the sim's truth."""
+
+import math
+
+import pytest
+
+import params
+from autopilot.estimation.attitude import AttitudeFilter, AttitudeParams
+from autopilot.estimation.height import HeightFilter, HeightParams
+from hauv.frames import euler_321
+from sim.model import load_config
+from sim.simulator import Simulator
+
+HOVER = 0.49994
+DT = 1.0 / 400
+
+
+def values(**overrides) -> dict:
+    v = {}
+    for name in ("vehicle", "world", "autopilot"):
+        v.update({n: d.value for n, d in params.load(name).items()})
+    v.update(overrides)
+    return v
+
+
+def angle_err_deg(a: float, b: float) -> float:
+    return abs(math.degrees((a - b + math.pi) % (2 * math.pi) - math.pi))
+
+
+def fly(sim: Simulator, att: AttitudeFilter, hgt: HeightFilter | None, commands, frames: int,
+        check=None, hold: int = 0) -> None:
+    """Step the sim and feed its sensor samples to the filters, frame by frame. For the first
+    `hold` frames the vehicle is held still where it started (booted in the hand)."""
+    start = list(sim.state)
+    for k in range(frames):
+        cmd, armed = commands(k)
+        if k < hold:
+            sim.body.state = list(start)
+        sim.step(cmd, armed)
+        imu = sim.imu()
+        est = att.update(DT, imu.gyro_frd_rad_s, imu.accel_frd_m_s2, imu.mag_frd_gauss)
+        h = hgt.update(DT, est.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa) if hgt else None
+        if check:
+            check(k, est, h)
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 75.0, -150.0])
+def test_attitude_aligns_at_rest_and_tracks_the_gyro_bias(yaw_deg):
+    cfg = load_config()
+    sim = Simulator(cfg, seed=4, yaw_rad=math.radians(yaw_deg))  # on the pad
+    att = AttitudeFilter(AttitudeParams.from_values(values()))
+    fly(sim, att, None, lambda k: ([0.0] * 8, False), 400 * 20)
+    roll, pitch, yaw = euler_321(*att.q)
+    t_roll, t_pitch, t_yaw = euler_321(*sim.state[6:10])
+    assert angle_err_deg(roll, t_roll) < 0.3 and angle_err_deg(pitch, t_pitch) < 0.3
+    assert angle_err_deg(yaw, t_yaw) < 1.0
+    true_bias = sim.sensors.gyro_bias
+    assert max(abs(b - t) for b, t in zip(att.bias, true_bias, strict=True)) < 1.5e-3
+
+
+def test_attitude_follows_a_rolling_and_pitching_vehicle():
+    sim = Simulator(load_config(), start_ned_m=(5.0, 5.0, -20.0), seed=5)
+    att = AttitudeFilter(AttitudeParams.from_values(values()))
+    # held still for a second (the filter levels itself on 1 g), then hovering
+    fly(sim, att, None, lambda k: ([HOVER] * 8, True), 400, hold=400)
+    assert att.initialised
+    right = (0, 3, 5, 6)
+    front = (0, 1, 4, 5)
+
+    def commands(k: int):
+        phase = (k // 60) % 4  # 0.15 s each: roll right, roll back, pitch up, pitch back
+        cmd = [HOVER] * 8
+        for i in range(8):
+            if phase == 0 and i in right:
+                cmd[i] -= 0.01
+            if phase == 1 and i in right:
+                cmd[i] += 0.01
+            if phase == 2 and i in front:
+                cmd[i] += 0.01
+            if phase == 3 and i in front:
+                cmd[i] -= 0.01
+        return cmd, True
+
+    worst = [0.0]
+    moved = [0.0]
+
+    def check(k, est, _h):
+        r, p, y = euler_321(*est.quat)
+        tr, tp, ty = euler_321(*sim.state[6:10])
+        moved[0] = max(moved[0], abs(math.degrees(tr)), abs(math.degrees(tp)))
+        worst[0] = max(worst[0], angle_err_deg(r, tr), angle_err_deg(p, tp), angle_err_deg(y, ty))
+
+    fly(sim, att, None, commands, 240 * 2, check)
+    assert moved[0] > 3.0  # the manoeuvre did tilt it
+    # the accelerometer sees thrust, not gravity, while the tilted vehicle accelerates: the
+    # complementary filter leans towards level by about Kp times the tilt-seconds
+    assert worst[0] < 1.0
+
+
+def test_height_through_the_surface_is_continuous_and_tracks_truth():
+    start_up_m = 0.6
+    v = values(EST_BOOT_DH_M=start_up_m - 0.23)
+    sim = Simulator(load_config(), start_ned_m=(5.0, 5.0, -start_up_m), seed=6)
+    att = AttitudeFilter(AttitudeParams.from_values(v))
+    hgt = HeightFilter(HeightParams.from_values(v))
+    errs_air, errs_water, est_h = [], [], []
+    flips = []
+
+    def check(k, est, h):
+        truth = -sim.state[2]
+        est_h.append(h.height_m)
+        (errs_air if truth > 0.3 else errs_water if truth < -0.5 else []).append(
+            abs(h.height_m - truth))
+        flips.append(h.sensor_in_water)
+
+    # motors off: it drops into the water and sinks at its terminal speed
+    # held at 0.6 m for the boot calibration, then let go with the motors off: it drops in
+    fly(sim, att, hgt, lambda k: ([0.0] * 8, False), 400 * 7, check, hold=400)
+    assert -sim.state[2] < -0.8  # ended well under water
+    assert max(errs_air) < 0.15  # air: pressure noise is about 0.1 m
+    assert max(errs_water[200:]) < 0.03  # water: 816 times the resolution
+    assert max(abs(b - a) for a, b in zip(est_h, est_h[1:])) < 0.02  # no jump at the surface
+    assert not any(flips[:400]) and all(flips[-400:])  # dry while held, wet at the end
+
+
+def test_height_on_the_pad_after_a_hop():
+    v = values()
+    sim = Simulator(load_config(), seed=7)
+    att = AttitudeFilter(AttitudeParams.from_values(v))
+    hgt = HeightFilter(HeightParams.from_values(v))
+    errs = []
+    hop = range(400, 700)  # after the 1 s boot calibration on the pad
+    fly(sim, att, hgt, lambda k: ([0.6] * 8 if k in hop else [0.0] * 8, k in hop), 400 * 5,
+        lambda k, est, h: errs.append(abs(h.height_m + sim.state[2])))
+    assert hgt.ready
+    assert max(errs) < 0.2
+    assert sum(errs[-400:]) / 400 < 0.03  # back on the pad
