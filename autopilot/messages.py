@@ -36,3 +36,12 @@ class HeightEstimate:
     height_m: float
     climb_m_s: float
     sensor_in_water: bool
+
+
+@dataclass(frozen=True, slots=True)
+class GpsFix:
+    """One GPS report (from HIL_GPS): velocity NED (m/s) when there is a 3D fix."""
+
+    time_s: float
+    fix_3d: bool
+    vel_ned_m_s: tuple[float, float, float]

@@ -15,9 +15,21 @@ interface_cut:
 
 estimation:
   EST_ATT_KP:       {value: 0.3,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "attitude filter: proportional gain of the accelerometer and magnetometer correction (Mahony)"}
-  EST_ATT_KI:       {value: 0.2,   unit: 1/s^2, min: 0.0, max: 5.0,   source: assumption, doc: "attitude filter: gyro-bias integral gain"}
+  EST_ATT_KI:       {value: 0.05,  unit: 1/s^2, min: 0.0, max: 5.0,   source: assumption, doc: "attitude filter: gyro-bias integral gain"}
   EST_ACC_GATE:     {value: 0.15,  unit: "1",   min: 0.01, max: 1.0,  source: assumption, doc: "accelerometer correction fades out as |f|/g leaves 1 by this fraction (thrust spikes, bumps)"}
   EST_MAG_KP:       {value: 0.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "attitude filter: heading correction gain from the magnetometer"}
   EST_HGT_TAU_S:    {value: 0.3,   unit: s,     min: 0.01, max: 10.0, source: assumption, doc: "height filter: time constant of the pressure correction against the integrated vertical acceleration"}
   EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
+
+control:
+  RATE_KP:          {value: 12.0,  unit: 1/s,   min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop: angular acceleration per rad/s of rate error (times the inertia gives torque)"}
+  RATE_KI:          {value: 4.0,   unit: 1/s^2, min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop integral gain"}
+  RATE_IMAX:        {value: 2.0,   unit: rad/s^2, min: 0.0, max: 50.0, source: assumption, doc: "limit of the rate integrator's angular acceleration"}
+  ATT_KP:           {value: 5.0,   unit: 1/s,   min: 0.0, max: 50.0,  source: assumption, doc: "attitude loop: rate demand per rad of attitude error (quaternion error)"}
+  ATT_RATE_MAX:     {value: 2.0,   unit: rad/s, min: 0.1, max: 20.0,  source: assumption, doc: "largest body-rate demand of the attitude loop"}
+  HGT_KP:           {value: 1.2,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "height loop: climb demand per m of height error"}
+  CLIMB_KP:         {value: 3.0,   unit: 1/s,   min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate loop: vertical acceleration per m/s of climb error"}
+  CLIMB_KI:         {value: 1.0,   unit: 1/s^2, min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate loop integral gain"}
+  CLIMB_MAX_M_S:    {value: 1.5,   unit: m/s,   min: 0.05, max: 10.0, source: assumption, doc: "largest climb or sink demand"}
+  TILT_MAX_DEG:     {value: 30.0,  unit: deg,   min: 1.0, max: 80.0,  source: assumption, doc: "largest tilt the air modes ask for"}

@@ -135,3 +135,18 @@ def test_height_on_the_pad_after_a_hop():
     assert hgt.ready
     assert max(errs) < 0.2
     assert sum(errs[-400:]) / 400 < 0.03  # back on the pad
+
+
+def test_heading_error_is_corrected_by_the_magnetometer():
+    from hauv.frames import quat_from_euler
+
+    sim = Simulator(load_config(), seed=4)
+    att = AttitudeFilter(AttitudeParams.from_values(values()))
+    fly(sim, att, None, lambda k: ([0.0] * 8, False), 10)
+    att.q = list(quat_from_euler(0.0, 0.0, math.radians(10.0)))  # 10 degrees off
+    errs = []
+    fly(sim, att, None, lambda k: ([0.0] * 8, False), 400 * 8,
+        lambda k, est, h: errs.append(angle_err_deg(euler_321(*est.quat)[2],
+                                                    euler_321(*sim.state[6:10])[2])))
+    assert errs[400] < 7.0  # falling after a second
+    assert max(errs[-400:]) < 3.0

@@ -63,9 +63,15 @@ class AttitudeFilter:
         self.initialised = True
 
     def update(self, dt: float, gyro: tuple[float, float, float],
-               accel: tuple[float, float, float], mag: tuple[float, float, float]
+               accel: tuple[float, float, float], mag: tuple[float, float, float],
+               accel_ned_ref: tuple[float, float, float] = (0.0, 0.0, 0.0)
                ) -> AttitudeEstimate:
-        """Advance by dt (s) with one IMU sample (rad/s, m/s^2 specific force, gauss; FRD)."""
+        """Advance by dt (s) with one IMU sample (rad/s, m/s^2 specific force, gauss; FRD).
+
+        accel_ned_ref is the vehicle's acceleration (m/s^2, NED) from another source (GPS
+        velocity): the specific force is then expected along accel_ned_ref - g, not -g, so a
+        tilted, accelerating multirotor is not pulled towards level.
+        """
         p = self.p
         if not self.initialised:
             ax, ay, az = accel
@@ -77,31 +83,35 @@ class AttitudeFilter:
         ex = ey = ez = 0.0
         ax, ay, az = accel
         na = math.sqrt(ax * ax + ay * ay + az * az)
-        if na > 1e-6:
-            w = 1.0 - abs(na / p.g_m_s2 - 1.0) / p.acc_gate
+        rn, re, rd = accel_ned_ref
+        rd -= p.g_m_s2  # expected specific force, NED
+        nr = math.sqrt(rn * rn + re * re + rd * rd)
+        if na > 1e-6 and nr > 1e-6:
+            w = 1.0 - abs(na / nr - 1.0) / p.acc_gate
             if w > 0.0:
-                # measured down (-f/|f|) x estimated down (r20, r21, r22), both in body axes
+                # measured (-f/|f|) x expected (-f_ref/|f_ref| in body axes)
                 dx, dy, dz = -ax / na, -ay / na, -az / na
-                ex = w * (dy * r22 - dz * r21)
-                ey = w * (dz * r20 - dx * r22)
-                ez = w * (dx * r21 - dy * r20)
+                vx = -(r00 * rn + r10 * re + r20 * rd) / nr
+                vy = -(r01 * rn + r11 * re + r21 * rd) / nr
+                vz = -(r02 * rn + r12 * re + r22 * rd) / nr
+                ex = w * (dy * vz - dz * vy)
+                ey = w * (dz * vx - dx * vz)
+                ez = w * (dx * vy - dy * vx)
         mx, my, mz = mag
         hn = r00 * mx + r01 * my + r02 * mz
         he = r10 * mx + r11 * my + r12 * mz
+        mx_ = my_ = mz_ = 0.0
         if hn * hn + he * he > 1e-12:
             # heading error about world down, applied along down in body axes
             yaw_err = _wrap(p.declination_rad - math.atan2(he, hn))
-            k = p.mag_kp / p.kp if p.kp > 0 else 0.0
-            ex += k * yaw_err * r20
-            ey += k * yaw_err * r21
-            ez += k * yaw_err * r22
+            mx_, my_, mz_ = yaw_err * r20, yaw_err * r21, yaw_err * r22
         b = self.bias
-        b[0] -= p.ki * ex * dt
-        b[1] -= p.ki * ey * dt
-        b[2] -= p.ki * ez * dt
-        wx = gyro[0] - b[0] + p.kp * ex
-        wy = gyro[1] - b[1] + p.kp * ey
-        wz = gyro[2] - b[2] + p.kp * ez
+        b[0] -= p.ki * (ex + mx_) * dt
+        b[1] -= p.ki * (ey + my_) * dt
+        b[2] -= p.ki * (ez + mz_) * dt
+        wx = gyro[0] - b[0] + p.kp * ex + p.mag_kp * mx_
+        wy = gyro[1] - b[1] + p.kp * ey + p.mag_kp * my_
+        wz = gyro[2] - b[2] + p.kp * ez + p.mag_kp * mz_
         self.q = quat_integrate(self.q, (wx, wy, wz), dt)
         return AttitudeEstimate(tuple(self.q), (gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2]),
                                 (b[0], b[1], b[2]))

@@ -1,0 +1,1 @@
+"""The control cascade: height and position -> attitude (quaternion error) -> body rates."""

@@ -1,0 +1,82 @@
+"""Attitude (quaternion error, P) -> body-rate demand -> body-rate PID -> torque (N m, FRD)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.control.pid import Pid
+from hauv.frames import quat_from_euler
+
+
+@dataclass(frozen=True, slots=True)
+class AttitudeGains:
+    rate_kp: float
+    rate_ki: float
+    rate_imax: float
+    att_kp: float
+    rate_max: float
+    inertia_kg_m2: tuple[float, float, float]
+
+    @classmethod
+    def from_values(cls, p: dict[str, Any]) -> AttitudeGains:
+        return cls(p["RATE_KP"], p["RATE_KI"], p["RATE_IMAX"], p["ATT_KP"], p["ATT_RATE_MAX"],
+                   (p["ixx_kg_m2"], p["iyy_kg_m2"], p["izz_kg_m2"]))
+
+
+def rate_demand(q: tuple[float, ...], q_sp: tuple[float, ...], kp: float, rate_max: float
+                ) -> tuple[float, float, float]:
+    """Body rates (rad/s) turning q towards q_sp: 2 kp times the vector part of q^-1 q_sp,
+    taking the short way round, each axis clipped to rate_max."""
+    w, x, y, z = q
+    a, b, c, d = q_sp
+    # q^-1 (x) q_sp, q unit: conjugate of q times q_sp
+    ew = w * a + x * b + y * c + z * d
+    ex = w * b - x * a - y * d + z * c
+    ey = w * c + x * d - y * a - z * b
+    ez = w * d - x * c + y * b - z * a
+    k = 2.0 * kp * (1.0 if ew >= 0.0 else -1.0)
+    return tuple(max(-rate_max, min(rate_max, k * e)) for e in (ex, ey, ez))  # type: ignore
+
+
+class AttitudeController:
+    """Attitude P and body-rate PI per axis; torque = inertia times angular acceleration."""
+
+    def __init__(self, gains: AttitudeGains) -> None:
+        self.g = gains
+        self.rate = [Pid(gains.rate_kp, gains.rate_ki, i_max=gains.rate_imax) for _ in range(3)]
+
+    def reset(self) -> None:
+        for pid in self.rate:
+            pid.reset()
+
+    def update(self, dt: float, q: tuple[float, ...], rate_frd: tuple[float, float, float],
+               q_sp: tuple[float, ...], saturated: bool = False) -> tuple[float, float, float]:
+        """Torque demand (N m, body FRD) to bring q to q_sp."""
+        g = self.g
+        sp = rate_demand(q, q_sp, g.att_kp, g.rate_max)
+        return tuple(i * pid.update(dt, s, m, hold_integrator=saturated)  # type: ignore
+                     for i, pid, s, m in zip(g.inertia_kg_m2, self.rate, sp, rate_frd,
+                                             strict=True))
+
+
+def tilt_quat(yaw_rad: float, accel_ned: tuple[float, float, float], tilt_max_rad: float
+              ) -> tuple[float, float, float, float]:
+    """The attitude whose thrust axis (-z body) points along the demanded specific force
+    (accel_ned minus gravity), at heading yaw_rad, tilt limited to tilt_max_rad."""
+    fx, fy, fz = accel_ned  # desired specific-force direction: -z body along it
+    norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+    if norm < 1e-9 or fz >= 0.0:
+        fx, fy, fz, norm = 0.0, 0.0, -1.0, 1.0
+    tilt = math.acos(max(-1.0, min(1.0, -fz / norm)))
+    if tilt > tilt_max_rad:
+        h = math.hypot(fx, fy)
+        fx, fy = fx / h * math.tan(tilt_max_rad) * -fz, fy / h * math.tan(tilt_max_rad) * -fz
+    # rotate the horizontal demand into the heading frame: pitch forward for +x, roll for +y
+    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+    fwd = cy * fx + sy * fy
+    right = -sy * fx + cy * fy
+    pitch = math.atan2(-fwd, -fz)  # nose down (negative pitch) to accelerate forward
+    roll = math.atan2(right * math.cos(pitch), -fz)
+    return quat_from_euler(roll, pitch, yaw_rad)

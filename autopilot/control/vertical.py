@@ -1,0 +1,33 @@
+"""Height (m, up) -> climb rate -> vertical acceleration demand (m/s^2, up). Pure."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.control.pid import Pid
+
+
+@dataclass(frozen=True, slots=True)
+class VerticalGains:
+    hgt_kp: float
+    climb_kp: float
+    climb_ki: float
+    climb_max_m_s: float
+
+    @classmethod
+    def from_values(cls, p: dict[str, Any]) -> VerticalGains:
+        return cls(p["HGT_KP"], p["CLIMB_KP"], p["CLIMB_KI"], p["CLIMB_MAX_M_S"])
+
+
+class HeightController:
+    def __init__(self, gains: VerticalGains) -> None:
+        self.g = gains
+        self.climb = Pid(gains.climb_kp, gains.climb_ki, i_max=3.0)
+
+    def update(self, dt: float, height_sp_m: float, height_m: float, climb_m_s: float,
+               saturated: bool = False) -> float:
+        """Vertical acceleration demand (m/s^2, up) towards height_sp_m."""
+        g = self.g
+        climb_sp = max(-g.climb_max_m_s, min(g.climb_max_m_s, g.hgt_kp * (height_sp_m - height_m)))
+        return self.climb.update(dt, climb_sp, climb_m_s, hold_integrator=saturated)

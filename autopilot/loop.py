@@ -1,0 +1,120 @@
+"""One autopilot tick, top to bottom: sensors -> estimator -> setpoint -> attitude and rate
+control -> per-rotor medium -> interface cut -> allocation -> rotor commands.
+
+Pure: the tick takes the sensor frame (its time is the sim clock) and returns the commands.
+This first version flies one behaviour, hold a height (through the surface too) level at the
+boot heading; the mode registry, position control and the link come next (issue 3).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import params
+from autopilot.control.attitude import AttitudeController, AttitudeGains, tilt_quat
+from autopilot.control.vertical import HeightController, VerticalGains
+from autopilot.estimation.attitude import AttitudeFilter, AttitudeParams
+from autopilot.estimation.gps_accel import GpsAccel
+from autopilot.estimation.height import HeightFilter, HeightParams
+from autopilot.messages import GpsFix, ImuFrame
+from autopilot.mixing.allocation import Saturation, Wrench, allocate
+from autopilot.mixing.effectiveness import effectiveness
+from autopilot.mixing.geometry import x8_geometry
+from autopilot.transition import CutParams, InterfaceCut
+from hauv.frames import euler_321, rotation
+
+
+def load_values(overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The autopilot's view of the declarations: vehicle, site (declination) and its own."""
+    decls: dict[str, params.Declaration] = {}
+    for name in ("vehicle", "world", "autopilot"):
+        decls.update(params.load(name))
+    if overrides:
+        decls = params.apply_overrides(decls, overrides)
+    return {name: d.value for name, d in decls.items()}
+
+
+@dataclass(frozen=True, slots=True)
+class TickOutput:
+    """Rotor commands (fractions of omega_max_air, motor order) and what the tick saw."""
+
+    commands: tuple[float, ...]
+    armed: bool
+    height_m: float
+    rotor_depth_m: tuple[float, ...]
+    cut_scale: tuple[float, ...]
+    saturation: Saturation
+
+
+class Autopilot:
+    """The tick and the state it carries between ticks."""
+
+    def __init__(self, values: dict[str, Any]) -> None:
+        v = values
+        self.v = v
+        self.geom = x8_geometry(v)
+        self.att_est = AttitudeFilter(AttitudeParams.from_values(v))
+        self.gps_accel = GpsAccel()
+        self.hgt_est = HeightFilter(HeightParams.from_values(v))
+        self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
+        self.hgt_ctl = HeightController(VerticalGains.from_values(v))
+        self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
+        self.height_sp_m: float | None = None
+        self.yaw_sp_rad: float | None = None
+        self._last_t: float | None = None
+        self._sat = Saturation()
+        n = len(self.geom)
+        self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
+
+    def gps(self, fix: GpsFix) -> None:
+        """Take a GPS report (it arrives between ticks, at 10 Hz)."""
+        self.gps_accel.gps(fix)
+
+    def tick(self, imu: ImuFrame) -> TickOutput:
+        v = self.v
+        dt = 0.0 if self._last_t is None else imu.time_s - self._last_t
+        self._last_t = imu.time_s
+        dt = dt if dt > 0.0 else 1.0 / 400.0
+
+        # estimation
+        att = self.att_est.update(dt, imu.gyro_frd_rad_s, imu.accel_frd_m_s2, imu.mag_frd_gauss,
+                                  self.gps_accel.at(imu.time_s))
+        hgt = self.hgt_est.update(dt, att.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa)
+        n = len(self.geom)
+        if not (self.att_est.initialised and self.hgt_est.ready) or self.height_sp_m is None:
+            return TickOutput((0.0,) * n, False, hgt.height_m, (0.0,) * n, (1.0,) * n,
+                              Saturation())
+        if self.yaw_sp_rad is None:
+            self.yaw_sp_rad = euler_321(*att.quat)[2]
+
+        # setpoint: hold the height, level
+        a_up = self.hgt_ctl.update(dt, self.height_sp_m, hgt.height_m, hgt.climb_m_s,
+                                   saturated=self._sat.thrust_upper or self._sat.thrust_lower)
+        q_sp = tilt_quat(self.yaw_sp_rad, (0.0, 0.0, -1.0), math.radians(v["TILT_MAX_DEG"]))
+        torque = self.att_ctl.update(dt, att.quat, att.rate_frd_rad_s, q_sp,
+                                     saturated=self._sat.roll_pitch)
+
+        # per-rotor medium from the estimated pose, and the interface cut
+        _, _, _, _, _, _, r20, r21, r22 = rotation(*att.quat)
+        depth = tuple(-hgt.height_m + r20 * g.x_m + r21 * g.y_m + r22 * g.z_m for g in self.geom)
+        wet = [d > 0.0 for d in depth]
+        rho = [v["rho_water_kg_m3"] if w else v["rho_air_kg_m3"] for w in wet]
+        cut = self.cut.update(imu.time_s, depth, [-hgt.climb_m_s] * n)
+        w_max = [(v["omega_max_water_rad_s"] if w else v["omega_max_air_rad_s"]) * s
+                 for w, s in zip(wet, cut.scale, strict=True)]
+
+        # collective thrust: weight less buoyancy, plus the demanded acceleration, along the tilt
+        top, bottom = v["hull_column_top_m"], v["hull_column_bottom_m"]
+        immersed = min(1.0, max(0.0, (bottom - hgt.height_m) / (bottom - top)))  # column wet
+        g = v["g_air_m_s2"]
+        weight = v["mass_kg"] * (g - immersed * (g - v["g_water_m_s2"]))
+        thrust = max(0.0, (weight + v["mass_kg"] * a_up) / max(0.3, r22))
+        eff = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"], rho)
+        out = allocate(eff, Wrench(thrust, *torque), self._w_min_sq, [w * w for w in w_max],
+                       v["ALLOC_ITER"])
+        self._sat = out.saturation
+        wmax_air = v["omega_max_air_rad_s"]
+        return TickOutput(tuple(w / wmax_air for w in out.omega_rad_s), True, hgt.height_m,
+                          depth, cut.scale, out.saturation)
