@@ -41,3 +41,47 @@ def test_takes_off_from_the_pad_and_holds_height_level():
     run(sim, ap, 3.0, record)
     assert max(abs(h - 1.5) for h in heights) < 0.15
     assert max(tilts) < 2.0
+
+
+def dive_and_breach(cut_enable: int) -> dict:
+    """Boot held at 1 m over the water, hover, ask for 1 m depth, then 1.5 m altitude."""
+    sim = Simulator(load_config(), seed=11, start_ned_m=(5.0, 5.0, -1.0))
+    ap = Autopilot(load_values({"EST_BOOT_DH_M": 1.0 - 0.23, "CUT_ENABLE": cut_enable}))
+    held = list(sim.state)
+    for _ in range(480):  # booted in the hand: held still while it calibrates
+        sim.body.state = list(held)
+        run(sim, ap, 1 / 400)
+    ap.height_sp_m = 1.0
+    run(sim, ap, 2.0)
+    r = {"peak_acc": 0.0, "tilt": 0.0, "lowest": 9.0, "over_limit": 0}
+    v = ap.v
+
+    def record(out):
+        r["peak_acc"] = max(r["peak_acc"], abs(sim.accel_ned_m_s2[2]))
+        roll, pitch, _ = euler_321(*sim.state[6:10])
+        r["tilt"] = max(r["tilt"], abs(math.degrees(roll)), abs(math.degrees(pitch)))
+        r["lowest"] = min(r["lowest"], -sim.state[2])
+        for w, wet, d in zip(sim.motors.omega_rad_s, sim.rotors().wet,
+                             sim.body.rotor_depths_m(), strict=True):
+            limit = v["omega_max_water_rad_s"] if wet >= 1.0 else v["omega_max_air_rad_s"]
+            if abs(d) > 0.15 and w > limit * 1.02:  # outside the crossing band
+                r["over_limit"] += 1
+    ap.height_sp_m = -1.0
+    run(sim, ap, 7.0, record)
+    ap.height_sp_m = 1.5
+    run(sim, ap, 5.0, record)
+    r["final"] = -sim.state[2]
+    return r
+
+
+def test_dive_through_the_surface_and_breach_back_out_with_the_cut():
+    on = dive_and_breach(1)
+    assert on["lowest"] < -0.8  # went under (sinking is slow: rotors only push up)
+    assert on["final"] > 1.2  # and came back out into the air
+    assert on["tilt"] < 5.0
+    assert on["over_limit"] == 0
+    off = dive_and_breach(0)
+    print(f"peak vertical acceleration: cut {on['peak_acc']:.1f}, no cut {off['peak_acc']:.1f}")
+    # without the cut the rotors meet the water at air speed: a thrust spike throws it back up
+    assert off["peak_acc"] > 5 * on["peak_acc"]
+    assert off["lowest"] > on["lowest"] + 0.5
