@@ -169,7 +169,9 @@ class SimServer:
 
     def summary(self) -> str:
         s, c = self.stats, self.codec
-        return (f"hauv-sim: t={self.sim.time_s:.3f} s frames={s.frames} resends={s.resends} "
+        n, e, d = self.sim.state[:3]
+        return (f"hauv-sim: t={self.sim.time_s:.3f} s at N,E,U={n:.3f},{e:.3f},{-d:.3f} m "
+                f"frames={s.frames} resends={s.resends} "
                 f"stale={s.stale_replies} late={s.late_frames} in={s.datagrams_in} "
                 f"bad_datagrams={c.bad_datagrams} bad_messages={c.bad_messages} "
                 f"invalid_controls={c.invalid_controls} send_errors={s.send_errors}")

@@ -1,0 +1,103 @@
+"""The simulator link (PX4's HIL messages over UDP): one HIL_SENSOR frame, one tick, one reply.
+
+Listens where the sim sends (`udpin:HOST:PORT`), turns HIL_SENSOR into an ImuFrame and
+HIL_GPS into a GpsFix, runs the tick on the frame's time_usec and answers the sender with
+HIL_ACTUATOR_CONTROLS stamped with that time. In lockstep the sim waits for the answer, so the
+autopilot's clock is the sim's. Garbage is counted and dropped, never fatal.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import socket
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.loop import Autopilot
+from autopilot.messages import GpsFix, ImuFrame
+
+ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def parse_udpin(url: str) -> tuple[str, int]:
+    """'udpin:HOST:PORT' -> (HOST, PORT); ValueError otherwise."""
+    scheme, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    if scheme != "udpin" or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"expected udpin:HOST:PORT, got {url!r}")
+    return host or "127.0.0.1", int(port)
+
+
+@dataclass
+class SimLinkStats:
+    frames: int = 0
+    gps: int = 0
+    bad_datagrams: int = 0
+
+
+class SimLink:
+    """Serves one Autopilot to one simulator over UDP."""
+
+    def __init__(self, autopilot: Autopilot, listen: tuple[str, int]) -> None:
+        self.ap = autopilot
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(listen)
+        self.sock.settimeout(0.1)  # so that a stop request is seen promptly
+        self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        self.mav.robust_parsing = True
+        self._reply = mavlink.MAVLink_hil_actuator_controls_message(0, [0.0] * 16, 0, 0)
+        self.stats = SimLinkStats()
+        self.last_height_m = float("nan")
+        self._stop = False
+
+    def stop(self) -> None:
+        self._stop = True
+
+    def close(self) -> None:
+        self.sock.close()
+
+    def _messages(self, data: bytes) -> list:
+        mav = self.mav
+        try:
+            msgs = mav.parse_buffer(data) or []
+        except Exception:  # noqa: BLE001 - malformed input is counted, never fatal
+            msgs = []
+            self.stats.bad_datagrams += 1
+        mav.buf, mav.buf_index = bytearray(), 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        return msgs
+
+    def run(self) -> SimLinkStats:
+        while not self._stop:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (TimeoutError, BlockingIOError, InterruptedError):
+                continue
+            except OSError as exc:
+                if exc.errno == errno.ECONNREFUSED:
+                    continue
+                raise
+            for m in self._messages(data):  # a datagram may hold several messages
+                mid = m.get_msgId()
+                if mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
+                    self.stats.gps += 1
+                    self.ap.gps(GpsFix(m.time_usec * 1e-6, m.fix_type >= 3,
+                                       (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0)))
+                elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
+                    self._frame(m, addr)
+        return self.stats
+
+    def _frame(self, m, addr: tuple[str, int]) -> None:
+        imu = ImuFrame(m.time_usec * 1e-6, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
+                       (m.xmag, m.ymag, m.zmag), m.abs_pressure)
+        out = self.ap.tick(imu)
+        self.stats.frames += 1
+        self.last_height_m = out.height_m
+        r = self._reply
+        r.time_usec = m.time_usec
+        r.controls = [*out.commands, *([0.0] * (16 - len(out.commands)))]
+        r.mode = ARMED if out.armed else 0
+        with contextlib.suppress(OSError):  # the sim may be gone; it resends if it is not
+            self.sock.sendto(r.pack(self.mav), addr)

@@ -1,0 +1,43 @@
+"""Both real processes over UDP in lockstep: hauv-sim and hauv-autopilot, on the estimator."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+
+import pytest
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def final_up_m(sim_stderr: str) -> float:
+    line = next(x for x in sim_stderr.splitlines() if "N,E,U=" in x)
+    return float(line.split("N,E,U=")[1].split()[0].split(",")[2])
+
+
+def fly(height_m: float, seconds: float) -> tuple[str, str]:
+    port = free_udp_port()
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
+                           "--sim", f"udpin:127.0.0.1:{port}", "--height", str(height_m)],
+                          stderr=subprocess.PIPE, text=True)
+    try:
+        sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{port}",
+                              "--speedup", "0", "--duration", str(seconds)],
+                             capture_output=True, text=True, timeout=300)
+    finally:
+        os.kill(ap.pid, signal.SIGTERM)
+        _, ap_err = ap.communicate(timeout=30)
+    assert sim.returncode == 0 and ap.returncode == 0, sim.stderr + ap_err
+    return sim.stderr, ap_err
+
+
+@pytest.mark.parametrize("height", [1.5])
+def test_takeoff_from_the_pad_and_hold_height_over_udp(height):
+    sim_err, ap_err = fly(height, 8.0)
+    assert abs(final_up_m(sim_err) - height) < 0.2, sim_err
+    assert "bad_datagrams=0" in ap_err and "frames=" in ap_err
