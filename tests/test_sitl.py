@@ -54,7 +54,7 @@ def test_autopilot_survives_garbage_and_still_answers():
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
         sock.bind(("127.0.0.1", 0))
-        sock.settimeout(5.0)
+        sock.settimeout(0.3)
         mav = mavlink.MAVLink(None, 1, 25)
         sensor = mavlink.MAVLink_hil_sensor_message(2500, 0, 0, -9.81, 0, 0, 0, 0.2, 0, 0.4,
                                                     1010.0, 0, 20, 20, 0x1BFF).pack(mav)
@@ -64,7 +64,7 @@ def test_autopilot_survives_garbage_and_still_answers():
             sock.sendto(junk, ("127.0.0.1", port))
             sock.sendto(sensor[: rng.randint(1, len(sensor) - 1)], ("127.0.0.1", port))
         reply = None
-        for _ in range(50):  # the autopilot may still be starting: ask until it answers
+        for _ in range(100):  # the autopilot may still be starting: ask until it answers
             sock.sendto(sensor, ("127.0.0.1", port))
             try:
                 data = sock.recv(65535)
