@@ -65,18 +65,27 @@ class Autopilot:
         self.yaw_sp_rad: float | None = None
         self._last_t: float | None = None
         self._sat = Saturation()
+        self._thrust_clipped = False
         n = len(self.geom)
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
+        self._last_out: TickOutput | None = None
 
     def gps(self, fix: GpsFix) -> None:
         """Take a GPS report (it arrives between ticks, at 10 Hz)."""
         self.gps_accel.gps(fix)
 
     def tick(self, imu: ImuFrame) -> TickOutput:
-        v = self.v
-        dt = 0.0 if self._last_t is None else imu.time_s - self._last_t
+        """Run one tick on a sensor frame; a frame not newer than the last gets the last answer."""
+        if self._last_t is not None and imu.time_s <= self._last_t and self._last_out:
+            return self._last_out  # the same frame again (a resend): answer as before
+        dt = 1.0 / 400.0 if self._last_t is None else imu.time_s - self._last_t
         self._last_t = imu.time_s
-        dt = dt if dt > 0.0 else 1.0 / 400.0
+        out = self._tick(imu, dt)
+        self._last_out = out
+        return out
+
+    def _tick(self, imu: ImuFrame, dt: float) -> TickOutput:
+        v = self.v
 
         # estimation
         att = self.att_est.update(dt, imu.gyro_frd_rad_s, imu.accel_frd_m_s2, imu.mag_frd_gauss,
@@ -91,10 +100,12 @@ class Autopilot:
 
         # setpoint: hold the height, level
         a_up = self.hgt_ctl.update(dt, self.height_sp_m, hgt.height_m, hgt.climb_m_s,
-                                   saturated=self._sat.thrust_upper or self._sat.thrust_lower)
+                                   hold_up=self._sat.thrust_upper,
+                                   hold_down=self._sat.thrust_lower or self._thrust_clipped)
         q_sp = tilt_quat(self.yaw_sp_rad, (0.0, 0.0, -1.0), math.radians(v["TILT_MAX_DEG"]))
+        rp = self._sat.roll_pitch
         torque = self.att_ctl.update(dt, att.quat, att.rate_frd_rad_s, q_sp,
-                                     saturated=self._sat.roll_pitch)
+                                     hold=(rp, rp, self._sat.yaw))
 
         # per-rotor medium from the estimated pose, and the interface cut
         _, _, _, _, _, _, r20, r21, r22 = rotation(*att.quat)
@@ -110,7 +121,9 @@ class Autopilot:
         immersed = min(1.0, max(0.0, (bottom - hgt.height_m) / (bottom - top)))  # column wet
         g = v["g_air_m_s2"]
         weight = v["mass_kg"] * (g - immersed * (g - v["g_water_m_s2"]))
-        thrust = max(0.0, (weight + v["mass_kg"] * a_up) / max(0.3, r22))
+        thrust = (weight + v["mass_kg"] * a_up) / max(0.3, r22)
+        self._thrust_clipped = thrust < 0.0  # rotors only push: less than none is not possible
+        thrust = max(0.0, thrust)
         eff = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"], rho)
         out = allocate(eff, Wrench(thrust, *torque), self._w_min_sq, [w * w for w in w_max],
                        v["ALLOC_ITER"])

@@ -31,5 +31,6 @@ control:
   HGT_KP:           {value: 1.2,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "height loop: climb demand per m of height error"}
   CLIMB_KP:         {value: 3.0,   unit: 1/s,   min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate loop: vertical acceleration per m/s of climb error"}
   CLIMB_KI:         {value: 1.0,   unit: 1/s^2, min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate loop integral gain"}
+  CLIMB_IMAX:       {value: 3.0,   unit: m/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "limit of the climb integrator's acceleration (it carries the buoyancy the feed-forward misses)"}
   CLIMB_MAX_M_S:    {value: 1.5,   unit: m/s,   min: 0.05, max: 10.0, source: assumption, doc: "largest climb or sink demand"}
   TILT_MAX_DEG:     {value: 30.0,  unit: deg,   min: 1.0, max: 80.0,  source: assumption, doc: "largest tilt the air modes ask for"}

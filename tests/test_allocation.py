@@ -92,3 +92,44 @@ def test_yaw_gives_first_then_thrust_then_roll_pitch():
     assert out.saturation.roll_pitch
     assert 0.0 < out.achieved.roll_nm < 20.0
     assert all(0.0 <= w <= W_AIR + 1e-9 for w in out.omega_rad_s)
+
+
+def test_every_reachable_demand_is_met_exactly():
+    """Random demands that some bounded u meets (we build them from one): the allocator must
+    meet each, in mixed media and with rotors cut, and report no saturation."""
+    import random
+
+    rng = random.Random(5)
+    cases = [([RHO_A] * 4 + [RHO_W] * 4, [W_AIR] * 4 + [W_WATER] * 4),
+             ([RHO_A] * 7 + [RHO_W], [W_AIR] * 7 + [W_WATER]),
+             ([RHO_A] * 8, [0.0] * 4 + [W_AIR] * 4)]
+    for rho, wmax in cases:
+        eff = effectiveness(GEOM, KT, KQ, rho)
+        lo, hi = bounds(wmax)
+        for _ in range(150):
+            u = [rng.uniform(0.0, h) for h in hi]
+            want = [sum(c * x for c, x in zip(row, u, strict=True)) for row in eff.rows()]
+            out = allocate(eff, Wrench(*want), lo, hi)
+            got = [out.achieved.thrust_n, out.achieved.roll_nm, out.achieved.pitch_nm,
+                   out.achieved.yaw_nm]
+            assert not out.saturation.any, (want, got)
+            assert got == pytest.approx(want, rel=1e-5, abs=1e-7)
+            assert all(a - 1e-6 <= x <= b + 1e-6 for x, a, b in zip(out.omega_sq, lo, hi,
+                                                                    strict=True))
+
+
+def test_zero_yaw_with_few_rotors_and_non_finite_demands():
+    eff = effectiveness(GEOM, KT, KQ, [RHO_A] * 8)
+    lo, hi = bounds([W_AIR] * 3 + [0.0] * 5)  # three rotors left
+    out = allocate(eff, Wrench(WEIGHT, 0.0, 0.0, 0.0), lo, hi)  # must not raise
+    assert all(w == 0.0 for w in out.omega_rad_s[3:])
+    with pytest.raises(ValueError, match="non-finite"):
+        allocate(eff, Wrench(WEIGHT, math.nan, 0.0, 0.0), *bounds([W_AIR] * 8))
+
+
+def test_under_water_roll_priority_keeps_the_yaw_that_fits():
+    eff = effectiveness(GEOM, KT, KQ, [RHO_W] * 8)
+    lo, hi = bounds([W_WATER] * 8)
+    out = allocate(eff, Wrench(0.70, 0.5, 0.0, 0.01), lo, hi)
+    assert out.achieved.roll_nm == pytest.approx(0.5, abs=1e-6)
+    assert out.achieved.yaw_nm == pytest.approx(0.01, abs=1e-6)

@@ -55,7 +55,12 @@ def test_attitude_aligns_at_rest_and_tracks_the_gyro_bias(yaw_deg):
     assert angle_err_deg(roll, t_roll) < 0.3 and angle_err_deg(pitch, t_pitch) < 0.3
     assert angle_err_deg(yaw, t_yaw) < 1.0
     true_bias = sim.sensors.gyro_bias
-    assert max(abs(b - t) for b, t in zip(att.bias, true_bias, strict=True)) < 1.5e-3
+    # roll and pitch: within 0.2 mrad/s or 30 % of the true bias, whichever is larger; yaw is
+    # observed only through the noisy magnetometer (and tilt error turns into heading error at
+    # 66.6 deg inclination), so after 20 s it is known to about 1.5 mrad/s only
+    for b, t in zip(att.bias[:2], true_bias[:2], strict=True):
+        assert abs(b - t) < max(2e-4, 0.3 * abs(t)), (att.bias, true_bias)
+    assert abs(att.bias[2] - true_bias[2]) < 1.5e-3
 
 
 def test_attitude_follows_a_rolling_and_pitching_vehicle():

@@ -28,7 +28,7 @@ class AttitudeGains:
 def rate_demand(q: tuple[float, ...], q_sp: tuple[float, ...], kp: float, rate_max: float
                 ) -> tuple[float, float, float]:
     """Body rates (rad/s) turning q towards q_sp: 2 kp times the vector part of q^-1 q_sp,
-    taking the short way round, each axis clipped to rate_max."""
+    taking the short way round, scaled down so no axis exceeds rate_max."""
     w, x, y, z = q
     a, b, c, d = q_sp
     # q^-1 (x) q_sp, q unit: conjugate of q times q_sp
@@ -37,7 +37,12 @@ def rate_demand(q: tuple[float, ...], q_sp: tuple[float, ...], kp: float, rate_m
     ey = w * c + x * d - y * a - z * b
     ez = w * d - x * c + y * b - z * a
     k = 2.0 * kp * (1.0 if ew >= 0.0 else -1.0)
-    return tuple(max(-rate_max, min(rate_max, k * e)) for e in (ex, ey, ez))  # type: ignore
+    rx, ry, rz = k * ex, k * ey, k * ez
+    big = max(abs(rx), abs(ry), abs(rz))
+    if big > rate_max:  # scale the vector, keeping its direction
+        f = rate_max / big
+        rx, ry, rz = rx * f, ry * f, rz * f
+    return rx, ry, rz
 
 
 class AttitudeController:
@@ -52,20 +57,23 @@ class AttitudeController:
             pid.reset()
 
     def update(self, dt: float, q: tuple[float, ...], rate_frd: tuple[float, float, float],
-               q_sp: tuple[float, ...], saturated: bool = False) -> tuple[float, float, float]:
-        """Torque demand (N m, body FRD) to bring q to q_sp."""
+               q_sp: tuple[float, ...], hold: tuple[bool, bool, bool] = (False, False, False)
+               ) -> tuple[float, float, float]:
+        """Torque demand (N m, body FRD) to bring q to q_sp; hold[i] stops axis i's
+        integrator (the allocator could not give that axis what it asked)."""
         g = self.g
         sp = rate_demand(q, q_sp, g.att_kp, g.rate_max)
-        return tuple(i * pid.update(dt, s, m, hold_integrator=saturated)  # type: ignore
-                     for i, pid, s, m in zip(g.inertia_kg_m2, self.rate, sp, rate_frd,
-                                             strict=True))
+        return tuple(i * pid.update(dt, s, m, hold_up=h, hold_down=h)  # type: ignore
+                     for i, pid, s, m, h in zip(g.inertia_kg_m2, self.rate, sp, rate_frd, hold,
+                                                strict=True))
 
 
-def tilt_quat(yaw_rad: float, accel_ned: tuple[float, float, float], tilt_max_rad: float
+def tilt_quat(yaw_rad: float, force_ned: tuple[float, float, float], tilt_max_rad: float
               ) -> tuple[float, float, float, float]:
-    """The attitude whose thrust axis (-z body) points along the demanded specific force
-    (accel_ned minus gravity), at heading yaw_rad, tilt limited to tilt_max_rad."""
-    fx, fy, fz = accel_ned  # desired specific-force direction: -z body along it
+    """The attitude whose thrust axis (-z body) points along force_ned, the demanded thrust
+    direction in NED (for an acceleration demand a: a minus gravity, e.g. (0, 0, -1) to hover),
+    at heading yaw_rad, tilt limited to tilt_max_rad."""
+    fx, fy, fz = force_ned
     norm = math.sqrt(fx * fx + fy * fy + fz * fz)
     if norm < 1e-9 or fz >= 0.0:
         fx, fy, fz, norm = 0.0, 0.0, -1.0, 1.0

@@ -1,4 +1,6 @@
-"""A PID with a clamped integrator that stops when told the output saturated. Pure: dt passed."""
+"""A PID whose clamped integrator stops growing in a direction the output is saturated in.
+
+Pure: dt is passed in."""
 
 from __future__ import annotations
 
@@ -16,9 +18,11 @@ class Pid:
         self._last = None
 
     def update(self, dt: float, setpoint: float, measurement: float,
-               hold_integrator: bool = False) -> float:
+               hold_up: bool = False, hold_down: bool = False) -> float:
+        """hold_up / hold_down: the output is saturated that way, so the integrator does not
+        grow that way (it may still unwind)."""
         err = setpoint - measurement
-        if not hold_integrator and self.ki > 0.0:
+        if self.ki > 0.0 and not (hold_up and err > 0.0) and not (hold_down and err < 0.0):
             i = self.integ + self.ki * err * dt
             self.integ = -self.i_max if i < -self.i_max else (self.i_max if i > self.i_max else i)
         deriv = 0.0

@@ -14,20 +14,23 @@ class VerticalGains:
     climb_kp: float
     climb_ki: float
     climb_max_m_s: float
+    climb_imax: float
 
     @classmethod
     def from_values(cls, p: dict[str, Any]) -> VerticalGains:
-        return cls(p["HGT_KP"], p["CLIMB_KP"], p["CLIMB_KI"], p["CLIMB_MAX_M_S"])
+        return cls(p["HGT_KP"], p["CLIMB_KP"], p["CLIMB_KI"], p["CLIMB_MAX_M_S"],
+                   p["CLIMB_IMAX"])
 
 
 class HeightController:
     def __init__(self, gains: VerticalGains) -> None:
         self.g = gains
-        self.climb = Pid(gains.climb_kp, gains.climb_ki, i_max=3.0)
+        self.climb = Pid(gains.climb_kp, gains.climb_ki, i_max=gains.climb_imax)
 
     def update(self, dt: float, height_sp_m: float, height_m: float, climb_m_s: float,
-               saturated: bool = False) -> float:
-        """Vertical acceleration demand (m/s^2, up) towards height_sp_m."""
+               hold_up: bool = False, hold_down: bool = False) -> float:
+        """Vertical acceleration demand (m/s^2, up) towards height_sp_m; hold_up/hold_down:
+        the thrust is saturated that way."""
         g = self.g
         climb_sp = max(-g.climb_max_m_s, min(g.climb_max_m_s, g.hgt_kp * (height_sp_m - height_m)))
-        return self.climb.update(dt, climb_sp, climb_m_s, hold_integrator=saturated)
+        return self.climb.update(dt, climb_sp, climb_m_s, hold_up=hold_up, hold_down=hold_down)

@@ -15,6 +15,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
+from scipy.optimize import lsq_linear
+
 from autopilot.mixing.effectiveness import Effectiveness
 
 _TOL = 1e-6  # relative residual under which a demand counts as met
@@ -77,39 +80,48 @@ def _solve(a: list[list[float]], b: list[float]) -> list[float]:
 
 def _bounded_least_norm(rows: Sequence[Sequence[float]], target: Sequence[float],
                         lo: Sequence[float], hi: Sequence[float]) -> tuple[list[float], bool]:
-    """u with rows . u = target and lo <= u <= hi, least-norm on the rotors left free.
+    """u with rows . u = target and lo <= u <= hi, least-norm; (u, met).
 
-    Rotors that leave their bounds are pinned there and the rest re-solved, until none does.
-    Returns (u, met) where met says the demand is reached within _TOL.
+    Rotors with lo == hi are fixed. The least-norm solution over the others is used when it
+    lies within bounds (the usual case, cheap); otherwise the bounded least-squares problem is
+    solved exactly (scipy's BVLS, with a small norm penalty to pick the least-norm answer among
+    exact ones). met says the demand is reached within _TOL.
     """
     n, m = len(lo), len(rows)
     # scale each row to unit size: thrust rows (~1e-5) and yaw rows (~1e-7) meet on equal terms
     scale = [1.0 / (max(abs(c) for c in row) or 1.0) for row in rows]
     a = [[c * s for c in row] for row, s in zip(rows, scale, strict=True)]
     t = [v * s for v, s in zip(target, scale, strict=True)]
-    u = [0.0] * n
-    free = [hi[i] > lo[i] for i in range(n)]
-    for i in range(n):
-        if not free[i]:
-            u[i] = hi[i]
-    for _ in range(n + 1):
-        fidx = [i for i in range(n) if free[i]]
-        resid = [t[r] - sum(a[r][i] * u[i] for i in range(n) if not free[i]) for r in range(m)]
-        if fidx:
-            g = [[sum(a[r][i] * a[c][i] for i in fidx) + (1e-12 if r == c else 0.0)
-                  for c in range(m)] for r in range(m)]
-            y = _solve(g, resid)
-            for i in fidx:
-                u[i] = sum(a[r][i] * y[r] for r in range(m))
-        viol = [i for i in fidx if u[i] < lo[i] or u[i] > hi[i]]
-        if not viol:
-            break
-        for i in viol:
-            u[i] = lo[i] if u[i] < lo[i] else hi[i]
-            free[i] = False
+    free = [i for i in range(n) if hi[i] > lo[i]]
+    u = [hi[i] if hi[i] <= lo[i] else 0.0 for i in range(n)]
+    resid = [t[r] - sum(a[r][i] * u[i] for i in range(n) if hi[i] <= lo[i]) for r in range(m)]
+    if free:
+        g = [[sum(a[r][i] * a[c][i] for i in free) + (1e-12 if r == c else 0.0)
+              for c in range(m)] for r in range(m)]
+        y = _solve(g, resid)
+        for i in free:
+            u[i] = sum(a[r][i] * y[r] for r in range(m))
+        if any(u[i] < lo[i] or u[i] > hi[i] for i in free):
+            u = _bvls(a, t, lo, hi, free, u)
     err = max(abs(sum(a[r][i] * u[i] for i in range(n)) - t[r]) for r in range(m))
     size = max(1.0, max(abs(v) for v in t))
     return u, err <= _TOL * size
+
+
+def _bvls(a: list[list[float]], t: list[float], lo: Sequence[float], hi: Sequence[float],
+          free: list[int], u: list[float]) -> list[float]:
+    """Exact bounded least squares over the free rotors (the others stay as they are)."""
+    fixed = [i for i in range(len(lo)) if i not in free]
+    # variables in units of their range: every rotor's bound is [0, 1]
+    span = [hi[i] - lo[i] for i in free]
+    rows = [[a[r][i] * sp for i, sp in zip(free, span, strict=True)] for r in range(len(t))]
+    rhs = [t[r] - sum(a[r][i] * u[i] for i in fixed) - sum(a[r][i] * lo[i] for i in free)
+           for r in range(len(t))]
+    x = lsq_linear(np.array(rows), np.array(rhs), bounds=(0.0, 1.0), method="bvls").x
+    out = list(u)
+    for k, i in enumerate(free):
+        out[i] = lo[i] + float(x[k]) * span[k]
+    return out
 
 
 def _bisect(feasible, iters: int, f_max: float = 1.0) -> tuple[float, list[float] | None]:
@@ -117,8 +129,11 @@ def _bisect(feasible, iters: int, f_max: float = 1.0) -> tuple[float, list[float
     u0, ok0 = feasible(0.0)
     if not ok0:
         return 0.0, None
-    lo_f, best = 0.0, u0
     hi_f = min(1.0, f_max)
+    u1, ok1 = feasible(hi_f)
+    if ok1:  # all of it fits
+        return hi_f, u1
+    lo_f, best = 0.0, u0
     for _ in range(iters):
         mid = 0.5 * (lo_f + hi_f)
         u, ok = feasible(mid)
@@ -138,43 +153,52 @@ def allocate(eff: Effectiveness, demand: Wrench, omega_sq_min: Sequence[float],
              omega_sq_max: Sequence[float], iters: int = 6) -> Allocation:
     """Allocate `demand` over the rotors within [omega_sq_min, omega_sq_max] (rad^2/s^2)."""
     rows = eff.rows()
-    lo = list(omega_sq_min)
-    hi = [max(h, l_) for h, l_ in zip(omega_sq_max, lo, strict=True)]
+    if not all(math.isfinite(x) for x in (demand.thrust_n, demand.roll_nm, demand.pitch_nm,
+                                           demand.yaw_nm)):
+        raise ValueError(f"non-finite wrench demand {demand}")
+    hi = list(omega_sq_max)
+    lo = [min(a, b) for a, b in zip(omega_sq_min, hi, strict=True)]  # a cut rotor may stop
     want = (demand.thrust_n, demand.roll_nm, demand.pitch_nm, demand.yaw_nm)
     u, ok = _bounded_least_norm(rows, want, lo, hi)
     sat = Saturation()
     if not ok:
+        def most_yaw(thrust: float, roll: float, pitch: float, fallback: list[float]
+                     ) -> tuple[list[float], bool]:
+            """With thrust, roll, pitch settled, as much of the yaw demand as fits."""
+            if want[3] == 0.0:
+                u0, ok0 = _bounded_least_norm(rows, (thrust, roll, pitch, 0.0), lo, hi)
+                return (u0, True) if ok0 else (fallback, False)
+            f, best = _bisect(lambda f: _bounded_least_norm(
+                rows, (thrust, roll, pitch, f * want[3]), lo, hi), iters,
+                _reach(rows[3], hi) / abs(want[3]))
+            return (best, f >= 1.0) if best is not None else (fallback, False)
+
         u3, ok3 = _bounded_least_norm(rows[:3], want[:3], lo, hi)
-        if ok3:
-            # roll, pitch and thrust fit: keep as much yaw as fits
-            def with_yaw(f: float) -> tuple[list[float], bool]:
-                return _bounded_least_norm(rows, (*want[:3], f * want[3]), lo, hi)
-            _, best = _bisect(with_yaw, iters, _reach(rows[3], hi) / abs(want[3]))
-            u = best if best is not None else u3
+        if ok3:  # roll, pitch and thrust fit: keep as much yaw as fits
+            u, _ = most_yaw(*want[:3], u3)
             sat = Saturation(yaw=True)
         else:
-            # move thrust towards the middle of its range until roll and pitch fit; no yaw
+            # move thrust towards the middle of its range until roll and pitch fit
             mid = sum(k * 0.5 * (a + b) for k, a, b in zip(rows[0], lo, hi, strict=True))
 
             def toward_mid(f: float) -> tuple[list[float], bool]:
-                thrust = mid + f * (want[0] - mid)
+                thrust = want[0] + (1.0 - f) * (mid - want[0])
                 return _bounded_least_norm(rows[:3], (thrust, want[1], want[2]), lo, hi)
             f_t, best = _bisect(toward_mid, iters)
-            if best is not None:
-                u = best
-                rp = False
+            rp = best is None
+            if not rp:
+                thrust, roll, pitch = want[0] + (1.0 - f_t) * (mid - want[0]), want[1], want[2]
             else:  # even at mid thrust roll and pitch do not fit: scale them too
-                def scaled(f: float) -> tuple[list[float], bool]:
-                    return _bounded_least_norm(rows[:3], (mid, f * want[1], f * want[2]),
-                                               lo, hi)
                 reach = min(_reach(rows[1], hi) / (abs(want[1]) or 1e-300),
                             _reach(rows[2], hi) / (abs(want[2]) or 1e-300))
-                _, best = _bisect(scaled, iters, reach)
-                u = best if best is not None else [0.5 * (a + b) for a, b in zip(lo, hi,
-                                                                                 strict=True)]
-                rp = True
+                f_rp, best = _bisect(lambda f: _bounded_least_norm(
+                    rows[:3], (mid, f * want[1], f * want[2]), lo, hi), iters, reach)
+                thrust, roll, pitch = mid, f_rp * want[1], f_rp * want[2]
+                if best is None:
+                    best = [0.5 * (a + b) for a, b in zip(lo, hi, strict=True)]
+            u, yaw_met = most_yaw(thrust, roll, pitch, best)
             achieved_t = sum(k * v for k, v in zip(rows[0], u, strict=True))
-            sat = Saturation(roll_pitch=rp, yaw=want[3] != 0.0,
+            sat = Saturation(roll_pitch=rp, yaw=not yaw_met,
                              thrust_upper=achieved_t < want[0] - 1e-9,
                              thrust_lower=achieved_t > want[0] + 1e-9)
     u = [min(max(v, a), b) for v, a, b in zip(u, lo, hi, strict=True)]
