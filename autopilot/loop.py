@@ -2,8 +2,9 @@
 control -> per-rotor medium -> interface cut -> allocation -> rotor commands.
 
 Pure: the tick takes the sensor frame (its time is the sim clock) and returns the commands.
-This first version flies one behaviour, hold a height (through the surface too) level at the
-boot heading; the mode registry, position control and the link come next (issue 3).
+This first version flies one behaviour: hold a height (through the surface too) at the boot
+heading, and the position where it was asked to while GPS is fresh (level without it); the
+mode registry and the missions come next (issue 3).
 """
 
 from __future__ import annotations
@@ -14,10 +15,12 @@ from typing import Any
 
 import params
 from autopilot.control.attitude import AttitudeController, AttitudeGains, tilt_quat
+from autopilot.control.horizontal import HorizontalGains, PositionController
 from autopilot.control.vertical import HeightController, VerticalGains
 from autopilot.estimation.attitude import AttitudeFilter, AttitudeParams
 from autopilot.estimation.gps_accel import GpsAccel
 from autopilot.estimation.height import HeightFilter, HeightParams
+from autopilot.estimation.horizontal import HorizontalFilter
 from autopilot.messages import GpsFix, ImuFrame
 from autopilot.mixing.allocation import Saturation, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
@@ -58,7 +61,10 @@ class Autopilot:
         self.att_est = AttitudeFilter(AttitudeParams.from_values(v))
         self.gps_accel = GpsAccel()
         self.hgt_est = HeightFilter(HeightParams.from_values(v))
+        self.hor_est = HorizontalFilter(v["EST_POS_TAU_S"])
         self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
+        self.pos_ctl = PositionController(HorizontalGains.from_values(v))
+        self.pos_sp_ne_m: tuple[float, float] | None = None
         self.hgt_ctl = HeightController(VerticalGains.from_values(v))
         self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
         self.height_sp_m: float | None = None
@@ -73,6 +79,7 @@ class Autopilot:
     def gps(self, fix: GpsFix) -> None:
         """Take a GPS report (it arrives between ticks, at 10 Hz)."""
         self.gps_accel.gps(fix)
+        self.hor_est.gps(fix)
 
     def tick(self, imu: ImuFrame) -> TickOutput:
         """Run one tick on a sensor frame; a frame not newer than the last gets the last answer."""
@@ -91,6 +98,7 @@ class Autopilot:
         att = self.att_est.update(dt, imu.gyro_frd_rad_s, imu.accel_frd_m_s2, imu.mag_frd_gauss,
                                   self.gps_accel.at(imu.time_s))
         hgt = self.hgt_est.update(dt, att.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa)
+        self.hor_est.predict(dt, att.quat, imu.accel_frd_m_s2)
         n = len(self.geom)
         if not (self.att_est.initialised and self.hgt_est.ready) or self.height_sp_m is None:
             return TickOutput((0.0,) * n, False, hgt.height_m, (0.0,) * n, (1.0,) * n,
@@ -98,11 +106,23 @@ class Autopilot:
         if self.yaw_sp_rad is None:
             self.yaw_sp_rad = euler_321(*att.quat)[2]
 
-        # setpoint: hold the height, level
+        # setpoint: hold the height; hold the position while GPS is fresh, else stay level
+        last = self.hor_est.last_fix_s
+        gps_fresh = last is not None and imu.time_s - last < 1.0
+        if self.pos_sp_ne_m is None:
+            self.pos_sp_ne_m = (self.hor_est.pos_ne_m[0], self.hor_est.pos_ne_m[1])
+        if gps_fresh:
+            a_n, a_e = self.pos_ctl.update(dt, self.pos_sp_ne_m, tuple(self.hor_est.pos_ne_m),
+                                           tuple(self.hor_est.vel_ne_m_s),
+                                           hold=self._sat.roll_pitch)
+        else:
+            a_n = a_e = 0.0
+            self.pos_ctl.reset()
         a_up = self.hgt_ctl.update(dt, self.height_sp_m, hgt.height_m, hgt.climb_m_s,
                                    hold_up=self._sat.thrust_upper,
                                    hold_down=self._sat.thrust_lower or self._thrust_clipped)
-        q_sp = tilt_quat(self.yaw_sp_rad, (0.0, 0.0, -1.0), math.radians(v["TILT_MAX_DEG"]))
+        q_sp = tilt_quat(self.yaw_sp_rad, (a_n, a_e, -v["g_air_m_s2"] - a_up),
+                         math.radians(v["TILT_MAX_DEG"]))
         rp = self._sat.roll_pitch
         torque = self.att_ctl.update(dt, att.quat, att.rate_frd_rad_s, q_sp,
                                      hold=(rp, rp, self._sat.yaw))

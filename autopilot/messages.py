@@ -40,8 +40,10 @@ class HeightEstimate:
 
 @dataclass(frozen=True, slots=True)
 class GpsFix:
-    """One GPS report (from HIL_GPS): velocity NED (m/s) when there is a 3D fix."""
+    """One GPS report (from HIL_GPS); position and velocity mean something with a 3D fix."""
 
     time_s: float
     fix_3d: bool
     vel_ned_m_s: tuple[float, float, float]
+    lat_deg: float = 0.0
+    lon_deg: float = 0.0

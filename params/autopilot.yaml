@@ -19,6 +19,7 @@ estimation:
   EST_ACC_GATE:     {value: 0.15,  unit: "1",   min: 0.01, max: 1.0,  source: assumption, doc: "accelerometer correction fades out as |f|/g leaves 1 by this fraction (thrust spikes, bumps)"}
   EST_MAG_KP:       {value: 0.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "attitude filter: heading correction gain from the magnetometer"}
   EST_HGT_TAU_S:    {value: 0.3,   unit: s,     min: 0.01, max: 10.0, source: assumption, doc: "height filter: time constant of the pressure correction against the integrated vertical acceleration"}
+  EST_POS_TAU_S:    {value: 1.0,   unit: s,     min: 0.05, max: 30.0, source: assumption, doc: "horizontal filter: time constant of the GPS position correction against the integrated acceleration"}
   EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
 
@@ -33,4 +34,8 @@ control:
   CLIMB_KI:         {value: 1.0,   unit: 1/s^2, min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate loop integral gain"}
   CLIMB_IMAX:       {value: 3.0,   unit: m/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "limit of the climb integrator's acceleration (it carries the buoyancy the feed-forward misses)"}
   CLIMB_MAX_M_S:    {value: 1.5,   unit: m/s,   min: 0.05, max: 10.0, source: assumption, doc: "largest climb or sink demand"}
+  POS_KP:           {value: 0.8,   unit: 1/s,   min: 0.0, max: 10.0,  source: assumption, doc: "horizontal position loop: velocity demand per m of position error"}
+  VEL_KP:           {value: 1.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop: acceleration per m/s of velocity error"}
+  VEL_KI:           {value: 0.3,   unit: 1/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop integral gain"}
+  VEL_MAX_M_S:      {value: 2.0,   unit: m/s,   min: 0.1, max: 20.0,  source: assumption, doc: "largest horizontal speed demand"}
   TILT_MAX_DEG:     {value: 30.0,  unit: deg,   min: 1.0, max: 80.0,  source: assumption, doc: "largest tilt the air modes ask for"}

@@ -15,7 +15,8 @@ def run(sim: Simulator, ap: Autopilot, seconds: float, each=None):
         fix = sim.gps()
         if fix is not None:
             ap.gps(GpsFix(sim.time_s, fix.fix_type >= 3,
-                          tuple(c / 100 for c in fix.vel_ned_cm_s)))
+                          tuple(c / 100 for c in fix.vel_ned_cm_s),
+                          fix.lat_e7 * 1e-7, fix.lon_e7 * 1e-7))
         imu = sim.imu()
         out = ap.tick(ImuFrame(sim.time_s, imu.accel_frd_m_s2, imu.gyro_frd_rad_s,
                                imu.mag_frd_gauss, imu.abs_pressure_hpa))
@@ -41,6 +42,8 @@ def test_takes_off_from_the_pad_and_holds_height_level():
     run(sim, ap, 3.0, record)
     assert max(abs(h - 1.5) for h in heights) < 0.15
     assert max(tilts) < 2.0
+    # and it holds its place over the pad on GPS (0.3 m of GPS noise, correlated over 20 s)
+    assert math.hypot(sim.state[0], sim.state[1]) < 1.0
 
 
 def dive_and_breach(cut_enable: int) -> dict:

@@ -84,7 +84,8 @@ class SimLink:
                 if mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
                     self.stats.gps += 1
                     self.ap.gps(GpsFix(m.time_usec * 1e-6, m.fix_type >= 3,
-                                       (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0)))
+                                       (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0),
+                                       m.lat * 1e-7, m.lon * 1e-7))
                 elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
                     self._frame(m, addr)
         return self.stats

@@ -1,0 +1,48 @@
+"""Horizontal position (m, NE) -> velocity demand -> acceleration demand (m/s^2, NE). Pure."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.control.pid import Pid
+
+
+@dataclass(frozen=True, slots=True)
+class HorizontalGains:
+    pos_kp: float
+    vel_kp: float
+    vel_ki: float
+    vel_max_m_s: float
+    acc_max_m_s2: float
+
+    @classmethod
+    def from_values(cls, p: dict[str, Any]) -> HorizontalGains:
+        return cls(p["POS_KP"], p["VEL_KP"], p["VEL_KI"], p["VEL_MAX_M_S"],
+                   p["g_air_m_s2"] * math.tan(math.radians(p["TILT_MAX_DEG"])))
+
+
+class PositionController:
+    def __init__(self, gains: HorizontalGains) -> None:
+        self.g = gains
+        self.vel = [Pid(gains.vel_kp, gains.vel_ki, i_max=0.5 * gains.acc_max_m_s2)
+                    for _ in range(2)]
+
+    def reset(self) -> None:
+        for pid in self.vel:
+            pid.reset()
+
+    def update(self, dt: float, pos_sp: tuple[float, float], pos: tuple[float, float],
+               vel: tuple[float, float], hold: bool = False) -> tuple[float, float]:
+        g = self.g
+        vsp = [g.pos_kp * (s - p) for s, p in zip(pos_sp, pos, strict=True)]
+        speed = math.hypot(*vsp)
+        if speed > g.vel_max_m_s:  # keep the direction
+            vsp = [v * g.vel_max_m_s / speed for v in vsp]
+        acc = [pid.update(dt, s, v, hold_up=hold, hold_down=hold)
+               for pid, s, v in zip(self.vel, vsp, vel, strict=True)]
+        mag = math.hypot(*acc)
+        if mag > g.acc_max_m_s2:
+            acc = [a * g.acc_max_m_s2 / mag for a in acc]
+        return acc[0], acc[1]

@@ -1,0 +1,54 @@
+"""Horizontal position and velocity (m, m/s; north and east from home) from GPS and the IMU.
+
+A second-order complementary filter per axis: the acceleration (specific force rotated to NED)
+is integrated every tick, and each GPS fix pulls position and velocity towards it. Without a
+fix (under water) it dead-reckons on the acceleration alone and drifts, as it honestly must.
+Home is the first 3D fix. Pure: times are arguments.
+"""
+
+from __future__ import annotations
+
+import math
+
+from autopilot.messages import GpsFix
+from hauv.frames import rotation
+
+EARTH_RADIUS_M = 6378137.0
+
+
+class HorizontalFilter:
+    def __init__(self, tau_s: float) -> None:
+        self.tau_s = tau_s
+        self.pos_ne_m = [0.0, 0.0]
+        self.vel_ne_m_s = [0.0, 0.0]
+        self.home: tuple[float, float] | None = None  # lat, lon (deg)
+        self.last_fix_s: float | None = None
+
+    def predict(self, dt: float, quat: tuple[float, ...],
+                accel_frd_m_s2: tuple[float, float, float]) -> None:
+        r00, r01, r02, r10, r11, r12, _, _, _ = rotation(*quat)
+        ax, ay, az = accel_frd_m_s2
+        acc = (r00 * ax + r01 * ay + r02 * az, r10 * ax + r11 * ay + r12 * az)
+        for i in range(2):
+            self.pos_ne_m[i] += self.vel_ne_m_s[i] * dt + 0.5 * acc[i] * dt * dt
+            self.vel_ne_m_s[i] += acc[i] * dt
+
+    def gps(self, fix: GpsFix) -> None:
+        if not fix.fix_3d:
+            return
+        if self.home is None:
+            self.home = (fix.lat_deg, fix.lon_deg)
+            self.pos_ne_m = [0.0, 0.0]
+            self.vel_ne_m_s = [fix.vel_ned_m_s[0], fix.vel_ned_m_s[1]]
+            self.last_fix_s = fix.time_s
+            return
+        dt = fix.time_s - (self.last_fix_s or fix.time_s)
+        self.last_fix_s = fix.time_s
+        lat0, lon0 = self.home
+        meas = (math.radians(fix.lat_deg - lat0) * EARTH_RADIUS_M,
+                math.radians(fix.lon_deg - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0)))
+        k1 = min(1.0, 2.0 * dt / self.tau_s)
+        k2 = min(1.0, dt / self.tau_s)
+        for i in range(2):
+            self.pos_ne_m[i] += k1 * (meas[i] - self.pos_ne_m[i])
+            self.vel_ne_m_s[i] += k2 * (fix.vel_ned_m_s[i] - self.vel_ne_m_s[i])
