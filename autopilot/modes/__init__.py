@@ -1,0 +1,1 @@
+"""Flight and dive modes; their identity lives in one table (registry.py)."""
