@@ -65,6 +65,9 @@ class Autopilot:
         self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
         self.pos_ctl = PositionController(HorizontalGains.from_values(v))
         self.pos_sp_ne_m: tuple[float, float] | None = None
+        self.landing = False
+        self.landed_disarmed = False
+        self._touch_s = 0.0
         self.hgt_ctl = HeightController(VerticalGains.from_values(v))
         self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
         self.height_sp_m: float | None = None
@@ -75,6 +78,10 @@ class Autopilot:
         n = len(self.geom)
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
         self._last_out: TickOutput | None = None
+
+    def land(self) -> None:
+        """Descend at LAND_SPEED_M_S where it is; disarm on touchdown."""
+        self.landing = True
 
     def gps(self, fix: GpsFix) -> None:
         """Take a GPS report (it arrives between ticks, at 10 Hz)."""
@@ -100,7 +107,8 @@ class Autopilot:
         hgt = self.hgt_est.update(dt, att.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa)
         self.hor_est.predict(dt, att.quat, imu.accel_frd_m_s2)
         n = len(self.geom)
-        if not (self.att_est.initialised and self.hgt_est.ready) or self.height_sp_m is None:
+        if (not (self.att_est.initialised and self.hgt_est.ready) or self.height_sp_m is None
+                or self.landed_disarmed):
             return TickOutput((0.0,) * n, False, hgt.height_m, (0.0,) * n, (1.0,) * n,
                               Saturation())
         if self.yaw_sp_rad is None:
@@ -118,9 +126,13 @@ class Autopilot:
         else:
             a_n = a_e = 0.0
             self.pos_ctl.reset()
-        a_up = self.hgt_ctl.update(dt, self.height_sp_m, hgt.height_m, hgt.climb_m_s,
+        height_sp = self.height_sp_m
+        if self.landing:  # aim well below: the sink cap sets the pace, touchdown ends it
+            height_sp = hgt.height_m - 10.0
+        a_up = self.hgt_ctl.update(dt, height_sp, hgt.height_m, hgt.climb_m_s,
                                    hold_up=self._sat.thrust_upper,
-                                   hold_down=self._sat.thrust_lower or self._thrust_clipped)
+                                   hold_down=self._sat.thrust_lower or self._thrust_clipped,
+                                   sink_max_m_s=v["LAND_SPEED_M_S"] if self.landing else None)
         q_sp = tilt_quat(self.yaw_sp_rad, (a_n, a_e, -v["g_air_m_s2"] - a_up),
                          math.radians(v["TILT_MAX_DEG"]))
         rp = self._sat.roll_pitch
@@ -144,6 +156,11 @@ class Autopilot:
         thrust = (weight + v["mass_kg"] * a_up) / max(0.3, r22)
         self._thrust_clipped = thrust < 0.0  # rotors only push: less than none is not possible
         thrust = max(0.0, thrust)
+        if self.landing:  # touchdown: asked to sink at LAND_SPEED, yet not sinking
+            touching = abs(hgt.climb_m_s) < 0.2 * v["LAND_SPEED_M_S"]
+            self._touch_s = self._touch_s + dt if touching else 0.0
+            if self._touch_s >= v["LAND_DETECT_S"]:
+                self.landed_disarmed = True
         eff = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"], rho)
         out = allocate(eff, Wrench(thrust, *torque), self._w_min_sq, [w * w for w in w_max],
                        v["ALLOC_ITER"])

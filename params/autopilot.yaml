@@ -38,4 +38,6 @@ control:
   VEL_KP:           {value: 1.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop: acceleration per m/s of velocity error"}
   VEL_KI:           {value: 0.3,   unit: 1/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop integral gain"}
   VEL_MAX_M_S:      {value: 2.0,   unit: m/s,   min: 0.1, max: 20.0,  source: assumption, doc: "largest horizontal speed demand"}
+  LAND_SPEED_M_S:   {value: 0.5,   unit: m/s,   min: 0.05, max: 3.0,  source: assumption, doc: "descent speed when landing"}
+  LAND_DETECT_S:    {value: 0.5,   unit: s,     min: 0.05, max: 5.0,  source: assumption, doc: "touchdown: landing, yet sinking at under a fifth of LAND_SPEED_M_S for this long; then disarm"}
   TILT_MAX_DEG:     {value: 30.0,  unit: deg,   min: 1.0, max: 80.0,  source: assumption, doc: "largest tilt the air modes ask for"}

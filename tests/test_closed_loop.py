@@ -88,3 +88,21 @@ def test_dive_through_the_surface_and_breach_back_out_with_the_cut():
     # without the cut the rotors meet the water at air speed: a thrust spike throws it back up
     assert off["peak_acc"] > 5 * on["peak_acc"]
     assert off["lowest"] > on["lowest"] + 0.5
+
+
+def test_takeoff_hold_and_land_back_on_the_pad():
+    sim = Simulator(load_config(), seed=12)
+    ap = Autopilot(load_values())
+    run(sim, ap, 1.2)
+    ap.height_sp_m = 1.5
+    run(sim, ap, 6.0)
+    assert abs(-sim.state[2] - 1.5) < 0.15
+    ap.land()
+    t0 = sim.time_s
+    while not ap.landed_disarmed and sim.time_s - t0 < 12.0:
+        run(sim, ap, 0.1)
+    assert ap.landed_disarmed, "no touchdown detected"
+    out = run(sim, ap, 1.0)
+    assert not out.armed and max(sim.motors.omega_rad_s) < 1.0
+    assert abs(sim.state[2] + 0.23) < 0.01  # standing on the deck
+    assert math.hypot(sim.state[0], sim.state[1]) < 0.9  # on the 2 m pad, near its centre

@@ -28,9 +28,11 @@ class HeightController:
         self.climb = Pid(gains.climb_kp, gains.climb_ki, i_max=gains.climb_imax)
 
     def update(self, dt: float, height_sp_m: float, height_m: float, climb_m_s: float,
-               hold_up: bool = False, hold_down: bool = False) -> float:
+               hold_up: bool = False, hold_down: bool = False,
+               sink_max_m_s: float | None = None) -> float:
         """Vertical acceleration demand (m/s^2, up) towards height_sp_m; hold_up/hold_down:
-        the thrust is saturated that way."""
+        the thrust is saturated that way; sink_max_m_s caps the descent (landing)."""
         g = self.g
-        climb_sp = max(-g.climb_max_m_s, min(g.climb_max_m_s, g.hgt_kp * (height_sp_m - height_m)))
+        sink = g.climb_max_m_s if sink_max_m_s is None else sink_max_m_s
+        climb_sp = max(-sink, min(g.climb_max_m_s, g.hgt_kp * (height_sp_m - height_m)))
         return self.climb.update(dt, climb_sp, climb_m_s, hold_up=hold_up, hold_down=hold_down)
