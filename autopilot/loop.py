@@ -21,7 +21,8 @@ from autopilot.estimation.attitude import AttitudeFilter, AttitudeParams
 from autopilot.estimation.gps_accel import GpsAccel
 from autopilot.estimation.height import HeightFilter, HeightParams
 from autopilot.estimation.horizontal import HorizontalFilter
-from autopilot.messages import GpsFix, ImuFrame
+from autopilot.estimation.medium import RotorLoadMedium
+from autopilot.messages import EscTelemetry, GpsFix, ImuFrame
 from autopilot.mixing.allocation import Saturation, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
@@ -62,6 +63,7 @@ class Autopilot:
         self.gps_accel = GpsAccel()
         self.hgt_est = HeightFilter(HeightParams.from_values(v))
         self.hor_est = HorizontalFilter(v["EST_POS_TAU_S"])
+        self.load_medium = RotorLoadMedium(v)
         self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
         self.pos_ctl = PositionController(HorizontalGains.from_values(v))
         self.pos_sp_ne_m: tuple[float, float] | None = None
@@ -82,6 +84,10 @@ class Autopilot:
     def land(self) -> None:
         """Descend at LAND_SPEED_M_S where it is; disarm on touchdown."""
         self.landing = True
+
+    def esc(self, telemetry: EscTelemetry) -> None:
+        """Take the ESC telemetry (rotor speed and current; it arrives between ticks)."""
+        self.load_medium.update(telemetry)
 
     def gps(self, fix: GpsFix) -> None:
         """Take a GPS report (it arrives between ticks, at 10 Hz)."""
@@ -139,10 +145,12 @@ class Autopilot:
         torque = self.att_ctl.update(dt, att.quat, att.rate_frd_rad_s, q_sp,
                                      hold=(rp, rp, self._sat.yaw))
 
-        # per-rotor medium from the estimated pose, and the interface cut
+        # per-rotor medium from the estimated pose, confirmed by each rotor's load (a rotor
+        # whose load says water is treated as wet whatever the pose says), and the cut
         _, _, _, _, _, _, r20, r21, r22 = rotation(*att.quat)
         depth = tuple(-hgt.height_m + r20 * g.x_m + r21 * g.y_m + r22 * g.z_m for g in self.geom)
-        wet = [d > 0.0 for d in depth]
+        by_load = self.load_medium.latest.wet or (None,) * n
+        wet = [d > 0.0 or lw is True for d, lw in zip(depth, by_load, strict=True)]
         rho = [v["rho_water_kg_m3"] if w else v["rho_air_kg_m3"] for w in wet]
         cut = self.cut.update(imu.time_s, depth, [-hgt.climb_m_s] * n)
         w_max = [(v["omega_max_water_rad_s"] if w else v["omega_max_air_rad_s"]) * s

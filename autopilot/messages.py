@@ -47,3 +47,12 @@ class GpsFix:
     vel_ned_m_s: tuple[float, float, float]
     lat_deg: float = 0.0
     lon_deg: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class EscTelemetry:
+    """Per-rotor speed (rad/s) and motor current (A) from the ESCs, motor order."""
+
+    time_s: float
+    omega_rad_s: tuple[float, ...]
+    current_a: tuple[float, ...]

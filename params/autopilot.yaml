@@ -20,6 +20,8 @@ estimation:
   EST_MAG_KP:       {value: 0.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "attitude filter: heading correction gain from the magnetometer"}
   EST_HGT_TAU_S:    {value: 0.3,   unit: s,     min: 0.01, max: 10.0, source: assumption, doc: "height filter: time constant of the pressure correction against the integrated vertical acceleration"}
   EST_POS_TAU_S:    {value: 1.0,   unit: s,     min: 0.05, max: 30.0, source: assumption, doc: "horizontal filter: time constant of the GPS position correction against the integrated acceleration"}
+  EST_WET_OMEGA:    {value: 15.0,  unit: rad/s, min: 1.0, max: 200.0, source: assumption, doc: "rotor speed above which its load tells its medium (slower, the current says little)"}
+  EST_WET_RHO:      {value: 35.0,  unit: kg/m^3, min: 2.0, max: 900.0, source: assumption, doc: "load-density threshold between air and water: the geometric mean of the two (1.2 and 1000)"}
   EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
 

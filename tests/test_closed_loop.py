@@ -3,7 +3,7 @@
 import math
 
 from autopilot.loop import Autopilot, load_values
-from autopilot.messages import GpsFix, ImuFrame
+from autopilot.messages import EscTelemetry, GpsFix, ImuFrame
 from hauv.frames import euler_321
 from sim.model import load_config
 from sim.simulator import Simulator
@@ -17,6 +17,9 @@ def run(sim: Simulator, ap: Autopilot, seconds: float, each=None):
             ap.gps(GpsFix(sim.time_s, fix.fix_type >= 3,
                           tuple(c / 100 for c in fix.vel_ned_cm_s),
                           fix.lat_e7 * 1e-7, fix.lon_e7 * 1e-7))
+        if sim.frame % 4 == 0:  # the ESC array comes at 100 Hz
+            r = sim.rotors()
+            ap.esc(EscTelemetry(sim.time_s, r.omega_rad_s, r.current_a))
         imu = sim.imu()
         out = ap.tick(ImuFrame(sim.time_s, imu.accel_frd_m_s2, imu.gyro_frd_rad_s,
                                imu.mag_frd_gauss, imu.abs_pressure_hpa))
@@ -85,9 +88,9 @@ def test_dive_through_the_surface_and_breach_back_out_with_the_cut():
     assert on["over_limit"] == 0
     off = dive_and_breach(0)
     print(f"peak vertical acceleration: cut {on['peak_acc']:.1f}, no cut {off['peak_acc']:.1f}")
-    # without the cut the rotors meet the water at air speed: a thrust spike throws it back up
+    # without the cut the rotors meet the water at air speed: a thrust spike (about 11 g) until
+    # their load tells the autopilot they are wet and it slows them to water speeds
     assert off["peak_acc"] > 5 * on["peak_acc"]
-    assert off["lowest"] > on["lowest"] + 0.5
 
 
 def test_takeoff_hold_and_land_back_on_the_pad():

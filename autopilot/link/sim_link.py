@@ -16,7 +16,9 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.loop import Autopilot
-from autopilot.messages import GpsFix, ImuFrame
+from autopilot.messages import EscTelemetry, GpsFix, ImuFrame
+
+ESC_ARRAY_ID = 1  # the sim's DEBUG_FLOAT_ARRAY "ESC": speed [0:8] rad/s, current [8:16] A
 
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 
@@ -86,6 +88,11 @@ class SimLink:
                     self.ap.gps(GpsFix(m.time_usec * 1e-6, m.fix_type >= 3,
                                        (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0),
                                        m.lat * 1e-7, m.lon * 1e-7))
+                elif (mid == mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
+                      and m.array_id == ESC_ARRAY_ID):
+                    n = len(self.ap.geom)
+                    self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(m.data[:n]),
+                                             tuple(m.data[n:2 * n])))
                 elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
                     self._frame(m, addr)
         return self.stats
