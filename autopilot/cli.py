@@ -21,6 +21,9 @@ def parser() -> argparse.ArgumentParser:
                     help="where to listen for the simulator (default udpin:127.0.0.1:4560)")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of params/autopilot.yaml (or any declared name)")
+    ap.add_argument("--ground-truth", action="store_true",
+                    help="fly on the simulator's HIL_STATE_QUATERNION instead of the estimator "
+                         "(debugging only; run hauv-sim with --truth-rate equal to its --rate)")
     ap.add_argument("--height", type=float, default=None, metavar="M",
                     help="height to hold above the water surface once booted, m (negative is "
                          "a depth; default: stay disarmed)")
@@ -37,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.height is not None and not math.isfinite(args.height):
             raise ValueError("--height must be finite")
         overrides = params.load_file(args.params) if args.params else None
-        ap = Autopilot(load_values(overrides))
+        ap = Autopilot(load_values(overrides), ground_truth=args.ground_truth)
         ap.height_sp_m = args.height
         link = SimLink(ap, parse_udpin(args.sim))
     except (ParamError, ValueError) as exc:

@@ -22,7 +22,14 @@ from autopilot.estimation.gps_accel import GpsAccel
 from autopilot.estimation.height import HeightFilter, HeightParams
 from autopilot.estimation.horizontal import HorizontalFilter
 from autopilot.estimation.medium import RotorLoadMedium
-from autopilot.messages import EscTelemetry, GpsFix, ImuFrame
+from autopilot.messages import (
+    AttitudeEstimate,
+    EscTelemetry,
+    GpsFix,
+    HeightEstimate,
+    ImuFrame,
+    TruthState,
+)
 from autopilot.mixing.allocation import Saturation, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
@@ -55,9 +62,11 @@ class TickOutput:
 class Autopilot:
     """The tick and the state it carries between ticks."""
 
-    def __init__(self, values: dict[str, Any]) -> None:
+    def __init__(self, values: dict[str, Any], ground_truth: bool = False) -> None:
         v = values
         self.v = v
+        self.ground_truth = ground_truth  # fly on the sim's truth: for debugging only
+        self._truth: TruthState | None = None
         self.geom = x8_geometry(v)
         self.att_est = AttitudeFilter(AttitudeParams.from_values(v))
         self.gps_accel = GpsAccel()
@@ -84,6 +93,10 @@ class Autopilot:
     def land(self) -> None:
         """Descend at LAND_SPEED_M_S where it is; disarm on touchdown."""
         self.landing = True
+
+    def truth(self, state: TruthState) -> None:
+        """Take the simulator's ground truth (used only when built with ground_truth=True)."""
+        self._truth = state
 
     def esc(self, telemetry: EscTelemetry) -> None:
         """Take the ESC telemetry (rotor speed and current; it arrives between ticks)."""
@@ -112,22 +125,30 @@ class Autopilot:
                                   self.gps_accel.at(imu.time_s))
         hgt = self.hgt_est.update(dt, att.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa)
         self.hor_est.predict(dt, att.quat, imu.accel_frd_m_s2)
+        pos_ne, vel_ne = tuple(self.hor_est.pos_ne_m), tuple(self.hor_est.vel_ne_m_s)
+        last = self.hor_est.last_fix_s
+        gps_fresh = last is not None and imu.time_s - last < 1.0
+        ready = self.att_est.initialised and self.hgt_est.ready
+        if self.ground_truth:
+            tr = self._truth
+            ready = tr is not None
+            if tr is not None:
+                att = AttitudeEstimate(tr.quat, tr.rate_frd_rad_s, (0.0, 0.0, 0.0))
+                hgt = HeightEstimate(-tr.pos_ned_m[2], -tr.vel_ned_m_s[2], tr.pos_ned_m[2] > 0)
+                pos_ne, vel_ne = tr.pos_ned_m[:2], tr.vel_ned_m_s[:2]
+                gps_fresh = True
         n = len(self.geom)
-        if (not (self.att_est.initialised and self.hgt_est.ready) or self.height_sp_m is None
-                or self.landed_disarmed):
+        if not ready or self.height_sp_m is None or self.landed_disarmed:
             return TickOutput((0.0,) * n, False, hgt.height_m, (0.0,) * n, (1.0,) * n,
                               Saturation())
         if self.yaw_sp_rad is None:
             self.yaw_sp_rad = euler_321(*att.quat)[2]
 
         # setpoint: hold the height; hold the position while GPS is fresh, else stay level
-        last = self.hor_est.last_fix_s
-        gps_fresh = last is not None and imu.time_s - last < 1.0
         if self.pos_sp_ne_m is None:
-            self.pos_sp_ne_m = (self.hor_est.pos_ne_m[0], self.hor_est.pos_ne_m[1])
+            self.pos_sp_ne_m = (pos_ne[0], pos_ne[1])
         if gps_fresh:
-            a_n, a_e = self.pos_ctl.update(dt, self.pos_sp_ne_m, tuple(self.hor_est.pos_ne_m),
-                                           tuple(self.hor_est.vel_ne_m_s),
+            a_n, a_e = self.pos_ctl.update(dt, self.pos_sp_ne_m, pos_ne, vel_ne,
                                            hold=self._sat.roll_pitch)
         else:
             a_n = a_e = 0.0

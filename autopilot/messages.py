@@ -56,3 +56,14 @@ class EscTelemetry:
     time_s: float
     omega_rad_s: tuple[float, ...]
     current_a: tuple[float, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class TruthState:
+    """Ground truth from the simulator (HIL_STATE_QUATERNION): for debugging only."""
+
+    time_s: float
+    quat: tuple[float, float, float, float]
+    rate_frd_rad_s: tuple[float, float, float]
+    pos_ned_m: tuple[float, float, float]
+    vel_ned_m_s: tuple[float, float, float]

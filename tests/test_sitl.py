@@ -20,14 +20,16 @@ def final_up_m(sim_stderr: str) -> float:
     return float(line.split("N,E,U=")[1].split()[0].split(",")[2])
 
 
-def fly(height_m: float, seconds: float) -> tuple[str, str]:
+def fly(height_m: float, seconds: float, truth: bool = False) -> tuple[str, str]:
     port = free_udp_port()
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
-                           "--sim", f"udpin:127.0.0.1:{port}", "--height", str(height_m)],
+                           "--sim", f"udpin:127.0.0.1:{port}", "--height", str(height_m),
+                           *(["--ground-truth"] if truth else [])],
                           stderr=subprocess.PIPE, text=True)
     try:
         sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{port}",
-                              "--speedup", "0", "--duration", str(seconds)],
+                              "--speedup", "0", "--duration", str(seconds),
+                              *(["--truth-rate", "400"] if truth else [])],
                              capture_output=True, text=True, timeout=300)
     finally:
         os.kill(ap.pid, signal.SIGTERM)
@@ -41,6 +43,13 @@ def test_takeoff_from_the_pad_and_hold_height_over_udp(height):
     sim_err, ap_err = fly(height, 8.0)
     assert abs(final_up_m(sim_err) - height) < 0.2, sim_err
     assert "bad_datagrams=0" in ap_err and "frames=" in ap_err
+
+
+def test_ground_truth_option_flies_on_the_sims_truth():
+    sim_err, ap_err = fly(1.0, 6.0, truth=True)
+    assert abs(final_up_m(sim_err) - 1.0) < 0.1, sim_err
+    ap_height = float(ap_err.split("height=")[1].split()[0])
+    assert abs(ap_height - final_up_m(sim_err)) < 0.02  # its "estimate" is the truth
 
 
 def test_autopilot_survives_garbage_and_still_answers():

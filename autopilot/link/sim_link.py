@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import math
 import socket
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.loop import Autopilot
-from autopilot.messages import EscTelemetry, GpsFix, ImuFrame
+from autopilot.messages import EscTelemetry, GpsFix, ImuFrame, TruthState
 
 ESC_ARRAY_ID = 1  # the sim's DEBUG_FLOAT_ARRAY "ESC": speed [0:8] rad/s, current [8:16] A
 
@@ -53,6 +54,8 @@ class SimLink:
         self.stats = SimLinkStats()
         self.last_height_m = float("nan")
         self._stop = False
+        v = autopilot.v  # the site, to turn ground-truth lat/lon/alt into NED (debugging only)
+        self._site = (v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"])
 
     def stop(self) -> None:
         self._stop = True
@@ -93,9 +96,20 @@ class SimLink:
                     n = len(self.ap.geom)
                     self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(m.data[:n]),
                                              tuple(m.data[n:2 * n])))
+                elif mid == mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION and self.ap.ground_truth:
+                    self.ap.truth(self._truth(m))
                 elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
                     self._frame(m, addr)
         return self.stats
+
+    def _truth(self, m) -> TruthState:
+        lat0, lon0, alt0 = self._site
+        r = 6378137.0
+        n = math.radians(m.lat * 1e-7 - lat0) * r
+        e = math.radians(m.lon * 1e-7 - lon0) * r * math.cos(math.radians(lat0))
+        return TruthState(m.time_usec * 1e-6, tuple(m.attitude_quaternion),
+                          (m.rollspeed, m.pitchspeed, m.yawspeed),
+                          (n, e, alt0 - m.alt / 1000.0), (m.vx / 100.0, m.vy / 100.0, m.vz / 100.0))
 
     def _frame(self, m, addr: tuple[str, int]) -> None:
         imu = ImuFrame(m.time_usec * 1e-6, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
