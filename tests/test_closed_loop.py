@@ -59,17 +59,26 @@ def dive_and_breach(cut_enable: int) -> dict:
         run(sim, ap, 1 / 400)
     ap.height_sp_m = 1.0
     run(sim, ap, 2.0)
-    r = {"peak_acc": 0.0, "tilt": 0.0, "lowest": 9.0, "over_limit": 0}
+    r = {"peak_acc": 0.0, "tilt": 0.0, "lowest": 9.0, "over_limit": 0, "crossings": []}
     v = ap.v
+    since = [None]
 
     def record(out):
+        # a crossing: from the first rotor touching the surface band to the last leaving it
+        wet = sim.rotors().wet
+        crossing = any(0.0 < w < 1.0 for w in wet) or (max(wet) >= 1.0 and min(wet) <= 0.0)
+        if crossing and since[0] is None:
+            since[0] = sim.time_s
+        elif not crossing and since[0] is not None:
+            r["crossings"].append(sim.time_s - since[0])
+            since[0] = None
         r["peak_acc"] = max(r["peak_acc"], abs(sim.accel_ned_m_s2[2]))
         roll, pitch, _ = euler_321(*sim.state[6:10])
         r["tilt"] = max(r["tilt"], abs(math.degrees(roll)), abs(math.degrees(pitch)))
         r["lowest"] = min(r["lowest"], -sim.state[2])
-        for w, wet, d in zip(sim.motors.omega_rad_s, sim.rotors().wet,
-                             sim.body.rotor_depths_m(), strict=True):
-            limit = v["omega_max_water_rad_s"] if wet >= 1.0 else v["omega_max_air_rad_s"]
+        for w, wet_i, d in zip(sim.motors.omega_rad_s, wet, sim.body.rotor_depths_m(),
+                               strict=True):
+            limit = v["omega_max_water_rad_s"] if wet_i >= 1.0 else v["omega_max_air_rad_s"]
             if abs(d) > 0.15 and w > limit * 1.02:  # outside the crossing band
                 r["over_limit"] += 1
     ap.height_sp_m = -1.0
@@ -86,6 +95,9 @@ def test_dive_through_the_surface_and_breach_back_out_with_the_cut():
     assert on["final"] > 1.2  # and came back out into the air
     assert on["tilt"] < 5.0
     assert on["over_limit"] == 0
+    # one crossing down, one up, each within the paper's two seconds
+    print(f"crossings: {', '.join(f'{c:.2f} s' for c in on['crossings'])}")
+    assert len(on["crossings"]) == 2 and max(on["crossings"]) <= 2.0
     off = dive_and_breach(0)
     print(f"peak vertical acceleration: cut {on['peak_acc']:.1f}, no cut {off['peak_acc']:.1f}")
     # without the cut the rotors meet the water at air speed: a thrust spike (about 11 g) until
