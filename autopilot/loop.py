@@ -34,7 +34,7 @@ from autopilot.mixing.allocation import Saturation, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
 from autopilot.transition import CutParams, InterfaceCut
-from hauv.frames import euler_321, rotation
+from hauv.frames import euler_321, quat_from_euler, rotation
 
 
 def load_values(overrides: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -77,6 +77,7 @@ class Autopilot:
         self.pos_ctl = PositionController(HorizontalGains.from_values(v))
         self.pos_sp_ne_m: tuple[float, float] | None = None
         self.landing = False
+        self.cruise_pitch_rad: float | None = None  # the paper's horizontal mode, under water
         self.landed_disarmed = False
         self._touch_s = 0.0
         self.hgt_ctl = HeightController(VerticalGains.from_values(v))
@@ -160,8 +161,13 @@ class Autopilot:
                                    hold_up=self._sat.thrust_upper,
                                    hold_down=self._sat.thrust_lower or self._thrust_clipped,
                                    sink_max_m_s=v["LAND_SPEED_M_S"] if self.landing else None)
-        q_sp = tilt_quat(self.yaw_sp_rad, (a_n, a_e, -v["g_air_m_s2"] - a_up),
-                         math.radians(v["TILT_MAX_DEG"]))
+        if self.cruise_pitch_rad is not None and hgt.height_m < 0.0:
+            # horizontal mode: nose down so the thrust points along the track; the thrust's
+            # vertical part (cos pitch) holds the depth, the rest drives it forward
+            q_sp = quat_from_euler(0.0, -self.cruise_pitch_rad, self.yaw_sp_rad)
+        else:
+            q_sp = tilt_quat(self.yaw_sp_rad, (a_n, a_e, -v["g_air_m_s2"] - a_up),
+                             math.radians(v["TILT_MAX_DEG"]))
         rp = self._sat.roll_pitch
         torque = self.att_ctl.update(dt, att.quat, att.rate_frd_rad_s, q_sp,
                                      hold=(rp, rp, self._sat.yaw))

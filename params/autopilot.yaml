@@ -28,7 +28,7 @@ estimation:
 control:
   RATE_KP:          {value: 12.0,  unit: 1/s,   min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop: angular acceleration per rad/s of rate error (times the inertia gives torque)"}
   RATE_KI:          {value: 4.0,   unit: 1/s^2, min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop integral gain"}
-  RATE_IMAX:        {value: 2.0,   unit: rad/s^2, min: 0.0, max: 50.0, source: assumption, doc: "limit of the rate integrator's angular acceleration"}
+  RATE_IMAX:        {value: 8.0,   unit: rad/s^2, min: 0.0, max: 50.0, source: assumption, doc: "limit of the rate integrator's angular acceleration (it holds the buoyancy righting moment at cruise pitch: 0.23 N m at 70 deg)"}
   ATT_KP:           {value: 5.0,   unit: 1/s,   min: 0.0, max: 50.0,  source: assumption, doc: "attitude loop: rate demand per rad of attitude error (quaternion error)"}
   ATT_RATE_MAX:     {value: 2.0,   unit: rad/s, min: 0.1, max: 20.0,  source: assumption, doc: "largest body-rate demand of the attitude loop"}
   HGT_KP:           {value: 1.2,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "height loop: climb demand per m of height error"}

@@ -121,3 +121,36 @@ def test_takeoff_hold_and_land_back_on_the_pad():
     assert not out.armed and max(sim.motors.omega_rad_s) < 1.0
     assert abs(sim.state[2] + 0.23) < 0.01  # standing on the deck
     assert math.hypot(sim.state[0], sim.state[1]) < 0.9  # on the 2 m pad, near its centre
+
+
+def test_the_papers_five_stages_in_process():
+    """Descend through the surface, sink towards 1.35 m, rotate into the horizontal mode (70
+    deg), cruise, rotate back, breach and climb: on the estimator, in process."""
+    sim = Simulator(load_config(), seed=11, start_ned_m=(5.0, 5.0, -1.0))
+    ap = Autopilot(load_values({"EST_BOOT_DH_M": 1.0 - 0.23}))
+    held = list(sim.state)
+    for _ in range(480):
+        sim.body.state = list(held)
+        run(sim, ap, 1 / 400)
+    ap.height_sp_m = 1.0
+    run(sim, ap, 2.0)
+    ap.height_sp_m = -1.35  # stage 1: through the surface, sinking at about 0.1 m/s
+    run(sim, ap, 10.0)
+    assert -sim.state[2] < -1.0
+    ap.cruise_pitch_rad = math.radians(70.0)  # stages 2-3: horizontal mode, depth held
+    run(sim, ap, 3.0)
+    n0 = sim.state[0]
+    pitch, depth = [], []
+
+    def record(_out):
+        pitch.append(-math.degrees(euler_321(*sim.state[6:10])[1]))
+        depth.append(sim.state[2])
+    run(sim, ap, 9.0, record)
+    assert min(pitch) >= 65.0 and max(pitch) <= 75.0  # the paper's 65-75 degrees
+    assert sim.state[0] - n0 > 1.5  # it travels: about 0.22 m/s
+    assert max(abs(d - 1.35) for d in depth) < 0.45  # depth held, loosely for now
+    ap.cruise_pitch_rad = None  # stage 4: back upright
+    run(sim, ap, 4.0)
+    ap.height_sp_m = 1.5  # stage 5: breach and climb
+    run(sim, ap, 6.0)
+    assert -sim.state[2] > 1.2
