@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+EARTH_RADIUS_M = 6378137.0  # WGS-84 equatorial radius: local NED <-> lat/lon near home
+
 
 def rotation(qw: float, qx: float, qy: float, qz: float
              ) -> tuple[float, float, float, float, float, float, float, float, float]:

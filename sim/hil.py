@@ -23,8 +23,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from hauv.frames import rotation
-from sim.sensors import EARTH_RADIUS_M
+from hauv.frames import EARTH_RADIUS_M, rotation
 from sim.simulator import Simulator
 
 SYSTEM_ID = 1

@@ -13,9 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from hauv.frames import rotation
+from hauv.frames import EARTH_RADIUS_M, rotation
 
-EARTH_RADIUS_M = 6378137.0
 ISA_T0_K = 288.15
 ISA_LAPSE_K_M = 0.0065
 ISA_EXP = 5.255877  # g M / (R L)

@@ -11,9 +11,7 @@ from __future__ import annotations
 import math
 
 from autopilot.messages import GpsFix
-from hauv.frames import rotation
-
-EARTH_RADIUS_M = 6378137.0
+from hauv.frames import EARTH_RADIUS_M, rotation
 
 
 class HorizontalFilter:

@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.loop import Autopilot
 from autopilot.messages import EscTelemetry, GpsFix, ImuFrame, TruthState
+from hauv.frames import EARTH_RADIUS_M
 
 ESC_ARRAY_ID = 1  # the sim's DEBUG_FLOAT_ARRAY "ESC": speed [0:8] rad/s, current [8:16] A
 
@@ -104,9 +105,8 @@ class SimLink:
 
     def _truth(self, m) -> TruthState:
         lat0, lon0, alt0 = self._site
-        r = 6378137.0
-        n = math.radians(m.lat * 1e-7 - lat0) * r
-        e = math.radians(m.lon * 1e-7 - lon0) * r * math.cos(math.radians(lat0))
+        n = math.radians(m.lat * 1e-7 - lat0) * EARTH_RADIUS_M
+        e = math.radians(m.lon * 1e-7 - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0))
         return TruthState(m.time_usec * 1e-6, tuple(m.attitude_quaternion),
                           (m.rollspeed, m.pitchspeed, m.yawspeed),
                           (n, e, alt0 - m.alt / 1000.0), (m.vx / 100.0, m.vy / 100.0, m.vz / 100.0))
