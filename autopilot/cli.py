@@ -13,10 +13,9 @@ from params import ParamError
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="hauv-autopilot",
-        description="The hybrid air-water autopilot on PX4's HIL link. This build flies one "
-                    "behaviour: after boot it holds --height above the surface (negative: a "
-                    "depth), level, at the boot heading; modes, missions and ground stations "
-                    "come with the next issues.")
+        description="The hybrid air-water autopilot on PX4's HIL link: air and water modes, "
+                    "dives and breaches through the surface with the interface throttle cut, "
+                    "missions above and below the surface.")
     ap.add_argument("--sim", default="udpin:127.0.0.1:4560", metavar="URL",
                     help="where to listen for the simulator (default udpin:127.0.0.1:4560)")
     ap.add_argument("--params", default=None, metavar="FILE",
@@ -25,9 +24,41 @@ def parser() -> argparse.ArgumentParser:
                     help="fly on the simulator's HIL_STATE_QUATERNION instead of the estimator "
                          "(debugging only; run hauv-sim with --truth-rate equal to its --rate)")
     ap.add_argument("--height", type=float, default=None, metavar="M",
-                    help="height to hold above the water surface once booted, m (negative is "
-                         "a depth; default: stay disarmed)")
+                    help="once booted, arm and fly in GUIDED to this height above the water "
+                         "surface, m (negative: a depth, through the surface; default: stay "
+                         "disarmed)")
+    ap.add_argument("--mission", default=None, metavar="FILE",
+                    help="load a mission (YAML or QGC WPL 110, see hauv/missionfile.py)")
+    ap.add_argument("--auto", action="store_true",
+                    help="with --mission: once booted, arm and fly it in AUTO")
     return ap
+
+
+class StartUp:
+    """What the command line asked for, done on the first tick the estimator is ready; and the
+    commander's messages printed as they come."""
+
+    def __init__(self, ap, height_m: float | None, auto: bool) -> None:
+        self.ap, self.height_m, self.auto = ap, height_m, auto
+        self.done = height_m is None and not auto
+
+    def __call__(self, _out) -> None:
+        c, st = self.ap.commander, self.ap.state
+        if not self.done and c.ready and st is not None:
+            self.done = True
+            if self.auto:
+                r = c.start_mission(st)
+            else:
+                r = c.arm(st)
+                if r.ok and self.height_m is not None:
+                    r = (c.takeoff(self.height_m, st) if self.height_m > 0.3
+                         else c.goto(math.nan, math.nan, self.height_m, st))
+            if not r.ok:
+                print(f"hauv-autopilot: {r.reason}", file=sys.stderr, flush=True)
+        while c.events:
+            t = st.time_s if st is not None else 0.0
+            print(f"hauv-autopilot: t={t:.2f} {c.events.popleft()}", file=sys.stderr,
+                  flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,14 +66,20 @@ def main(argv: list[str] | None = None) -> int:
     import params
     from autopilot.link.sim_link import SimLink, parse_udpin
     from autopilot.loop import Autopilot, load_values
+    from hauv import missionfile
 
     try:
         if args.height is not None and not math.isfinite(args.height):
             raise ValueError("--height must be finite")
+        if args.auto and not args.mission:
+            raise ValueError("--auto needs --mission FILE")
         overrides = params.load_file(args.params) if args.params else None
         ap = Autopilot(load_values(overrides), ground_truth=args.ground_truth)
-        ap.height_sp_m = args.height
+        if args.mission:
+            r = ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
+            assert r.ok
         link = SimLink(ap, parse_udpin(args.sim))
+        link.after_tick = StartUp(ap, args.height, args.auto)
     except (ParamError, ValueError) as exc:
         print(f"hauv-autopilot: {exc}", file=sys.stderr)
         return 2
@@ -57,8 +94,11 @@ def main(argv: list[str] | None = None) -> int:
         stats = link.run()
     finally:
         link.close()
+    c = ap.commander
     print(f"hauv-autopilot: frames={stats.frames} gps={stats.gps} "
-          f"bad_datagrams={stats.bad_datagrams} height={link.last_height_m:.3f} m",
+          f"bad_datagrams={stats.bad_datagrams} height={link.last_height_m:.3f} m "
+          f"mode={c.mode.name} armed={int(c.armed)} "
+          f"mission={c.mission_seq}/{len(c.mission)}",
           file=sys.stderr, flush=True)
     return 0
 

@@ -2,9 +2,8 @@
 control -> per-rotor medium -> interface cut -> allocation -> rotor commands.
 
 Pure: the tick takes the sensor frame (its time is the sim clock) and returns the commands.
-This first version flies one behaviour: hold a height (through the surface too) at the boot
-heading, and the position where it was asked to while GPS is fresh (level without it); the
-mode registry and the missions come next (issue 3).
+The commander (arming, modes, missions) turns the estimate into a Nav demand; requests reach
+it through `ap.commander`, between ticks.
 """
 
 from __future__ import annotations
@@ -14,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import params
+from autopilot.commander import IDLE, Commander
 from autopilot.control.attitude import AttitudeController, AttitudeGains, tilt_quat
 from autopilot.control.horizontal import HorizontalGains, PositionController
 from autopilot.control.vertical import HeightController, VerticalGains
@@ -33,6 +33,7 @@ from autopilot.messages import (
 from autopilot.mixing.allocation import Saturation, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
+from autopilot.modes.nav import VehicleState
 from autopilot.transition import CutParams, InterfaceCut
 from hauv.frames import euler_321, quat_from_euler, rotation
 
@@ -57,6 +58,7 @@ class TickOutput:
     rotor_depth_m: tuple[float, ...]
     cut_scale: tuple[float, ...]
     saturation: Saturation
+    mode: str = ""
 
 
 class Autopilot:
@@ -71,29 +73,29 @@ class Autopilot:
         self.att_est = AttitudeFilter(AttitudeParams.from_values(v))
         self.gps_accel = GpsAccel()
         self.hgt_est = HeightFilter(HeightParams.from_values(v))
-        self.hor_est = HorizontalFilter(v["EST_POS_TAU_S"])
+        displaced = v["mass_kg"] * (1.0 - v["g_water_m_s2"] / v["g_air_m_s2"])  # kg of water
+        self.hor_est = HorizontalFilter(
+            v["EST_POS_TAU_S"], v["EST_DR_TAU_S"],
+            0.5 * v["rho_water_kg_m3"] * v["drag_coefficient"] * v["area_m2"],
+            v["mass_kg"] + v["added_mass_x"] * displaced)
+        self._thrust_ne_n = (0.0, 0.0)  # last tick's horizontal thrust, for dead reckoning
         self.load_medium = RotorLoadMedium(v)
         self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
         self.pos_ctl = PositionController(HorizontalGains.from_values(v))
-        self.pos_sp_ne_m: tuple[float, float] | None = None
-        self.landing = False
-        self.cruise_pitch_rad: float | None = None  # the paper's horizontal mode, under water
-        self.landed_disarmed = False
-        self._touch_s = 0.0
         self.hgt_ctl = HeightController(VerticalGains.from_values(v))
         self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
-        self.height_sp_m: float | None = None
+        self.commander = Commander(v)
+        self.state: VehicleState | None = None
         self.yaw_sp_rad: float | None = None
+        self._cruise_pitch_rad = 0.0  # the horizontal mode's pitch, slewed to its target
+        self._touch_s = 0.0
+        self._gps_since: float | None = None
         self._last_t: float | None = None
         self._sat = Saturation()
         self._thrust_clipped = False
         n = len(self.geom)
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
         self._last_out: TickOutput | None = None
-
-    def land(self) -> None:
-        """Descend at LAND_SPEED_M_S where it is; disarm on touchdown."""
-        self.landing = True
 
     def truth(self, state: TruthState) -> None:
         """Take the simulator's ground truth (used only when built with ground_truth=True)."""
@@ -118,6 +120,18 @@ class Autopilot:
         self._last_out = out
         return out
 
+    def _idle(self, height_m: float, armed: bool) -> TickOutput:
+        n = len(self.geom)
+        self.att_ctl.reset()
+        self.pos_ctl.reset()
+        self.hgt_ctl.reset()
+        self.yaw_sp_rad = None
+        self._cruise_pitch_rad = 0.0
+        self._sat = Saturation()
+        self._thrust_ne_n = (0.0, 0.0)
+        return TickOutput((0.0,) * n, armed, height_m, (0.0,) * n, (1.0,) * n, Saturation(),
+                          self.commander.mode.name)
+
     def _tick(self, imu: ImuFrame, dt: float) -> TickOutput:
         v = self.v
 
@@ -126,9 +140,16 @@ class Autopilot:
                                   self.gps_accel.at(imu.time_s))
         hgt = self.hgt_est.update(dt, att.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa)
         self.hor_est.predict(dt, att.quat, imu.accel_frd_m_s2)
+        self.hor_est.model(dt, self._thrust_ne_n, hgt.height_m < 0.0)
         pos_ne, vel_ne = tuple(self.hor_est.pos_ne_m), tuple(self.hor_est.vel_ne_m_s)
         last = self.hor_est.last_fix_s
-        gps_fresh = last is not None and imu.time_s - last < 1.0
+        age = math.inf if last is None else imu.time_s - last
+        pos_valid = age < 1.0 or (hgt.height_m < 0.0 and age < v["DR_MAX_S"])
+        if age >= 1.0:
+            self._gps_since = None
+        elif self._gps_since is None:
+            self._gps_since = imu.time_s
+        gps_s = 0.0 if self._gps_since is None else imu.time_s - self._gps_since
         ready = self.att_est.initialised and self.hgt_est.ready
         if self.ground_truth:
             tr = self._truth
@@ -137,34 +158,64 @@ class Autopilot:
                 att = AttitudeEstimate(tr.quat, tr.rate_frd_rad_s, (0.0, 0.0, 0.0))
                 hgt = HeightEstimate(-tr.pos_ned_m[2], -tr.vel_ned_m_s[2], tr.pos_ned_m[2] > 0)
                 pos_ne, vel_ne = tr.pos_ned_m[:2], tr.vel_ned_m_s[:2]
-                gps_fresh = True
-        n = len(self.geom)
-        if not ready or self.height_sp_m is None or self.landed_disarmed:
-            return TickOutput((0.0,) * n, False, hgt.height_m, (0.0,) * n, (1.0,) * n,
-                              Saturation())
-        if self.yaw_sp_rad is None:
-            self.yaw_sp_rad = euler_321(*att.quat)[2]
+                pos_valid = True
+        _, pitch, yaw = euler_321(*att.quat)
+        st = VehicleState(imu.time_s, pos_ne, vel_ne, hgt.height_m, hgt.climb_m_s, yaw, pitch,
+                          pos_valid, gps_s)
+        self.state = st
 
-        # setpoint: hold the height; hold the position while GPS is fresh, else stay level
-        if self.pos_sp_ne_m is None:
-            self.pos_sp_ne_m = (pos_ne[0], pos_ne[1])
-        if gps_fresh:
-            a_n, a_e = self.pos_ctl.update(dt, self.pos_sp_ne_m, pos_ne, vel_ne,
-                                           hold=self._sat.roll_pitch)
+        # the mode's demand
+        c = self.commander
+        nav = c.update(st, ready)
+        if not c.armed or nav is IDLE:
+            return self._idle(hgt.height_m, c.armed)
+        if self.yaw_sp_rad is None:
+            self.yaw_sp_rad = yaw
+        if nav.yaw_rad is not None:
+            self.yaw_sp_rad = nav.yaw_rad
         else:
-            a_n = a_e = 0.0
+            self.yaw_sp_rad = math.remainder(self.yaw_sp_rad + nav.yaw_rate_rad_s * dt, math.tau)
+
+        # horizontal: pilot tilt, or velocity, or position (while the position is known)
+        a_n = a_e = 0.0
+        if nav.tilt_rp_rad is None and pos_valid and nav.vel_ne_m_s is not None:
+            a_n, a_e = self.pos_ctl.update_velocity(dt, nav.vel_ne_m_s, vel_ne,
+                                                    hold=self._sat.roll_pitch)
+        elif nav.tilt_rp_rad is None and pos_valid and nav.pos_ne_m is not None:
+            a_n, a_e = self.pos_ctl.update(dt, nav.pos_ne_m, pos_ne, vel_ne,
+                                           hold=self._sat.roll_pitch,
+                                           speed_max_m_s=nav.speed_max_m_s)
+        else:
             self.pos_ctl.reset()
-        height_sp = self.height_sp_m
-        if self.landing:  # aim well below: the sink cap sets the pace, touchdown ends it
-            height_sp = hgt.height_m - 10.0
-        a_up = self.hgt_ctl.update(dt, height_sp, hgt.height_m, hgt.climb_m_s,
-                                   hold_up=self._sat.thrust_upper,
-                                   hold_down=self._sat.thrust_lower or self._thrust_clipped,
-                                   sink_max_m_s=v["LAND_SPEED_M_S"] if self.landing else None)
-        if self.cruise_pitch_rad is not None and hgt.height_m < 0.0:
+
+        # vertical: collective from the pilot, or a climb rate, or a height
+        hold_up = self._sat.thrust_upper
+        hold_down = self._sat.thrust_lower or self._thrust_clipped
+        a_up = 0.0
+        if nav.climb_m_s is not None:
+            a_up = self.hgt_ctl.update_climb(dt, nav.climb_m_s, hgt.climb_m_s, hold_up,
+                                             hold_down)
+        elif nav.height_m is not None and nav.thrust_frac is None:
+            a_up = self.hgt_ctl.update(dt, nav.height_m, hgt.height_m, hgt.climb_m_s,
+                                       hold_up=hold_up, hold_down=hold_down,
+                                       sink_max_m_s=nav.sink_max_m_s)
+        else:
+            self.hgt_ctl.reset()
+
+        # attitude: the horizontal mode's pitch (slewed), the pilot's tilt, or the tilt that
+        # points the thrust along the demanded acceleration
+        cruise_to = nav.cruise_pitch_rad if nav.cruise_pitch_rad is not None \
+            and hgt.height_m < 0.0 else 0.0
+        step = math.radians(v["CRUISE_RATE_DEG_S"]) * dt
+        cp = self._cruise_pitch_rad
+        self._cruise_pitch_rad = cp = min(cruise_to, cp + step) if cruise_to > cp \
+            else max(cruise_to, cp - step)
+        if cp > 0.0:
             # horizontal mode: nose down so the thrust points along the track; the thrust's
             # vertical part (cos pitch) holds the depth, the rest drives it forward
-            q_sp = quat_from_euler(0.0, -self.cruise_pitch_rad, self.yaw_sp_rad)
+            q_sp = quat_from_euler(0.0, -cp, self.yaw_sp_rad)
+        elif nav.tilt_rp_rad is not None:
+            q_sp = quat_from_euler(nav.tilt_rp_rad[0], nav.tilt_rp_rad[1], self.yaw_sp_rad)
         else:
             q_sp = tilt_quat(self.yaw_sp_rad, (a_n, a_e, -v["g_air_m_s2"] - a_up),
                              math.radians(v["TILT_MAX_DEG"]))
@@ -176,6 +227,7 @@ class Autopilot:
         # whose load says water is treated as wet whatever the pose says), and the cut
         _, _, _, _, _, _, r20, r21, r22 = rotation(*att.quat)
         depth = tuple(-hgt.height_m + r20 * g.x_m + r21 * g.y_m + r22 * g.z_m for g in self.geom)
+        n = len(self.geom)
         by_load = self.load_medium.latest.wet or (None,) * n
         wet = [d > 0.0 or lw is True for d, lw in zip(depth, by_load, strict=True)]
         rho = [v["rho_water_kg_m3"] if w else v["rho_air_kg_m3"] for w in wet]
@@ -188,18 +240,28 @@ class Autopilot:
         immersed = min(1.0, max(0.0, (bottom - hgt.height_m) / (bottom - top)))  # column wet
         g = v["g_air_m_s2"]
         weight = v["mass_kg"] * (g - immersed * (g - v["g_water_m_s2"]))
-        thrust = (weight + v["mass_kg"] * a_up) / max(0.3, r22)
+        if nav.thrust_frac is not None:
+            thrust = 2.0 * max(0.0, min(1.0, nav.thrust_frac)) * weight / max(0.3, r22)
+        else:
+            thrust = (weight + v["mass_kg"] * a_up) / max(0.3, r22)
         self._thrust_clipped = thrust < 0.0  # rotors only push: less than none is not possible
         thrust = max(0.0, thrust)
-        if self.landing:  # touchdown: asked to sink at LAND_SPEED, yet not sinking
+        if nav.land:  # touchdown: asked to sink at LAND_SPEED, yet not sinking
             touching = abs(hgt.climb_m_s) < 0.2 * v["LAND_SPEED_M_S"]
             self._touch_s = self._touch_s + dt if touching else 0.0
             if self._touch_s >= v["LAND_DETECT_S"]:
-                self.landed_disarmed = True
+                self._touch_s = 0.0
+                c.touchdown(st)
+                return self._idle(hgt.height_m, False)
+        else:
+            self._touch_s = 0.0
         eff = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"], rho)
         out = allocate(eff, Wrench(thrust, *torque), self._w_min_sq, [w * w for w in w_max],
                        v["ALLOC_ITER"])
         self._sat = out.saturation
+        total = sum(v["k_t_m4"] * r * w * w for r, w in zip(rho, out.omega_rad_s, strict=True))
+        r00, r01, r02, r10, r11, r12, _, _, _ = rotation(*att.quat)
+        self._thrust_ne_n = (-r02 * total, -r12 * total)
         wmax_air = v["omega_max_air_rad_s"]
         return TickOutput(tuple(w / wmax_air for w in out.omega_rad_s), True, hgt.height_m,
-                          depth, cut.scale, out.saturation)
+                          depth, cut.scale, out.saturation, c.mode.name)

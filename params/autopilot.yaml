@@ -23,6 +23,7 @@ estimation:
   EST_WET_OMEGA:    {value: 15.0,  unit: rad/s, min: 1.0, max: 200.0, source: assumption, doc: "rotor speed above which its load tells its medium (slower, the current says little)"}
   EST_WET_RHO:      {value: 35.0,  unit: kg/m^3, min: 2.0, max: 900.0, source: assumption, doc: "load-density threshold between air and water: the geometric mean of the two (1.2 and 1000)"}
   EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
+  EST_DR_TAU_S:     {value: 1.0,   unit: s,     min: 0.0, max: 100.0, source: assumption, doc: "under water: time constant pulling the IMU velocity towards the vehicle model's (thrust against drag); 0: IMU alone"}
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
 
 control:
@@ -43,3 +44,22 @@ control:
   LAND_SPEED_M_S:   {value: 0.5,   unit: m/s,   min: 0.05, max: 3.0,  source: assumption, doc: "descent speed when landing"}
   LAND_DETECT_S:    {value: 0.5,   unit: s,     min: 0.05, max: 5.0,  source: assumption, doc: "touchdown: landing, yet sinking at under a fifth of LAND_SPEED_M_S for this long; then disarm"}
   TILT_MAX_DEG:     {value: 30.0,  unit: deg,   min: 1.0, max: 80.0,  source: assumption, doc: "largest tilt the air modes ask for"}
+
+navigation:
+  WP_RADIUS_M:      {value: 0.5,   unit: m,     min: 0.05, max: 50.0, source: assumption, doc: "a waypoint is reached within this horizontal distance"}
+  WP_RADIUS_W_M:    {value: 1.0,   unit: m,     min: 0.05, max: 50.0, source: assumption, doc: "the radius under water, where the position is dead-reckoned and no better than this"}
+  WP_HGT_TOL_M:     {value: 0.15,  unit: m,     min: 0.02, max: 10.0, source: assumption, doc: "and within this height (or depth) of it"}
+  CRUISE_PITCH_DEG: {value: 70.0,  unit: deg,   min: 65.0, max: 75.0, source: paper, doc: "pitch of the horizontal mode (Section IV: 65-75 deg)"}
+  CRUISE_RATE_DEG_S: {value: 10.0, unit: deg/s, min: 1.0, max: 180.0, source: assumption, doc: "rate of the rotation into and out of the horizontal mode: turning against the buoyancy righting moment takes thrust the rotors can only push with, so a faster turn lifts the vehicle (20 deg/s: 0.2 m)"}
+  CRUISE_MIN_M:     {value: 1.5,   unit: m,     min: 0.2, max: 100.0, source: assumption, doc: "an underwater leg longer than this is flown in CRUISE; shorter ones upright"}
+  CRUISE_STOP_M:    {value: 0.4,   unit: m,     min: 0.0, max: 10.0,  source: assumption, doc: "CRUISE rotates back upright this far short of its target"}
+  DIVE_SPEED_M_S:   {value: 1.0,   unit: m/s,   min: 0.1, max: 5.0,   source: assumption, doc: "descent speed towards the surface in a dive (under water the rotors only push up: it sinks at most 0.17 m/s)"}
+  DIVE_DEPTH_M:     {value: 1.35,  unit: m,     min: 0.2, max: 100.0, source: paper, doc: "depth DIVE goes to unless told (the paper's pool depth)"}
+  BREACH_ALT_M:     {value: 1.5,   unit: m,     min: 0.3, max: 100.0, source: assumption, doc: "height above the surface BREACH climbs to unless told"}
+  SURFACE_DEPTH_M:  {value: 0.3,   unit: m,     min: 0.2, max: 5.0,   source: assumption, doc: "SURFACE holds the CG this deep: every rotor under water and clear of the cut band"}
+  RTL_ALT_M:        {value: 2.0,   unit: m,     min: 0.5, max: 100.0, source: assumption, doc: "RTL flies home at least this high, then lands on the pad"}
+  DR_MAX_S:         {value: 120.0, unit: s,     min: 0.0, max: 3600.0, source: assumption, doc: "under water the dead-reckoned position is flown on for this long after the last GPS fix; then level only"}
+
+pilot:
+  PILOT_YAW_DEG_S:  {value: 90.0,  unit: deg/s, min: 1.0, max: 720.0, source: assumption, doc: "yaw rate at full yaw stick"}
+  PILOT_TIMEOUT_S:  {value: 0.5,   unit: s,     min: 0.05, max: 10.0, source: assumption, doc: "MANUAL_CONTROL older than this counts as sticks centred"}

@@ -34,12 +34,23 @@ class PositionController:
             pid.reset()
 
     def update(self, dt: float, pos_sp: tuple[float, float], pos: tuple[float, float],
-               vel: tuple[float, float], hold: bool = False) -> tuple[float, float]:
+               vel: tuple[float, float], hold: bool = False,
+               speed_max_m_s: float | None = None) -> tuple[float, float]:
+        """Acceleration demand (m/s^2, NE) towards pos_sp; hold: tilt saturated."""
         g = self.g
         vsp = [g.pos_kp * (s - p) for s, p in zip(pos_sp, pos, strict=True)]
+        return self.update_velocity(dt, (vsp[0], vsp[1]), vel, hold, speed_max_m_s)
+
+    def update_velocity(self, dt: float, vel_sp: tuple[float, float],
+                        vel: tuple[float, float], hold: bool = False,
+                        speed_max_m_s: float | None = None) -> tuple[float, float]:
+        """Acceleration demand (m/s^2, NE) to fly vel_sp (limited to the speed limit)."""
+        g = self.g
+        vmax = g.vel_max_m_s if speed_max_m_s is None else min(g.vel_max_m_s, speed_max_m_s)
+        vsp = list(vel_sp)
         speed = math.hypot(*vsp)
-        if speed > g.vel_max_m_s:  # keep the direction
-            vsp = [v * g.vel_max_m_s / speed for v in vsp]
+        if speed > vmax:  # keep the direction
+            vsp = [v * vmax / speed for v in vsp]
         acc = [pid.update(dt, s, v, hold_up=hold, hold_down=hold)
                for pid, s, v in zip(self.vel, vsp, vel, strict=True)]
         mag = math.hypot(*acc)

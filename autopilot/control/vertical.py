@@ -27,6 +27,16 @@ class HeightController:
         self.g = gains
         self.climb = Pid(gains.climb_kp, gains.climb_ki, i_max=gains.climb_imax)
 
+    def reset(self) -> None:
+        self.climb.reset()
+
+    def update_climb(self, dt: float, climb_sp_m_s: float, climb_m_s: float,
+                     hold_up: bool = False, hold_down: bool = False) -> float:
+        """Vertical acceleration demand (m/s^2, up) to fly climb_sp_m_s (limited)."""
+        g = self.g
+        sp = max(-g.climb_max_m_s, min(g.climb_max_m_s, climb_sp_m_s))
+        return self.climb.update(dt, sp, climb_m_s, hold_up=hold_up, hold_down=hold_down)
+
     def update(self, dt: float, height_sp_m: float, height_m: float, climb_m_s: float,
                hold_up: bool = False, hold_down: bool = False,
                sink_max_m_s: float | None = None) -> float:

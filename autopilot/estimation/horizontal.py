@@ -2,8 +2,10 @@
 
 A second-order complementary filter per axis: the acceleration (specific force rotated to NED)
 is integrated every tick, and each GPS fix pulls position and velocity towards it. Without a
-fix (under water) it dead-reckons on the acceleration alone and drifts, as it honestly must.
-Home is the first 3D fix. Pure: times are arguments.
+fix (under water) it dead-reckons: the IMU's acceleration, pulled towards the velocity the
+vehicle model gives for the thrust it is making (quadratic drag on added mass, Table I's C_d and
+A), which bounds the velocity error an accelerometer bias would grow; the position still drifts,
+as it honestly must. Home is the first 3D fix. Pure: times are arguments.
 """
 
 from __future__ import annotations
@@ -15,10 +17,15 @@ from hauv.frames import EARTH_RADIUS_M, rotation
 
 
 class HorizontalFilter:
-    def __init__(self, tau_s: float) -> None:
+    def __init__(self, tau_s: float, model_tau_s: float = 1.0, drag_n_s2_m2: float = 0.0,
+                 mass_water_kg: float = 1.0) -> None:
         self.tau_s = tau_s
+        self.model_tau_s = model_tau_s
+        self.drag = drag_n_s2_m2  # F = drag |v| v under water
+        self.mass_water_kg = mass_water_kg  # with added mass
         self.pos_ne_m = [0.0, 0.0]
         self.vel_ne_m_s = [0.0, 0.0]
+        self.vel_model_ne_m_s: list[float] | None = None  # under water only
         self.home: tuple[float, float] | None = None  # lat, lon (deg)
         self.last_fix_s: float | None = None
 
@@ -30,6 +37,21 @@ class HorizontalFilter:
         for i in range(2):
             self.pos_ne_m[i] += self.vel_ne_m_s[i] * dt + 0.5 * acc[i] * dt * dt
             self.vel_ne_m_s[i] += acc[i] * dt
+
+    def model(self, dt: float, force_ne_n: tuple[float, float], in_water: bool) -> None:
+        """Under water, pull the velocity towards the vehicle model's for the horizontal
+        thrust force_ne_n (N); in air, do nothing (GPS aids there)."""
+        if not in_water or self.model_tau_s <= 0.0:
+            self.vel_model_ne_m_s = None
+            return
+        vm = self.vel_model_ne_m_s
+        if vm is None:
+            vm = self.vel_model_ne_m_s = list(self.vel_ne_m_s)
+        k = min(1.0, dt / self.model_tau_s)
+        speed = math.hypot(vm[0], vm[1])
+        for i in range(2):
+            vm[i] += dt * (force_ne_n[i] - self.drag * speed * vm[i]) / self.mass_water_kg
+            self.vel_ne_m_s[i] += k * (vm[i] - self.vel_ne_m_s[i])
 
     def gps(self, fix: GpsFix) -> None:
         if not fix.fix_3d:

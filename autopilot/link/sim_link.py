@@ -12,11 +12,12 @@ import contextlib
 import errno
 import math
 import socket
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.loop import Autopilot
+from autopilot.loop import Autopilot, TickOutput
 from autopilot.messages import EscTelemetry, GpsFix, ImuFrame, TruthState
 from hauv.frames import EARTH_RADIUS_M
 
@@ -55,6 +56,7 @@ class SimLink:
         self.stats = SimLinkStats()
         self.last_height_m = float("nan")
         self._stop = False
+        self.after_tick: Callable[[TickOutput], None] | None = None  # e.g. a start-up script
         v = autopilot.v  # the site, to turn ground-truth lat/lon/alt into NED (debugging only)
         self._site = (v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"])
 
@@ -117,6 +119,8 @@ class SimLink:
         out = self.ap.tick(imu)
         self.stats.frames += 1
         self.last_height_m = out.height_m
+        if self.after_tick is not None:
+            self.after_tick(out)
         r = self._reply
         r.time_usec = m.time_usec
         r.controls = [*out.commands, *([0.0] * (16 - len(out.commands)))]

@@ -1,0 +1,204 @@
+"""The commander: arming, the current mode, and every request a ground station can make.
+
+Pure: each request takes the vehicle state (time on the sim clock) and returns a Reply; the
+MAVLink link turns Replies into COMMAND_ACKs and STATUSTEXTs. Mode identity comes from the one
+registry (autopilot.modes.registry), behaviour from autopilot.modes.behaviours.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.modes.behaviours import BEHAVIOURS, Behaviour
+from autopilot.modes.leg import LegParams
+from autopilot.modes.nav import Nav, PilotInput, VehicleState
+from autopilot.modes.registry import AIR, WATER, ModeInfo, mode
+from hauv import mission as m
+
+
+@dataclass(frozen=True, slots=True)
+class Reply:
+    ok: bool
+    reason: str = ""
+
+
+OK = Reply(True)
+IDLE = Nav()  # disarmed, or armed on the ground before a takeoff: rotors stopped
+
+
+class Commander:
+    def __init__(self, v: dict[str, Any]) -> None:
+        self.v = v
+        self.site = m.site_from_values(v)
+        self.leg_params = LegParams.from_values(v)
+        self.armed = False
+        self.landed = True  # on the pad (or held) and not yet asked to fly
+        self.mode: ModeInfo = mode("GUIDED")
+        self.behaviour: Behaviour | None = None
+        self.mission = m.Mission()
+        self.mission_seq = 0
+        self.guided_target: tuple[float, float, float] | None = None
+        self.speed_max_m_s: float | None = None
+        self.dive_depth_m = v["DIVE_DEPTH_M"]
+        self.breach_alt_m = v["BREACH_ALT_M"]
+        self.events: deque[str] = deque(maxlen=64)  # STATUSTEXTs for the ground station
+        self.ready = False  # the estimator has converged (the loop says so each tick)
+        self._pilot: PilotInput | None = None
+
+    # what the loop calls
+    def update(self, st: VehicleState, ready: bool) -> Nav:
+        """This tick's demand (IDLE when disarmed or waiting on the ground)."""
+        self.ready = ready
+        if not self.armed:
+            return IDLE
+        if self.behaviour is None:
+            self.behaviour = BEHAVIOURS[self.mode.name](self, st)
+        if self.landed:
+            if not self._wants_to_fly(st):
+                return IDLE
+            self.landed = False
+        return self.behaviour.update(st)
+
+    def _wants_to_fly(self, st: VehicleState) -> bool:
+        name = self.mode.name
+        if name in ("STABILIZE", "ALT_HOLD", "POSHOLD", "DEPTH_HOLD"):
+            return self.sticks(st.time_s).throttle > 0.5 + 0.5 * 0.1
+        if name == "GUIDED":
+            return self.guided_target is not None
+        return name in ("AUTO", "DIVE", "BREACH", "CRUISE", "SURFACE")
+
+    def touchdown(self, st: VehicleState) -> None:
+        """The loop saw a touchdown while landing: disarm, and finish a landing mission."""
+        if self.mode.name == "AUTO" and self.behaviour is not None:
+            self.behaviour.runner.touchdown()  # type: ignore[attr-defined]
+            self.mission_seq = self.behaviour.runner.seq  # type: ignore[attr-defined]
+        self.armed, self.landed = False, True
+        self.behaviour = None
+        self.guided_target = None
+        self.events.append("Landed: disarmed")
+
+    def sticks(self, now_s: float) -> PilotInput:
+        """The pilot's sticks, centred once MANUAL_CONTROL is older than PILOT_TIMEOUT_S."""
+        p = self._pilot
+        if p is None or now_s - p.time_s > self.v["PILOT_TIMEOUT_S"]:
+            return PilotInput(now_s)
+        return p
+
+    def switch(self, name: str, st: VehicleState, reason: str = "") -> None:
+        """Hand over to another mode without checks (a behaviour finishing its job)."""
+        self.mode = mode(name)
+        self.behaviour = BEHAVIOURS[name](self, st)
+        self.events.append(f"Mode {name}" + (f" ({reason})" if reason else ""))
+
+    # requests (from the ground station or the command line)
+    def _medium(self, st: VehicleState) -> str:
+        return WATER if st.in_water else AIR
+
+    def arm(self, st: VehicleState) -> Reply:
+        if self.armed:
+            return OK
+        if not self.ready:
+            return Reply(False, "Arm: estimator not ready (attitude and pressure reference)")
+        self.armed, self.landed = True, True
+        self.behaviour = None
+        self.events.append("Armed")
+        return OK
+
+    def disarm(self, st: VehicleState, force: bool = False) -> Reply:
+        if not self.armed:
+            return OK
+        if not self.landed and not force:
+            return Reply(False, "Disarm: flying (use force to stop the rotors in flight)")
+        self.armed, self.landed, self.behaviour = False, True, None
+        self.events.append("Disarmed")
+        return OK
+
+    def set_mode(self, name_or_number: str | int, st: VehicleState) -> Reply:
+        try:
+            info = mode(name_or_number)
+        except KeyError as exc:
+            return Reply(False, str(exc.args[0]))
+        medium = self._medium(st)
+        if medium not in info.media:
+            where = "under water" if medium == WATER else "in the air"
+            return Reply(False, f"{info.name}: not available {where}")
+        if info.name == "AUTO" and not self.mission.items:
+            return Reply(False, "AUTO: no mission loaded")
+        if info.name == "DIVE":
+            r = self._dive_check(st)
+            if not r.ok:
+                return r
+        if info.name == self.mode.name and self.behaviour is not None:
+            return OK
+        self.mode = info
+        self.behaviour = None if self.landed else BEHAVIOURS[info.name](self, st)
+        self.events.append(f"Mode {info.name}")
+        return OK
+
+    def _dive_check(self, st: VehicleState) -> Reply:
+        half = 0.5 * self.v["pad_size_m"]
+        n, e = st.pos_ne_m
+        if not st.in_water and abs(n) < half + 0.5 and abs(e) < half + 0.5:
+            return Reply(False, "DIVE: over the launch pad; move over open water first")
+        if self.dive_depth_m > self.v["water_depth_m"] - 0.3:
+            return Reply(False, f"DIVE: {self.dive_depth_m:.2f} m is too near the "
+                                f"{self.v['water_depth_m']:.1f} m floor")
+        return OK
+
+    def takeoff(self, height_m: float, st: VehicleState) -> Reply:
+        if not (math.isfinite(height_m) and 0.3 <= height_m <= 100.0):
+            return Reply(False, "Takeoff: altitude must be 0.3 to 100 m above the surface")
+        if not self.armed:
+            return Reply(False, "Takeoff: not armed")
+        if self.mode.name != "GUIDED":
+            return Reply(False, "Takeoff: switch to GUIDED first")
+        self.guided_target = (math.nan, math.nan, height_m)
+        return OK
+
+    def goto(self, north_m: float, east_m: float, height_m: float, st: VehicleState) -> Reply:
+        """A GUIDED target (height < 0: a depth), NaN north/east: where the vehicle is."""
+        if not math.isfinite(height_m) or not all(math.isfinite(x) or math.isnan(x)
+                                                  for x in (north_m, east_m)):
+            return Reply(False, "Goto: target not finite")
+        if height_m < -(self.v["water_depth_m"] - 0.3):
+            return Reply(False, "Goto: below the pool floor")
+        if self.mode.name != "GUIDED":
+            return Reply(False, "Goto: switch to GUIDED first")
+        if not self.armed:
+            return Reply(False, "Goto: not armed")
+        self.guided_target = (north_m, east_m, height_m)
+        return OK
+
+    def dive(self, depth_m: float, st: VehicleState) -> Reply:
+        if not (math.isfinite(depth_m) and depth_m >= 0.2):
+            return Reply(False, "Dive: depth must be at least 0.2 m")
+        old = self.dive_depth_m
+        self.dive_depth_m = depth_m
+        r = self.set_mode("DIVE", st)
+        if not r.ok:
+            self.dive_depth_m = old
+        return r
+
+    def manual(self, pilot: PilotInput) -> None:
+        self._pilot = pilot
+
+    def set_mission(self, mission: m.Mission) -> Reply:
+        """Replace the mission (already validated); refused while AUTO flies it."""
+        if self.mode.name == "AUTO" and self.armed and not self.landed:
+            return Reply(False, "Mission: AUTO is flying the current one; change mode first")
+        self.mission, self.mission_seq = mission, 0
+        return OK
+
+    def start_mission(self, st: VehicleState) -> Reply:
+        """Arm if needed and fly the mission from its first item (MISSION_START)."""
+        if not self.mission.items:
+            return Reply(False, "Mission: none loaded")
+        r = self.arm(st)
+        if not r.ok:
+            return r
+        self.mission_seq = 0
+        self.mode = mode("GUIDED")  # so that set_mode makes a fresh AUTO
+        return self.set_mode("AUTO", st)

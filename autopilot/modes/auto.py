@@ -1,0 +1,132 @@
+"""AUTO: fly a mission (hauv.mission) item by item. Pure: time comes in the vehicle state.
+
+Navigation items fly a Leg (so a waypoint below the surface dives, and a long leg under water
+cruises); NAV_LOITER_TIME and a waypoint's hold time wait at the target; NAV_DELAY waits where
+it is; DO_JUMP repeats; DO_CHANGE_SPEED sets the horizontal speed limit; NAV_LAND and
+NAV_RETURN_TO_LAUNCH end with a landing. After the last item it holds where it is.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+from autopilot.modes.leg import Leg, LegParams
+from autopilot.modes.nav import Nav, VehicleState
+from hauv import mission as m
+
+
+class MissionRunner:
+    def __init__(self, mission: m.Mission, site: m.Site, v: dict[str, Any],
+                 start_seq: int = 0) -> None:
+        self.mission, self.site, self.v = mission, site, v
+        self.lp = LegParams.from_values(v)
+        self.seq = start_seq
+        self.reached: list[int] = []  # items reached, in order (MISSION_ITEM_REACHED)
+        self.finished = False
+        self.landing = False
+        self._jumps_left: dict[int, int] = {}
+        self._leg: Leg | None = None
+        self._wait_until: float | None = None
+        self._speed: float | None = None
+        self._hold: Leg | None = None
+        self._last_target: tuple[float, float, float] | None = None  # of the last leg flown
+
+    @property
+    def current(self) -> m.MissionItem | None:
+        items = self.mission.items
+        return items[self.seq] if 0 <= self.seq < len(items) else None
+
+    def _leg_to(self, target: tuple[float, float, float]) -> Leg:
+        """A leg to target; its NaN parts ('here') are the last leg's target, if any: a
+        loiter after a waypoint holds that waypoint, not wherever the vehicle has drifted."""
+        last = self._last_target
+        if last is not None:
+            target = tuple(t if not math.isnan(t) else lt  # type: ignore[assignment]
+                           for t, lt in zip(target, last, strict=True))
+        leg = Leg(self.lp, *target, speed_max_m_s=self._speed)
+        return leg
+
+    def _next(self, st: VehicleState) -> None:
+        if self._leg is not None and self._leg.phase is not None:
+            self._last_target = self._leg.target
+        self.reached.append(self.seq)
+        self.seq += 1
+        self._leg, self._wait_until = None, None
+
+    def update(self, st: VehicleState) -> Nav:
+        """This tick's demand: the current item's, moving on to the next as each is done."""
+        for _ in range(len(self.mission) + 1):  # DO_ items take no time: run them at once
+            item = self.current
+            if item is None:
+                self.finished = True
+                if self._hold is None:
+                    self._hold = Leg(self.lp, math.nan, math.nan, st.height_m)
+                return self._hold.update(st)
+            if item.command == m.DO_JUMP:
+                left = self._jumps_left.setdefault(self.seq, int(item.param2))
+                if left == 0:
+                    self._next(st)
+                    continue
+                if left > 0:
+                    self._jumps_left[self.seq] = left - 1
+                self.reached.append(self.seq)
+                self.seq = int(item.param1)
+                self._leg = None
+                continue
+            if item.command == m.DO_CHANGE_SPEED:
+                self._speed = item.param2 if item.param2 > 0.0 else None
+                self._next(st)
+                continue
+            return self._fly(item, st)
+        return Nav(pos_ne_m=st.pos_ne_m, height_m=st.height_m)  # a loop of DO_ items only
+
+    def _fly(self, item: m.MissionItem, st: VehicleState) -> Nav:
+        cmd = item.command
+        if cmd == m.NAV_DELAY:
+            if self._leg is None:
+                self._leg = self._leg_to((math.nan, math.nan, math.nan))
+                self._wait_until = st.time_s + item.param1
+            nav = self._leg.update(st)
+            if st.time_s >= self._wait_until:  # type: ignore[operator]
+                self._next(st)
+            return nav
+        if cmd in (m.NAV_LAND, m.NAV_RETURN_TO_LAUNCH):
+            return self._land(item, st)
+        if self._leg is None:
+            self._leg = self._leg_to(m.local_target(item, self.site))
+        nav = self._leg.update(st)
+        if not math.isnan(item.param4) and nav.yaw_rad is None:  # the item's heading
+            nav = replace(nav, yaw_rad=math.radians(item.param4))
+        if self._leg.arrived:
+            hold = item.param1 if cmd in (m.NAV_WAYPOINT, m.NAV_LOITER_TIME) else 0.0
+            if self._wait_until is None:
+                self._wait_until = st.time_s + hold
+            if st.time_s >= self._wait_until:
+                self._next(st)
+        return nav
+
+    def _land(self, item: m.MissionItem, st: VehicleState) -> Nav:
+        """To the landing point in the air (home for RTL), then down until touchdown."""
+        if self._leg is None:
+            if item.command == m.NAV_RETURN_TO_LAUNCH:
+                n, e = 0.0, 0.0
+            else:
+                n, e, _ = m.local_target(item, self.site)
+            self._leg = self._leg_to((n, e, max(self.v["RTL_ALT_M"], st.height_m)))
+        if not self.landing:
+            nav = self._leg.update(st)
+            if not self._leg.arrived:
+                return nav
+            self.landing = True
+        n, e, _ = self._leg.target
+        return Nav(pos_ne_m=(n, e), climb_m_s=-self.v["LAND_SPEED_M_S"], land=True)
+
+    def touchdown(self) -> None:
+        """The vehicle has landed: a landing item is done, and with it the mission."""
+        if self.landing:
+            self.reached.append(self.seq)
+            self.seq = len(self.mission)
+            self.finished = True
+

@@ -1,0 +1,233 @@
+"""What each mode of the registry does: one class per mode, keyed by the registry's names.
+
+A behaviour is made when its mode is entered and asked each tick for a Nav. It reads the pilot's
+sticks, the GUIDED target or the mission through the Commander, and may hand over to another
+mode when its job is done (DIVE -> DEPTH_HOLD, BREACH -> POSHOLD). Pure.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from autopilot.modes.auto import MissionRunner
+from autopilot.modes.leg import GPS_SETTLE_S, Leg
+from autopilot.modes.nav import Nav, PilotInput, VehicleState, wrap_pi
+
+if TYPE_CHECKING:
+    from autopilot.commander import Commander
+
+DEADBAND = 0.1  # of the throttle stick's half travel
+
+
+class Behaviour:
+    """Base: made on entry with the state at that moment."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        self.c, self.v = c, c.v
+        self._last_t = st.time_s
+
+    def dt(self, st: VehicleState) -> float:
+        dt, self._last_t = st.time_s - self._last_t, st.time_s
+        return max(0.0, dt)
+
+    def update(self, st: VehicleState) -> Nav:
+        raise NotImplementedError
+
+    # pilot sticks
+    def tilt(self, s: PilotInput) -> tuple[float, float]:
+        t = math.radians(self.v["TILT_MAX_DEG"])
+        return s.roll * t, s.pitch * t
+
+    def climb(self, s: PilotInput) -> float | None:
+        """Climb demand (m/s) off the throttle stick; None in the centre deadband."""
+        x = 2.0 * (s.throttle - 0.5)
+        if abs(x) < DEADBAND:
+            return None
+        return (x - math.copysign(DEADBAND, x)) / (1.0 - DEADBAND) * self.v["CLIMB_MAX_M_S"]
+
+
+class Stabilize(Behaviour):
+    """Pilot attitude and collective (throttle centre: hover thrust); yaw stick turns."""
+
+    def update(self, st: VehicleState) -> Nav:
+        s = self.c.sticks(st.time_s)
+        return Nav(tilt_rp_rad=self.tilt(s), thrust_frac=s.throttle,
+                   yaw_rate_rad_s=s.yaw * math.radians(self.v["PILOT_YAW_DEG_S"]))
+
+
+class AltHold(Behaviour):
+    """Pilot attitude; the throttle stick climbs or sinks, and centred it holds the height."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.hold_h: float | None = st.height_m
+
+    def update(self, st: VehicleState) -> Nav:
+        s = self.c.sticks(st.time_s)
+        yaw_rate = s.yaw * math.radians(self.v["PILOT_YAW_DEG_S"])
+        climb = self.climb(s)
+        if climb is not None:
+            self.hold_h = None
+            return Nav(tilt_rp_rad=self.tilt(s), climb_m_s=climb, yaw_rate_rad_s=yaw_rate)
+        if self.hold_h is None:
+            self.hold_h = st.height_m
+        return Nav(tilt_rp_rad=self.tilt(s), height_m=self.hold_h, yaw_rate_rad_s=yaw_rate)
+
+
+class DepthHold(AltHold):
+    """ALT_HOLD under water: pilot attitude, depth held with the throttle stick centred."""
+
+
+class PosHold(AltHold):
+    """The sticks fly a velocity in the heading frame; centred, the position is held."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.hold_ne: tuple[float, float] | None = None
+
+    def update(self, st: VehicleState) -> Nav:
+        s = self.c.sticks(st.time_s)
+        yaw_rate = s.yaw * math.radians(self.v["PILOT_YAW_DEG_S"])
+        climb = self.climb(s)
+        if climb is None and self.hold_h is None:
+            self.hold_h = st.height_m
+        vert = dict(climb_m_s=climb) if climb is not None else dict(height_m=self.hold_h)
+        if climb is not None:
+            self.hold_h = None
+        if abs(s.roll) > DEADBAND or abs(s.pitch) > DEADBAND:
+            self.hold_ne = None
+            vmax = self.v["VEL_MAX_M_S"]
+            fwd, right = -s.pitch * vmax, s.roll * vmax
+            cy, sy = math.cos(st.yaw_rad), math.sin(st.yaw_rad)
+            vel = (cy * fwd - sy * right, sy * fwd + cy * right)
+            return Nav(vel_ne_m_s=vel, yaw_rate_rad_s=yaw_rate, **vert)
+        if self.hold_ne is None:
+            if not st.in_water and st.gps_s < GPS_SETTLE_S:  # just surfaced: brake first
+                return Nav(vel_ne_m_s=(0.0, 0.0), yaw_rate_rad_s=yaw_rate, **vert)
+            self.hold_ne = st.pos_ne_m
+        return Nav(pos_ne_m=self.hold_ne, yaw_rate_rad_s=yaw_rate, **vert)
+
+
+class Land(Behaviour):
+    """Descend at LAND_SPEED_M_S where it is; the loop disarms on touchdown."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.here = st.pos_ne_m
+
+    def update(self, st: VehicleState) -> Nav:
+        return Nav(pos_ne_m=self.here, climb_m_s=-self.v["LAND_SPEED_M_S"], land=True)
+
+
+class Guided(Behaviour):
+    """Fly to the target the GCS gave (c.guided_target), else hold where it is."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.leg: Leg | None = None
+        self._target: tuple[float, float, float] | None = None
+
+    def update(self, st: VehicleState) -> Nav:
+        target = self.c.guided_target or (math.nan, math.nan, st.height_m)
+        if self.leg is None or target != self._target:
+            self._target = target
+            self.leg = Leg(self.c.leg_params, *target, speed_max_m_s=self.c.speed_max_m_s)
+        return self.leg.update(st)
+
+
+class Auto(Behaviour):
+    """Fly the mission from its current item."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.runner = MissionRunner(c.mission, c.site, c.v, c.mission_seq)
+
+    def update(self, st: VehicleState) -> Nav:
+        nav = self.runner.update(st)
+        self.c.mission_seq = self.runner.seq
+        return nav
+
+
+class Rtl(Behaviour):
+    """Home at RTL_ALT_M (breaching first if under water), then land on the pad."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.leg = Leg(c.leg_params, 0.0, 0.0, max(self.v["RTL_ALT_M"], st.height_m))
+        self.landing = False
+
+    def update(self, st: VehicleState) -> Nav:
+        if not self.landing:
+            nav = self.leg.update(st)
+            if not self.leg.arrived:
+                return nav
+            self.landing = True
+        return Nav(pos_ne_m=(0.0, 0.0), climb_m_s=-self.v["LAND_SPEED_M_S"], land=True)
+
+
+class Cruise(Behaviour):
+    """The paper's horizontal mode: pitched CRUISE_PITCH_DEG nose-down, thrust along the
+    heading, the depth of entry held; the yaw stick turns and the throttle stick changes the
+    depth. The attitude loop works on the quaternion, so its axes are re-mapped by itself:
+    a heading change is a turn about the world vertical, mostly the body's roll axis."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.yaw, self.hold_h = st.yaw_rad, st.height_m
+
+    def update(self, st: VehicleState) -> Nav:
+        dt = self.dt(st)
+        s = self.c.sticks(st.time_s)
+        self.yaw = wrap_pi(self.yaw + s.yaw * math.radians(self.v["PILOT_YAW_DEG_S"]) * dt)
+        climb = self.climb(s)
+        if climb is not None:
+            self.hold_h = min(-self.v["SURFACE_DEPTH_M"], self.hold_h + climb * dt)
+        return Nav(height_m=self.hold_h, yaw_rad=self.yaw,
+                   cruise_pitch_rad=math.radians(self.v["CRUISE_PITCH_DEG"]))
+
+
+class Surface(Behaviour):
+    """Rise to SURFACE_DEPTH_M, every rotor under water clear of the cut band, and stay."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.here = st.pos_ne_m
+
+    def update(self, st: VehicleState) -> Nav:
+        return Nav(pos_ne_m=self.here, height_m=-self.v["SURFACE_DEPTH_M"])
+
+
+class Dive(Behaviour):
+    """Straight down through the surface with the cut to c.dive_depth_m; then DEPTH_HOLD."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.leg = Leg(c.leg_params, math.nan, math.nan, -c.dive_depth_m)
+
+    def update(self, st: VehicleState) -> Nav:
+        nav = self.leg.update(st)
+        if self.leg.arrived:
+            self.c.switch("DEPTH_HOLD", st, reason="DIVE: at depth")
+        return nav
+
+
+class Breach(Behaviour):
+    """Straight up through the surface with the cut to c.breach_alt_m; then POSHOLD."""
+
+    def __init__(self, c: Commander, st: VehicleState) -> None:
+        super().__init__(c, st)
+        self.leg = Leg(c.leg_params, math.nan, math.nan, c.breach_alt_m)
+
+    def update(self, st: VehicleState) -> Nav:
+        nav = self.leg.update(st)
+        if self.leg.arrived:
+            self.c.switch("POSHOLD", st, reason="BREACH: at altitude")
+        return nav
+
+
+BEHAVIOURS: dict[str, type[Behaviour]] = {
+    "STABILIZE": Stabilize, "ALT_HOLD": AltHold, "AUTO": Auto, "GUIDED": Guided, "RTL": Rtl,
+    "LAND": Land, "POSHOLD": PosHold, "DEPTH_HOLD": DepthHold, "CRUISE": Cruise,
+    "SURFACE": Surface, "DIVE": Dive, "BREACH": Breach,
+}

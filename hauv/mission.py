@@ -1,0 +1,179 @@
+"""The mission model: MAVLink mission items as plain data, and the rules a mission must pass.
+
+One model for every consumer: the autopilot's AUTO mode flies it, the MAVLink mission service
+(issue 4) fills it from MISSION_ITEM_INT, the ground-station CLI reads and writes it as files.
+No pymavlink here: the MAV_CMD and MAV_FRAME numbers below are the protocol's own.
+
+Altitudes are metres relative to home, which sits on the water surface: a negative relative
+altitude is a depth. Positions are WGS84 degrees; `local_target` turns them into metres north
+and east of home (flat Earth, as PX4 and ArduPilot do at these ranges).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from hauv.frames import EARTH_RADIUS_M
+
+# MAV_CMD numbers (common.xml)
+NAV_WAYPOINT = 16
+NAV_LOITER_TIME = 19
+NAV_RETURN_TO_LAUNCH = 20
+NAV_LAND = 21
+NAV_TAKEOFF = 22
+NAV_DELAY = 93
+DO_JUMP = 177
+DO_CHANGE_SPEED = 178
+
+COMMAND_NAMES = {
+    NAV_WAYPOINT: "NAV_WAYPOINT", NAV_LOITER_TIME: "NAV_LOITER_TIME",
+    NAV_RETURN_TO_LAUNCH: "NAV_RETURN_TO_LAUNCH", NAV_LAND: "NAV_LAND",
+    NAV_TAKEOFF: "NAV_TAKEOFF", NAV_DELAY: "NAV_DELAY", DO_JUMP: "DO_JUMP",
+    DO_CHANGE_SPEED: "DO_CHANGE_SPEED",
+}
+NAV_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND,
+                          NAV_TAKEOFF, NAV_DELAY})
+POSITIONAL = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF})
+HERE_OK = frozenset({NAV_LOITER_TIME, NAV_LAND})  # in FRAME_MISSION: where the vehicle is
+
+# MAV_FRAME numbers the model accepts for positional items, and what their altitude means
+FRAME_GLOBAL = 0  # altitude AMSL
+FRAME_MISSION = 2  # no position (DO_ items)
+FRAME_GLOBAL_RELATIVE_ALT = 3
+FRAME_GLOBAL_INT = 5
+FRAME_GLOBAL_RELATIVE_ALT_INT = 6
+RELATIVE_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
+AMSL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
+
+MAX_ITEMS = 1000
+
+
+class MissionError(ValueError):
+    """A mission that cannot be flown; `seq` names the item (None: the whole mission)."""
+
+    def __init__(self, seq: int | None, reason: str) -> None:
+        self.seq, self.reason = seq, reason
+        super().__init__(reason if seq is None else f"item {seq}: {reason}")
+
+
+@dataclass(frozen=True, slots=True)
+class MissionItem:
+    """One item, as MISSION_ITEM_INT carries it (lat/lon in degrees here, not 1e7)."""
+
+    command: int
+    frame: int = FRAME_GLOBAL_RELATIVE_ALT_INT
+    param1: float = 0.0
+    param2: float = 0.0
+    param3: float = 0.0
+    param4: float = float("nan")  # yaw, deg (NaN: keep heading)
+    lat_deg: float = 0.0
+    lon_deg: float = 0.0
+    alt_m: float = 0.0
+    autocontinue: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class Mission:
+    """A validated list of items; item 0 is flown first (MAVLink's item 0 is not home here:
+    home is the pad, known to the autopilot)."""
+
+    items: tuple[MissionItem, ...] = field(default_factory=tuple)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+
+@dataclass(frozen=True, slots=True)
+class Site:
+    """Where the mission is flown: home (WGS84 deg) on the water surface (m AMSL)."""
+
+    home_lat_deg: float
+    home_lon_deg: float
+    surface_alt_amsl_m: float
+
+
+def _finite(seq: int, name: str, value: float) -> None:
+    if not math.isfinite(value):
+        raise MissionError(seq, f"{name} is not a finite number")
+
+
+def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m: float,
+               max_depth_m: float) -> None:
+    """Raise MissionError unless the item can be flown at `site`."""
+    cmd = item.command
+    name = COMMAND_NAMES.get(cmd)
+    if name is None:
+        raise MissionError(seq, f"command {cmd} is not supported (supported: "
+                                f"{', '.join(sorted(COMMAND_NAMES.values()))})")
+    for pname in ("param1", "param2", "param3"):
+        _finite(seq, f"{name} {pname}", getattr(item, pname))
+    if cmd in POSITIONAL and not (item.frame == FRAME_MISSION and cmd in HERE_OK):
+        if item.frame not in RELATIVE_FRAMES | AMSL_FRAMES:
+            raise MissionError(seq, f"{name}: frame {item.frame} is not supported (use "
+                                    "GLOBAL_RELATIVE_ALT_INT, 6)")
+        for pname in ("lat_deg", "lon_deg", "alt_m"):
+            _finite(seq, f"{name} {pname}", getattr(item, pname))
+        if not (-90.0 <= item.lat_deg <= 90.0 and -180.0 <= item.lon_deg <= 180.0):
+            raise MissionError(seq, f"{name}: latitude/longitude out of range")
+        n, e, h = local_target(item, site)
+        if (item.lat_deg or item.lon_deg) and math.hypot(n, e) > max_range_m:
+            raise MissionError(seq, f"{name}: {math.hypot(n, e):.0f} m from home, beyond "
+                                    f"{max_range_m:.0f} m")
+        if h < -max_depth_m:
+            raise MissionError(seq, f"{name}: depth {-h:.2f} m is below the {max_depth_m:.2f} m "
+                                    "allowed")
+    if cmd == NAV_TAKEOFF and not local_target(item, site)[2] > 0.0:
+        raise MissionError(seq, "NAV_TAKEOFF needs an altitude above the surface")
+    if cmd in (NAV_LOITER_TIME, NAV_DELAY) and item.param1 < 0.0:
+        raise MissionError(seq, f"{name}: negative time")
+    if cmd == DO_JUMP:
+        target = int(item.param1)
+        if target != item.param1 or not 0 <= target < count or target == seq:
+            raise MissionError(seq, f"DO_JUMP to item {item.param1:g}, which is not another "
+                                    f"item of this mission (0..{count - 1})")
+        if item.param2 < -1 or item.param2 != int(item.param2):
+            raise MissionError(seq, "DO_JUMP repeat count must be a whole number (-1: forever)")
+    if cmd == DO_CHANGE_SPEED and not 0.0 <= item.param2 <= 50.0 and item.param2 != -1.0:
+        raise MissionError(seq, f"DO_CHANGE_SPEED speed {item.param2:g} m/s out of range")
+
+
+def validate(items: list[MissionItem] | tuple[MissionItem, ...], site: Site,
+             max_range_m: float = 5000.0, max_depth_m: float = 100.0) -> Mission:
+    """The mission if every item can be flown; else MissionError naming the first bad one."""
+    if len(items) > MAX_ITEMS:
+        raise MissionError(None, f"{len(items)} items: at most {MAX_ITEMS}")
+    for seq, item in enumerate(items):
+        check_item(seq, item, len(items), site, max_range_m, max_depth_m)
+    return Mission(tuple(items))
+
+
+def local_target(item: MissionItem, site: Site) -> tuple[float, float, float]:
+    """North, east (m from home) and height above the surface (m; negative: depth). An item
+    at latitude and longitude 0 means 'here' (MAVLink's convention): north and east are NaN;
+    one in FRAME_MISSION (loiter or land) is 'here' at the current height too: all NaN."""
+    if item.frame == FRAME_MISSION:
+        return float("nan"), float("nan"), float("nan")
+    if item.frame in AMSL_FRAMES:
+        h = item.alt_m - site.surface_alt_amsl_m
+    else:
+        h = item.alt_m
+    if item.lat_deg == 0.0 and item.lon_deg == 0.0:
+        return float("nan"), float("nan"), h
+    n = math.radians(item.lat_deg - site.home_lat_deg) * EARTH_RADIUS_M
+    e = (math.radians(item.lon_deg - site.home_lon_deg) * EARTH_RADIUS_M
+         * math.cos(math.radians(site.home_lat_deg)))
+    return n, e, h
+
+
+def from_local(n_m: float, e_m: float, site: Site) -> tuple[float, float]:
+    """Latitude and longitude (deg) of a point n_m north and e_m east of home."""
+    lat = site.home_lat_deg + math.degrees(n_m / EARTH_RADIUS_M)
+    lon = site.home_lon_deg + math.degrees(
+        e_m / (EARTH_RADIUS_M * math.cos(math.radians(site.home_lat_deg))))
+    return lat, lon
+
+
+def site_from_values(v: dict) -> Site:
+    """The Site of params/world.yaml's values."""
+    return Site(v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"])
