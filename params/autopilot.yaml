@@ -23,7 +23,7 @@ estimation:
   EST_WET_OMEGA:    {value: 15.0,  unit: rad/s, min: 1.0, max: 200.0, source: assumption, doc: "rotor speed above which its load tells its medium (slower, the current says little)"}
   EST_WET_RHO:      {value: 35.0,  unit: kg/m^3, min: 2.0, max: 900.0, source: assumption, doc: "load-density threshold between air and water: the geometric mean of the two (1.2 and 1000)"}
   EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
-  EST_DR_TAU_S:     {value: 1.0,   unit: s,     min: 0.0, max: 100.0, source: assumption, doc: "under water: time constant pulling the IMU velocity towards the vehicle model's (thrust against drag); 0: IMU alone"}
+  EST_DR_TAU_S:     {value: 0.2,   unit: s,     min: 0.0, max: 100.0, source: assumption, doc: "under water: time constant pulling the IMU velocity towards the vehicle model's (thrust against drag); 0: IMU alone"}
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
 
 control:

@@ -77,6 +77,14 @@ def parser() -> argparse.ArgumentParser:
                          "array), capped at the frame rate; 0 sends none (default 50)")
     ap.add_argument("--resend", type=_finite(0.001, 60.0, "resend"), default=0.1, metavar="S",
                     help="lockstep: resend the frame after this much wall time without a reply")
+    ap.add_argument("--log", default=None, metavar="FILE",
+                    help="write the ground-truth log (CSV, see sim/truthlog.py) here; "
+                         "`hauv-sim plot FILE` draws it")
+    ap.add_argument("--log-rate", type=_finite(1.0, 10000.0, "log-rate"), default=50.0,
+                    metavar="HZ", help="rows per second of sim time in --log (peaks kept)")
+    ap.add_argument("--stop-on-disarm", type=_finite(0.0, 1e6, "stop-on-disarm"), default=None,
+                    metavar="S", help="end the run once the autopilot, having armed, has been "
+                                      "disarmed for S seconds of sim time (a finished mission)")
     ap.add_argument("--no-lockstep", action="store_true",
                     help="free-run on the wall clock with the latest commands (needs speedup > 0)")
     return ap
@@ -87,6 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["bench"]:
         from sim.bench import main as bench_main
         return bench_main(argv[1:])
+    if argv[:1] == ["plot"]:
+        from sim.plot import main as plot_main
+        return plot_main(argv[1:])
     args = parser().parse_args(argv)
     from sim.model import load_config
     from sim.server import SimServer, log
@@ -100,12 +111,18 @@ def main(argv: list[str] | None = None) -> int:
         server = SimServer(sim, args.autopilot, bind=args.bind, speedup=args.speedup,
                            lockstep=not args.no_lockstep, resend_s=args.resend,
                            truth_rate_hz=args.truth_rate)
+        server.stop_on_disarm_s = args.stop_on_disarm
+        truth = None
+        if args.log:
+            from sim.truthlog import TruthLog
+            truth = TruthLog(args.log, len(sim.model.rotors), args.log_rate)
+            server.on_step = truth.step
     except (ParamError, ValueError) as exc:
         print(f"hauv-sim: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"hauv-sim: cannot bind {args.bind[0]}:{args.bind[1]}: {exc.strerror}",
-              file=sys.stderr)
+        what = f"write {exc.filename}" if exc.filename else f"bind {args.bind[0]}:{args.bind[1]}"
+        print(f"hauv-sim: cannot {what}: {exc.strerror}", file=sys.stderr)
         return 2
 
     def _on_signal(_sig: int, _frm: object) -> None:
@@ -122,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         log(server.summary())
         server.close()
+        if truth is not None:
+            truth.close()
+            log(f"hauv-sim: truth log {args.log}")
     return 0
 
 

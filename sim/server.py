@@ -71,6 +71,10 @@ class SimServer:
         self._stop = False
         self._last_reply = time.monotonic()
         self._warned = False
+        self.on_step: Callable[[Simulator, bool], None] | None = None  # e.g. a truth log
+        self.stop_on_disarm_s: float | None = None  # stop once disarmed this long after arming
+        self._was_armed = False
+        self._disarmed_at: float | None = None
 
     @property
     def address(self) -> tuple[str, int]:
@@ -153,6 +157,10 @@ class SimServer:
             self._recent.append(sim.time_usec)
             sim.step(self._controls, self._armed)
             stats.frames += 1
+            if self.on_step is not None:
+                self.on_step(sim, self._armed)
+            if self.stop_on_disarm_s is not None and self._disarm_done():
+                break
             if self.speedup > 0:
                 target = wall0 + (sim.time_s - sim_t0) / self.speedup
                 lag = target - time.monotonic()
@@ -166,6 +174,16 @@ class SimServer:
             self._send(frame)
             sent_at = time.monotonic()
         return stats
+
+    def _disarm_done(self) -> bool:
+        if self._armed:
+            self._was_armed, self._disarmed_at = True, None
+            return False
+        if not self._was_armed:
+            return False
+        if self._disarmed_at is None:
+            self._disarmed_at = self.sim.time_s
+        return self.sim.time_s - self._disarmed_at >= self.stop_on_disarm_s  # type: ignore
 
     def summary(self) -> str:
         s, c = self.stats, self.codec

@@ -17,6 +17,8 @@ from typing import Any
 from autopilot.modes.nav import Nav, VehicleState, wrap_pi
 
 AIR, DIVE, WATER, CRUISE, BREACH = "air", "dive", "water", "cruise", "breach"
+DIVE_SETTLE_M_S = 0.2  # a dive starts over its point once slower than this: a vehicle still
+# braking meets the water tilted, and the cut layer's lost torque tips it further
 GPS_SETTLE_S = 2.0  # a position taken on GPS after surfacing waits this long (EST_POS_TAU_S)
 
 
@@ -85,7 +87,8 @@ class Leg:
             n, e = st.pos_ne_m
             dist = 0.0
         if self.phase == AIR:
-            if h < 0.0 and dist <= p.radius_m:
+            settled = math.hypot(*st.vel_ne_m_s) <= DIVE_SETTLE_M_S
+            if h < 0.0 and dist <= p.radius_m and settled:
                 self.phase = DIVE
             elif h < 0.0:  # to above the dive point first, at the height it is flying at
                 return Nav(pos_ne_m=(n, e), height_m=self._air_h,

@@ -1,0 +1,112 @@
+"""`hauv-sim plot LOG [-o PNG]`: a truth log drawn like the paper's Figs 6-7. Needs the plot
+extra (`pip install -e ".[plot]"`, matplotlib).
+
+Panels against sim time: north and east; height above the surface (negative: depth); pitch;
+each rotor's speed; each rotor's wet state; motor current peaks. Time under water is shaded
+blue, surface crossings (a rotor in the band) orange.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from sim.truthlog import read
+
+
+def spans(t: list[float], flags: list[bool]) -> list[tuple[float, float]]:
+    """The (start, end) times of the runs where flags is true."""
+    out, start = [], None
+    for ti, f in zip(t, flags, strict=True):
+        if f and start is None:
+            start = ti
+        elif not f and start is not None:
+            out.append((start, ti))
+            start = None
+    if start is not None:
+        out.append((start, t[-1]))
+    return out
+
+
+def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = log["t_s"]
+    n = sum(1 for k in log if k.startswith("omega"))
+    wet = [log[f"wet{i}"] for i in range(n)]
+    under = [u < 0.0 for u in log["up_m"]]
+    crossing = [any(0.0 < w[k] < 1.0 for w in wet) for k in range(len(t))]
+    fig, axes = plt.subplots(6, 1, figsize=(11, 13), sharex=True,
+                             gridspec_kw={"height_ratios": [1, 1.2, 1, 1.2, 0.9, 1]})
+    for ax in axes:
+        for a, b in spans(t, under):
+            ax.axvspan(a, b, color="tab:blue", alpha=0.08, lw=0)
+        for a, b in spans(t, crossing):
+            ax.axvspan(a, b, color="tab:orange", alpha=0.35, lw=0)
+        ax.grid(alpha=0.3)
+    ax = axes[0]
+    ax.plot(t, log["n_m"], label="north")
+    ax.plot(t, log["e_m"], label="east")
+    ax.set_ylabel("position (m)")
+    ax.legend(loc="upper left", fontsize=8)
+    ax = axes[1]
+    ax.plot(t, log["up_m"], color="k", label="CG height")
+    ax.axhline(0.0, color="tab:blue", lw=1)
+    ax.set_ylabel("height above\nsurface (m)")
+    ax.legend(loc="upper right", fontsize=8)
+    ax = axes[2]
+    ax.plot(t, [-p for p in log["pitch_deg"]], color="tab:green", label="nose down")
+    ax.plot(t, log["roll_deg"], color="tab:gray", lw=0.8, label="roll")
+    ax.set_ylabel("attitude (deg)")
+    ax.legend(loc="upper left", fontsize=8)
+    ax = axes[3]
+    for i in range(n):
+        ax.plot(t, log[f"omega{i}_rad_s"], lw=0.8, label=f"rotor {i + 1}")
+    ax.set_yscale("symlog", linthresh=30.0)
+    ax.set_ylabel("rotor speed\n(rad/s)")
+    ax.legend(loc="upper left", fontsize=7, ncol=4)
+    ax = axes[4]
+    for i in range(n):
+        ax.plot(t, [w + 1.2 * i for w in wet[i]], lw=0.9)
+    ax.set_yticks([1.2 * i + 0.5 for i in range(n)], [f"{i + 1}" for i in range(n)],
+                  fontsize=7)
+    ax.set_ylabel("wet state\n(rotor; 0 air, 1 water)")
+    ax = axes[5]
+    for i in range(n):
+        ax.plot(t, log[f"current_peak{i}_a"], lw=0.8)
+    ax.plot(t, log["acc_up_peak_m_s2"], color="k", lw=1.0, label="|vertical accel| (m/s²)")
+    ax.set_ylabel("motor current (A)\npeak per row")
+    ax.set_xlabel("time (s)")
+    ax.legend(loc="upper left", fontsize=8)
+    fig.suptitle(title or "hauv-sitl: ground truth (blue: under water; orange: crossing)")
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="hauv-sim plot", description=__doc__.splitlines()[0])
+    ap.add_argument("log", help="a truth log (hauv-sim --log FILE)")
+    ap.add_argument("-o", "--output", default=None, help="PNG to write (default: LOG.png)")
+    ap.add_argument("--title", default="")
+    args = ap.parse_args(argv)
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        print('hauv-sim plot: needs matplotlib: pip install -e ".[plot]"', file=sys.stderr)
+        return 2
+    try:
+        log = read(args.log)
+    except (OSError, ValueError) as exc:
+        print(f"hauv-sim plot: {exc}", file=sys.stderr)
+        return 2
+    if not log["t_s"]:
+        print(f"hauv-sim plot: {args.log}: no rows", file=sys.stderr)
+        return 2
+    out = args.output or str(Path(args.log).with_suffix(".png"))
+    plot(log, out, args.title)
+    print(out)
+    return 0

@@ -1,0 +1,86 @@
+"""The simulator's ground-truth log: a CSV row every 1/rate s of sim time, with the peaks of
+vertical acceleration and motor current over the frames since the last row (so a spike
+between rows is not lost). `read` loads it back as columns.
+
+Columns: t_s; n_m, e_m, up_m (CG above the surface); roll_deg, pitch_deg, yaw_deg; vn, ve, vu
+(m/s); acc_up_peak_m_s2 (largest |vertical acceleration|, m/s^2); armed; then per rotor i in
+motor order: omega{i}_rad_s, current_peak{i}_a (the largest motoring current: braking current
+is negative and not counted), wet{i} (0 air .. 1 water), depth{i}_m (hub).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import IO
+
+from hauv.frames import euler_321
+from sim.simulator import Simulator
+
+
+def columns(n_rotors: int) -> list[str]:
+    cols = ["t_s", "n_m", "e_m", "up_m", "roll_deg", "pitch_deg", "yaw_deg", "vn_m_s",
+            "ve_m_s", "vu_m_s", "acc_up_peak_m_s2", "armed"]
+    for i in range(n_rotors):
+        cols += [f"omega{i}_rad_s", f"current_peak{i}_a", f"wet{i}", f"depth{i}_m"]
+    return cols
+
+
+class TruthLog:
+    def __init__(self, path: str | Path, n_rotors: int, rate_hz: float = 50.0) -> None:
+        self.period_s = 1.0 / rate_hz
+        self._f: IO[str] = open(path, "w", newline="")  # noqa: SIM115 - closed by close()
+        self._w = csv.writer(self._f)
+        self._w.writerow(columns(n_rotors))
+        self._n = n_rotors
+        self._next_s = 0.0
+        self._acc_peak = 0.0
+        self._cur_peak = [0.0] * n_rotors
+
+    def step(self, sim: Simulator, armed: bool) -> None:
+        """Call after each frame."""
+        a = abs(sim.accel_ned_m_s2[2])
+        if a > self._acc_peak:
+            self._acc_peak = a
+        cur = sim.motors.current_a
+        peaks = self._cur_peak
+        for i in range(self._n):
+            if cur[i] > peaks[i]:
+                peaks[i] = cur[i]
+        if sim.time_s + 1e-9 < self._next_s:
+            return
+        self._next_s = sim.time_s + self.period_s
+        s = sim.body.state
+        roll, pitch, yaw = euler_321(*s[6:10])
+        r = sim.rotors()
+        depths = sim.body.rotor_depths_m()
+        row = [f"{sim.time_s:.4f}", f"{s[0]:.4f}", f"{s[1]:.4f}", f"{-s[2]:.4f}",
+               f"{math.degrees(roll):.3f}", f"{math.degrees(pitch):.3f}",
+               f"{math.degrees(yaw):.3f}", f"{s[3]:.4f}", f"{s[4]:.4f}", f"{-s[5]:.4f}",
+               f"{self._acc_peak:.3f}", int(armed)]
+        for i in range(self._n):
+            row += [f"{r.omega_rad_s[i]:.2f}", f"{peaks[i]:.3f}", f"{r.wet[i]:.3f}",
+                    f"{depths[i]:.4f}"]
+        self._w.writerow(row)
+        self._acc_peak = 0.0
+        self._cur_peak = [0.0] * self._n
+
+    def close(self) -> None:
+        self._f.close()
+
+
+def read(path: str | Path) -> dict[str, list[float]]:
+    """The log as {column: values}; ValueError if it is not one of ours."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows or rows[0][:4] != ["t_s", "n_m", "e_m", "up_m"]:
+        raise ValueError(f"{path}: not a hauv-sim truth log")
+    head = rows[0]
+    out: dict[str, list[float]] = {h: [] for h in head}
+    for row in rows[1:]:
+        if len(row) != len(head):
+            break  # a last row cut short by a kill
+        for h, x in zip(head, row, strict=True):
+            out[h].append(float(x))
+    return out

@@ -1,0 +1,121 @@
+"""The paper's five stages as a mission (missions/naviator.yaml) flown in AUTO by the real
+hauv-autopilot against the real hauv-sim over UDP in lockstep, on the estimator; measured from
+the sim's truth log. Then the same mission with the interface cut disabled."""
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import missions
+from sim.truthlog import read
+from tests.test_sitl import free_udp_port
+
+OMEGA_AIR, OMEGA_WATER, BAND_M = 773.1, 23.25, 0.06
+
+
+def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float) -> tuple[dict, str, str]:
+    port = free_udp_port()
+    overrides = tmp / f"cut{cut}.yaml"
+    overrides.write_text(f"CUT_ENABLE: {cut}\n")
+    log = tmp / f"truth_cut{cut}.csv"
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
+                           f"udpin:127.0.0.1:{port}", "--mission", str(mission), "--auto",
+                           "--params", str(overrides)], stderr=subprocess.PIPE, text=True)
+    try:
+        sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot",
+                              f"127.0.0.1:{port}", "--speedup", "0", "--seed", "3",
+                              "--duration", str(duration_s), "--stop-on-disarm", "1",
+                              "--log", str(log), "--log-rate", "100"],
+                             capture_output=True, text=True, timeout=400)
+    finally:
+        os.kill(ap.pid, signal.SIGTERM)
+        _, ap_err = ap.communicate(timeout=30)
+    assert sim.returncode == 0 and ap.returncode == 0, sim.stderr + ap_err
+    return read(log), sim.stderr, ap_err
+
+
+def crossings(log: dict) -> list[tuple[float, float]]:
+    """(start, end) of each crossing: the first rotor into the band to the last one out."""
+    t, n = log["t_s"], sum(1 for k in log if k.startswith("wet"))
+    out, start = [], None
+    for k, tk in enumerate(t):
+        wet = [log[f"wet{i}"][k] for i in range(n)]
+        mixed = any(0.0 < w < 1.0 for w in wet) or (max(wet) >= 1.0 and min(wet) <= 0.0)
+        if mixed and start is None:
+            start = tk
+        elif not mixed and start is not None:
+            out.append((start, tk))
+            start = None
+    return out
+
+
+def peaks_at(log: dict, spans: list[tuple[float, float]], margin_s: float = 0.3):
+    """Around the crossings: the largest motoring current (A) of a rotor touching the water
+    (the paper's spike; a dry rotor spinning up to take over a cut one's thrust reaches the
+    25 A ESC limit either way) and the largest |vertical acceleration| (m/s^2)."""
+    t = log["t_s"]
+    n = sum(1 for k in log if k.startswith("wet"))
+    cur = acc = 0.0
+    for k, tk in enumerate(t):
+        if any(a - margin_s <= tk <= b + margin_s for a, b in spans):
+            wet_now = [i for i in range(n) if log[f"wet{i}"][k] > 0.0
+                       or (k > 0 and log[f"wet{i}"][k - 1] > 0.0)]
+            cur = max(cur, *(log[f"current_peak{i}_a"][k] for i in wet_now), 0.0)
+            acc = max(acc, log["acc_up_peak_m_s2"][k])
+    return cur, acc
+
+
+@pytest.fixture(scope="module")
+def with_cut(tmp_path_factory):
+    return fly_mission(tmp_path_factory.mktemp("cut1"), missions.path("naviator"), 1, 150.0)
+
+
+def test_the_papers_five_stages_over_udp(with_cut):
+    log, sim_err, ap_err = with_cut
+    t, up, nose = log["t_s"], log["up_m"], [-p for p in log["pitch_deg"]]
+    assert "mission=7/7" in ap_err and "Landed: disarmed" in ap_err, ap_err
+    # stages 1 and 5: one crossing down and one up, each within the paper's 2 s
+    spans = crossings(log)
+    print("crossings:", ", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in spans))
+    assert len(spans) == 2 and all(b - a <= 2.0 for a, b in spans)
+    # depth held at 1.35 m: from reaching it after the dive until the ascent to breach
+    reached = next(k for k, u in enumerate(up) if u <= -1.35 + 0.15)
+    leave = max(k for k, u in enumerate(up) if u <= -1.35 + 0.15)
+    held = up[reached:leave + 1]
+    print(f"depth while holding: {-max(held):.3f} to {-min(held):.3f} m "
+          f"over {t[leave] - t[reached]:.1f} s")
+    assert all(abs(-u - 1.35) <= 0.15 for u in held)
+    # stages 2-4: the horizontal mode at 65-75 degrees, travelling
+    first = next(k for k, p in enumerate(nose) if p >= 65.0)
+    last = max(k for k, p in enumerate(nose) if p >= 65.0)
+    cruise = nose[first:last + 1]
+    moved = log["n_m"][last] - log["n_m"][first]
+    print(f"cruise pitch {min(cruise):.1f} to {max(cruise):.1f} deg for {t[last] - t[first]:.1f}"
+          f" s, {moved:.2f} m north")
+    assert min(cruise) >= 65.0 and max(cruise) <= 75.0 and t[last] - t[first] > 10.0
+    assert moved > 3.0
+    # back in the air, climbed after the breach, and landed on the pad at the end
+    assert max(up[leave:]) > 1.4 and abs(up[-1] - 0.228) < 0.02
+    # no rotor beyond its medium's limit outside the band
+    n = sum(1 for k in log if k.startswith("wet"))
+    over = 0
+    for k in range(len(t)):
+        for i in range(n):
+            w, d, om = log[f"wet{i}"][k], log[f"depth{i}_m"][k], log[f"omega{i}_rad_s"][k]
+            if abs(d) > BAND_M and om > (OMEGA_WATER if w >= 1.0 else OMEGA_AIR) * 1.02:
+                over += 1
+    assert over == 0
+
+
+def test_the_cut_lowers_the_crossing_peaks(with_cut, tmp_path):
+    on_log = with_cut[0]
+    off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 40.0)
+    on = peaks_at(on_log, crossings(on_log)[:1])  # the dive, where the spike is
+    off = peaks_at(off_log, crossings(off_log)[:1])
+    print(f"first crossing: peak wet-rotor current cut {on[0]:.1f} A, no cut {off[0]:.1f} A; "
+          f"peak vertical acceleration cut {on[1]:.1f}, no cut {off[1]:.1f} m/s^2")
+    assert off[0] > on[0] and off[1] > on[1]
