@@ -1,0 +1,104 @@
+"""The mission model, its files, and the commander's handling of missions (pure, no sockets)."""
+
+import math
+
+import pytest
+
+import missions
+from autopilot.commander import Commander
+from autopilot.loop import load_values
+from autopilot.modes.nav import VehicleState
+from hauv import mission as m
+from hauv import missionfile as mf
+
+V = load_values()
+SITE = m.site_from_values(V)
+
+
+def test_the_shipped_demo_mission_loads_with_depths_and_positions():
+    mis = mf.load(missions.path("naviator"), SITE)
+    cmds = [it.command for it in mis.items]
+    assert cmds == [m.NAV_TAKEOFF, m.NAV_WAYPOINT, m.NAV_WAYPOINT, m.NAV_LOITER_TIME,
+                    m.NAV_WAYPOINT, m.NAV_WAYPOINT, m.NAV_RETURN_TO_LAUNCH]
+    n, e, h = m.local_target(mis.items[2], SITE)
+    assert abs(n - 4.0) < 1e-6 and abs(e) < 1e-6 and h == -1.35  # a depth
+    assert all(math.isnan(x) for x in m.local_target(mis.items[3], SITE))  # loiter here
+
+
+def test_yaml_errors_name_the_line_and_the_problem(tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text("mission:\n  - takeoff: {alt: 1}\n\n  - waypoint: {north: 3, alt: nope}\n")
+    with pytest.raises(mf.MissionFileError, match=r"bad.yaml:4: item 1: alt must be a number"):
+        mf.load(f, SITE)
+    f.write_text("mission:\n  - takeoff: {alt: 1}\n  - flip: {}\n")
+    with pytest.raises(mf.MissionFileError, match=r":3: item 1: unknown item 'flip'"):
+        mf.load(f, SITE)
+    f.write_text("mission:\n  - waypoint: {north: 3, alt: -50}\n")  # below the 100 m allowed?
+    assert mf.load(f, SITE)  # 50 m is a legal depth for the model; the pool check is AUTO's
+    f.write_text("mission:\n  - jump: {to: 7}\n")
+    with pytest.raises(mf.MissionFileError, match="item 0: DO_JUMP to item 7"):
+        mf.load(f, SITE)
+
+
+def test_wpl_round_trip_and_unsupported_command_named(tmp_path):
+    mis = mf.load(missions.path("naviator"), SITE)
+    text = mf.format_wpl(mis.items, SITE)
+    f = tmp_path / "m.waypoints"
+    f.write_text(text)
+    again = mf.load(f, SITE)
+    assert len(again) == len(mis)
+    for a, b in zip(again.items, mis.items, strict=True):
+        assert a.command == b.command and a.frame == b.frame
+        assert abs(a.lat_deg - b.lat_deg) < 1e-8 and abs(a.alt_m - b.alt_m) < 1e-3
+    bad = text.replace("\t16\t", "\t31000\t", 2)  # one item becomes an unknown command
+    f.write_text(bad)
+    with pytest.raises(mf.MissionFileError, match=r"item \d: command 31000 is not supported"):
+        mf.load(f, SITE)
+
+
+def state(t=10.0, n=5.0, e=5.0, h=1.0) -> VehicleState:
+    return VehicleState(t, (n, e), (0.0, 0.0), h, 0.0, 0.0, 0.0, True, 5.0)
+
+
+def test_commander_refusals_give_reasons_and_change_nothing():
+    c = Commander(V)
+    st = state()
+    c.update(st, ready=False)
+    r = c.arm(st)
+    assert not r.ok and "estimator" in r.reason and not c.armed
+    c.update(st, ready=True)
+    assert c.arm(st).ok
+    r = c.set_mode("CRUISE", st)  # a water mode in the air
+    assert not r.ok and "in the air" in r.reason and c.mode.name == "GUIDED"
+    r = c.set_mode("DIVE", state(n=0.2, e=0.0))  # over the pad
+    assert not r.ok and "pad" in r.reason
+    assert not c.set_mode("AUTO", st).ok  # no mission
+    assert not c.set_mode("FLIP", st).ok
+    under = state(h=-1.0)
+    assert not c.set_mode("STABILIZE", under).ok and c.set_mode("DEPTH_HOLD", under).ok
+    assert not c.takeoff(float("nan"), st).ok
+
+
+def test_a_mission_can_not_be_replaced_while_auto_flies_it():
+    c = Commander(V)
+    st = state()
+    c.update(st, ready=True)
+    first = mf.load(missions.path("naviator"), SITE)
+    assert c.set_mission(first).ok and c.start_mission(st).ok
+    c.update(st, ready=True)  # AUTO takes off: flying
+    other = m.validate([m.MissionItem(m.NAV_LAND, m.FRAME_MISSION)], SITE)
+    assert not c.set_mission(other).ok and c.mission is first
+
+
+def test_mission_runner_jumps_and_finishes():
+    from autopilot.modes.auto import MissionRunner
+    items = [m.MissionItem(m.NAV_DELAY, m.FRAME_MISSION, 1.0, -1.0),
+             m.MissionItem(m.DO_JUMP, m.FRAME_MISSION, 0.0, 2.0),
+             m.MissionItem(m.DO_CHANGE_SPEED, m.FRAME_MISSION, 1.0, 0.5)]
+    run = MissionRunner(m.validate(items, SITE), SITE, V)
+    t = 0.0
+    while not run.finished and t < 20.0:
+        run.update(state(t=t))
+        t += 0.1
+    assert run.finished and run.reached.count(0) == 3  # the delay, then jumped back twice
+    assert run._speed == 0.5 and 2.9 < t < 3.8
