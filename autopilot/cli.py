@@ -18,6 +18,13 @@ def parser() -> argparse.ArgumentParser:
                     "missions above and below the surface.")
     ap.add_argument("--sim", default="udpin:127.0.0.1:4560", metavar="URL",
                     help="where to listen for the simulator (default udpin:127.0.0.1:4560)")
+    ap.add_argument("--gcs", action="append", default=None, metavar="URL",
+                    help="send telemetry to this ground station, udp:HOST:PORT (repeatable; "
+                         "default udp:127.0.0.1:14550); whoever talks to the GCS port is "
+                         "answered too")
+    ap.add_argument("--gcs-bind", default="udpin:127.0.0.1:0", metavar="URL",
+                    help="the GCS port to listen on (default: any free loopback port; it is "
+                         "printed)")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of params/autopilot.yaml (or any declared name)")
     ap.add_argument("--ground-truth", action="store_true",
@@ -41,6 +48,7 @@ class StartUp:
     def __init__(self, ap, height_m: float | None, auto: bool) -> None:
         self.ap, self.height_m, self.auto = ap, height_m, auto
         self.done = height_m is None and not auto
+        ap.commander.listeners.append(self.say)
 
     def __call__(self, _out) -> None:
         c, st = self.ap.commander, self.ap.state
@@ -55,15 +63,17 @@ class StartUp:
                          else c.goto(math.nan, math.nan, self.height_m, st))
             if not r.ok:
                 print(f"hauv-autopilot: {r.reason}", file=sys.stderr, flush=True)
-        while c.events:
-            t = st.time_s if st is not None else 0.0
-            print(f"hauv-autopilot: t={t:.2f} {c.events.popleft()}", file=sys.stderr,
-                  flush=True)
+
+    def say(self, text: str) -> None:
+        st = self.ap.state
+        t = st.time_s if st is not None else 0.0
+        print(f"hauv-autopilot: t={t:.2f} {text}", file=sys.stderr, flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(sys.argv[1:] if argv is None else argv)
     import params
+    from autopilot.link.gcs_link import GcsLink, parse_udp
     from autopilot.link.sim_link import SimLink, parse_udpin
     from autopilot.loop import Autopilot, load_values
     from hauv import missionfile
@@ -76,10 +86,12 @@ def main(argv: list[str] | None = None) -> int:
         overrides = params.load_file(args.params) if args.params else None
         ap = Autopilot(load_values(overrides), ground_truth=args.ground_truth)
         if args.mission:
-            r = ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
-            assert r.ok
+            ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
         link = SimLink(ap, parse_udpin(args.sim))
-        link.after_tick = StartUp(ap, args.height, args.auto)
+        link.after_tick.append(StartUp(ap, args.height, args.auto))
+        outs = [parse_udp(u) for u in (args.gcs or ["udp:127.0.0.1:14550"])]
+        gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True))
+        link.after_tick.append(gcs.after_tick)
     except (ParamError, ValueError) as exc:
         print(f"hauv-autopilot: {exc}", file=sys.stderr)
         return 2
@@ -88,12 +100,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     signal.signal(signal.SIGTERM, lambda *_: link.stop())
     signal.signal(signal.SIGINT, lambda *_: link.stop())
-    print(f"hauv-autopilot: listening for the simulator on {args.sim}", file=sys.stderr,
-          flush=True)
+    host, port = gcs.address
+    print(f"hauv-autopilot: listening for the simulator on {args.sim}; ground stations: "
+          f"udp {host}:{port}, sending to {', '.join(f'{h}:{p}' for h, p in outs)}",
+          file=sys.stderr, flush=True)
     try:
-        stats = link.run()
+        stats = link.run([(gcs.sock, gcs.handle)], idle=gcs.wall)
     finally:
         link.close()
+        gcs.close()
     c = ap.commander
     print(f"hauv-autopilot: frames={stats.frames} gps={stats.gps} "
           f"bad_datagrams={stats.bad_datagrams} height={link.last_height_m:.3f} m "

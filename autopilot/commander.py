@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,9 +45,19 @@ class Commander:
         self.speed_max_m_s: float | None = None
         self.dive_depth_m = v["DIVE_DEPTH_M"]
         self.breach_alt_m = v["BREACH_ALT_M"]
-        self.events: deque[str] = deque(maxlen=64)  # STATUSTEXTs for the ground station
+        self.events: deque[str] = deque(maxlen=64)  # the last messages, newest last
+        self.listeners: list[Callable[[str], None]] = []  # told each message (STATUSTEXT, log)
         self.ready = False  # the estimator has converged (the loop says so each tick)
         self._pilot: PilotInput | None = None
+
+    def say(self, text: str) -> None:
+        """Tell the ground station and the log (STATUSTEXT)."""
+        self._event(text)
+
+    def _event(self, text: str) -> None:
+        self.events.append(text)
+        for fn in self.listeners:
+            fn(text)
 
     # what the loop calls
     def update(self, st: VehicleState, ready: bool) -> Nav:
@@ -78,7 +89,7 @@ class Commander:
         self.armed, self.landed = False, True
         self.behaviour = None
         self.guided_target = None
-        self.events.append("Landed: disarmed")
+        self._event("Landed: disarmed")
 
     def sticks(self, now_s: float) -> PilotInput:
         """The pilot's sticks, centred once MANUAL_CONTROL is older than PILOT_TIMEOUT_S."""
@@ -91,7 +102,7 @@ class Commander:
         """Hand over to another mode without checks (a behaviour finishing its job)."""
         self.mode = mode(name)
         self.behaviour = BEHAVIOURS[name](self, st)
-        self.events.append(f"Mode {name}" + (f" ({reason})" if reason else ""))
+        self._event(f"Mode {name}" + (f" ({reason})" if reason else ""))
 
     # requests (from the ground station or the command line)
     def _medium(self, st: VehicleState) -> str:
@@ -104,7 +115,7 @@ class Commander:
             return Reply(False, "Arm: estimator not ready (attitude and pressure reference)")
         self.armed, self.landed = True, True
         self.behaviour = None
-        self.events.append("Armed")
+        self._event("Armed")
         return OK
 
     def disarm(self, st: VehicleState, force: bool = False) -> Reply:
@@ -113,7 +124,7 @@ class Commander:
         if not self.landed and not force:
             return Reply(False, "Disarm: flying (use force to stop the rotors in flight)")
         self.armed, self.landed, self.behaviour = False, True, None
-        self.events.append("Disarmed")
+        self._event("Disarmed")
         return OK
 
     def set_mode(self, name_or_number: str | int, st: VehicleState) -> Reply:
@@ -135,7 +146,7 @@ class Commander:
             return OK
         self.mode = info
         self.behaviour = None if self.landed else BEHAVIOURS[info.name](self, st)
-        self.events.append(f"Mode {info.name}")
+        self._event(f"Mode {info.name}")
         return OK
 
     def _dive_check(self, st: VehicleState) -> Reply:

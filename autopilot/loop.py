@@ -85,7 +85,9 @@ class Autopilot:
         self.hgt_ctl = HeightController(VerticalGains.from_values(v))
         self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
         self.commander = Commander(v)
-        self.state: VehicleState | None = None
+        self.state: VehicleState | None = None  # the last tick's, for telemetry
+        self.attitude: AttitudeEstimate | None = None
+        self.wet: list[bool] = [False] * len(self.geom)  # each rotor's medium as estimated
         self.yaw_sp_rad: float | None = None
         self._cruise_pitch_rad = 0.0  # the horizontal mode's pitch, slewed to its target
         self._touch_s = 0.0
@@ -162,7 +164,7 @@ class Autopilot:
         _, pitch, yaw = euler_321(*att.quat)
         st = VehicleState(imu.time_s, pos_ne, vel_ne, hgt.height_m, hgt.climb_m_s, yaw, pitch,
                           pos_valid, gps_s)
-        self.state = st
+        self.state, self.attitude = st, att
 
         # the mode's demand
         c = self.commander
@@ -230,6 +232,7 @@ class Autopilot:
         n = len(self.geom)
         by_load = self.load_medium.latest.wet or (None,) * n
         wet = [d > 0.0 or lw is True for d, lw in zip(depth, by_load, strict=True)]
+        self.wet = wet
         rho = [v["rho_water_kg_m3"] if w else v["rho_air_kg_m3"] for w in wet]
         cut = self.cut.update(imu.time_s, depth, [-hgt.climb_m_s] * n)
         w_max = [(v["omega_max_water_rad_s"] if w else v["omega_max_air_rad_s"]) * s

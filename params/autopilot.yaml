@@ -42,6 +42,10 @@ control:
   VEL_KI:           {value: 0.3,   unit: 1/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop integral gain"}
   VEL_MAX_M_S:      {value: 2.0,   unit: m/s,   min: 0.1, max: 20.0,  source: assumption, doc: "largest horizontal speed demand"}
   LAND_SPEED_M_S:   {value: 0.5,   unit: m/s,   min: 0.05, max: 3.0,  source: assumption, doc: "descent speed when landing"}
+  LAND_MISS_M:      {value: 0.19,  unit: m,     min: -1.0, max: 1.0,  source: assumption, doc: "landing: the CG this low above the surface means no deck under the feet (standing on it the CG is at 0.23 m; the lower rotors are still clear of the water): climb and retry"}
+  LAND_RETRIES:     {value: 2,     unit: "1",   min: 0,   max: 10,    source: assumption, doc: "landing attempts after a miss before holding"}
+  LAND_RETRY_ALT_M: {value: 1.0,   unit: m,     min: 0.3, max: 20.0,  source: assumption, doc: "height climbed to after a missed pad"}
+  LAND_RETRY_S:     {value: 5.0,   unit: s,     min: 0.0, max: 120.0, source: assumption, doc: "wait there before trying again (the GPS error wanders over about 20 s)"}
   LAND_DETECT_S:    {value: 0.5,   unit: s,     min: 0.05, max: 5.0,  source: assumption, doc: "touchdown: landing, yet sinking at under a fifth of LAND_SPEED_M_S for this long; then disarm"}
   TILT_MAX_DEG:     {value: 30.0,  unit: deg,   min: 1.0, max: 80.0,  source: assumption, doc: "largest tilt the air modes ask for"}
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import math
+import selectors
 import socket
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,11 +27,39 @@ ESC_ARRAY_ID = 1  # the sim's DEBUG_FLOAT_ARRAY "ESC": speed [0:8] rad/s, curren
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 
 
-def parse_udpin(url: str) -> tuple[str, int]:
-    """'udpin:HOST:PORT' -> (HOST, PORT); ValueError otherwise."""
+def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
+          should_stop: Callable[[], bool], idle: Callable[[], None] | None = None) -> None:
+    """Read datagrams from every socket as they come and hand each to its handler; a socket
+    error other than a refused port (ICMP) ends the loop."""
+    sel = selectors.DefaultSelector()
+    for sock, handler in socks:
+        sock.setblocking(False)
+        sel.register(sock, selectors.EVENT_READ, handler)
+    try:
+        while not should_stop():
+            for key, _ in sel.select(0.1):
+                sock = key.fileobj
+                while True:  # drain: lockstep keeps one in flight, a GCS may send bursts
+                    try:
+                        data, addr = sock.recvfrom(65535)  # type: ignore[union-attr]
+                    except (BlockingIOError, InterruptedError):
+                        break
+                    except OSError as exc:
+                        if exc.errno == errno.ECONNREFUSED:
+                            break
+                        raise
+                    key.data(data, addr)
+            if idle is not None:
+                idle()
+    finally:
+        sel.close()
+
+
+def parse_udpin(url: str, any_port: bool = False) -> tuple[str, int]:
+    """'udpin:HOST:PORT' -> (HOST, PORT); ValueError otherwise. any_port: 0 (a free one) too."""
     scheme, _, rest = url.partition(":")
     host, _, port = rest.rpartition(":")
-    if scheme != "udpin" or not port.isdigit() or not 0 < int(port) < 65536:
+    if scheme != "udpin" or not port.isdigit() or not (0 if any_port else 1) <= int(port) < 65536:
         raise ValueError(f"expected udpin:HOST:PORT, got {url!r}")
     return host or "127.0.0.1", int(port)
 
@@ -49,14 +78,13 @@ class SimLink:
         self.ap = autopilot
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(listen)
-        self.sock.settimeout(0.1)  # so that a stop request is seen promptly
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.mav.robust_parsing = True
         self._reply = mavlink.MAVLink_hil_actuator_controls_message(0, [0.0] * 16, 0, 0)
         self.stats = SimLinkStats()
         self.last_height_m = float("nan")
         self._stop = False
-        self.after_tick: Callable[[TickOutput], None] | None = None  # e.g. a start-up script
+        self.after_tick: list[Callable[[TickOutput], None]] = []  # start-up script, GCS streams
         v = autopilot.v  # the site, to turn ground-truth lat/lon/alt into NED (debugging only)
         self._site = (v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"])
 
@@ -77,33 +105,31 @@ class SimLink:
         mav.expected_length = mavlink.HEADER_LEN_V1 + 2
         return msgs
 
-    def run(self) -> SimLinkStats:
-        while not self._stop:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (TimeoutError, BlockingIOError, InterruptedError):
-                continue
-            except OSError as exc:
-                if exc.errno == errno.ECONNREFUSED:
-                    continue
-                raise
-            for m in self._messages(data):  # a datagram may hold several messages
-                mid = m.get_msgId()
-                if mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
-                    self.stats.gps += 1
-                    self.ap.gps(GpsFix(m.time_usec * 1e-6, m.fix_type >= 3,
-                                       (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0),
-                                       m.lat * 1e-7, m.lon * 1e-7))
-                elif (mid == mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
-                      and m.array_id == ESC_ARRAY_ID):
-                    n = len(self.ap.geom)
-                    self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(m.data[:n]),
-                                             tuple(m.data[n:2 * n])))
-                elif mid == mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION and self.ap.ground_truth:
-                    self.ap.truth(self._truth(m))
-                elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
-                    self._frame(m, addr)
+    def run(self, others: list[tuple[socket.socket, Callable[[bytes, tuple], None]]] = (),
+            idle: Callable[[], None] | None = None) -> SimLinkStats:
+        """Serve until stop(): this link's socket and any others (socket, handler), one
+        datagram at a time as they come; idle() at least every 0.1 s."""
+        serve([(self.sock, self.handle), *others], lambda: self._stop, idle)
         return self.stats
+
+    def handle(self, data: bytes, addr: tuple) -> None:
+        """One datagram from the simulator (or anyone: garbage is counted and dropped)."""
+        for m in self._messages(data):  # a datagram may hold several messages
+            mid = m.get_msgId()
+            if mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
+                self.stats.gps += 1
+                self.ap.gps(GpsFix(m.time_usec * 1e-6, m.fix_type >= 3,
+                                   (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0),
+                                   m.lat * 1e-7, m.lon * 1e-7))
+            elif (mid == mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
+                  and m.array_id == ESC_ARRAY_ID):
+                n = len(self.ap.geom)
+                self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(m.data[:n]),
+                                         tuple(m.data[n:2 * n])))
+            elif mid == mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION and self.ap.ground_truth:
+                self.ap.truth(self._truth(m))
+            elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
+                self._frame(m, addr)
 
     def _truth(self, m) -> TruthState:
         lat0, lon0, alt0 = self._site
@@ -119,8 +145,8 @@ class SimLink:
         out = self.ap.tick(imu)
         self.stats.frames += 1
         self.last_height_m = out.height_m
-        if self.after_tick is not None:
-            self.after_tick(out)
+        for fn in self.after_tick:
+            fn(out)
         r = self._reply
         r.time_usec = m.time_usec
         r.controls = [*out.commands, *([0.0] * (16 - len(out.commands)))]

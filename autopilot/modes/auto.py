@@ -9,9 +9,11 @@ NAV_RETURN_TO_LAUNCH end with a landing. After the last item it holds where it i
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
+from autopilot.modes.land import Lander
 from autopilot.modes.leg import Leg, LegParams
 from autopilot.modes.nav import Nav, VehicleState
 from hauv import mission as m
@@ -19,13 +21,14 @@ from hauv import mission as m
 
 class MissionRunner:
     def __init__(self, mission: m.Mission, site: m.Site, v: dict[str, Any],
-                 start_seq: int = 0) -> None:
+                 start_seq: int = 0, say: Callable[[str], None] = lambda _text: None) -> None:
+        self.say = say
         self.mission, self.site, self.v = mission, site, v
         self.lp = LegParams.from_values(v)
         self.seq = start_seq
         self.reached: list[int] = []  # items reached, in order (MISSION_ITEM_REACHED)
         self.finished = False
-        self.landing = False
+        self.lander: Lander | None = None
         self._jumps_left: dict[int, int] = {}
         self._leg: Leg | None = None
         self._wait_until: float | None = None
@@ -115,17 +118,17 @@ class MissionRunner:
             else:
                 n, e, _ = m.local_target(item, self.site)
             self._leg = self._leg_to((n, e, max(self.v["RTL_ALT_M"], st.height_m)))
-        if not self.landing:
+        if self.lander is None:
             nav = self._leg.update(st)
             if not self._leg.arrived:
                 return nav
-            self.landing = True
-        n, e, _ = self._leg.target
-        return Nav(pos_ne_m=(n, e), climb_m_s=-self.v["LAND_SPEED_M_S"], land=True)
+            n, e, _ = self._leg.target
+            self.lander = Lander(self.v, n, e, self.say)
+        return self.lander.update(st)
 
     def touchdown(self) -> None:
         """The vehicle has landed: a landing item is done, and with it the mission."""
-        if self.landing:
+        if self.lander is not None:
             self.reached.append(self.seq)
             self.seq = len(self.mission)
             self.finished = True

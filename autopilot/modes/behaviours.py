@@ -11,6 +11,7 @@ import math
 from typing import TYPE_CHECKING
 
 from autopilot.modes.auto import MissionRunner
+from autopilot.modes.land import Lander
 from autopilot.modes.leg import GPS_SETTLE_S, Leg
 from autopilot.modes.nav import Nav, PilotInput, VehicleState, wrap_pi
 
@@ -110,14 +111,15 @@ class PosHold(AltHold):
 
 
 class Land(Behaviour):
-    """Descend at LAND_SPEED_M_S where it is; the loop disarms on touchdown."""
+    """Descend at LAND_SPEED_M_S where it is; the loop disarms on touchdown (a missed pad:
+    autopilot.modes.land)."""
 
     def __init__(self, c: Commander, st: VehicleState) -> None:
         super().__init__(c, st)
-        self.here = st.pos_ne_m
+        self.lander = Lander(self.v, *st.pos_ne_m, say=c.say)
 
     def update(self, st: VehicleState) -> Nav:
-        return Nav(pos_ne_m=self.here, climb_m_s=-self.v["LAND_SPEED_M_S"], land=True)
+        return self.lander.update(st)
 
 
 class Guided(Behaviour):
@@ -141,7 +143,7 @@ class Auto(Behaviour):
 
     def __init__(self, c: Commander, st: VehicleState) -> None:
         super().__init__(c, st)
-        self.runner = MissionRunner(c.mission, c.site, c.v, c.mission_seq)
+        self.runner = MissionRunner(c.mission, c.site, c.v, c.mission_seq, say=c.say)
 
     def update(self, st: VehicleState) -> Nav:
         nav = self.runner.update(st)
@@ -155,15 +157,15 @@ class Rtl(Behaviour):
     def __init__(self, c: Commander, st: VehicleState) -> None:
         super().__init__(c, st)
         self.leg = Leg(c.leg_params, 0.0, 0.0, max(self.v["RTL_ALT_M"], st.height_m))
-        self.landing = False
+        self.lander: Lander | None = None
 
     def update(self, st: VehicleState) -> Nav:
-        if not self.landing:
+        if self.lander is None:
             nav = self.leg.update(st)
             if not self.leg.arrived:
                 return nav
-            self.landing = True
-        return Nav(pos_ne_m=(0.0, 0.0), climb_m_s=-self.v["LAND_SPEED_M_S"], land=True)
+            self.lander = Lander(self.v, 0.0, 0.0, say=self.c.say)
+        return self.lander.update(st)
 
 
 class Cruise(Behaviour):

@@ -1,0 +1,77 @@
+"""MAVLink commands and requests -> commander calls -> MAV_RESULT. The only place that knows
+both the wire's numbers and the commander's API.
+
+Heights: NAV_TAKEOFF's altitude (param 7) and SET_POSITION_TARGET_LOCAL_NED's -z are metres
+above the water surface at home (ArduPilot's relative convention; home sits on the surface).
+"""
+
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.commander import Commander, Reply
+from autopilot.modes.nav import PilotInput, VehicleState
+
+FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2: disarm in flight
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+DENIED = mavlink.MAV_RESULT_DENIED
+UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
+FAILED = mavlink.MAV_RESULT_FAILED
+# SET_POSITION_TARGET_*: bits that ignore x, y, z
+IGNORE_POS = (mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
+              | mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE)
+
+
+def _result(r: Reply) -> tuple[int, str]:
+    return (ACCEPTED, "") if r.ok else (DENIED, r.reason)
+
+
+def command(c: Commander, st: VehicleState, cmd: int, p: list[float]) -> tuple[int, str]:
+    """Carry out COMMAND_LONG/COMMAND_INT `cmd` with params p[0..6]: (MAV_RESULT, reason)."""
+    if cmd == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
+        if p[0] == 1.0:
+            return _result(c.arm(st))
+        if p[0] == 0.0:
+            return _result(c.disarm(st, force=p[1] == FORCE_MAGIC))
+        return DENIED, "Arm: param1 must be 1 (arm) or 0 (disarm)"
+    if cmd == mavlink.MAV_CMD_DO_SET_MODE:
+        if not int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED or not math.isfinite(p[1]):
+            return DENIED, "Mode: set MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and a custom mode"
+        return _result(c.set_mode(int(p[1]), st))
+    if cmd == mavlink.MAV_CMD_NAV_TAKEOFF:
+        r = c.set_mode("GUIDED", st) if c.mode.name != "GUIDED" else Reply(True)
+        if r.ok and not c.armed:
+            r = Reply(False, "Takeoff: not armed")
+        return _result(r if not r.ok else c.takeoff(p[6], st))
+    if cmd == mavlink.MAV_CMD_NAV_LAND:
+        return _result(c.set_mode("LAND", st))
+    if cmd == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+        return _result(c.set_mode("RTL", st))
+    if cmd == mavlink.MAV_CMD_MISSION_START:
+        return _result(c.start_mission(st))
+    return UNSUPPORTED, ""
+
+
+def set_mode(c: Commander, st: VehicleState, base_mode: int, custom_mode: int) -> tuple[int, str]:
+    """The SET_MODE message."""
+    if not base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return DENIED, "Mode: set MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and a custom mode"
+    return _result(c.set_mode(custom_mode, st))
+
+
+def manual_control(c: Commander, st: VehicleState, m) -> None:
+    """MANUAL_CONTROL: x pitch (+ forward, nose down), y roll, r yaw in -1000..1000; z throttle
+    0..1000 (500 centre)."""
+    def k(v: float) -> float:
+        return max(-1.0, min(1.0, v / 1000.0))
+    c.manual(PilotInput(st.time_s, roll=k(m.y), pitch=-k(m.x), yaw=k(m.r),
+                        throttle=max(0.0, min(1.0, m.z / 1000.0))))
+
+
+def position_target_local(c: Commander, st: VehicleState, m) -> tuple[int, str]:
+    """SET_POSITION_TARGET_LOCAL_NED in LOCAL_NED (home on the surface): a GUIDED target."""
+    if m.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED or m.type_mask & IGNORE_POS:
+        return DENIED, "Position target: only LOCAL_NED positions are flown"
+    return _result(c.goto(m.x, m.y, -m.z, st))

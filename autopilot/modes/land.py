@@ -1,0 +1,50 @@
+"""Landing on the pad, shared by LAND, RTL and AUTO's landing items. Pure.
+
+Descend at LAND_SPEED_M_S over the landing point; the loop disarms on touchdown. The pad is
+small next to GPS error (0.3 m, correlated over 20 s, and home is the first fix), so a landing
+can miss it: then the hull meets the water (the CG below LAND_MISS_M above the surface, lower
+than standing on the deck). The vehicle is heavier than the water it displaces, so it would
+sink: instead it climbs back to LAND_RETRY_ALT_M, waits LAND_RETRY_S for the GPS error to
+wander, and tries again; after LAND_RETRIES misses it holds there and says so.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+from autopilot.modes.nav import Nav, VehicleState
+
+DESCEND, RETRY, HOLD = "descend", "retry", "hold"
+
+
+class Lander:
+    def __init__(self, v: dict[str, Any], north_m: float, east_m: float,
+                 say: Callable[[str], None]) -> None:
+        self.v, self.target, self.say = v, (north_m, east_m), say
+        self.phase = DESCEND
+        self.misses = 0
+        self._until = 0.0
+
+    def update(self, st: VehicleState) -> Nav:
+        v = self.v
+        if self.phase == DESCEND:
+            if st.height_m < v["LAND_MISS_M"]:
+                self.misses += 1
+                if self.misses > v["LAND_RETRIES"]:
+                    self.phase = HOLD
+                    self.say(f"Land: missed the pad {self.misses} times; holding")
+                else:
+                    self.phase = RETRY
+                    self._until = st.time_s + v["LAND_RETRY_S"]
+                    self.say("Land: missed the pad (GPS error?); climbing to try again")
+            else:
+                return Nav(pos_ne_m=self.target, climb_m_s=-v["LAND_SPEED_M_S"], land=True)
+        over = math.hypot(st.pos_ne_m[0] - self.target[0],
+                          st.pos_ne_m[1] - self.target[1]) <= v["WP_RADIUS_M"]
+        if self.phase == RETRY and st.time_s >= self._until and over \
+                and abs(st.height_m - v["LAND_RETRY_ALT_M"]) < v["WP_HGT_TOL_M"]:
+            self.phase = DESCEND
+            return self.update(st)
+        return Nav(pos_ne_m=self.target, height_m=v["LAND_RETRY_ALT_M"])

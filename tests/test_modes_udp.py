@@ -1,0 +1,184 @@
+"""Every mode entered and left over UDP: the real hauv-autopilot and hauv-sim in lockstep, and a
+pymavlink ground station sending what MAVProxy and QGC send (COMMAND_LONG, SET_MODE,
+MANUAL_CONTROL, SET_POSITION_TARGET_LOCAL_NED) and checking the autopilot's own telemetry."""
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mav
+
+from autopilot.modes.registry import MODES, mode
+from sim.truthlog import read
+from tests.test_sitl import free_udp_port
+
+
+class Gcs:
+    def __init__(self, port: int) -> None:
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255,
+                                               source_component=190, dialect="common")
+        self.last: dict[str, object] = {}
+        self.texts: list[str] = []
+
+    def pump(self, seconds: float = 0.05) -> None:
+        end = time.monotonic() + seconds
+        while True:
+            m = self.conn.recv_match(blocking=True, timeout=max(0.0, end - time.monotonic()))
+            if m is None:
+                return
+            self.last[m.get_type()] = m
+            if m.get_type() == "STATUSTEXT":
+                self.texts.append(m.text)
+            if time.monotonic() >= end:
+                return
+
+    def wait(self, cond, timeout_s: float, what: str, each=None) -> None:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if each:
+                each()
+            self.pump(0.02)
+            try:
+                if cond():
+                    return
+            except (KeyError, AttributeError):
+                pass
+        raise AssertionError(f"timed out waiting for {what}; last texts: {self.texts[-5:]}")
+
+    def command(self, cmd: int, *p: float, want: int = mav.MAV_RESULT_ACCEPTED) -> None:
+        p = [*p, *([0.0] * (7 - len(p)))]
+        for _ in range(20):  # resend until answered (UDP), as a GCS does
+            self.last.pop("COMMAND_ACK", None)
+            self.conn.mav.command_long_send(1, 1, cmd, 0, *p)
+            try:
+                self.wait(lambda: self.last["COMMAND_ACK"].command == cmd, 0.5, "ack")
+                break
+            except AssertionError:
+                continue
+        ack = self.last["COMMAND_ACK"]
+        assert ack.result == want, (cmd, ack.result, self.texts[-3:])
+
+    def set_mode(self, name: str) -> None:
+        number = mode(name).number
+        self.conn.mav.set_mode_send(1, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
+        self.wait(lambda: self.last["HEARTBEAT"].custom_mode == number, 5.0, f"mode {name}")
+
+    def up(self) -> float:
+        return -self.last["LOCAL_POSITION_NED"].z
+
+    def t(self) -> float:
+        return self.last["ATTITUDE"].time_boot_ms / 1000.0
+
+    def sticks(self, seconds_sim: float, x=0, y=0, z=500, r=0) -> None:
+        t_end = self.t() + seconds_sim
+        self.wait(lambda: self.t() >= t_end, 60.0, "sticks",
+                  each=lambda: self.conn.mav.manual_control_send(1, x, y, z, r, 0))
+
+    def armed(self) -> bool:
+        return bool(self.last["HEARTBEAT"].base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
+
+
+def test_every_mode_entered_and_left_over_udp(tmp_path):
+    sim_port, gcs_port = free_udp_port(), free_udp_port()
+    mission = tmp_path / "m.yaml"
+    mission.write_text("mission:\n  - loiter: {seconds: 1}\n")
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
+                           f"udpin:127.0.0.1:{sim_port}", "--gcs", f"udp:127.0.0.1:{gcs_port}",
+                           "--mission", str(mission)], stderr=subprocess.PIPE, text=True)
+    sim = None
+    outs = {}
+    gcs = Gcs(gcs_port)
+    seen = []
+    try:
+        sim = subprocess.Popen([sys.executable, "-m", "sim.cli", "--autopilot",
+                                f"127.0.0.1:{sim_port}", "--speedup", "0", "--seed", "4",
+                                "--duration", "400", "--log", str(tmp_path / "truth.csv")],
+                               stderr=subprocess.PIPE, text=True)
+        gcs.wait(lambda: gcs.t() > 1.5, 30.0, "telemetry after boot")
+        assert gcs.last["HEARTBEAT"].autopilot == mav.MAV_AUTOPILOT_GENERIC
+        gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        gcs.wait(gcs.armed, 5.0, "armed in the heartbeat")
+        gcs.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, 1.0)
+        seen.append("GUIDED")
+        gcs.wait(lambda: abs(gcs.up() - 1.0) < 0.1, 30.0, "takeoff to 1 m")
+        gcs.command(mav.MAV_CMD_NAV_LAND)
+        seen.append("LAND")
+        gcs.wait(lambda: not gcs.armed(), 60.0, "landed and disarmed")
+        gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        gcs.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 1.5)
+        gcs.wait(lambda: abs(gcs.up() - 1.5) < 0.1, 30.0, "takeoff to 1.5 m")
+        for name, stick in (("POSHOLD", dict(y=500)), ("ALT_HOLD", dict(z=900)),
+                            ("STABILIZE", dict(z=500))):
+            gcs.set_mode(name)
+            seen.append(name)
+            p0 = gcs.last["LOCAL_POSITION_NED"]
+            gcs.sticks(1.5, **stick)
+            p1 = gcs.last["LOCAL_POSITION_NED"]
+            if name == "POSHOLD":
+                assert p1.y - p0.y > 0.3  # right stick: east
+            if name == "ALT_HOLD":
+                assert p0.z - p1.z > 0.3  # throttle up: climbs
+        gcs.set_mode("GUIDED")
+        gcs.conn.mav.set_position_target_local_ned_send(0, 1, 1, mav.MAV_FRAME_LOCAL_NED,
+                                                        0b110111111000, 6.0, 0.0, -1.0,
+                                                        0, 0, 0, 0, 0, 0, 0, 0)
+        gcs.wait(lambda: math.hypot(gcs.last["LOCAL_POSITION_NED"].x - 6.0,
+                                    gcs.last["LOCAL_POSITION_NED"].y) < 0.5, 60.0, "goto")
+        gcs.set_mode("DIVE")
+        seen.append("DIVE")
+        gcs.wait(lambda: gcs.last["HEARTBEAT"].custom_mode == mode("DEPTH_HOLD").number, 90.0,
+                 "DIVE ending in DEPTH_HOLD")
+        seen.append("DEPTH_HOLD")
+        assert abs(gcs.up() + 1.35) < 0.2
+        assert gcs.last["NAMED_VALUE_INT"] is not None
+        gcs.set_mode("CRUISE")
+        seen.append("CRUISE")
+        t0 = gcs.t()
+        gcs.wait(lambda: gcs.t() > t0 + 10.0, 60.0, "cruising")
+        assert 65.0 <= -math.degrees(gcs.last["ATTITUDE"].pitch) <= 75.0
+        gcs.set_mode("DEPTH_HOLD")
+        gcs.wait(lambda: abs(gcs.last["ATTITUDE"].pitch) < math.radians(5), 60.0, "upright")
+        gcs.set_mode("SURFACE")
+        seen.append("SURFACE")
+        gcs.wait(lambda: abs(gcs.up() + 0.3) < 0.1, 60.0, "at the surface")
+        gcs.set_mode("BREACH")
+        seen.append("BREACH")
+        gcs.wait(lambda: gcs.last["HEARTBEAT"].custom_mode == mode("POSHOLD").number, 60.0,
+                 "BREACH ending in POSHOLD")
+        assert gcs.up() > 1.2
+        gcs.command(mav.MAV_CMD_MISSION_START)
+        seen.append("AUTO")
+        gcs.wait(lambda: gcs.last["HEARTBEAT"].custom_mode == mode("AUTO").number, 5.0, "AUTO")
+        gcs.command(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+        seen.append("RTL")
+        gcs.wait(lambda: not gcs.armed(), 120.0, "RTL landing on the pad")
+        pos = gcs.last["LOCAL_POSITION_NED"]
+        assert math.hypot(pos.x, pos.y) < 1.5 and abs(pos.z + 0.23) < 0.1
+        # refused with a reason, and the mode kept
+        gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                    mode("CRUISE").number, want=mav.MAV_RESULT_DENIED)
+        gcs.wait(lambda: "CRUISE: not available in the air" in gcs.texts, 2.0, "the reason")
+        gcs.command(31999, want=mav.MAV_RESULT_UNSUPPORTED)
+        assert set(seen) == {m.name for m in MODES}
+    finally:
+        for p in (sim, ap):
+            if p is not None and p.poll() is None:
+                os.kill(p.pid, signal.SIGTERM)
+        for p in (sim, ap):
+            if p is not None:
+                try:
+                    outs[p.pid] = p.communicate(timeout=30)[1]
+                except subprocess.TimeoutExpired:
+                    os.kill(p.pid, signal.SIGKILL)
+                    p.communicate()
+        print(*outs.values(), sep="\n")
+        gcs.conn.close()
+    assert ap.returncode == 0
+    # the truth agrees: standing on the 2 m pad (a landing that met the water was retried)
+    truth = read(tmp_path / "truth.csv")
+    assert abs(truth["up_m"][-1] - 0.228) < 0.01
+    assert max(abs(truth["n_m"][-1]), abs(truth["e_m"][-1])) < 1.0
