@@ -15,6 +15,7 @@ from typing import Any
 import params
 from autopilot.commander import IDLE, Commander
 from autopilot.control.attitude import AttitudeController, AttitudeGains, tilt_quat
+from autopilot.control.gains import blend, water_values
 from autopilot.control.horizontal import HorizontalGains, PositionController
 from autopilot.control.vertical import HeightController, VerticalGains
 from autopilot.estimation.attitude import AttitudeFilter, AttitudeParams
@@ -33,7 +34,7 @@ from autopilot.messages import (
 from autopilot.mixing.allocation import Saturation, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
-from autopilot.modes.nav import VehicleState
+from autopilot.modes.nav import Nav, VehicleState
 from autopilot.transition import CutParams, InterfaceCut
 from hauv.frames import euler_321, quat_from_euler, rotation
 
@@ -79,10 +80,19 @@ class Autopilot:
             0.5 * v["rho_water_kg_m3"] * v["drag_coefficient"] * v["area_m2"],
             v["mass_kg"] + v["added_mass_x"] * displaced)
         self._thrust_ne_n = (0.0, 0.0)  # last tick's horizontal thrust, for dead reckoning
+        self._pos_due = self._att_due = -math.inf  # when the outer loops run next (sim s)
+        self._pos_last: float | None = None
+        self._acc = (0.0, 0.0, 0.0)  # the outer loops' last demand: N, E, up (m/s^2)
+        self._rate_sp = (0.0, 0.0, 0.0)  # the attitude loop's last demand (rad/s, FRD)
         self.load_medium = RotorLoadMedium(v)
-        self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
-        self.pos_ctl = PositionController(HorizontalGains.from_values(v))
-        self.hgt_ctl = HeightController(VerticalGains.from_values(v))
+        w = water_values(v)
+        self._gains = [(ctl, cls.from_values(v), cls.from_values(w)) for ctl, cls in (
+            (AttitudeController, AttitudeGains), (PositionController, HorizontalGains),
+            (HeightController, VerticalGains))]
+        self.att_ctl = AttitudeController(self._gains[0][1])
+        self.pos_ctl = PositionController(self._gains[1][1])
+        self.hgt_ctl = HeightController(self._gains[2][1])
+        self._immersion = 0.0  # of the hull column: 0 in air, 1 under water; blends the gains
         self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
         self.commander = Commander(v)
         self.state: VehicleState | None = None  # the last tick's, for telemetry
@@ -131,8 +141,42 @@ class Autopilot:
         self._cruise_pitch_rad = 0.0
         self._sat = Saturation()
         self._thrust_ne_n = (0.0, 0.0)
+        self._pos_due = self._att_due = -math.inf
+        self._pos_last = None
         return TickOutput((0.0,) * n, armed, height_m, (0.0,) * n, (1.0,) * n, Saturation(),
                           self.commander.mode.name)
+
+    def _outer(self, dt: float, nav: Nav, pos_valid: bool, pos_ne: tuple[float, float],
+               vel_ne: tuple[float, float],
+               hgt: HeightEstimate) -> tuple[float, float, float]:
+        """Position/velocity and height/climb loops: (north, east, up) acceleration (m/s^2)."""
+        # horizontal: pilot tilt, or velocity, or position (while the position is known)
+        a_n = a_e = 0.0
+        if nav.tilt_rp_rad is None and pos_valid and nav.vel_ne_m_s is not None:
+            a_n, a_e = self.pos_ctl.update_velocity(dt, nav.vel_ne_m_s, vel_ne,
+                                                    hold=self._sat.roll_pitch)
+        elif nav.tilt_rp_rad is None and pos_valid and nav.pos_ne_m is not None:
+            a_n, a_e = self.pos_ctl.update(dt, nav.pos_ne_m, pos_ne, vel_ne,
+                                           hold=self._sat.roll_pitch,
+                                           speed_max_m_s=nav.speed_max_m_s)
+        else:
+            self.pos_ctl.reset()
+
+        # vertical: collective from the pilot, or a climb rate, or a height
+        hold_up = self._sat.thrust_upper
+        hold_down = self._sat.thrust_lower or self._thrust_clipped
+        a_up = 0.0
+        if nav.climb_m_s is not None:
+            a_up = self.hgt_ctl.update_climb(dt, nav.climb_m_s, hgt.climb_m_s, hold_up,
+                                             hold_down)
+        elif nav.height_m is not None and nav.thrust_frac is None:
+            a_up = self.hgt_ctl.update(dt, nav.height_m, hgt.height_m, hgt.climb_m_s,
+                                       hold_up=hold_up, hold_down=hold_down,
+                                       sink_max_m_s=nav.sink_max_m_s)
+        else:
+            self.hgt_ctl.reset()
+
+        return a_n, a_e, a_up
 
     def _tick(self, imu: ImuFrame, dt: float) -> TickOutput:
         v = self.v
@@ -166,6 +210,16 @@ class Autopilot:
                           pos_valid, gps_s)
         self.state, self.attitude = st, att
 
+        # gains for the medium: air and water sets blended by the hull column's immersion
+        top, bottom = v["hull_column_top_m"], v["hull_column_bottom_m"]
+        immersed = min(1.0, max(0.0, (bottom - hgt.height_m) / (bottom - top)))
+        if abs(immersed - self._immersion) > 0.02 or (immersed in (0.0, 1.0)
+                                                      and immersed != self._immersion):
+            self._immersion = immersed
+            for ctl, (_, air, water) in zip((self.att_ctl, self.pos_ctl, self.hgt_ctl),
+                                            self._gains, strict=True):
+                ctl.set_gains(blend(air, water, immersed))
+
         # the mode's demand
         c = self.commander
         nav = c.update(st, ready)
@@ -178,31 +232,13 @@ class Autopilot:
         else:
             self.yaw_sp_rad = math.remainder(self.yaw_sp_rad + nav.yaw_rate_rad_s * dt, math.tau)
 
-        # horizontal: pilot tilt, or velocity, or position (while the position is known)
-        a_n = a_e = 0.0
-        if nav.tilt_rp_rad is None and pos_valid and nav.vel_ne_m_s is not None:
-            a_n, a_e = self.pos_ctl.update_velocity(dt, nav.vel_ne_m_s, vel_ne,
-                                                    hold=self._sat.roll_pitch)
-        elif nav.tilt_rp_rad is None and pos_valid and nav.pos_ne_m is not None:
-            a_n, a_e = self.pos_ctl.update(dt, nav.pos_ne_m, pos_ne, vel_ne,
-                                           hold=self._sat.roll_pitch,
-                                           speed_max_m_s=nav.speed_max_m_s)
-        else:
-            self.pos_ctl.reset()
-
-        # vertical: collective from the pilot, or a climb rate, or a height
-        hold_up = self._sat.thrust_upper
-        hold_down = self._sat.thrust_lower or self._thrust_clipped
-        a_up = 0.0
-        if nav.climb_m_s is not None:
-            a_up = self.hgt_ctl.update_climb(dt, nav.climb_m_s, hgt.climb_m_s, hold_up,
-                                             hold_down)
-        elif nav.height_m is not None and nav.thrust_frac is None:
-            a_up = self.hgt_ctl.update(dt, nav.height_m, hgt.height_m, hgt.climb_m_s,
-                                       hold_up=hold_up, hold_down=hold_down,
-                                       sink_max_m_s=nav.sink_max_m_s)
-        else:
-            self.hgt_ctl.reset()
+        # the outer loops, at POS_LOOP_HZ: horizontal and vertical acceleration demands
+        if imu.time_s >= self._pos_due:
+            pdt = dt if self._pos_last is None else imu.time_s - self._pos_last
+            self._pos_last = imu.time_s
+            self._pos_due = imu.time_s + 1.0 / v["POS_LOOP_HZ"] - 1e-6
+            self._acc = self._outer(pdt, nav, pos_valid, pos_ne, vel_ne, hgt)
+        a_n, a_e, a_up = self._acc
 
         # attitude: the horizontal mode's pitch (slewed), the pilot's tilt, or the tilt that
         # points the thrust along the demanded acceleration
@@ -221,9 +257,12 @@ class Autopilot:
         else:
             q_sp = tilt_quat(self.yaw_sp_rad, (a_n, a_e, -v["g_air_m_s2"] - a_up),
                              math.radians(v["TILT_MAX_DEG"]))
-        rp = self._sat.roll_pitch
-        torque = self.att_ctl.update(dt, att.quat, att.rate_frd_rad_s, q_sp,
-                                     hold=(rp, rp, self._sat.yaw))
+        if imu.time_s >= self._att_due:  # the attitude loop, at ATT_LOOP_HZ
+            self._att_due = imu.time_s + 1.0 / v["ATT_LOOP_HZ"] - 1e-6
+            self._rate_sp = self.att_ctl.rate_setpoint(att.quat, q_sp)
+        rp = self._sat.roll_pitch  # the rate loop, every frame
+        torque = self.att_ctl.rate_torque(dt, att.rate_frd_rad_s, self._rate_sp,
+                                          hold=(rp, rp, self._sat.yaw))
 
         # per-rotor medium from the estimated pose, confirmed by each rotor's load (a rotor
         # whose load says water is treated as wet whatever the pose says), and the cut
@@ -239,8 +278,6 @@ class Autopilot:
                  for w, s in zip(wet, cut.scale, strict=True)]
 
         # collective thrust: weight less buoyancy, plus the demanded acceleration, along the tilt
-        top, bottom = v["hull_column_top_m"], v["hull_column_bottom_m"]
-        immersed = min(1.0, max(0.0, (bottom - hgt.height_m) / (bottom - top)))  # column wet
         g = v["g_air_m_s2"]
         weight = v["mass_kg"] * (g - immersed * (g - v["g_water_m_s2"]))
         if nav.thrust_frac is not None:

@@ -27,6 +27,8 @@ estimation:
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
 
 control:
+  ATT_LOOP_HZ:      {value: 200.0, unit: Hz,    min: 10.0, max: 1000.0, source: assumption, doc: "attitude loop rate (the rate loop runs every sensor frame, 400 Hz)"}
+  POS_LOOP_HZ:      {value: 50.0,  unit: Hz,    min: 5.0, max: 1000.0, source: assumption, doc: "position, velocity, height and climb loops' rate"}
   RATE_KP:          {value: 12.0,  unit: 1/s,   min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop: angular acceleration per rad/s of rate error (times the inertia gives torque)"}
   RATE_KI:          {value: 4.0,   unit: 1/s^2, min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop integral gain"}
   RATE_IMAX:        {value: 8.0,   unit: rad/s^2, min: 0.0, max: 50.0, source: assumption, doc: "limit of the rate integrator's angular acceleration (it holds the buoyancy righting moment at cruise pitch: 0.23 N m at 70 deg)"}
@@ -67,3 +69,19 @@ navigation:
 pilot:
   PILOT_YAW_DEG_S:  {value: 90.0,  unit: deg/s, min: 1.0, max: 720.0, source: assumption, doc: "yaw rate at full yaw stick"}
   PILOT_TIMEOUT_S:  {value: 0.5,   unit: s,     min: 0.05, max: 10.0, source: assumption, doc: "MANUAL_CONTROL older than this counts as sticks centred"}
+
+control_water:
+  # The water gain set: each replaces the air gain of the same name without _W, blended by the
+  # hull column's immersion (0 in air, 1 under water). Water adds inertia and damping and takes
+  # away most of the rotors' authority (23 rad/s against 773). Tuned on the demo mission: the
+  # stiffer depth loop halves the dive's overshoot of 1.35 m (0.08 -> 0.04 m); the attitude
+  # and rate gains showed no measurable difference between 0.7x and 1.3x, so they equal air's.
+  RATE_KP_W:        {value: 12.0,  unit: 1/s,   min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop gain under water"}
+  RATE_KI_W:        {value: 4.0,   unit: 1/s^2, min: 0.0, max: 100.0, source: assumption, doc: "body-rate integral gain under water"}
+  ATT_KP_W:         {value: 5.0,   unit: 1/s,   min: 0.0, max: 50.0,  source: assumption, doc: "attitude loop gain under water"}
+  HGT_KP_W:         {value: 2.0,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "depth loop: climb demand per m of depth error"}
+  CLIMB_KP_W:       {value: 5.0,   unit: 1/s,   min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate loop gain under water"}
+  CLIMB_KI_W:       {value: 2.0,   unit: 1/s^2, min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate integral gain under water"}
+  POS_KP_W:         {value: 0.8,   unit: 1/s,   min: 0.0, max: 10.0,  source: assumption, doc: "horizontal position loop gain under water (dead reckoning)"}
+  VEL_KP_W:         {value: 1.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop gain under water"}
+  VEL_KI_W:         {value: 0.3,   unit: 1/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity integral gain under water"}

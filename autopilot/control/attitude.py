@@ -56,13 +56,30 @@ class AttitudeController:
         for pid in self.rate:
             pid.reset()
 
+    def set_gains(self, gains: AttitudeGains) -> None:
+        """New gains (the integrators are kept)."""
+        self.g = gains
+        for pid in self.rate:
+            pid.kp, pid.ki, pid.i_max = gains.rate_kp, gains.rate_ki, gains.rate_imax
+
     def update(self, dt: float, q: tuple[float, ...], rate_frd: tuple[float, float, float],
                q_sp: tuple[float, ...], hold: tuple[bool, bool, bool] = (False, False, False)
                ) -> tuple[float, float, float]:
         """Torque demand (N m, body FRD) to bring q to q_sp; hold[i] stops axis i's
         integrator (the allocator could not give that axis what it asked)."""
+        return self.rate_torque(dt, rate_frd, self.rate_setpoint(q, q_sp), hold)
+
+    def rate_setpoint(self, q: tuple[float, ...], q_sp: tuple[float, ...]
+                      ) -> tuple[float, float, float]:
+        """The attitude loop: body rates (rad/s, FRD) towards q_sp."""
+        return rate_demand(q, q_sp, self.g.att_kp, self.g.rate_max)
+
+    def rate_torque(self, dt: float, rate_frd: tuple[float, float, float],
+                    sp: tuple[float, float, float],
+                    hold: tuple[bool, bool, bool] = (False, False, False)
+                    ) -> tuple[float, float, float]:
+        """The rate loop: torque (N m, FRD) to fly body rates sp."""
         g = self.g
-        sp = rate_demand(q, q_sp, g.att_kp, g.rate_max)
         return tuple(i * pid.update(dt, s, m, hold_up=h, hold_down=h)  # type: ignore
                      for i, pid, s, m, h in zip(g.inertia_kg_m2, self.rate, sp, rate_frd, hold,
                                                 strict=True))

@@ -33,6 +33,12 @@ class PositionController:
         for pid in self.vel:
             pid.reset()
 
+    def set_gains(self, gains: HorizontalGains) -> None:
+        """New gains (the integrators are kept)."""
+        self.g = gains
+        for pid in self.vel:
+            pid.kp, pid.ki = gains.vel_kp, gains.vel_ki
+
     def update(self, dt: float, pos_sp: tuple[float, float], pos: tuple[float, float],
                vel: tuple[float, float], hold: bool = False,
                speed_max_m_s: float | None = None) -> tuple[float, float]:

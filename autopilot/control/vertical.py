@@ -30,6 +30,12 @@ class HeightController:
     def reset(self) -> None:
         self.climb.reset()
 
+    def set_gains(self, gains: VerticalGains) -> None:
+        """New gains (the integrator is kept)."""
+        self.g = gains
+        self.climb.kp, self.climb.ki, self.climb.i_max = (gains.climb_kp, gains.climb_ki,
+                                                          gains.climb_imax)
+
     def update_climb(self, dt: float, climb_sp_m_s: float, climb_m_s: float,
                      hold_up: bool = False, hold_down: bool = False) -> float:
         """Vertical acceleration demand (m/s^2, up) to fly climb_sp_m_s (limited)."""
