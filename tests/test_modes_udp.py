@@ -111,6 +111,11 @@ def test_every_mode_entered_and_left_over_udp(tmp_path):
         gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         gcs.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 1.5)
         gcs.wait(lambda: abs(gcs.up() - 1.5) < 0.1, 30.0, "takeoff to 1.5 m")
+        p0 = gcs.last["LOCAL_POSITION_NED"]
+        t0 = gcs.t()
+        gcs.wait(lambda: gcs.t() > t0 + 4.0, 30.0, "hovering")  # hover: position and height
+        p1 = gcs.last["LOCAL_POSITION_NED"]
+        assert math.hypot(p1.x - p0.x, p1.y - p0.y) < 0.3 and abs(p1.z + 1.5) < 0.1
         for name, stick in (("POSHOLD", dict(y=500)), ("ALT_HOLD", dict(z=900)),
                             ("STABILIZE", dict(z=500))):
             gcs.set_mode(name)
