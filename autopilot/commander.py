@@ -98,10 +98,11 @@ class Commander:
             return PilotInput(now_s)
         return p
 
-    def switch(self, name: str, st: VehicleState, reason: str = "") -> None:
-        """Hand over to another mode without checks (a behaviour finishing its job)."""
+    def switch(self, name: str, st: VehicleState, reason: str = "", **kw: Any) -> None:
+        """Hand over to another mode without checks (a behaviour finishing its job); kw go
+        to the new behaviour (hold_height_m: the height to hold)."""
         self.mode = mode(name)
-        self.behaviour = BEHAVIOURS[name](self, st)
+        self.behaviour = BEHAVIOURS[name](self, st, **kw)  # type: ignore[call-arg]
         self._event(f"Mode {name}" + (f" ({reason})" if reason else ""))
 
     # requests (from the ground station or the command line)

@@ -3,7 +3,8 @@ vertical acceleration and motor current over the frames since the last row (so a
 between rows is not lost). `read` loads it back as columns.
 
 Columns: t_s; n_m, e_m, up_m (CG above the surface); roll_deg, pitch_deg, yaw_deg; vn, ve, vu
-(m/s); acc_up_peak_m_s2 (largest |vertical acceleration|, m/s^2); armed; then per rotor i in
+(m/s); acc_up_peak_m_s2 (largest |vertical acceleration|, m/s^2); bus_peak_a (largest motor
+current drawn from the battery, all motors together, A); armed; then per rotor i in
 motor order: omega{i}_rad_s, current_peak{i}_a (the largest motoring current: braking current
 is negative and not counted), wet{i} (0 air .. 1 water), depth{i}_m (hub).
 """
@@ -21,7 +22,7 @@ from sim.simulator import Simulator
 
 def columns(n_rotors: int) -> list[str]:
     cols = ["t_s", "n_m", "e_m", "up_m", "roll_deg", "pitch_deg", "yaw_deg", "vn_m_s",
-            "ve_m_s", "vu_m_s", "acc_up_peak_m_s2", "armed"]
+            "ve_m_s", "vu_m_s", "acc_up_peak_m_s2", "bus_peak_a", "armed"]
     for i in range(n_rotors):
         cols += [f"omega{i}_rad_s", f"current_peak{i}_a", f"wet{i}", f"depth{i}_m"]
     return cols
@@ -36,6 +37,7 @@ class TruthLog:
         self._n = n_rotors
         self._next_s = 0.0
         self._acc_peak = 0.0
+        self._bus_peak = 0.0
         self._cur_peak = [0.0] * n_rotors
 
     def step(self, sim: Simulator, armed: bool) -> None:
@@ -43,6 +45,8 @@ class TruthLog:
         a = abs(sim.accel_ned_m_s2[2])
         if a > self._acc_peak:
             self._acc_peak = a
+        if sim.motors.bus_current_a > self._bus_peak:
+            self._bus_peak = sim.motors.bus_current_a
         cur = sim.motors.current_a
         peaks = self._cur_peak
         for i in range(self._n):
@@ -58,12 +62,12 @@ class TruthLog:
         row = [f"{sim.time_s:.4f}", f"{s[0]:.4f}", f"{s[1]:.4f}", f"{-s[2]:.4f}",
                f"{math.degrees(roll):.3f}", f"{math.degrees(pitch):.3f}",
                f"{math.degrees(yaw):.3f}", f"{s[3]:.4f}", f"{s[4]:.4f}", f"{-s[5]:.4f}",
-               f"{self._acc_peak:.3f}", int(armed)]
+               f"{self._acc_peak:.3f}", f"{self._bus_peak:.3f}", int(armed)]
         for i in range(self._n):
             row += [f"{r.omega_rad_s[i]:.2f}", f"{peaks[i]:.3f}", f"{r.wet[i]:.3f}",
                     f"{depths[i]:.4f}"]
         self._w.writerow(row)
-        self._acc_peak = 0.0
+        self._acc_peak = self._bus_peak = 0.0
         self._cur_peak = [0.0] * self._n
 
     def close(self) -> None:

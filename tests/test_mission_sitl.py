@@ -56,17 +56,19 @@ def crossings(log: dict) -> list[tuple[float, float]]:
 def peaks_at(log: dict, spans: list[tuple[float, float]], margin_s: float = 0.3):
     """Around the crossings: the largest motoring current (A) of a rotor touching the water
     (the paper's spike; a dry rotor spinning up to take over a cut one's thrust reaches the
-    25 A ESC limit either way) and the largest |vertical acceleration| (m/s^2)."""
+    25 A ESC limit either way), the largest current of all motors together (A), and the
+    largest |vertical acceleration| (m/s^2)."""
     t = log["t_s"]
     n = sum(1 for k in log if k.startswith("wet"))
-    cur = acc = 0.0
+    cur = acc = bus = 0.0
     for k, tk in enumerate(t):
         if any(a - margin_s <= tk <= b + margin_s for a, b in spans):
             wet_now = [i for i in range(n) if log[f"wet{i}"][k] > 0.0
                        or (k > 0 and log[f"wet{i}"][k - 1] > 0.0)]
             cur = max(cur, *(log[f"current_peak{i}_a"][k] for i in wet_now), 0.0)
             acc = max(acc, log["acc_up_peak_m_s2"][k])
-    return cur, acc
+            bus = max(bus, log["bus_peak_a"][k])
+    return cur, bus, acc
 
 
 @pytest.fixture(scope="module")
@@ -116,6 +118,7 @@ def test_the_cut_lowers_the_crossing_peaks(with_cut, tmp_path):
     off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 40.0)
     on = peaks_at(on_log, crossings(on_log)[:1])  # the dive, where the spike is
     off = peaks_at(off_log, crossings(off_log)[:1])
-    print(f"first crossing: peak wet-rotor current cut {on[0]:.1f} A, no cut {off[0]:.1f} A; "
-          f"peak vertical acceleration cut {on[1]:.1f}, no cut {off[1]:.1f} m/s^2")
-    assert off[0] > on[0] and off[1] > on[1]
+    print(f"first crossing: peak current of a wet rotor cut {on[0]:.1f} A, no cut {off[0]:.1f} A;"
+          f" of all motors cut {on[1]:.1f} A, no cut {off[1]:.1f} A; peak vertical acceleration"
+          f" cut {on[2]:.1f}, no cut {off[2]:.1f} m/s^2")
+    assert off[0] > on[0] and off[1] > on[1] and off[2] > on[2]

@@ -142,10 +142,17 @@ def test_every_mode_entered_and_left_over_udp(tmp_path):
         seen.append("DEPTH_HOLD")
         assert abs(gcs.up() + 1.35) < 0.2
         assert gcs.last["NAMED_VALUE_INT"] is not None
+        t0 = gcs.t()
+        gcs.wait(lambda: gcs.t() > t0 + 3.0, 30.0, "holding depth")
+        assert abs(gcs.up() + 1.35) < 0.15  # DEPTH_HOLD keeps the dive's 1.35 m
         gcs.set_mode("CRUISE")
         seen.append("CRUISE")
         t0 = gcs.t()
-        gcs.wait(lambda: gcs.t() > t0 + 10.0, 60.0, "cruising")
+        depths = []
+        gcs.wait(lambda: gcs.t() > t0 + 10.0, 60.0, "cruising",
+                 each=lambda: depths.append(-gcs.up()))
+        print(f"depth while cruising: {min(depths):.3f} to {max(depths):.3f} m")
+        assert all(abs(d - 1.35) <= 0.15 for d in depths)  # the estimate: held in closed loop
         assert 65.0 <= -math.degrees(gcs.last["ATTITUDE"].pitch) <= 75.0
         gcs.set_mode("DEPTH_HOLD")
         gcs.wait(lambda: abs(gcs.last["ATTITUDE"].pitch) < math.radians(5), 60.0, "upright")

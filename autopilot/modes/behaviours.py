@@ -58,11 +58,13 @@ class Stabilize(Behaviour):
 
 
 class AltHold(Behaviour):
-    """Pilot attitude; the throttle stick climbs or sinks, and centred it holds the height."""
+    """Pilot attitude; the throttle stick climbs or sinks, and centred it holds the height
+    (hold_height_m if given: the target of the mode handing over, else where it is)."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: Commander, st: VehicleState,
+                 hold_height_m: float | None = None) -> None:
         super().__init__(c, st)
-        self.hold_h: float | None = st.height_m
+        self.hold_h: float | None = st.height_m if hold_height_m is None else hold_height_m
 
     def update(self, st: VehicleState) -> Nav:
         s = self.c.sticks(st.time_s)
@@ -83,8 +85,9 @@ class DepthHold(AltHold):
 class PosHold(AltHold):
     """The sticks fly a velocity in the heading frame; centred, the position is held."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
-        super().__init__(c, st)
+    def __init__(self, c: Commander, st: VehicleState,
+                 hold_height_m: float | None = None) -> None:
+        super().__init__(c, st, hold_height_m)
         self.hold_ne: tuple[float, float] | None = None
 
     def update(self, st: VehicleState) -> Nav:
@@ -210,7 +213,8 @@ class Dive(Behaviour):
     def update(self, st: VehicleState) -> Nav:
         nav = self.leg.update(st)
         if self.leg.arrived:
-            self.c.switch("DEPTH_HOLD", st, reason="DIVE: at depth")
+            self.c.switch("DEPTH_HOLD", st, reason="DIVE: at depth",
+                          hold_height_m=self.leg.target[2])
         return nav
 
 
@@ -224,7 +228,8 @@ class Breach(Behaviour):
     def update(self, st: VehicleState) -> Nav:
         nav = self.leg.update(st)
         if self.leg.arrived:
-            self.c.switch("POSHOLD", st, reason="BREACH: at altitude")
+            self.c.switch("POSHOLD", st, reason="BREACH: at altitude",
+                          hold_height_m=self.leg.target[2])
         return nav
 
 
