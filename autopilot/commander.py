@@ -154,7 +154,7 @@ class Commander:
         half = 0.5 * self.v["pad_size_m"]
         n, e = st.pos_ne_m
         if not st.in_water and abs(n) < half + 0.5 and abs(e) < half + 0.5:
-            return Reply(False, "DIVE: over the launch pad; move over open water first")
+            return Reply(False, "DIVE: over the pad; move over open water")
         if self.dive_depth_m > self.v["water_depth_m"] - 0.3:
             return Reply(False, f"DIVE: {self.dive_depth_m:.2f} m is too near the "
                                 f"{self.v['water_depth_m']:.1f} m floor")

@@ -53,6 +53,7 @@ class GcsLink:
         self._due: dict[str, float] = dict.fromkeys(STREAMS_HZ, 0.0)
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int] | None = None
+        self._text_id = 0
         ap.commander.listeners.append(self._statustext)
 
     @property
@@ -82,7 +83,17 @@ class GcsLink:
         self._seen_state = (c.armed, c.mode.number)
 
     def _statustext(self, text: str, severity: int = mavlink.MAV_SEVERITY_INFO) -> None:
-        self._send(mavlink.MAVLink_statustext_message(severity, text[:50].encode()))
+        """STATUSTEXT; a text over 50 bytes goes in chunks sharing an id (MAVLink 2)."""
+        data = text.encode("utf-8", "replace")
+        if len(data) <= 50:
+            self._send(mavlink.MAVLink_statustext_message(severity, data))
+            return
+        self._text_id = self._text_id % 65535 + 1
+        chunks = [data[i:i + 50] for i in range(0, len(data), 50)]
+        if len(chunks[-1]) == 50:
+            chunks.append(b"")  # a full last chunk needs an empty one to end the text
+        for seq, chunk in enumerate(chunks):
+            self._send(mavlink.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
 
     # the clocks
     def wall(self) -> None:

@@ -38,7 +38,7 @@ class Lander:
                 else:
                     self.phase = RETRY
                     self._until = st.time_s + v["LAND_RETRY_S"]
-                    self.say("Land: missed the pad (GPS error?); climbing to try again")
+                    self.say("Land: missed the pad; climbing to try again")
             else:
                 return Nav(pos_ne_m=self.target, climb_m_s=-v["LAND_SPEED_M_S"], land=True)
         over = math.hypot(st.pos_ne_m[0] - self.target[0],
