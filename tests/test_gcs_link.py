@@ -53,7 +53,7 @@ def test_commands_are_acked_refused_with_reasons_and_garbage_is_dropped(link):
     run(sim, ap, 1.2)  # boot: the estimator is ready
     for junk in (b"", b"\xfd" * 40, bytes(range(256)), arm.pack(g)[:-3]):
         exchange(lk, gcs, junk)
-    assert not ap.commander.armed and lk.peers  # nothing done, the sender still heard
+    assert not ap.commander.armed and lk.bad_datagrams >= 3  # counted, nothing done
     other = g.command_long_encode(2, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
     assert not acks(exchange(lk, gcs, other.pack(g)))  # another system's: not ours to answer
     nan_mode = g.command_long_encode(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, math.nan, 0, 0, 0,

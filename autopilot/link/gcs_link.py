@@ -172,9 +172,14 @@ class GcsLink:
         except Exception:  # noqa: BLE001 - malformed input is counted, never fatal
             msgs = []
             self.bad_datagrams += 1
+        leftover = len(mav.buf) - mav.buf_index  # a frame cut short: a datagram holds whole ones
         mav.buf, mav.buf_index = bytearray(), 0
         mav.expected_length = mavlink.HEADER_LEN_V1 + 2
-        if msgs:
+        good = [m for m in msgs if m.get_type() != "BAD_DATA"]
+        if len(good) < len(msgs) or leftover:
+            self.bad_datagrams += 1
+        msgs = good
+        if msgs:  # a ground station: answer it from now on
             self.peers[addr] = time.monotonic()
         for m in msgs:
             try:
