@@ -27,6 +27,7 @@ class Reply:
 
 
 OK = Reply(True)
+ARMABLE = frozenset({"GUIDED", "POSHOLD", "ALT_HOLD", "STABILIZE", "DEPTH_HOLD", "AUTO"})
 IDLE = Nav()  # disarmed, or armed on the ground before a takeoff: rotors stopped
 
 
@@ -41,6 +42,7 @@ class Commander:
         self.behaviour: Behaviour | None = None
         self.mission = m.Mission()
         self.mission_seq = 0
+        self.runner: Any = None  # AUTO's MissionRunner, kept so that AUTO resumes where it was
         self.guided_target: tuple[float, float, float] | None = None
         self.speed_max_m_s: float | None = None
         self.dive_depth_m = v["DIVE_DEPTH_M"]
@@ -83,9 +85,9 @@ class Commander:
 
     def touchdown(self, st: VehicleState) -> None:
         """The loop saw a touchdown while landing: disarm, and finish a landing mission."""
-        if self.mode.name == "AUTO" and self.behaviour is not None:
-            self.behaviour.runner.touchdown()  # type: ignore[attr-defined]
-            self.mission_seq = self.behaviour.runner.seq  # type: ignore[attr-defined]
+        if self.mode.name == "AUTO" and self.runner is not None:
+            self.runner.touchdown()
+            self.mission_seq = self.runner.seq
         self.armed, self.landed = False, True
         self.behaviour = None
         self.guided_target = None
@@ -114,17 +116,33 @@ class Commander:
             return OK
         if not self.ready:
             return Reply(False, "Arm: estimator not ready (attitude and pressure reference)")
+        name = self.mode.name
+        if name not in ARMABLE or self._medium(st) not in self.mode.media:
+            return Reply(False, f"Arm: not in {name}; use GUIDED, POSHOLD, ALT_HOLD, "
+                                "STABILIZE, DEPTH_HOLD or AUTO")
+        if name == "AUTO" and not self.mission.items:
+            return Reply(False, "Arm: AUTO has no mission")
+        if name == "AUTO":
+            self.mission_seq, self.runner = 0, None  # arming in AUTO starts the mission
         self.armed, self.landed = True, True
-        self.behaviour = None
+        self.behaviour, self.guided_target = None, None
         self._event("Armed")
         return OK
+
+    def on_deck(self, st: VehicleState) -> bool:
+        """Standing on the pad (or the pool floor): at rest at the height its feet give."""
+        stand = self.v["leg_foot_z_m"]
+        floor = -self.v["water_depth_m"] + stand
+        resting = abs(st.climb_m_s) < 0.1
+        return resting and (abs(st.height_m - stand) < 0.05 or abs(st.height_m - floor) < 0.1)
 
     def disarm(self, st: VehicleState, force: bool = False) -> Reply:
         if not self.armed:
             return OK
-        if not self.landed and not force:
+        if not (self.landed or force or self.on_deck(st)):
             return Reply(False, "Disarm: flying (use force to stop the rotors in flight)")
         self.armed, self.landed, self.behaviour = False, True, None
+        self.guided_target = None
         self._event("Disarmed")
         return OK
 
@@ -145,22 +163,25 @@ class Commander:
                 return r
         if info.name == self.mode.name and self.behaviour is not None:
             return OK
+        if info.name == "GUIDED":
+            self.guided_target = None  # a new GUIDED holds where it is until told
         self.mode = info
         self.behaviour = None if self.landed else BEHAVIOURS[info.name](self, st)
         self._event(f"Mode {info.name}")
         return OK
 
     def _dive_check(self, st: VehicleState) -> Reply:
-        half = 0.5 * self.v["pad_size_m"]
-        n, e = st.pos_ne_m
-        if not st.in_water and abs(n) < half + 0.5 and abs(e) < half + 0.5:
+        if not st.in_water and self.site.over_pad(*st.pos_ne_m):
             return Reply(False, "DIVE: over the pad; move over open water")
-        if self.dive_depth_m > self.v["water_depth_m"] - 0.3:
+        if self.dive_depth_m > self.site.max_depth_m:
             return Reply(False, f"DIVE: {self.dive_depth_m:.2f} m is too near the "
                                 f"{self.v['water_depth_m']:.1f} m floor")
         return OK
 
     def takeoff(self, height_m: float, st: VehicleState) -> Reply:
+        """Climb to height_m in GUIDED (NaN: TKOFF_ALT_M)."""
+        if math.isnan(height_m):
+            height_m = self.v["TKOFF_ALT_M"]
         if not (math.isfinite(height_m) and 0.3 <= height_m <= 100.0):
             return Reply(False, "Takeoff: altitude must be 0.3 to 100 m above the surface")
         if not self.armed:
@@ -175,8 +196,13 @@ class Commander:
         if not math.isfinite(height_m) or not all(math.isfinite(x) or math.isnan(x)
                                                   for x in (north_m, east_m)):
             return Reply(False, "Goto: target not finite")
-        if height_m < -(self.v["water_depth_m"] - 0.3):
+        if math.isnan(north_m) != math.isnan(east_m):
+            return Reply(False, "Goto: give north and east, or neither")
+        if height_m < -self.site.max_depth_m:
             return Reply(False, "Goto: below the pool floor")
+        n, e = st.pos_ne_m if math.isnan(north_m) else (north_m, east_m)
+        if height_m < 0.0 and not st.in_water and self.site.over_pad(n, e):
+            return Reply(False, "Goto: a dive there would land on the pad")
         if self.mode.name != "GUIDED":
             return Reply(False, "Goto: switch to GUIDED first")
         if not self.armed:
@@ -201,16 +227,24 @@ class Commander:
         """Replace the mission (already validated); refused while AUTO flies it."""
         if self.mode.name == "AUTO" and self.armed and not self.landed:
             return Reply(False, "Mission: AUTO is flying the current one; change mode first")
-        self.mission, self.mission_seq = mission, 0
+        self.mission, self.mission_seq, self.runner = mission, 0, None
         return OK
 
     def start_mission(self, st: VehicleState) -> Reply:
         """Arm if needed and fly the mission from its first item (MISSION_START)."""
         if not self.mission.items:
             return Reply(False, "Mission: none loaded")
-        r = self.arm(st)
-        if not r.ok:
-            return r
-        self.mission_seq = 0
+        if "AUTO" not in self.mode.name and self._medium(st) not in mode("AUTO").media:
+            return Reply(False, "Mission: AUTO is not available here")
+        if not self.armed:
+            before = self.mode
+            self.mode = mode("AUTO")
+            r = self.arm(st)
+            if not r.ok:
+                self.mode = before
+                return r
+            self._event("Mode AUTO")
+            return OK
+        self.mission_seq, self.runner = 0, None
         self.mode = mode("GUIDED")  # so that set_mode makes a fresh AUTO
         return self.set_mode("AUTO", st)

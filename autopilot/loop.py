@@ -78,7 +78,8 @@ class Autopilot:
         self.hor_est = HorizontalFilter(
             v["EST_POS_TAU_S"], v["EST_DR_TAU_S"],
             0.5 * v["rho_water_kg_m3"] * v["drag_coefficient"] * v["area_m2"],
-            v["mass_kg"] + v["added_mass_x"] * displaced)
+            v["mass_kg"] + v["added_mass_x"] * displaced,
+            (v["home_lat_deg"], v["home_lon_deg"]))
         self._thrust_ne_n = (0.0, 0.0)  # last tick's horizontal thrust, for dead reckoning
         self._pos_due = self._att_due = -math.inf  # when the outer loops run next (sim s)
         self._pos_last: float | None = None
@@ -121,6 +122,11 @@ class Autopilot:
         """Take a GPS report (it arrives between ticks, at 10 Hz)."""
         self.gps_accel.gps(fix)
         self.hor_est.gps(fix)
+
+    @property
+    def last_time_s(self) -> float | None:
+        """Sim time of the last tick (s), None before the first."""
+        return self._last_t
 
     def tick(self, imu: ImuFrame) -> TickOutput:
         """Run one tick on a sensor frame; a frame not newer than the last gets the last answer."""
@@ -186,10 +192,11 @@ class Autopilot:
                                   self.gps_accel.at(imu.time_s))
         hgt = self.hgt_est.update(dt, att.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa)
         self.hor_est.predict(dt, att.quat, imu.accel_frd_m_s2)
-        self.hor_est.model(dt, self._thrust_ne_n, hgt.height_m < 0.0)
-        pos_ne, vel_ne = tuple(self.hor_est.pos_ne_m), tuple(self.hor_est.vel_ne_m_s)
         last = self.hor_est.last_fix_s
         age = math.inf if last is None else imu.time_s - last
+        # under water and without GPS: dead reckoning leans on the vehicle model
+        self.hor_est.model(dt, self._thrust_ne_n, hgt.height_m < 0.0 and age >= 1.0)
+        pos_ne, vel_ne = tuple(self.hor_est.pos_ne_m), tuple(self.hor_est.vel_ne_m_s)
         pos_valid = age < 1.0 or (hgt.height_m < 0.0 and age < v["DR_MAX_S"])
         if age >= 1.0:
             self._gps_since = None
@@ -252,6 +259,7 @@ class Autopilot:
             # horizontal mode: nose down so the thrust points along the track; the thrust's
             # vertical part (cos pitch) holds the depth, the rest drives it forward
             q_sp = quat_from_euler(0.0, -cp, self.yaw_sp_rad)
+            self.pos_ctl.reset()  # its output is not flown: no winding up meanwhile
         elif nav.tilt_rp_rad is not None:
             q_sp = quat_from_euler(nav.tilt_rp_rad[0], nav.tilt_rp_rad[1], self.yaw_sp_rad)
         else:

@@ -86,11 +86,19 @@ class Mission:
 
 @dataclass(frozen=True, slots=True)
 class Site:
-    """Where the mission is flown: home (WGS84 deg) on the water surface (m AMSL)."""
+    """Where the mission is flown: home (WGS84 deg) on the water surface (m AMSL), how deep a
+    target may be (m), and the launch pad's half-width around home (m; 0: none)."""
 
     home_lat_deg: float
     home_lon_deg: float
     surface_alt_amsl_m: float
+    max_depth_m: float = 100.0
+    pad_half_m: float = 0.0
+
+    def over_pad(self, north_m: float, east_m: float, margin_m: float = 0.5) -> bool:
+        """(north, east) over the pad or within margin_m of its edge."""
+        h = self.pad_half_m + margin_m
+        return self.pad_half_m > 0.0 and abs(north_m) < h and abs(east_m) < h
 
 
 def _finite(seq: int, name: str, value: float) -> None:
@@ -99,7 +107,7 @@ def _finite(seq: int, name: str, value: float) -> None:
 
 
 def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m: float,
-               max_depth_m: float) -> None:
+               max_depth_m: float) -> None:  # noqa: C901 - one rule after another
     """Raise MissionError unless the item can be flown at `site`."""
     cmd = item.command
     name = COMMAND_NAMES.get(cmd)
@@ -108,6 +116,8 @@ def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m:
                                 f"{', '.join(sorted(COMMAND_NAMES.values()))})")
     for pname in ("param1", "param2", "param3"):
         _finite(seq, f"{name} {pname}", getattr(item, pname))
+    if math.isinf(item.param4):
+        raise MissionError(seq, f"{name} param4 (yaw) is infinite (NaN: keep the heading)")
     if cmd in POSITIONAL and not (item.frame == FRAME_MISSION and cmd in HERE_OK):
         if item.frame not in RELATIVE_FRAMES | AMSL_FRAMES:
             raise MissionError(seq, f"{name}: frame {item.frame} is not supported (use "
@@ -123,6 +133,8 @@ def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m:
         if h < -max_depth_m:
             raise MissionError(seq, f"{name}: depth {-h:.2f} m is below the {max_depth_m:.2f} m "
                                     "allowed")
+        if h < 0.0 and (item.lat_deg or item.lon_deg) and site.over_pad(n, e):
+            raise MissionError(seq, f"{name}: a depth over the launch pad (dive beside it)")
     if cmd == NAV_TAKEOFF and not local_target(item, site)[2] > 0.0:
         raise MissionError(seq, "NAV_TAKEOFF needs an altitude above the surface")
     if cmd in (NAV_LOITER_TIME, NAV_DELAY) and item.param1 < 0.0:
@@ -139,12 +151,16 @@ def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m:
 
 
 def validate(items: list[MissionItem] | tuple[MissionItem, ...], site: Site,
-             max_range_m: float = 5000.0, max_depth_m: float = 100.0) -> Mission:
+             max_range_m: float = 5000.0) -> Mission:
     """The mission if every item can be flown; else MissionError naming the first bad one."""
     if len(items) > MAX_ITEMS:
         raise MissionError(None, f"{len(items)} items: at most {MAX_ITEMS}")
     for seq, item in enumerate(items):
-        check_item(seq, item, len(items), site, max_range_m, max_depth_m)
+        check_item(seq, item, len(items), site, max_range_m, site.max_depth_m)
+    for seq, item in enumerate(items):  # a loop must fly somewhere, or it spins forever
+        target = int(item.param1) if item.command == DO_JUMP else seq
+        if target < seq and not any(it.command in NAV_COMMANDS for it in items[target:seq]):
+            raise MissionError(seq, f"DO_JUMP back to {target} loops over no navigation item")
     return Mission(tuple(items))
 
 
@@ -175,5 +191,6 @@ def from_local(n_m: float, e_m: float, site: Site) -> tuple[float, float]:
 
 
 def site_from_values(v: dict) -> Site:
-    """The Site of params/world.yaml's values."""
-    return Site(v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"])
+    """The Site of params/world.yaml's values (a target keeps 0.3 m off the pool floor)."""
+    return Site(v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"],
+                v["water_depth_m"] - 0.3, 0.5 * v["pad_size_m"])

@@ -49,9 +49,13 @@ class MissionFileError(ValueError):
 def _num(where: str, key: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise MissionFileError(f"{where}: {key} must be a number, not {value!r}")
-    if not math.isfinite(value):
+    try:
+        x = float(value)
+    except OverflowError:
+        x = math.inf
+    if not math.isfinite(x):
         raise MissionFileError(f"{where}: {key} must be finite")
-    return float(value)
+    return x
 
 
 def _yaml_item(where: str, entry: Any, site: m.Site) -> m.MissionItem:
@@ -145,6 +149,12 @@ def parse_wpl(text: str, name: str = "<mission>") -> list[m.MissionItem]:
         if seq != len(items) + 1:
             raise MissionFileError(f"{name}:{no}: sequence number {seq}, expected "
                                    f"{len(items) + 1}")
+        if cmd == m.DO_JUMP:
+            p1 -= 1  # WPL numbers items from home (0); ours from the first item
+        if cmd in m.POSITIONAL and p4 == 0.0:
+            p4 = math.nan  # what MAVProxy, QGC and Mission Planner write for "no heading"
+        if cmd in m.HERE_OK and lat == 0.0 and lon == 0.0 and alt == 0.0:
+            frame = m.FRAME_MISSION  # ArduPilot's "here, at the current altitude"
         items.append(m.MissionItem(cmd, frame, p1, p2, p3, p4, lat, lon, alt, bool(auto)))
     return items
 
@@ -155,9 +165,13 @@ def format_wpl(items: list[m.MissionItem] | tuple[m.MissionItem, ...], site: m.S
             f"0\t1\t0\t16\t0\t0\t0\t0\t{site.home_lat_deg:.8f}\t{site.home_lon_deg:.8f}\t"
             f"{site.surface_alt_amsl_m:.3f}\t1"]
     for seq, it in enumerate(items, start=1):
-        rows.append("\t".join([str(seq), "0", str(it.frame), str(it.command)]
-                              + [f"{x:.6g}" for x in (it.param1, it.param2, it.param3,
-                                                      it.param4)]
+        p1 = it.param1 + 1 if it.command == m.DO_JUMP else it.param1
+        p4 = 0.0 if math.isnan(it.param4) else it.param4
+        frame = it.frame
+        if frame == m.FRAME_MISSION and it.command in m.HERE_OK:
+            frame = m.FRAME_GLOBAL_RELATIVE_ALT_INT  # lat, lon, alt 0: here
+        rows.append("\t".join([str(seq), "0", str(frame), str(it.command)]
+                              + [f"{x:.6g}" for x in (p1, it.param2, it.param3, p4)]
                               + [f"{it.lat_deg:.8f}", f"{it.lon_deg:.8f}", f"{it.alt_m:.3f}",
                                  str(int(it.autocontinue))]))
     return "\n".join(rows) + "\n"

@@ -63,6 +63,7 @@ navigation:
   DIVE_DEPTH_M:     {value: 1.35,  unit: m,     min: 0.2, max: 100.0, source: paper, doc: "depth DIVE goes to unless told (the paper's pool depth)"}
   BREACH_ALT_M:     {value: 1.5,   unit: m,     min: 0.3, max: 100.0, source: assumption, doc: "height above the surface BREACH climbs to unless told"}
   SURFACE_DEPTH_M:  {value: 0.3,   unit: m,     min: 0.2, max: 5.0,   source: assumption, doc: "SURFACE holds the CG this deep: every rotor under water and clear of the cut band"}
+  TKOFF_ALT_M:      {value: 1.5,   unit: m,     min: 0.3, max: 100.0, source: assumption, doc: "height of a NAV_TAKEOFF that gives none (NaN)"}
   RTL_ALT_M:        {value: 2.0,   unit: m,     min: 0.5, max: 100.0, source: assumption, doc: "RTL flies home at least this high, then lands on the pad"}
   DR_MAX_S:         {value: 120.0, unit: s,     min: 0.0, max: 3600.0, source: assumption, doc: "under water the dead-reckoned position is flown on for this long after the last GPS fix; then level only"}
 

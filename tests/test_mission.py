@@ -33,8 +33,19 @@ def test_yaml_errors_name_the_line_and_the_problem(tmp_path):
     f.write_text("mission:\n  - takeoff: {alt: 1}\n  - flip: {}\n")
     with pytest.raises(mf.MissionFileError, match=r":3: item 1: unknown item 'flip'"):
         mf.load(f, SITE)
-    f.write_text("mission:\n  - waypoint: {north: 3, alt: -50}\n")  # below the 100 m allowed?
-    assert mf.load(f, SITE)  # 50 m is a legal depth for the model; the pool check is AUTO's
+    f.write_text("mission:\n  - waypoint: {north: 5, alt: -2.8}\n")  # 0.2 m off the floor
+    with pytest.raises(mf.MissionFileError, match=r"item 0: .*depth 2.80 m is below the 2.70"):
+        mf.load(f, SITE)
+    f.write_text("mission:\n  - waypoint: {north: 1, alt: -1}\n")
+    with pytest.raises(mf.MissionFileError, match="item 0: .*over the launch pad"):
+        mf.load(f, SITE)
+    f.write_text("mission:\n  - waypoint: {north: 5, alt: 1, yaw: .inf}\n")
+    with pytest.raises(mf.MissionFileError, match="yaw must be finite"):
+        mf.load(f, SITE)
+    f.write_text("mission:\n  - waypoint: {north: 5, alt: 1}\n  - speed: {m_s: 1}\n"
+                 "  - jump: {to: 1, repeat: -1}\n")
+    with pytest.raises(mf.MissionFileError, match="item 2: DO_JUMP back to 1 loops over no"):
+        mf.load(f, SITE)
     f.write_text("mission:\n  - jump: {to: 7}\n")
     with pytest.raises(mf.MissionFileError, match="item 0: DO_JUMP to item 7"):
         mf.load(f, SITE)
@@ -50,6 +61,11 @@ def test_wpl_round_trip_and_unsupported_command_named(tmp_path):
     for a, b in zip(again.items, mis.items, strict=True):
         assert a.command == b.command and a.frame == b.frame
         assert abs(a.lat_deg - b.lat_deg) < 1e-8 and abs(a.alt_m - b.alt_m) < 1e-3
+    jumpy = m.validate([*mis.items, m.MissionItem(m.DO_JUMP, m.FRAME_MISSION, 1.0, 2.0)], SITE)
+    wpl = mf.format_wpl(jumpy.items, SITE)
+    assert wpl.splitlines()[-1].split("\t")[4] == "2"  # WPL counts home as item 0
+    f.write_text(wpl)
+    assert mf.load(f, SITE).items[-1].param1 == 1.0  # and back
     bad = text.replace("\t16\t", "\t31000\t", 2)  # one item becomes an unknown command
     f.write_text(bad)
     with pytest.raises(mf.MissionFileError, match=r"item \d: command 31000 is not supported"):

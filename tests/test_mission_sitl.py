@@ -121,4 +121,6 @@ def test_the_cut_lowers_the_crossing_peaks(with_cut, tmp_path):
     print(f"first crossing: peak current of a wet rotor cut {on[0]:.1f} A, no cut {off[0]:.1f} A;"
           f" of all motors cut {on[1]:.1f} A, no cut {off[1]:.1f} A; peak vertical acceleration"
           f" cut {on[2]:.1f}, no cut {off[2]:.1f} m/s^2")
-    assert off[0] > on[0] and off[1] > on[1] and off[2] > on[2]
+    # the rotor meeting the water, and the vehicle, take the spike without the cut; all motors
+    # together may draw more with it, the dry ones spinning up to carry the cut ones' thrust
+    assert off[0] > on[0] and off[2] > on[2]

@@ -108,6 +108,8 @@ def test_every_mode_entered_and_left_over_udp(tmp_path):
         gcs.command(mav.MAV_CMD_NAV_LAND)
         seen.append("LAND")
         gcs.wait(lambda: not gcs.armed(), 60.0, "landed and disarmed")
+        gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1, want=mav.MAV_RESULT_DENIED)  # in LAND
+        gcs.set_mode("GUIDED")
         gcs.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         gcs.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 1.5)
         gcs.wait(lambda: abs(gcs.up() - 1.5) < 0.1, 30.0, "takeoff to 1.5 m")

@@ -5,7 +5,9 @@ is integrated every tick, and each GPS fix pulls position and velocity towards i
 fix (under water) it dead-reckons: the IMU's acceleration, pulled towards the velocity the
 vehicle model gives for the thrust it is making (quadratic drag on added mass, Table I's C_d and
 A), which bounds the velocity error an accelerometer bias would grow; the position still drifts,
-as it honestly must. Home is the first 3D fix. Pure: times are arguments.
+as it honestly must. North and east are measured from `origin` (the site's home, the pad's
+surveyed centre, so that mission targets and the pad share the frame wherever the vehicle
+boots); without one, from the first 3D fix. Pure: times are arguments.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ from hauv.frames import EARTH_RADIUS_M, rotation
 
 class HorizontalFilter:
     def __init__(self, tau_s: float, model_tau_s: float = 1.0, drag_n_s2_m2: float = 0.0,
-                 mass_water_kg: float = 1.0) -> None:
+                 mass_water_kg: float = 1.0,
+                 origin_deg: tuple[float, float] | None = None) -> None:
         self.tau_s = tau_s
         self.model_tau_s = model_tau_s
         self.drag = drag_n_s2_m2  # F = drag |v| v under water
@@ -26,7 +29,8 @@ class HorizontalFilter:
         self.pos_ne_m = [0.0, 0.0]
         self.vel_ne_m_s = [0.0, 0.0]
         self.vel_model_ne_m_s: list[float] | None = None  # under water only
-        self.home: tuple[float, float] | None = None  # lat, lon (deg)
+        self.home: tuple[float, float] | None = origin_deg  # lat, lon (deg) of north, east = 0
+        self._fixed = False  # the first fix has set the position
         self.last_fix_s: float | None = None
 
     def predict(self, dt: float, quat: tuple[float, ...],
@@ -58,15 +62,17 @@ class HorizontalFilter:
             return
         if self.home is None:
             self.home = (fix.lat_deg, fix.lon_deg)
-            self.pos_ne_m = [0.0, 0.0]
+        lat0, lon0 = self.home
+        meas = (math.radians(fix.lat_deg - lat0) * EARTH_RADIUS_M,
+                math.radians(fix.lon_deg - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0)))
+        if not self._fixed:
+            self._fixed = True
+            self.pos_ne_m = list(meas)
             self.vel_ne_m_s = [fix.vel_ned_m_s[0], fix.vel_ned_m_s[1]]
             self.last_fix_s = fix.time_s
             return
         dt = fix.time_s - (self.last_fix_s or fix.time_s)
         self.last_fix_s = fix.time_s
-        lat0, lon0 = self.home
-        meas = (math.radians(fix.lat_deg - lat0) * EARTH_RADIUS_M,
-                math.radians(fix.lon_deg - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0)))
         k1 = min(1.0, 2.0 * dt / self.tau_s)
         k2 = min(1.0, dt / self.tau_s)
         for i in range(2):

@@ -14,6 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.commander import Commander, Reply
 from autopilot.modes.nav import PilotInput, VehicleState
 
+INT16_MAX = 32767
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2: disarm in flight
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 DENIED = mavlink.MAV_RESULT_DENIED
@@ -37,14 +38,20 @@ def command(c: Commander, st: VehicleState, cmd: int, p: list[float]) -> tuple[i
             return _result(c.disarm(st, force=p[1] == FORCE_MAGIC))
         return DENIED, "Arm: param1 must be 1 (arm) or 0 (disarm)"
     if cmd == mavlink.MAV_CMD_DO_SET_MODE:
-        if not int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED or not math.isfinite(p[1]):
+        if not (_whole(p[0]) and _whole(p[1])) \
+                or not int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return DENIED, "Mode: set MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and a custom mode"
         return _result(c.set_mode(int(p[1]), st))
     if cmd == mavlink.MAV_CMD_NAV_TAKEOFF:
-        r = c.set_mode("GUIDED", st) if c.mode.name != "GUIDED" else Reply(True)
-        if r.ok and not c.armed:
-            r = Reply(False, "Takeoff: not armed")
-        return _result(r if not r.ok else c.takeoff(p[6], st))
+        if not c.armed:
+            return DENIED, "Takeoff: not armed"
+        if not (math.isnan(p[6]) or 0.3 <= p[6] <= 100.0):
+            return DENIED, "Takeoff: altitude must be 0.3 to 100 m above the surface"
+        if c.mode.name != "GUIDED":
+            r = c.set_mode("GUIDED", st)
+            if not r.ok:
+                return _result(r)
+        return _result(c.takeoff(p[6], st))
     if cmd == mavlink.MAV_CMD_NAV_LAND:
         return _result(c.set_mode("LAND", st))
     if cmd == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
@@ -52,6 +59,10 @@ def command(c: Commander, st: VehicleState, cmd: int, p: list[float]) -> tuple[i
     if cmd == mavlink.MAV_CMD_MISSION_START:
         return _result(c.start_mission(st))
     return UNSUPPORTED, ""
+
+
+def _whole(x: float) -> bool:
+    return math.isfinite(x) and x == int(x) and 0 <= x < 2 ** 32
 
 
 def set_mode(c: Commander, st: VehicleState, base_mode: int, custom_mode: int) -> tuple[int, str]:
@@ -63,11 +74,11 @@ def set_mode(c: Commander, st: VehicleState, base_mode: int, custom_mode: int) -
 
 def manual_control(c: Commander, st: VehicleState, m) -> None:
     """MANUAL_CONTROL: x pitch (+ forward, nose down), y roll, r yaw in -1000..1000; z throttle
-    0..1000 (500 centre)."""
-    def k(v: float) -> float:
-        return max(-1.0, min(1.0, v / 1000.0))
-    c.manual(PilotInput(st.time_s, roll=k(m.y), pitch=-k(m.x), yaw=k(m.r),
-                        throttle=max(0.0, min(1.0, m.z / 1000.0))))
+    0..1000 (500 centre). INT16_MAX marks an axis as not sent: centred."""
+    def k(v: int) -> float:
+        return 0.0 if v == INT16_MAX else max(-1.0, min(1.0, v / 1000.0))
+    z = 0.5 if m.z == INT16_MAX else max(0.0, min(1.0, m.z / 1000.0))
+    c.manual(PilotInput(st.time_s, roll=k(m.y), pitch=-k(m.x), yaw=k(m.r), throttle=z))
 
 
 def position_target_local(c: Commander, st: VehicleState, m) -> tuple[int, str]:

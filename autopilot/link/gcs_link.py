@@ -54,6 +54,7 @@ class GcsLink:
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int] | None = None
         self._text_id = 0
+        self._last_refusal = ("", 0.0)
         ap.commander.listeners.append(self._statustext)
 
     @property
@@ -138,6 +139,9 @@ class GcsLink:
         self._send(mavlink.MAVLink_attitude_message(self._ms(st), roll, pitch, yaw, p, q, r))
 
     def _position(self, st: VehicleState) -> None:
+        if not all(map(math.isfinite, (*st.pos_ne_m, *st.vel_ne_m_s, st.height_m,
+                                       st.climb_m_s, st.yaw_rad))):
+            return  # a broken estimate is not sent as numbers (SYS_STATUS will say why)
         c = self.ap.commander
         n, e = st.pos_ne_m
         vn, ve = st.vel_ne_m_s
@@ -216,6 +220,10 @@ class GcsLink:
             return
         elif mid == mavlink.MAVLINK_MSG_ID_SET_MODE and self._for_us(m, component=False):
             result, why = commands.set_mode(self.ap.commander, st, m.base_mode, m.custom_mode)
+            # ArduPilot answers SET_MODE with a COMMAND_ACK for command 11; clients wait on it
+            self._send(mavlink.MAVLink_command_ack_message(mavlink.MAVLINK_MSG_ID_SET_MODE,
+                                                           result, 0, 0, m.get_srcSystem(),
+                                                           m.get_srcComponent()), to=addr)
             if why:
                 self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
             self.after_command()
@@ -224,7 +232,9 @@ class GcsLink:
         elif (mid == mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED
               and self._for_us(m)):
             _, why = commands.position_target_local(self.ap.commander, st, m)
-            if why:
+            now = time.monotonic()
+            if why and (why != self._last_refusal[0] or now - self._last_refusal[1] > 2.0):
+                self._last_refusal = (why, now)  # setpoints stream: say it once in a while
                 self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
 
     def after_command(self) -> None:

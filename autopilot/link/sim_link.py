@@ -48,11 +48,29 @@ def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
                         if exc.errno == errno.ECONNREFUSED:
                             break
                         raise
-                    key.data(data, addr)
+                    try:
+                        key.data(data, addr)
+                    except Exception as exc:  # noqa: BLE001 - one bad datagram never ends it
+                        _report(exc)
             if idle is not None:
                 idle()
     finally:
         sel.close()
+
+
+_reported: set[str] = set()
+
+
+def _report(exc: Exception) -> None:
+    """Say once per kind of failure what a datagram's handler raised."""
+    import sys
+    import traceback
+    where = traceback.extract_tb(exc.__traceback__)[-1]
+    key = f"{type(exc).__name__} at {where.filename}:{where.lineno}"
+    if key not in _reported:
+        _reported.add(key)
+        print(f"hauv-autopilot: a datagram's handler failed ({key}: {exc}); dropped, "
+              "going on", file=sys.stderr, flush=True)
 
 
 def parse_udpin(url: str, any_port: bool = False) -> tuple[str, int]:
@@ -140,6 +158,13 @@ class SimLink:
                           (n, e, alt0 - m.alt / 1000.0), (m.vx / 100.0, m.vy / 100.0, m.vz / 100.0))
 
     def _frame(self, m, addr: tuple[str, int]) -> None:
+        fields = (m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.xmag, m.ymag, m.zmag,
+                  m.abs_pressure)
+        last = self.ap.last_time_s
+        t = m.time_usec * 1e-6
+        if not all(map(math.isfinite, fields)) or (last is not None and t > last + 1.0):
+            self.stats.bad_datagrams += 1  # not a sensor frame to fly on (or a time leap)
+            return
         imu = ImuFrame(m.time_usec * 1e-6, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
                        (m.xmag, m.ymag, m.zmag), m.abs_pressure)
         out = self.ap.tick(imu)

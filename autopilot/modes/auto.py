@@ -9,6 +9,7 @@ NAV_RETURN_TO_LAUNCH end with a landing. After the last item it holds where it i
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
@@ -26,7 +27,7 @@ class MissionRunner:
         self.mission, self.site, self.v = mission, site, v
         self.lp = LegParams.from_values(v)
         self.seq = start_seq
-        self.reached: list[int] = []  # items reached, in order (MISSION_ITEM_REACHED)
+        self.reached: deque[int] = deque(maxlen=256)  # items reached, latest last
         self.finished = False
         self.lander: Lander | None = None
         self._jumps_left: dict[int, int] = {}
@@ -79,7 +80,8 @@ class MissionRunner:
                 self._leg = None
                 continue
             if item.command == m.DO_CHANGE_SPEED:
-                self._speed = item.param2 if item.param2 > 0.0 else None
+                if item.param2 != -1.0:  # -1: no change
+                    self._speed = item.param2 if item.param2 > 0.0 else None
                 self._next(st)
                 continue
             return self._fly(item, st)

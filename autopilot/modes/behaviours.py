@@ -134,8 +134,10 @@ class Guided(Behaviour):
         self._target: tuple[float, float, float] | None = None
 
     def update(self, st: VehicleState) -> Nav:
-        target = self.c.guided_target or (math.nan, math.nan, st.height_m)
-        if self.leg is None or target != self._target:
+        target = self.c.guided_target
+        if target is None:  # hold where GUIDED began, until told
+            target = self.c.guided_target = (math.nan, math.nan, st.height_m)
+        if self.leg is None or target is not self._target:  # a new target (NaN != NaN)
             self._target = target
             self.leg = Leg(self.c.leg_params, *target, speed_max_m_s=self.c.speed_max_m_s)
         return self.leg.update(st)
@@ -146,7 +148,9 @@ class Auto(Behaviour):
 
     def __init__(self, c: Commander, st: VehicleState) -> None:
         super().__init__(c, st)
-        self.runner = MissionRunner(c.mission, c.site, c.v, c.mission_seq, say=c.say)
+        if c.runner is None or c.runner.mission is not c.mission or c.runner.finished:
+            c.runner = MissionRunner(c.mission, c.site, c.v, c.mission_seq, say=c.say)
+        self.runner = c.runner  # resumed as it was: speed, jump counts, last target
 
     def update(self, st: VehicleState) -> Nav:
         nav = self.runner.update(st)
@@ -186,8 +190,10 @@ class Cruise(Behaviour):
         s = self.c.sticks(st.time_s)
         self.yaw = wrap_pi(self.yaw + s.yaw * math.radians(self.v["PILOT_YAW_DEG_S"]) * dt)
         climb = self.climb(s)
-        if climb is not None:
-            self.hold_h = min(-self.v["SURFACE_DEPTH_M"], self.hold_h + climb * dt)
+        if climb is not None:  # within the water, and not far from where it is
+            h = min(-self.v["SURFACE_DEPTH_M"], max(-self.c.site.max_depth_m,
+                                                    self.hold_h + climb * dt))
+            self.hold_h = min(st.height_m + 0.5, max(st.height_m - 0.5, h))
         return Nav(height_m=self.hold_h, yaw_rad=self.yaw,
                    cruise_pitch_rad=math.radians(self.v["CRUISE_PITCH_DEG"]))
 
