@@ -165,7 +165,7 @@ def test_every_mode_entered_and_left_over_udp(tmp_path):
         seen.append("BREACH")
         gcs.wait(lambda: gcs.last["HEARTBEAT"].custom_mode == mode("POSHOLD").number, 60.0,
                  "BREACH ending in POSHOLD")
-        assert gcs.up() > 1.2
+        gcs.wait(lambda: abs(gcs.up() - 1.5) < 0.15, 10.0, "POSHOLD at the breach altitude")
         gcs.command(mav.MAV_CMD_MISSION_START)
         seen.append("AUTO")
         gcs.wait(lambda: gcs.last["HEARTBEAT"].custom_mode == mode("AUTO").number, 5.0, "AUTO")
