@@ -84,9 +84,10 @@ def test_the_papers_five_stages_over_udp(with_cut):
     spans = crossings(log)
     print("crossings:", ", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in spans))
     assert len(spans) == 2 and all(b - a <= 2.0 for a, b in spans)
-    # depth held at 1.35 m: from reaching it after the dive until the ascent to breach
-    reached = next(k for k, u in enumerate(up) if u <= -1.35 + 0.15)
-    leave = max(k for k, u in enumerate(up) if u <= -1.35 + 0.15)
+    # depth held at 1.35 m: from first reaching it after the dive (within 2 cm) until the
+    # ascent to breach begins
+    reached = next(k for k, u in enumerate(up) if u <= -1.35 + 0.02)
+    leave = max(k for k, u in enumerate(up) if u <= -1.35 + 0.02)
     held = up[reached:leave + 1]
     print(f"depth while holding: {-max(held):.3f} to {-min(held):.3f} m "
           f"over {t[leave] - t[reached]:.1f} s")
