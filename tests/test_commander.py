@@ -94,3 +94,18 @@ def test_sensor_frames_with_nan_or_a_time_leap_are_not_flown():
     link.close()
     assert link.stats.frames == 1 and link.stats.bad_datagrams == 2
     assert ap.last_time_s == 0.0025
+
+
+def test_position_targets_in_offset_and_body_frames():
+    c = Commander(V)
+    flying(c)
+    here = VehicleState(10.0, (5.0, 5.0), (0.0, 0.0), 1.5, 0.0, math.pi / 2, 0.0, True, 5.0)
+    g = mav.MAVLink(None, 255, 190)
+    msg = g.set_position_target_local_ned_encode(0, 1, 1, mav.MAV_FRAME_BODY_NED, 3576,
+                                                 5.0, 0.0, 0.5, 0, 0, 0, 0, 0, 0, 0, 0)
+    assert commands.position_target_local(c, here, msg)[0] == mav.MAV_RESULT_ACCEPTED
+    n, e, h = c.guided_target  # MAVProxy's `position 5 0 0.5`, heading east: 5 m east, 0.5 down
+    assert abs(n - 5.0) < 1e-9 and abs(e - 10.0) < 1e-9 and abs(h - 1.0) < 1e-9
+    msg.coordinate_frame = mav.MAV_FRAME_GLOBAL  # not a local frame: refused, target kept
+    assert commands.position_target_local(c, here, msg)[0] == mav.MAV_RESULT_DENIED
+    assert c.guided_target == (n, e, h)

@@ -82,7 +82,20 @@ def manual_control(c: Commander, st: VehicleState, m) -> None:
 
 
 def position_target_local(c: Commander, st: VehicleState, m) -> tuple[int, str]:
-    """SET_POSITION_TARGET_LOCAL_NED in LOCAL_NED (home on the surface): a GUIDED target."""
-    if m.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED or m.type_mask & IGNORE_POS:
-        return DENIED, "Position target: only LOCAL_NED positions are flown"
-    return _result(c.goto(m.x, m.y, -m.z, st))
+    """SET_POSITION_TARGET_LOCAL_NED: a GUIDED target. LOCAL_NED is from home on the surface;
+    LOCAL_OFFSET_NED from where the vehicle is; BODY_NED and BODY_OFFSET_NED (MAVProxy's
+    `position x y z`) from where it is, x forward and y right along its heading."""
+    if m.type_mask & IGNORE_POS:
+        return DENIED, "Position target: only positions are flown"
+    x, y, z = m.x, m.y, m.z
+    frame = m.coordinate_frame
+    if frame == mavlink.MAV_FRAME_LOCAL_NED:
+        return _result(c.goto(x, y, -z, st))
+    if frame in (mavlink.MAV_FRAME_LOCAL_OFFSET_NED, mavlink.MAV_FRAME_BODY_NED,
+                 mavlink.MAV_FRAME_BODY_OFFSET_NED):
+        if frame != mavlink.MAV_FRAME_LOCAL_OFFSET_NED:
+            cy, sy = math.cos(st.yaw_rad), math.sin(st.yaw_rad)
+            x, y = cy * x - sy * y, sy * x + cy * y
+        n, e = st.pos_ne_m
+        return _result(c.goto(n + x, e + y, st.height_m - z, st))
+    return DENIED, f"Position target: frame {frame} is not flown (LOCAL_NED, offsets, body)"
