@@ -99,6 +99,8 @@ class Autopilot:
         self.state: VehicleState | None = None  # the last tick's, for telemetry
         self.attitude: AttitudeEstimate | None = None
         self.wet: list[bool] = [False] * len(self.geom)  # each rotor's medium as estimated
+        self.last_fix: GpsFix | None = None
+        self.battery = (math.nan, math.nan)  # bus voltage (V) and current (A) from the ESCs
         self.yaw_sp_rad: float | None = None
         self._cruise_pitch_rad = 0.0  # the horizontal mode's pitch, slewed to its target
         self._touch_s = 0.0
@@ -117,11 +119,18 @@ class Autopilot:
     def esc(self, telemetry: EscTelemetry) -> None:
         """Take the ESC telemetry (rotor speed and current; it arrives between ticks)."""
         self.load_medium.update(telemetry)
+        self.battery = (telemetry.bus_v, telemetry.bus_a)
 
     def gps(self, fix: GpsFix) -> None:
         """Take a GPS report (it arrives between ticks, at 10 Hz)."""
+        self.last_fix = fix
         self.gps_accel.gps(fix)
         self.hor_est.gps(fix)
+
+    @property
+    def last_output(self) -> TickOutput | None:
+        """The last tick's output."""
+        return self._last_out
 
     @property
     def last_time_s(self) -> float | None:

@@ -47,15 +47,20 @@ class GpsFix:
     vel_ned_m_s: tuple[float, float, float]
     lat_deg: float = 0.0
     lon_deg: float = 0.0
+    alt_amsl_m: float = float("nan")
+    satellites: int = 255  # 255: unknown
 
 
 @dataclass(frozen=True, slots=True)
 class EscTelemetry:
-    """Per-rotor speed (rad/s) and motor current (A) from the ESCs, motor order."""
+    """Per-rotor speed (rad/s) and motor current (A) from the ESCs, motor order; the battery
+    bus voltage (V) and current (A), NaN if not reported."""
 
     time_s: float
     omega_rad_s: tuple[float, ...]
     current_a: tuple[float, ...]
+    bus_v: float = float("nan")
+    bus_a: float = float("nan")
 
 
 @dataclass(frozen=True, slots=True)

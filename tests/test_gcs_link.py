@@ -83,3 +83,62 @@ def test_long_statustext_goes_in_chunks(link):
                 if m.get_type() == "STATUSTEXT"]
     assert [m.chunk_seq for m in got] == [0, 1, 2] and len({m.id for m in got}) == 1
     assert "".join(m.text for m in got) == "x" * 120
+
+
+def test_identity_modes_by_name_intervals_and_ftp_nak(link):
+    from pymavlink.dialects.v20 import development as dev
+    ap, lk, gcs = link
+    sim = Simulator(load_config(), seed=3)
+    run(sim, ap, 1.2)
+    g = dev.MAVLink(None, 255, 190)
+
+    def send(msg):
+        gcs.sendto(msg.pack(g), lk.address)
+        got, addr = lk.sock.recvfrom(65535)
+        lk.handle(got, addr)
+        out, parser = [], dev.MAVLink(None, 255, 190)
+        gcs.settimeout(0.05)
+        while True:
+            try:
+                out += parser.parse_buffer(gcs.recv(65535)) or []
+            except TimeoutError:
+                return out
+
+    got = send(g.command_long_encode(1, 1, dev.MAV_CMD_REQUEST_MESSAGE, 0,
+                                     dev.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0))
+    ver = next(m for m in got if m.get_type() == "AUTOPILOT_VERSION")
+    assert ver.capabilities & dev.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    assert ver.capabilities & dev.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    got = send(g.command_long_encode(1, 1, dev.MAV_CMD_REQUEST_MESSAGE, 0,
+                                     dev.MAVLINK_MSG_ID_AVAILABLE_MODES, 0, 0, 0, 0, 0, 0))
+    modes = {m.mode_name: m.custom_mode for m in got if m.get_type() == "AVAILABLE_MODES"}
+    assert modes["DIVE"] == 33 and modes["CRUISE"] == 31 and len(modes) == 12
+    got = send(g.command_long_encode(1, 1, dev.MAV_CMD_REQUEST_MESSAGE, 0, 31998, 0, 0, 0, 0,
+                                     0, 0))
+    assert acks(got)[0].result == dev.MAV_RESULT_UNSUPPORTED
+    # ATTITUDE at 100 Hz instead of 10: count them over one simulated second
+    got = send(g.command_long_encode(1, 1, dev.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                     dev.MAVLINK_MSG_ID_ATTITUDE, 10000, 0, 0, 0, 0, 0))
+    assert acks(got)[0].result == dev.MAV_RESULT_ACCEPTED
+    counted = []
+    for _ in range(400):
+        run(sim, ap, 1 / 400)
+        lk.after_tick(ap.last_output)
+    parser = dev.MAVLink(None, 255, 190)
+    try:
+        while True:
+            counted += [m for m in parser.parse_buffer(gcs.recv(65535)) or []
+                        if m.get_type() == "ATTITUDE"]
+    except TimeoutError:
+        pass
+    assert 95 <= len(counted) <= 105
+    # standard modes, and the mode shown in CURRENT_MODE
+    assert send(g.command_long_encode(1, 1, dev.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0,
+                                      0, 0))
+    got = send(g.command_long_encode(1, 1, dev.MAV_CMD_DO_SET_STANDARD_MODE, 0,
+                                     dev.MAV_STANDARD_MODE_POSITION_HOLD, 0, 0, 0, 0, 0, 0))
+    assert acks(got)[0].result == dev.MAV_RESULT_ACCEPTED and ap.commander.mode.name == "POSHOLD"
+    # FTP: a NAK at once, for the request's opcode
+    got = send(g.file_transfer_protocol_encode(0, 1, 1, [7, 0, 0, 4] + [0] * 247))
+    nak = next(m for m in got if m.get_type() == "FILE_TRANSFER_PROTOCOL")
+    assert nak.payload[3] == 129 and nak.payload[5] == 4 and nak.payload[12] == 10

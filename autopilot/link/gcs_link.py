@@ -1,10 +1,12 @@
-"""The ground-station link: heartbeat, commands and modes, pilot input, GUIDED targets, and the
-core telemetry, over UDP to 127.0.0.1:14550 (and --gcs URLs) and to whoever talks to it.
+"""The ground-station link: identity and heartbeat, commands and modes (by number and by
+standard mode, with AVAILABLE_MODES for names), pilot input, GUIDED targets, telemetry streams
+and message requests, over UDP to 127.0.0.1:14550 (and --gcs URLs) and to whoever talks to it.
 
-This is the first part of the MAVLink services (issue 4 adds parameters, the mission protocol,
-message intervals and the rest of the streams). The heartbeat runs on the wall clock (ground
-stations time out on it); the streams run on the sim clock, so in lockstep they come as fast as
-the sim runs. Garbage and messages for other systems are dropped, never fatal.
+The parameter and mission protocols come next (issue 4); MAVLink FTP is answered with a NAK so
+that MAVProxy falls back to the parameter protocol at once. The heartbeat runs on the wall
+clock (ground stations time out on it); the streams run on the sim clock (autopilot.link.
+telemetry), so in lockstep they come as fast as the sim runs. Garbage and messages for other
+systems are dropped, never fatal. Dialect: development (common plus the standard modes).
 """
 
 from __future__ import annotations
@@ -14,18 +16,20 @@ import math
 import socket
 import time
 
-from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20 import development as mavlink
 
-from autopilot.link import commands
+from autopilot.link import commands, telemetry
 from autopilot.loop import Autopilot, TickOutput
-from autopilot.modes.nav import VehicleState
-from hauv import mission as msn
 
 SYSID, COMPID = 1, 1
-STREAMS_HZ = {"attitude": 10.0, "position": 5.0, "status": 1.0}
 PEER_TIMEOUT_S = 10.0  # forget a ground station silent this long (wall clock)
-WET_NAME = b"WET"  # NAMED_VALUE_INT: bit i set = rotor i in water (motor order)
-MEDIUM_NAME = b"MEDIUM"  # NAMED_VALUE_INT: 0 air, 1 crossing, 2 water
+CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
+# MISSION_INT and PARAM_FLOAT join these when issue 4's protocols do; claiming them now would
+# send MAVSDK and QGC into protocols nobody answers
+FTP_NAK, FTP_ERR_UNKNOWN_COMMAND, FTP_ERR_FILE_NOT_FOUND = 129, 9, 10
+FTP_OPEN_FILE_RO = 4
 
 
 def parse_udp(url: str) -> tuple[str, int]:
@@ -50,7 +54,7 @@ class GcsLink:
         self.peers: dict[tuple[str, int], float] = {}  # address -> last heard (wall s)
         self.bad_datagrams = 0
         self._next_hb = 0.0
-        self._due: dict[str, float] = dict.fromkeys(STREAMS_HZ, 0.0)
+        self.streams = telemetry.Streams()
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int] | None = None
         self._text_id = 0
@@ -107,65 +111,21 @@ class GcsLink:
                 del self.peers[p]
 
     def after_tick(self, _out: TickOutput) -> None:
-        """Call after each tick: the streams due on the sim clock, and the commander's news."""
+        """Call after each tick: the streams due on the sim clock, and a changed mode."""
         ap, c = self.ap, self.ap.commander
-        st = ap.state
-        if st is None:
+        if ap.state is None:
             return
         if self._seen_state != (c.armed, c.mode.number):
             self.heartbeat()  # an arm, disarm or mode change shows at once
-        now = st.time_s
-        due = self._due
-        if now >= due["attitude"]:
-            due["attitude"] = now + 1.0 / STREAMS_HZ["attitude"]
-            self._attitude(st)
-        if now >= due["position"]:
-            due["position"] = now + 1.0 / STREAMS_HZ["position"]
-            self._position(st)
-        if now >= due["status"]:
-            due["status"] = now + 1.0 / STREAMS_HZ["status"]
-            self._status(st)
+            for msg in telemetry.current_mode(ap):
+                self._send(msg)
+        for msg in self.streams.due(ap, ap.state.time_s):
+            self._send(msg)
 
-    def _ms(self, st: VehicleState) -> int:
-        return int(st.time_s * 1000) & 0xFFFFFFFF
-
-    def _attitude(self, st: VehicleState) -> None:
-        att = self.ap.attitude
-        if att is None:
-            return
-        from hauv.frames import euler_321
-        roll, pitch, yaw = euler_321(*att.quat)
-        p, q, r = att.rate_frd_rad_s
-        self._send(mavlink.MAVLink_attitude_message(self._ms(st), roll, pitch, yaw, p, q, r))
-
-    def _position(self, st: VehicleState) -> None:
-        if not all(map(math.isfinite, (*st.pos_ne_m, *st.vel_ne_m_s, st.height_m,
-                                       st.climb_m_s, st.yaw_rad))):
-            return  # a broken estimate is not sent as numbers (SYS_STATUS will say why)
-        c = self.ap.commander
-        n, e = st.pos_ne_m
-        vn, ve = st.vel_ne_m_s
-        self._send(mavlink.MAVLink_local_position_ned_message(
-            self._ms(st), n, e, -st.height_m, vn, ve, -st.climb_m_s))
-        lat, lon = msn.from_local(n, e, c.site)
-        self._send(mavlink.MAVLink_global_position_int_message(
-            self._ms(st), round(lat * 1e7), round(lon * 1e7),
-            round((c.site.surface_alt_amsl_m + st.height_m) * 1000), round(st.height_m * 1000),
-            _i16(vn * 100), _i16(ve * 100), _i16(-st.climb_m_s * 100),
-            round(math.degrees(st.yaw_rad) % 360.0 * 100) % 36000))
-        wet = self.ap.wet
-        bits = sum(1 << i for i, w in enumerate(wet) if w)
-        medium = 2 if all(wet) else (1 if any(wet) else 0)
-        self._send(mavlink.MAVLink_named_value_int_message(self._ms(st), WET_NAME, bits))
-        self._send(mavlink.MAVLink_named_value_int_message(self._ms(st), MEDIUM_NAME, medium))
-
-    def _status(self, st: VehicleState) -> None:
-        c = self.ap.commander
-        landed = (mavlink.MAV_LANDED_STATE_ON_GROUND if c.landed or not c.armed
-                  else mavlink.MAV_LANDED_STATE_IN_AIR)
-        self._send(mavlink.MAVLink_extended_sys_state_message(
-            mavlink.MAV_VTOL_STATE_UNDEFINED, landed))
-        self._send(mavlink.MAVLink_mission_current_message(c.mission_seq))
+    def autopilot_version(self):
+        return mavlink.MAVLink_autopilot_version_message(
+            CAPABILITIES, 0x00010000, 0, 0, 0, b"hauv\0\0\0\0", b"\0" * 8, b"\0" * 8,
+            0, 0, 0, [0] * 18)
 
     # receiving
     def handle(self, data: bytes, addr: tuple) -> None:
@@ -206,7 +166,10 @@ class GcsLink:
                 p = [m.param1, m.param2, m.param3, m.param4, m.param5, m.param6, m.param7]
             else:
                 p = [m.param1, m.param2, m.param3, m.param4, m.x, m.y, m.z]
-            if st is None:
+            link_level = self._link_command(m.command, p, addr)
+            if link_level is not None:
+                result, why = link_level
+            elif st is None:
                 result, why = mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
             else:
                 result, why = commands.command(self.ap.commander, st, m.command, p)
@@ -216,6 +179,11 @@ class GcsLink:
             if why:
                 self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
             self.after_command()
+        elif mid == mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL and self._for_us(m):
+            self._ftp_nak(m, addr)
+        elif mid == mavlink.MAVLINK_MSG_ID_REQUEST_DATA_STREAM and self._for_us(m):
+            if m.req_stream_id == mavlink.MAV_DATA_STREAM_ALL:
+                self.streams.set_all(m.req_message_rate, bool(m.start_stop))
         elif st is None:
             return
         elif mid == mavlink.MAVLINK_MSG_ID_SET_MODE and self._for_us(m, component=False):
@@ -237,11 +205,60 @@ class GcsLink:
                 self._last_refusal = (why, now)  # setpoints stream: say it once in a while
                 self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
 
+    def _link_command(self, cmd: int, p: list[float], addr) -> tuple[int, str] | None:
+        """Commands the link answers itself (messages, intervals, standard modes); None for
+        the commander's."""
+        ok, no = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED
+        if cmd in (mavlink.MAV_CMD_REQUEST_MESSAGE,
+                   mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
+            want = mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION \
+                if cmd == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES else p[0]
+            if not math.isfinite(want):
+                return no, "Request: message id not finite"
+            want = int(want)
+            if want == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+                msgs = [self.autopilot_version()]
+            elif want == mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES:
+                idx = int(p[1]) if math.isfinite(p[1]) and 0 <= p[1] <= 255 else 0
+                msgs = telemetry.available_modes(idx)
+            elif want in telemetry.ON_REQUEST and self.ap.state is not None:
+                msgs = telemetry.ON_REQUEST[want](self.ap)
+            else:
+                return mavlink.MAV_RESULT_UNSUPPORTED, ""
+            for msg in msgs:
+                self._send(msg, to=addr)
+            return ok, ""
+        if cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            if not math.isfinite(p[0]) or not self.streams.set_interval(int(p[0]), p[1]):
+                return no, "Interval: not a stream this autopilot sends"
+            return ok, ""
+        if cmd == mavlink.MAV_CMD_DO_SET_STANDARD_MODE:
+            st = self.ap.state
+            if st is None or not math.isfinite(p[0]):
+                return mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
+            info = telemetry.mode_by_standard(int(p[0]), st.in_water)
+            if info is None:
+                return no, f"Mode: no mode for standard mode {int(p[0])}"
+            r = self.ap.commander.set_mode(info.name, st)
+            return (ok, "") if r.ok else (no, r.reason)
+        return None
+
+    def _ftp_nak(self, m, addr) -> None:
+        """MAVLink FTP: no file system here; NAK at once (MAVProxy then asks for parameters
+        with the parameter protocol instead of waiting 11 s)."""
+        req = bytes(m.payload)
+        seq = int.from_bytes(req[0:2], "little") if len(req) >= 2 else 0
+        session = req[2] if len(req) > 2 else 0
+        opcode = req[3] if len(req) > 3 else 0
+        err = FTP_ERR_FILE_NOT_FOUND if opcode == FTP_OPEN_FILE_RO else FTP_ERR_UNKNOWN_COMMAND
+        payload = bytearray(251)
+        payload[0:2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
+        payload[2], payload[3], payload[4], payload[5] = session, FTP_NAK, 1, opcode
+        payload[12] = err
+        self._send(mavlink.MAVLink_file_transfer_protocol_message(
+            0, m.get_srcSystem(), m.get_srcComponent(), list(payload)), to=addr)
+
     def after_command(self) -> None:
         c = self.ap.commander
         if self._seen_state != (c.armed, c.mode.number):
             self.heartbeat()
-
-
-def _i16(x: float) -> int:
-    return max(-32768, min(32767, round(x)))

@@ -22,7 +22,8 @@ from autopilot.loop import Autopilot, TickOutput
 from autopilot.messages import EscTelemetry, GpsFix, ImuFrame, TruthState
 from hauv.frames import EARTH_RADIUS_M
 
-ESC_ARRAY_ID = 1  # the sim's DEBUG_FLOAT_ARRAY "ESC": speed [0:8] rad/s, current [8:16] A
+ESC_ARRAY_ID = 1  # the sim's DEBUG_FLOAT_ARRAY "ESC": speed [0:8] rad/s, current [8:16] A,
+# bus voltage [16] V and current [17] A
 
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 
@@ -138,12 +139,14 @@ class SimLink:
                 self.stats.gps += 1
                 self.ap.gps(GpsFix(m.time_usec * 1e-6, m.fix_type >= 3,
                                    (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0),
-                                   m.lat * 1e-7, m.lon * 1e-7))
+                                   m.lat * 1e-7, m.lon * 1e-7, m.alt / 1000.0,
+                                   m.satellites_visible))
             elif (mid == mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
                   and m.array_id == ESC_ARRAY_ID):
                 n = len(self.ap.geom)
                 self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(m.data[:n]),
-                                         tuple(m.data[n:2 * n])))
+                                         tuple(m.data[n:2 * n]), m.data[2 * n],
+                                         m.data[2 * n + 1]))
             elif mid == mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION and self.ap.ground_truth:
                 self.ap.truth(self._truth(m))
             elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:

@@ -1,0 +1,264 @@
+"""The telemetry streams a ground station gets by default, each message built from the
+autopilot's estimate and state (never from the sim's truth), on the sim clock.
+
+Rates follow PX4's and ArduPilot's defaults for a GCS link; SET_MESSAGE_INTERVAL changes one
+(by message id), REQUEST_DATA_STREAM all of them (MAVProxy sends it). The medium and each
+rotor's wet state go as NAMED_VALUE_INT `MEDIUM` (0 air, 1 crossing, 2 water) and `WET` (bit i
+set: rotor i in water, motor order).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from pymavlink.dialects.v20 import development as mavlink
+
+from hauv import mission as msn
+from hauv.frames import euler_321
+
+if TYPE_CHECKING:
+    from autopilot.loop import Autopilot
+
+UINT16_MAX = 65535
+SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+           | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
+           | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mavlink.MAV_SYS_STATUS_SENSOR_GPS
+           | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+           | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+           | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+           | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+           | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY)
+
+
+def _i16(x: float) -> int:
+    return max(-32768, min(32767, round(x)))
+
+
+def _ms(ap: Autopilot) -> int:
+    return int(ap.state.time_s * 1000) & 0xFFFFFFFF  # type: ignore[union-attr]
+
+
+def _finite(*xs: float) -> bool:
+    return all(math.isfinite(x) for x in xs)
+
+
+def attitude(ap: Autopilot) -> list:
+    att = ap.attitude
+    if att is None or not _finite(*att.quat):
+        return []
+    roll, pitch, yaw = euler_321(*att.quat)
+    p, q, r = att.rate_frd_rad_s
+    return [mavlink.MAVLink_attitude_message(_ms(ap), roll, pitch, yaw, p, q, r),
+            mavlink.MAVLink_attitude_quaternion_message(_ms(ap), *att.quat, p, q, r,
+                                                        [0.0, 0.0, 0.0, 0.0])]
+
+
+def position(ap: Autopilot) -> list:
+    st, c = ap.state, ap.commander
+    n, e = st.pos_ne_m  # type: ignore[union-attr]
+    vn, ve = st.vel_ne_m_s  # type: ignore[union-attr]
+    if not _finite(n, e, vn, ve, st.height_m, st.climb_m_s, st.yaw_rad):  # type: ignore
+        return []  # a broken estimate is not sent as numbers (SYS_STATUS says unhealthy)
+    lat, lon = msn.from_local(n, e, c.site)
+    h = st.height_m  # type: ignore[union-attr]
+    return [
+        mavlink.MAVLink_local_position_ned_message(_ms(ap), n, e, -h, vn, ve,
+                                                   -st.climb_m_s),  # type: ignore
+        mavlink.MAVLink_global_position_int_message(
+            _ms(ap), round(lat * 1e7), round(lon * 1e7),
+            round((c.site.surface_alt_amsl_m + h) * 1000), round(h * 1000),
+            _i16(vn * 100), _i16(ve * 100), _i16(-st.climb_m_s * 100),  # type: ignore
+            round(math.degrees(st.yaw_rad) % 360.0 * 100) % 36000)]  # type: ignore
+
+
+def medium(ap: Autopilot) -> list:
+    wet = ap.wet
+    bits = sum(1 << i for i, w in enumerate(wet) if w)
+    med = 2 if all(wet) else (1 if any(wet) else 0)
+    return [mavlink.MAVLink_named_value_int_message(_ms(ap), b"WET", bits),
+            mavlink.MAVLink_named_value_int_message(_ms(ap), b"MEDIUM", med)]
+
+
+def vfr_hud(ap: Autopilot) -> list:
+    st = ap.state
+    out = ap.last_output
+    if not _finite(*st.vel_ne_m_s, st.height_m, st.climb_m_s, st.yaw_rad):  # type: ignore
+        return []
+    throttle = 0 if out is None else round(100 * sum(out.commands) / len(out.commands))
+    return [mavlink.MAVLink_vfr_hud_message(
+        0.0, math.hypot(*st.vel_ne_m_s), round(math.degrees(st.yaw_rad)) % 360,  # type: ignore
+        throttle, st.height_m, st.climb_m_s)]  # type: ignore[union-attr]
+
+
+def gps_raw(ap: Autopilot) -> list:
+    fix = ap.last_fix
+    if fix is None:
+        return [mavlink.MAVLink_gps_raw_int_message(0, mavlink.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
+                                                    UINT16_MAX, UINT16_MAX, UINT16_MAX,
+                                                    UINT16_MAX, 255)]
+    vel = math.hypot(fix.vel_ned_m_s[0], fix.vel_ned_m_s[1])
+    cog = round(math.degrees(math.atan2(fix.vel_ned_m_s[1], fix.vel_ned_m_s[0])) % 360 * 100)
+    alt = fix.alt_amsl_m if math.isfinite(fix.alt_amsl_m) else 0.0
+    return [mavlink.MAVLink_gps_raw_int_message(
+        int(fix.time_s * 1e6), 3 if fix.fix_3d else 1, round(fix.lat_deg * 1e7),
+        round(fix.lon_deg * 1e7), round(alt * 1000), UINT16_MAX, UINT16_MAX,
+        min(UINT16_MAX, round(vel * 100)), cog % 36000, fix.satellites)]
+
+
+def sys_status(ap: Autopilot) -> list:
+    st, c = ap.state, ap.commander
+    healthy = SENSORS
+    if not (ap.att_est.initialised and ap.hgt_est.ready):
+        healthy &= ~(mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
+                     | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE)
+    if st is None or not st.pos_valid:
+        healthy &= ~mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    enabled = SENSORS if c.armed else SENSORS & ~mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    volt, amp = ap.battery
+    return [mavlink.MAVLink_sys_status_message(
+        SENSORS, enabled, healthy, 0,
+        round(volt * 1000) if math.isfinite(volt) else UINT16_MAX,
+        round(amp * 100) if math.isfinite(amp) else -1, -1, 0, 0, 0, 0, 0, 0)]
+
+
+def battery(ap: Autopilot) -> list:
+    volt, amp = ap.battery
+    cells = [UINT16_MAX] * 10
+    if math.isfinite(volt):
+        cells[0] = min(UINT16_MAX - 1, round(volt * 1000))  # the pack as one "cell", as PX4
+    return [mavlink.MAVLink_battery_status_message(
+        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, 32767, cells,
+        round(amp * 100) if math.isfinite(amp) else -1, -1, -1, -1)]
+
+
+def servo_output(ap: Autopilot) -> list:
+    out = ap.last_output
+    cmds = [0.0] * 8 if out is None else list(out.commands[:8])
+    pwm = [round(1000 + 1000 * max(0.0, min(1.0, x))) for x in cmds]
+    pwm += [0] * (16 - len(pwm))
+    t = 0 if ap.state is None else int(ap.state.time_s * 1e6) & 0xFFFFFFFF
+    return [mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm)]
+
+
+def status(ap: Autopilot) -> list:
+    c = ap.commander
+    landed = (mavlink.MAV_LANDED_STATE_ON_GROUND if c.landed or not c.armed
+              else mavlink.MAV_LANDED_STATE_IN_AIR)
+    return [mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, landed),
+            mavlink.MAVLink_mission_current_message(c.mission_seq), *current_mode(ap)]
+
+
+def current_mode(ap: Autopilot) -> list:
+    info = ap.commander.mode
+    std = standard_number(info.standard)
+    return [mavlink.MAVLink_current_mode_message(std, info.number, info.number)]
+
+
+def home_position(ap: Autopilot) -> list:
+    site = ap.commander.site
+    return [mavlink.MAVLink_home_position_message(
+        round(site.home_lat_deg * 1e7), round(site.home_lon_deg * 1e7),
+        round(site.surface_alt_amsl_m * 1000), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
+        0.0, 0.0, 0.0)]
+
+
+def standard_number(name: str | None) -> int:
+    """MAV_STANDARD_MODE number of a registry `standard` name (NON_STANDARD if None)."""
+    if name is None:
+        return mavlink.MAV_STANDARD_MODE_NON_STANDARD
+    return getattr(mavlink, f"MAV_STANDARD_MODE_{name}")
+
+
+def available_modes(index: int = 0) -> list:
+    """AVAILABLE_MODES for mode `index` (1-based), or all of them for 0."""
+    from autopilot.modes.registry import MODES
+    out = []
+    for i, info in enumerate(MODES, start=1):
+        if index not in (0, i):
+            continue
+        out.append(mavlink.MAVLink_available_modes_message(
+            len(MODES), i, standard_number(info.standard), info.number, 0,
+            info.name.encode()))
+    return out
+
+
+def mode_by_standard(number: int, in_water: bool):
+    """The registry mode for a MAV_STANDARD_MODE in the current medium, or None."""
+    from autopilot.modes.registry import MODES, WATER
+    want = WATER if in_water else "air"
+    matches = [m for m in MODES if standard_number(m.standard) == number
+               and m.standard is not None]
+    for m in matches:
+        if want in m.media:
+            return m
+    return matches[0] if matches else None
+
+
+# message id -> (default rate Hz, builder)
+STREAMS: dict[int, tuple[float, Callable[[Autopilot], list]]] = {
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: (10.0, attitude),
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: (5.0, position),
+    mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: (5.0, medium),
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: (4.0, vfr_hud),
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: (2.0, gps_raw),
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: (1.0, sys_status),
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: (1.0, battery),
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: (2.0, servo_output),
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: (1.0, status),
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: (0.2, home_position),
+}
+ALIASES = {  # messages sent with another stream: their interval is that stream's
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: mavlink.MAVLINK_MSG_ID_ATTITUDE,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+    mavlink.MAVLINK_MSG_ID_CURRENT_MODE: mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+}
+ON_REQUEST: dict[int, Callable[[Autopilot], list]] = {
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    mavlink.MAVLINK_MSG_ID_CURRENT_MODE: current_mode,
+    mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES: lambda _ap: available_modes(0),
+    **{mid: fn for mid, (_, fn) in STREAMS.items()},
+}
+
+
+class Streams:
+    """When each stream is next due, on the sim clock; intervals settable per message."""
+
+    def __init__(self) -> None:
+        self.interval_s = {mid: 1.0 / hz for mid, (hz, _) in STREAMS.items()}
+        self._due = dict.fromkeys(STREAMS, 0.0)
+
+    def set_interval(self, msg_id: int, interval_us: float) -> bool:
+        """SET_MESSAGE_INTERVAL: -1 off, 0 the default, else microseconds. False if unknown."""
+        mid = ALIASES.get(msg_id, msg_id)
+        if mid not in STREAMS or not math.isfinite(interval_us):
+            return False
+        if interval_us == 0:
+            self.interval_s[mid] = 1.0 / STREAMS[mid][0]
+        elif interval_us < 0:
+            self.interval_s[mid] = math.inf
+        else:
+            self.interval_s[mid] = max(1e-3, interval_us * 1e-6)
+        self._due[mid] = 0.0
+        return True
+
+    def set_all(self, rate_hz: float, on: bool) -> None:
+        """REQUEST_DATA_STREAM for all streams: on at rate_hz (0: defaults), or off."""
+        for mid in STREAMS:
+            if not on:
+                self.interval_s[mid] = math.inf
+            elif rate_hz > 0:
+                self.interval_s[mid] = 1.0 / rate_hz
+            else:
+                self.interval_s[mid] = 1.0 / STREAMS[mid][0]
+
+    def due(self, ap: Autopilot, now_s: float) -> list:
+        """The messages due at now_s (sim s)."""
+        out = []
+        for mid, (_, build) in STREAMS.items():
+            if now_s >= self._due[mid]:
+                self._due[mid] = now_s + self.interval_s[mid]
+                out += build(ap)
+        return out
