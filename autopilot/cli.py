@@ -25,6 +25,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--gcs-bind", default="udpin:127.0.0.1:0", metavar="URL",
                     help="the GCS port to listen on (default: any free loopback port; it is "
                          "printed)")
+    ap.add_argument("--state-dir", default=None, metavar="DIR",
+                    help="keep parameters set from a ground station here (DIR/params.yaml, "
+                         "written atomically) and start from them")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of params/autopilot.yaml (or any declared name)")
     ap.add_argument("--ground-truth", action="store_true",
@@ -76,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     from autopilot.link.gcs_link import GcsLink, parse_udp
     from autopilot.link.sim_link import SimLink, parse_udpin
     from autopilot.loop import Autopilot, load_values
+    from autopilot.paramtable import ParamTable
+    from autopilot.statedir import StateDir
     from hauv import missionfile
 
     try:
@@ -83,20 +88,27 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--height must be finite")
         if args.auto and not args.mission:
             raise ValueError("--auto needs --mission FILE")
-        overrides = params.load_file(args.params) if args.params else None
-        ap = Autopilot(load_values(overrides), ground_truth=args.ground_truth)
+        overrides = params.load_file(args.params) if args.params else {}
+        state = StateDir(args.state_dir) if args.state_dir else None
+        saved = state.load_params() if state else {}
+        mine = params.load("autopilot")
+        decls = params.apply_overrides(mine, {k: x for k, x in overrides.items() if k in mine},
+                                       origin="file")
+        table = ParamTable(params.apply_overrides(decls, saved, origin="set"))
+        ap = Autopilot(load_values({**overrides, **saved}), ground_truth=args.ground_truth)
         if args.mission:
             ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
         link = SimLink(ap, parse_udpin(args.sim))
         link.after_tick.append(StartUp(ap, args.height, args.auto))
         outs = [parse_udp(u) for u in (args.gcs or ["udp:127.0.0.1:14550"])]
-        gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True))
+        gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), table, state)
         link.after_tick.append(gcs.after_tick)
     except (ParamError, ValueError) as exc:
         print(f"hauv-autopilot: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"hauv-autopilot: cannot listen on {args.sim}: {exc.strerror}", file=sys.stderr)
+        what = f"use {exc.filename}" if exc.filename else f"listen on {args.sim}"
+        print(f"hauv-autopilot: cannot {what}: {exc.strerror}", file=sys.stderr)
         return 2
     signal.signal(signal.SIGTERM, lambda *_: link.stop())
     signal.signal(signal.SIGINT, lambda *_: link.stop())

@@ -34,6 +34,7 @@ from autopilot.messages import (
 from autopilot.mixing.allocation import Saturation, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
+from autopilot.modes.leg import LegParams
 from autopilot.modes.nav import Nav, VehicleState
 from autopilot.transition import CutParams, InterfaceCut
 from hauv.frames import euler_321, quat_from_euler, rotation
@@ -86,13 +87,10 @@ class Autopilot:
         self._acc = (0.0, 0.0, 0.0)  # the outer loops' last demand: N, E, up (m/s^2)
         self._rate_sp = (0.0, 0.0, 0.0)  # the attitude loop's last demand (rad/s, FRD)
         self.load_medium = RotorLoadMedium(v)
-        w = water_values(v)
-        self._gains = [(ctl, cls.from_values(v), cls.from_values(w)) for ctl, cls in (
-            (AttitudeController, AttitudeGains), (PositionController, HorizontalGains),
-            (HeightController, VerticalGains))]
-        self.att_ctl = AttitudeController(self._gains[0][1])
-        self.pos_ctl = PositionController(self._gains[1][1])
-        self.hgt_ctl = HeightController(self._gains[2][1])
+        self._gains = self._gain_sets()  # (air, water) per controller
+        self.att_ctl = AttitudeController(self._gains[0][0])
+        self.pos_ctl = PositionController(self._gains[1][0])
+        self.hgt_ctl = HeightController(self._gains[2][0])
         self._immersion = 0.0  # of the hull column: 0 in air, 1 under water; blends the gains
         self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
         self.commander = Commander(v)
@@ -111,6 +109,30 @@ class Autopilot:
         n = len(self.geom)
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
         self._last_out: TickOutput | None = None
+
+    def _gain_sets(self) -> list:
+        """(air, water) gains for the attitude, position and height controllers."""
+        w = water_values(self.v)
+        return [(cls.from_values(self.v), cls.from_values(w))
+                for cls in (AttitudeGains, HorizontalGains, VerticalGains)]
+
+    def set_param(self, name: str, value: float | int) -> None:
+        """Take a new value for an autopilot parameter (already checked) at once: the gains,
+        the limits, the cut, the estimators and navigation read it from the next tick on."""
+        v = self.v
+        v[name] = value
+        self._gains = self._gain_sets()
+        self._immersion = -1.0  # re-blend on the next tick
+        self.cut.p = CutParams.from_values(v)
+        self.att_est.p = AttitudeParams.from_values(v)
+        self.hgt_est.p = HeightParams.from_values(v)
+        self.hor_est.tau_s, self.hor_est.model_tau_s = v["EST_POS_TAU_S"], v["EST_DR_TAU_S"]
+        self.load_medium.omega_min = v["EST_WET_OMEGA"]
+        self.load_medium.rho_split = v["EST_WET_RHO"]
+        self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * len(self.geom)
+        c = self.commander
+        c.leg_params = LegParams.from_values(v)
+        c.dive_depth_m, c.breach_alt_m = v["DIVE_DEPTH_M"], v["BREACH_ALT_M"]
 
     def truth(self, state: TruthState) -> None:
         """Take the simulator's ground truth (used only when built with ground_truth=True)."""
@@ -232,8 +254,8 @@ class Autopilot:
         if abs(immersed - self._immersion) > 0.02 or (immersed in (0.0, 1.0)
                                                       and immersed != self._immersion):
             self._immersion = immersed
-            for ctl, (_, air, water) in zip((self.att_ctl, self.pos_ctl, self.hgt_ctl),
-                                            self._gains, strict=True):
+            for ctl, (air, water) in zip((self.att_ctl, self.pos_ctl, self.hgt_ctl),
+                                         self._gains, strict=True):
                 ctl.set_gains(blend(air, water, immersed))
 
         # the mode's demand

@@ -18,16 +18,20 @@ import time
 
 from pymavlink.dialects.v20 import development as mavlink
 
+import params
 from autopilot.link import commands, telemetry
 from autopilot.loop import Autopilot, TickOutput
+from autopilot.paramtable import ParamTable
+from autopilot.statedir import StateDir
 
 SYSID, COMPID = 1, 1
 PEER_TIMEOUT_S = 10.0  # forget a ground station silent this long (wall clock)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
-# MISSION_INT and PARAM_FLOAT join these when issue 4's protocols do; claiming them now would
-# send MAVSDK and QGC into protocols nobody answers
+# MISSION_INT joins these when the mission protocol does (issue 4); claiming it now would send
+# MAVSDK and QGC into a protocol nobody answers
 FTP_NAK, FTP_ERR_UNKNOWN_COMMAND, FTP_ERR_FILE_NOT_FOUND = 129, 9, 10
 FTP_OPEN_FILE_RO = 4
 
@@ -43,8 +47,11 @@ def parse_udp(url: str) -> tuple[str, int]:
 
 class GcsLink:
     def __init__(self, ap: Autopilot, outs: list[tuple[str, int]],
-                 bind: tuple[str, int] = ("127.0.0.1", 0)) -> None:
+                 bind: tuple[str, int] = ("127.0.0.1", 0), table: ParamTable | None = None,
+                 state: StateDir | None = None) -> None:
         self.ap = ap
+        self.table = table if table is not None else ParamTable(params.load("autopilot"))
+        self.state = state
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(bind)
         self.sock.setblocking(False)
@@ -179,6 +186,20 @@ class GcsLink:
             if why:
                 self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
             self.after_command()
+        elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST and self._for_us(m):
+            for i in range(len(self.table)):
+                self._send(self._param_value(i), to=addr)
+        elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ and self._for_us(m):
+            name = _param_name(m.param_id)
+            i = m.param_index if m.param_index >= 0 else (
+                self.table.index(name) if name in self.table.decls else -1)
+            if 0 <= i < len(self.table):
+                self._send(self._param_value(i), to=addr)
+            else:
+                self._statustext(f"Param: no {name or m.param_index}",
+                                 mavlink.MAV_SEVERITY_WARNING)
+        elif mid == mavlink.MAVLINK_MSG_ID_PARAM_SET and self._for_us(m):
+            self._param_set(_param_name(m.param_id), m.param_value, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL and self._for_us(m):
             self._ftp_nak(m, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_REQUEST_DATA_STREAM and self._for_us(m):
@@ -243,6 +264,32 @@ class GcsLink:
             return (ok, "") if r.ok else (no, r.reason)
         return None
 
+    def _param_value(self, i: int):
+        name = self.table.names[i]
+        return mavlink.MAVLink_param_value_message(
+            name.encode(), self.table.value(name), mavlink.MAV_PARAM_TYPE_REAL32,
+            len(self.table), i)
+
+    def _param_set(self, name: str, value: float, addr) -> None:
+        """PARAM_SET: taken at once and kept in the state dir, or refused with the reason; the
+        echoed PARAM_VALUE carries the value in force either way (a new value to every ground
+        station, a refusal to the sender)."""
+        if math.isfinite(value):
+            value = float(f"{value:.7g}")  # REAL32 on the wire: 0.12 arrives as 0.1199999973
+        ok, why = self.table.set(name, value)
+        if ok:
+            self.ap.set_param(name, self.table.decls[name].value)
+            if self.state is not None:
+                try:
+                    self.state.save_params(self.table.changed())
+                except OSError as exc:
+                    self._statustext(f"Param: {name} set, not saved: {exc.strerror}",
+                                     mavlink.MAV_SEVERITY_ERROR)
+        else:
+            self._statustext(f"Param refused: {why}", mavlink.MAV_SEVERITY_WARNING)
+        if name in self.table.decls:
+            self._send(self._param_value(self.table.index(name)), to=None if ok else addr)
+
     def _ftp_nak(self, m, addr) -> None:
         """MAVLink FTP: no file system here; NAK at once (MAVProxy then asks for parameters
         with the parameter protocol instead of waiting 11 s)."""
@@ -262,3 +309,10 @@ class GcsLink:
         c = self.ap.commander
         if self._seen_state != (c.armed, c.mode.number):
             self.heartbeat()
+
+
+def _param_name(raw: str | bytes) -> str:
+    """A param_id (16 chars, NUL-padded when shorter) as text."""
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return raw.split("\0", 1)[0]

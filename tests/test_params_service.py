@@ -1,0 +1,102 @@
+"""Parameters over MAVLink: the list, a read, a set that takes effect at once and persists in
+--state-dir, refusals that keep the value and say why, and a restart that finds them."""
+
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+from pymavlink.dialects.v20 import development as mav
+
+import params
+from autopilot.link.gcs_link import GcsLink
+from autopilot.loop import Autopilot, load_values
+from autopilot.paramtable import ParamTable
+from autopilot.statedir import StateDir
+from tests.test_sitl import free_udp_port
+
+
+def make(tmp_path):
+    table = ParamTable(params.load("autopilot"))
+    ap = Autopilot(load_values())
+    gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    gcs.bind(("127.0.0.1", 0))
+    lk = GcsLink(ap, [], table=table, state=StateDir(tmp_path / "state"))
+    return ap, lk, gcs
+
+
+def talk(lk, gcs, msg, g) -> list:
+    gcs.sendto(msg.pack(g), lk.address)
+    data, addr = lk.sock.recvfrom(65535)
+    lk.handle(data, addr)
+    out, parser = [], mav.MAVLink(None, 255, 190)
+    gcs.settimeout(0.05)
+    while True:
+        try:
+            out += parser.parse_buffer(gcs.recv(65535)) or []
+        except TimeoutError:
+            return out
+
+
+def test_list_read_set_refuse_and_persist(tmp_path):
+    ap, lk, gcs = make(tmp_path)
+    g = mav.MAVLink(None, 255, 190)
+    got = [m for m in talk(lk, gcs, g.param_request_list_encode(1, 1), g)
+           if m.get_type() == "PARAM_VALUE"]
+    names = {m.param_id for m in got}
+    assert len(got) == len(lk.table) == got[0].param_count and "CUT_BAND_M" in names
+    assert all(m.param_type == mav.MAV_PARAM_TYPE_REAL32 for m in got)
+    read = talk(lk, gcs, g.param_request_read_encode(1, 1, b"CUT_BAND_M", -1), g)
+    assert read[0].param_value == 0.08 or abs(read[0].param_value - 0.08) < 1e-7
+    # a set takes effect at once: the cut's band, and is written to the state dir
+    got = talk(lk, gcs, g.param_set_encode(1, 1, b"CUT_BAND_M", 0.12,
+                                           mav.MAV_PARAM_TYPE_REAL32), g)
+    echo = [m for m in got if m.get_type() == "PARAM_VALUE"]
+    assert abs(echo[0].param_value - 0.12) < 1e-7 and ap.cut.p.band_m == 0.12
+    assert "CUT_BAND_M: 0.12" in (tmp_path / "state" / "params.yaml").read_text()
+    # refusals: out of range, not whole, unknown, NaN; the value stays and the reason is said
+    for name, value, why in ((b"CUT_BAND_M", 7.0, "CUT_BAND_M"), (b"ALLOC_ITER", 2.5, "whole"),
+                             (b"NO_SUCH", 1.0, "no such"), (b"RATE_KP", math.nan, "finite")):
+        got = talk(lk, gcs, g.param_set_encode(1, 1, name, value, 9), g)
+        texts = [m.text for m in got if m.get_type() == "STATUSTEXT"]
+        assert any(why in t for t in texts), (name, texts)
+    assert ap.cut.p.band_m == 0.12 and ap.att_ctl.g.rate_kp == 12.0
+    # gains take effect at once too (blended again on the next tick)
+    talk(lk, gcs, g.param_set_encode(1, 1, b"RATE_KP", 9.0, 9), g)
+    assert ap._gains[0][0].rate_kp == 9.0
+    lk.close()
+    gcs.close()
+
+
+def test_a_restart_finds_the_set_values(tmp_path):
+    state = tmp_path / "state"
+    StateDir(state).save_params({"CUT_BAND_M": 0.1, "RATE_KP": 10.0})
+    port, gcs_port = free_udp_port(), free_udp_port()
+    gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    gcs.bind(("127.0.0.1", gcs_port))
+    gcs.settimeout(0.5)
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
+                           f"udpin:127.0.0.1:{port}", "--gcs", f"udp:127.0.0.1:{gcs_port}",
+                           "--state-dir", str(state)], stderr=subprocess.PIPE, text=True)
+    try:
+        g, parser = mav.MAVLink(None, 255, 190), mav.MAVLink(None, 255, 190)
+        src, value, end = None, None, time.monotonic() + 20.0
+        while value is None and time.monotonic() < end:
+            try:
+                data, src = gcs.recvfrom(65535)  # the heartbeat tells where the autopilot is
+            except TimeoutError:
+                continue
+            for m in parser.parse_buffer(data) or []:
+                if m.get_type() == "HEARTBEAT":
+                    gcs.sendto(g.param_request_read_encode(1, 1, b"CUT_BAND_M", -1).pack(g),
+                               src)
+                if m.get_type() == "PARAM_VALUE" and m.param_id == "CUT_BAND_M":
+                    value = m.param_value
+        assert value is not None and abs(value - 0.1) < 1e-7
+    finally:
+        os.kill(ap.pid, signal.SIGTERM)
+        ap.communicate(timeout=30)
+        gcs.close()
