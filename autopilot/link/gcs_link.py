@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import development as mavlink
 
 import params
 from autopilot.link import commands, telemetry
+from autopilot.link.missions import MissionService
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.paramtable import ParamTable
 from autopilot.statedir import StateDir
@@ -29,9 +30,13 @@ PEER_TIMEOUT_S = 10.0  # forget a ground station silent this long (wall clock)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
-# MISSION_INT joins these when the mission protocol does (issue 4); claiming it now would send
-# MAVSDK and QGC into a protocol nobody answers
+MISSION_IDS = frozenset({
+    mavlink.MAVLINK_MSG_ID_MISSION_COUNT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
+    mavlink.MAVLINK_MSG_ID_MISSION_ITEM, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
+    mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST,
+    mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT})
 FTP_NAK, FTP_ERR_UNKNOWN_COMMAND, FTP_ERR_FILE_NOT_FOUND = 129, 9, 10
 FTP_OPEN_FILE_RO = 4
 
@@ -62,6 +67,9 @@ class GcsLink:
         self.bad_datagrams = 0
         self._next_hb = 0.0
         self.streams = telemetry.Streams()
+        self.missions = MissionService(ap.commander, lambda msg, to: self._send(msg, to=to),
+                                       self._statustext)
+        self._reached_sent = 0
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int] | None = None
         self._text_id = 0
@@ -108,9 +116,11 @@ class GcsLink:
             self._send(mavlink.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
 
     # the clocks
-    def wall(self) -> None:
-        """Call often: the 1 Hz heartbeat, and forgetting silent ground stations."""
-        now = time.monotonic()
+    def wall(self, now: float | None = None) -> None:
+        """Call often: the 1 Hz heartbeat, mission upload timeouts, forgetting silent ground
+        stations (now: wall-clock seconds, monotonic)."""
+        now = time.monotonic() if now is None else now
+        self.missions.poll(now)
         if now >= self._next_hb:
             self._next_hb = now + 1.0
             self.heartbeat()
@@ -128,6 +138,12 @@ class GcsLink:
                 self._send(msg)
         for msg in self.streams.due(ap, ap.state.time_s):
             self._send(msg)
+        runner = c.runner
+        if runner is not None and runner.reached_total != self._reached_sent:
+            new = min(runner.reached_total - self._reached_sent, len(runner.reached))
+            for seq in list(runner.reached)[-new:] if new > 0 else []:
+                self._send(mavlink.MAVLink_mission_item_reached_message(seq))
+            self._reached_sent = runner.reached_total
 
     def autopilot_version(self):
         return mavlink.MAVLink_autopilot_version_message(
@@ -186,6 +202,8 @@ class GcsLink:
             if why:
                 self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
             self.after_command()
+        elif mid in MISSION_IDS and self._for_us(m):
+            self._mission(mid, m, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST and self._for_us(m):
             for i in range(len(self.table)):
                 self._send(self._param_value(i), to=addr)
@@ -249,6 +267,9 @@ class GcsLink:
             for msg in msgs:
                 self._send(msg, to=addr)
             return ok, ""
+        if cmd == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
+            good, why = self.missions.set_current(p[0])
+            return (ok, "") if good else (no, why)
         if cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             if not math.isfinite(p[0]) or not self.streams.set_interval(int(p[0]), p[1]):
                 return no, "Interval: not a stream this autopilot sends"
@@ -263,6 +284,26 @@ class GcsLink:
             r = self.ap.commander.set_mode(info.name, st)
             return (ok, "") if r.ok else (no, r.reason)
         return None
+
+    def _mission(self, mid: int, m, addr) -> None:
+        ms, now = self.missions, time.monotonic()
+        if mid == mavlink.MAVLINK_MSG_ID_MISSION_COUNT:
+            ms.on_count(m, addr, now)
+        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT:
+            ms.on_item(m, addr, now, is_int=True)
+        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_ITEM:
+            ms.on_item(m, addr, now, is_int=False)
+        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST:
+            ms.on_request_list(m, addr)
+        elif mid in (mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
+                     mavlink.MAVLINK_MSG_ID_MISSION_REQUEST):
+            ms.on_request(m, addr)
+        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL:
+            ms.on_clear_all(m, addr)
+        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT:
+            ok, why = ms.set_current(m.seq)
+            if why:
+                self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
 
     def _param_value(self, i: int):
         name = self.table.names[i]

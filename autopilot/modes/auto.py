@@ -28,6 +28,7 @@ class MissionRunner:
         self.lp = LegParams.from_values(v)
         self.seq = start_seq
         self.reached: deque[int] = deque(maxlen=256)  # items reached, latest last
+        self.reached_total = 0  # how many, ever (a link sends MISSION_ITEM_REACHED for each)
         self.finished = False
         self.lander: Lander | None = None
         self._jumps_left: dict[int, int] = {}
@@ -42,6 +43,10 @@ class MissionRunner:
         items = self.mission.items
         return items[self.seq] if 0 <= self.seq < len(items) else None
 
+    def _reach(self, seq: int) -> None:
+        self.reached.append(seq)
+        self.reached_total += 1
+
     def _leg_to(self, target: tuple[float, float, float]) -> Leg:
         """A leg to target; its NaN parts ('here') are the last leg's target, if any: a
         loiter after a waypoint holds that waypoint, not wherever the vehicle has drifted."""
@@ -55,7 +60,7 @@ class MissionRunner:
     def _next(self, st: VehicleState) -> None:
         if self._leg is not None and self._leg.phase is not None:
             self._last_target = self._leg.target
-        self.reached.append(self.seq)
+        self._reach(self.seq)
         self.seq += 1
         self._leg, self._wait_until = None, None
 
@@ -75,7 +80,7 @@ class MissionRunner:
                     continue
                 if left > 0:
                     self._jumps_left[self.seq] = left - 1
-                self.reached.append(self.seq)
+                self._reach(self.seq)
                 self.seq = int(item.param1)
                 self._leg = None
                 continue
@@ -131,7 +136,7 @@ class MissionRunner:
     def touchdown(self) -> None:
         """The vehicle has landed: a landing item is done, and with it the mission."""
         if self.lander is not None:
-            self.reached.append(self.seq)
+            self._reach(self.seq)
             self.seq = len(self.mission)
             self.finished = True
 

@@ -1,0 +1,204 @@
+"""The MAVLink mission protocol on the GCS link: upload, download, clear, set current.
+
+Upload: MISSION_COUNT starts it (a repeated COUNT restarts it). Each item is asked for with
+MISSION_REQUEST_INT, addressed to the sender; a silent sender is asked again every
+ITEM_TIMEOUT_S, up to RETRIES times, then the upload is dropped with the old mission intact.
+An unknown command ends it at once with MAV_MISSION_UNSUPPORTED, naming the item. The whole
+mission is validated (hauv.mission) before it replaces the old one.
+
+Seq 0 is the first item (MAVLink and PX4). ArduPilot-made files keep a home slot in line 0,
+which MAVProxy's `wp load` sends as seq 0 with `current` set: such an item (NAV_WAYPOINT in
+the absolute GLOBAL frame, current 1) is dropped, and a STATUSTEXT says so.
+
+Download: MISSION_REQUEST_LIST -> MISSION_COUNT; any MISSION_REQUEST_INT or MISSION_REQUEST, in
+any order and repeated, is answered with MISSION_ITEM_INT. Fence and rally lists are empty.
+Wall time is passed in.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import development as mavlink
+
+from autopilot.commander import Commander
+from hauv import mission as msn
+
+ITEM_TIMEOUT_S = 0.25  # between requests, as the spec's per-item timeout
+RETRIES = 5
+MISSION = mavlink.MAV_MISSION_TYPE_MISSION
+
+
+@dataclass
+class Upload:
+    addr: tuple
+    sysid: int
+    compid: int
+    count: int
+    items: list[msn.MissionItem | None] = field(default_factory=list)
+    asked_at: float = 0.0
+    tries: int = 0
+    home_slot: bool = False
+
+    @property
+    def next_seq(self) -> int:
+        return next((i for i, x in enumerate(self.items) if x is None), self.count)
+
+
+def to_item(m, is_int: bool) -> msn.MissionItem:
+    """A MISSION_ITEM_INT (x, y in degE7) or MISSION_ITEM (degrees) as the model's item."""
+    k = 1e-7 if is_int else 1.0
+    return msn.MissionItem(m.command, m.frame, m.param1, m.param2, m.param3, m.param4,
+                           m.x * k, m.y * k, m.z, bool(m.autocontinue))
+
+
+class MissionService:
+    def __init__(self, commander: Commander,
+                 send: Callable[[object, tuple | None], None],
+                 say: Callable[[str, int], None]) -> None:
+        self.c = commander
+        self.send, self.say = send, say
+        self.upload: Upload | None = None
+
+    # upload
+    def on_count(self, m, addr, now: float) -> None:
+        if m.mission_type != MISSION:
+            self._ack(addr, m, mavlink.MAV_MISSION_UNSUPPORTED, m.mission_type)
+            return
+        if m.count == 0:
+            self._finish(addr, m.get_srcSystem(), m.get_srcComponent(), [])
+            return
+        if m.count > msn.MAX_ITEMS:
+            self._ack(addr, m, mavlink.MAV_MISSION_NO_SPACE)
+            self.say(f"Mission: {m.count} items, at most {msn.MAX_ITEMS}",
+                     mavlink.MAV_SEVERITY_WARNING)
+            return
+        self.upload = Upload(addr, m.get_srcSystem(), m.get_srcComponent(), m.count,
+                             [None] * m.count)
+        self._request(now)
+
+    def _request(self, now: float) -> None:
+        up = self.upload
+        assert up is not None
+        up.asked_at = now
+        self.send(mavlink.MAVLink_mission_request_int_message(
+            up.sysid, up.compid, up.next_seq, MISSION), up.addr)
+
+    def on_item(self, m, addr, now: float, is_int: bool) -> None:
+        up = self.upload
+        if m.mission_type != MISSION or up is None or addr != up.addr:
+            return  # not part of an upload in progress: nothing to change
+        seq = m.seq
+        if seq != up.next_seq:  # out of order or a repeat: ask again for the one we need
+            self._request(now)
+            return
+        item = to_item(m, is_int)
+        if item.command not in msn.COMMAND_NAMES:
+            self.upload = None
+            self._ack(addr, m, mavlink.MAV_MISSION_UNSUPPORTED)
+            self.say(f"Mission: item {seq}: command {item.command} is not supported",
+                     mavlink.MAV_SEVERITY_WARNING)
+            return
+        up.items[seq] = item
+        if seq == 0:
+            up.home_slot = bool(m.current)  # ArduPilot's home slot comes flagged current
+        up.tries = 0
+        if up.next_seq < up.count:
+            self._request(now)
+            return
+        self.upload = None
+        items = [x for x in up.items if x is not None]
+        self._finish(addr, up.sysid, up.compid, items, home_slot=up.home_slot)
+
+    def _finish(self, addr, sysid: int, compid: int, items: list[msn.MissionItem],
+                home_slot: bool = False) -> None:
+        if items and home_slot and items[0].command == msn.NAV_WAYPOINT \
+                and items[0].frame == msn.FRAME_GLOBAL:
+            items = items[1:]
+            self.say("Mission: item 0 is a home slot (ArduPilot file); dropped",
+                     mavlink.MAV_SEVERITY_INFO)
+        try:
+            mission = msn.validate(items, self.c.site)
+        except msn.MissionError as exc:
+            result = mavlink.MAV_MISSION_ERROR
+            if exc.seq is not None and "not supported" in exc.reason:
+                result = mavlink.MAV_MISSION_UNSUPPORTED
+            elif exc.seq is not None and "frame" in exc.reason:
+                result = mavlink.MAV_MISSION_UNSUPPORTED_FRAME
+            elif exc.seq is not None and "param" in exc.reason:
+                p = next((d for d in "1234" if f"param{d}" in exc.reason), None)
+                result = getattr(mavlink, f"MAV_MISSION_INVALID_PARAM{p}",
+                                 mavlink.MAV_MISSION_INVALID)
+            elif exc.seq is not None:
+                result = mavlink.MAV_MISSION_INVALID
+            self._send_ack(addr, sysid, compid, result)
+            self.say(f"Mission refused: {exc}", mavlink.MAV_SEVERITY_WARNING)
+            return
+        r = self.c.set_mission(mission)
+        if not r.ok:
+            self._send_ack(addr, sysid, compid, mavlink.MAV_MISSION_DENIED)
+            self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
+            return
+        self._send_ack(addr, sysid, compid, mavlink.MAV_MISSION_ACCEPTED)
+        self.say(f"Mission: {len(mission)} items", mavlink.MAV_SEVERITY_INFO)
+
+    def poll(self, now: float) -> None:
+        """Ask again for a late item; drop an upload that has stalled."""
+        up = self.upload
+        if up is None or now - up.asked_at < ITEM_TIMEOUT_S:
+            return
+        if up.tries >= RETRIES:
+            self.upload = None
+            self._send_ack(up.addr, up.sysid, up.compid, mavlink.MAV_MISSION_OPERATION_CANCELLED)
+            self.say("Mission upload timed out; the old mission is kept",
+                     mavlink.MAV_SEVERITY_WARNING)
+            return
+        up.tries += 1
+        self._request(now)
+
+    # download
+    def on_request_list(self, m, addr) -> None:
+        count = len(self.c.mission) if m.mission_type == MISSION else 0
+        self.send(mavlink.MAVLink_mission_count_message(
+            m.get_srcSystem(), m.get_srcComponent(), count, m.mission_type), addr)
+
+    def on_request(self, m, addr) -> None:
+        items = self.c.mission.items
+        if m.mission_type != MISSION or not 0 <= m.seq < len(items):
+            self._ack(addr, m, mavlink.MAV_MISSION_INVALID_SEQUENCE, m.mission_type)
+            return
+        it = items[m.seq]
+        self.send(mavlink.MAVLink_mission_item_int_message(
+            m.get_srcSystem(), m.get_srcComponent(), m.seq, it.frame, it.command,
+            int(m.seq == self.c.mission_seq), int(it.autocontinue), it.param1, it.param2,
+            it.param3, it.param4, round(it.lat_deg * 1e7), round(it.lon_deg * 1e7), it.alt_m,
+            MISSION), addr)
+
+    def on_clear_all(self, m, addr) -> None:
+        if m.mission_type != MISSION:
+            self._ack(addr, m, mavlink.MAV_MISSION_ACCEPTED, m.mission_type)
+            return
+        r = self.c.set_mission(msn.Mission())
+        self._ack(addr, m, mavlink.MAV_MISSION_ACCEPTED if r.ok else mavlink.MAV_MISSION_DENIED)
+        if not r.ok:
+            self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
+
+    def set_current(self, seq: float) -> tuple[bool, str]:
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT."""
+        if not (math.isfinite(seq) and 0 <= seq < len(self.c.mission)):
+            return False, f"Mission: no item {seq:g}"
+        self.c.mission_seq = int(seq)
+        if self.c.runner is not None:
+            self.c.runner.seq = int(seq)
+            self.c.runner._leg = None  # fly the new current item from where the vehicle is
+        return True, ""
+
+    def _ack(self, addr, m, result: int, mission_type: int = MISSION) -> None:
+        self._send_ack(addr, m.get_srcSystem(), m.get_srcComponent(), result, mission_type)
+
+    def _send_ack(self, addr, sysid: int, compid: int, result: int,
+                  mission_type: int = MISSION) -> None:
+        self.send(mavlink.MAVLink_mission_ack_message(sysid, compid, result, mission_type),
+                  addr)

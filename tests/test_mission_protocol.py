@@ -1,0 +1,165 @@
+"""The MAVLink mission protocol on the GCS link, in process over loopback sockets: upload,
+download in any order, refusals that keep the old mission, a stalled upload, a restart, the
+home slot of ArduPilot files, clear and set-current."""
+
+import socket
+import time
+
+import pytest
+from pymavlink.dialects.v20 import development as mav
+
+import missions
+from autopilot.link.gcs_link import GcsLink
+from autopilot.link.missions import RETRIES
+from autopilot.loop import Autopilot, load_values
+from hauv import mission as msn
+from hauv import missionfile as mf
+
+
+class Client:
+    def __init__(self, lk: GcsLink) -> None:
+        self.lk = lk
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.05)
+        self.g = mav.MAVLink(None, 255, 190)
+        self.parser = mav.MAVLink(None, 255, 190)
+
+    def send(self, msg) -> list:
+        """Send, let the link handle it, return its replies."""
+        self.sock.sendto(msg.pack(self.g), self.lk.address)
+        data, addr = self.lk.sock.recvfrom(65535)
+        self.lk.handle(data, addr)
+        return self.replies()
+
+    def replies(self) -> list:
+        out = []
+        while True:
+            try:
+                out += [m for m in self.parser.parse_buffer(self.sock.recv(65535)) or []
+                        if m.get_type() not in ("HEARTBEAT",)]
+            except TimeoutError:
+                return out
+
+    def item(self, seq: int, it: msn.MissionItem, current: int = 0):
+        return self.g.mission_item_int_encode(
+            1, 1, seq, it.frame, it.command, current, int(it.autocontinue), it.param1,
+            it.param2, it.param3, it.param4, round(it.lat_deg * 1e7), round(it.lon_deg * 1e7),
+            it.alt_m, 0)
+
+    def upload(self, items, skip_after: int | None = None, current0: int = 0) -> list:
+        got = self.send(self.g.mission_count_encode(1, 1, len(items), 0))
+        for _ in range(3 * len(items) + 3):
+            req = [m for m in got if m.get_type() == "MISSION_REQUEST_INT"]
+            ack = [m for m in got if m.get_type() == "MISSION_ACK"]
+            if ack or not req:
+                return got
+            seq = req[-1].seq
+            if skip_after is not None and seq > skip_after:
+                return got
+            got = self.send(self.item(seq, items[seq], current0 if seq == 0 else 0))
+        return got
+
+
+@pytest.fixture
+def link():
+    ap = Autopilot(load_values())
+    lk = GcsLink(ap, [])
+    cl = Client(lk)
+    yield ap, lk, cl
+    cl.sock.close()
+    lk.close()
+
+
+DEMO = mf.load(missions.path("naviator"), msn.site_from_values(load_values())).items
+
+
+def same(a, b) -> bool:
+    """Items equal as the wire carries them: degE7 exact, floats as float32, NaN = NaN."""
+    def f(x, y):
+        return (x != x and y != y) or abs(x - y) <= 1e-6 * max(1.0, abs(x))
+    return (a.command, a.frame, round(a.lat_deg * 1e7), round(a.lon_deg * 1e7)) == \
+        (b.command, b.frame, round(b.lat_deg * 1e7), round(b.lon_deg * 1e7)) and all(
+        f(getattr(a, k), getattr(b, k)) for k in ("param1", "param2", "param3", "param4",
+                                                  "alt_m"))
+
+
+def all_same(xs, ys) -> bool:
+    return len(xs) == len(ys) and all(same(a, b) for a, b in zip(xs, ys, strict=True))
+
+
+def acks(got):
+    return [m for m in got if m.get_type() == "MISSION_ACK"]
+
+
+def test_upload_then_download_in_any_order(link):
+    ap, lk, cl = link
+    got = cl.upload(DEMO)
+    assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED
+    assert all_same(ap.commander.mission.items, DEMO)
+    count = [m for m in cl.send(cl.g.mission_request_list_encode(1, 1, 0))
+             if m.get_type() == "MISSION_COUNT"][0]
+    assert count.count == len(DEMO)
+    back = {}
+    for seq in (3, 0, 6, 1, 1, 2, 5, 4):  # out of order, one repeated (MAVProxy pipelines)
+        for m in cl.send(cl.g.mission_request_int_encode(1, 1, seq, 0)):
+            if m.get_type() == "MISSION_ITEM_INT":
+                back[m.seq] = m
+    for seq, it in enumerate(DEMO):
+        m = back[seq]
+        assert (m.command, m.frame, m.x, m.y) == (it.command, it.frame,
+                                                  round(it.lat_deg * 1e7),
+                                                  round(it.lon_deg * 1e7))
+        assert m.z == pytest.approx(it.alt_m, abs=1e-6)
+    bad = cl.send(cl.g.mission_request_int_encode(1, 1, 99, 0))
+    assert acks(bad)[0].type == mav.MAV_MISSION_INVALID_SEQUENCE
+
+
+def test_refusals_keep_the_old_mission(link):
+    ap, lk, cl = link
+    cl.upload(DEMO)
+    unknown = list(DEMO)
+    unknown[2] = msn.MissionItem(31000, msn.FRAME_MISSION)
+    got = cl.upload(unknown)
+    assert acks(got)[-1].type == mav.MAV_MISSION_UNSUPPORTED
+    assert any("item 2" in m.text for m in got if m.get_type() == "STATUSTEXT")
+    too_deep = list(DEMO)
+    too_deep[2] = msn.MissionItem(msn.NAV_WAYPOINT, msn.FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                  lat_deg=DEMO[2].lat_deg, lon_deg=DEMO[2].lon_deg, alt_m=-9.0)
+    got = cl.upload(too_deep)
+    assert acks(got)[-1].type != mav.MAV_MISSION_ACCEPTED
+    assert all_same(ap.commander.mission.items, DEMO)
+
+
+def test_a_stalled_upload_is_dropped_and_a_repeated_count_restarts(link):
+    ap, lk, cl = link
+    cl.upload(DEMO)
+    cl.upload(DEMO[:4], skip_after=1)  # the sender goes quiet after item 1
+    now = time.monotonic()
+    for k in range(RETRIES + 2):
+        lk.wall(now + 0.3 * (k + 1))
+    got = cl.replies()
+    assert sum(m.get_type() == "MISSION_REQUEST_INT" and m.seq == 2 for m in got) == RETRIES
+    assert acks(got)[-1].type == mav.MAV_MISSION_OPERATION_CANCELLED
+    assert all_same(ap.commander.mission.items, DEMO)  # intact
+    cl.send(cl.g.mission_count_encode(1, 1, 3, 0))  # restart mid-way with a new count
+    got = cl.upload(DEMO[:3])
+    assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED and len(ap.commander.mission) == 3
+
+
+def test_home_slot_clear_and_set_current(link):
+    ap, lk, cl = link
+    site = ap.commander.site
+    home = msn.MissionItem(msn.NAV_WAYPOINT, msn.FRAME_GLOBAL, 0, 0, 0, 0, site.home_lat_deg,
+                           site.home_lon_deg, site.surface_alt_amsl_m)
+    got = cl.upload([home, *DEMO], current0=1)  # MAVProxy's `wp load` of an ArduPilot file
+    assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED
+    assert all_same(ap.commander.mission.items, DEMO)
+    assert any("home slot" in m.text for m in got if m.get_type() == "STATUSTEXT")
+    cl.send(cl.g.mission_set_current_encode(1, 1, 3))
+    assert ap.commander.mission_seq == 3
+    got = cl.send(cl.g.mission_clear_all_encode(1, 1, 0))
+    assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED and len(ap.commander.mission) == 0
+    fence = [m for m in cl.send(cl.g.mission_request_list_encode(1, 1, 1))
+             if m.get_type() == "MISSION_COUNT"]
+    assert fence[0].count == 0 and fence[0].mission_type == 1  # no fence: an empty list
