@@ -163,3 +163,11 @@ def test_home_slot_clear_and_set_current(link):
     fence = [m for m in cl.send(cl.g.mission_request_list_encode(1, 1, 1))
              if m.get_type() == "MISSION_COUNT"]
     assert fence[0].count == 0 and fence[0].mission_type == 1  # no fence: an empty list
+
+
+def test_ardupilot_here_items_loiter_where_the_vehicle_is(link):
+    ap, lk, cl = link
+    here = msn.MissionItem(msn.NAV_LOITER_TIME, msn.FRAME_GLOBAL_RELATIVE_ALT_INT, 2.0)
+    items = [*DEMO[:3], here, *DEMO[4:]]  # a loiter at lat, lon, alt 0 (MAVProxy's wp load)
+    assert acks(cl.upload(items))[-1].type == mav.MAV_MISSION_ACCEPTED
+    assert ap.commander.mission.items[3].frame == msn.FRAME_MISSION  # here, at its depth

@@ -48,9 +48,14 @@ class Upload:
 
 
 def to_item(m, is_int: bool) -> msn.MissionItem:
-    """A MISSION_ITEM_INT (x, y in degE7) or MISSION_ITEM (degrees) as the model's item."""
+    """A MISSION_ITEM_INT (x, y in degE7) or MISSION_ITEM (degrees) as the model's item. A
+    loiter or land at latitude, longitude and altitude 0 is ArduPilot's "here, at the current
+    altitude" (MAVProxy and Mission Planner write it so): FRAME_MISSION in the model."""
     k = 1e-7 if is_int else 1.0
-    return msn.MissionItem(m.command, m.frame, m.param1, m.param2, m.param3, m.param4,
+    frame = m.frame
+    if m.command in msn.HERE_OK and m.x == 0 and m.y == 0 and m.z == 0:
+        frame = msn.FRAME_MISSION
+    return msn.MissionItem(m.command, frame, m.param1, m.param2, m.param3, m.param4,
                            m.x * k, m.y * k, m.z, bool(m.autocontinue))
 
 

@@ -115,6 +115,7 @@ def sys_status(ap: Autopilot) -> list:
                      | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE)
     if st is None or not st.pos_valid:
         healthy &= ~mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    healthy |= mavlink.MAV_SYS_STATUS_GEOFENCE  # no fence, so none breached (as ArduPilot)
     enabled = SENSORS if c.armed else SENSORS & ~mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
     volt, amp = ap.battery
     return [mavlink.MAVLink_sys_status_message(
