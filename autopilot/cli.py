@@ -16,12 +16,16 @@ def parser() -> argparse.ArgumentParser:
         description="The hybrid air-water autopilot on PX4's HIL link: air and water modes, "
                     "dives and breaches through the surface with the interface throttle cut, "
                     "missions above and below the surface.")
-    ap.add_argument("--sim", default="udpin:127.0.0.1:4560", metavar="URL",
-                    help="where to listen for the simulator (default udpin:127.0.0.1:4560)")
-    ap.add_argument("--gcs", action="append", default=None, metavar="URL",
-                    help="send telemetry to this ground station, udp:HOST:PORT (repeatable; "
-                         "default udp:127.0.0.1:14550); whoever talks to the GCS port is "
-                         "answered too")
+    ap.add_argument("--sim", default=None, metavar="URL",
+                    help="where to listen for the simulator (default udpin:127.0.0.1:4560, "
+                         "plus 10 per instance)")
+    ap.add_argument("--out", action="append", default=[], metavar="URL",
+                    help="also send to this ground station or API, udp:HOST:PORT "
+                         "(repeatable). Always sent to: udp:127.0.0.1:14550 (GCS) and "
+                         "udp:127.0.0.1:14540 (API, as PX4), plus 10 per instance; whoever "
+                         "talks to the GCS port is answered too")
+    ap.add_argument("--instance", type=int, default=0, metavar="N",
+                    help="vehicle N of several: every default port plus 10*N (ArduPilot's -I)")
     ap.add_argument("--gcs-bind", default="udpin:127.0.0.1:0", metavar="URL",
                     help="the GCS port to listen on (default: any free loopback port; it is "
                          "printed)")
@@ -86,6 +90,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.height is not None and not math.isfinite(args.height):
             raise ValueError("--height must be finite")
+        if not 0 <= args.instance <= 99:
+            raise ValueError("--instance must be 0 to 99")
+        add = 10 * args.instance
+        sim_url = args.sim or f"udpin:127.0.0.1:{4560 + add}"
         if args.auto and not args.mission:
             raise ValueError("--auto needs --mission FILE")
         overrides = params.load_file(args.params) if args.params else {}
@@ -98,22 +106,23 @@ def main(argv: list[str] | None = None) -> int:
         ap = Autopilot(load_values({**overrides, **saved}), ground_truth=args.ground_truth)
         if args.mission:
             ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
-        link = SimLink(ap, parse_udpin(args.sim))
+        link = SimLink(ap, parse_udpin(sim_url))
         link.after_tick.append(StartUp(ap, args.height, args.auto))
-        outs = [parse_udp(u) for u in (args.gcs or ["udp:127.0.0.1:14550"])]
+        outs = [("127.0.0.1", 14550 + add), ("127.0.0.1", 14540 + add),
+                *(parse_udp(u) for u in args.out)]
         gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), table, state)
         link.after_tick.append(gcs.after_tick)
     except (ParamError, ValueError) as exc:
         print(f"hauv-autopilot: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
-        what = f"use {exc.filename}" if exc.filename else f"listen on {args.sim}"
+        what = f"use {exc.filename}" if exc.filename else "listen (a port in use?)"
         print(f"hauv-autopilot: cannot {what}: {exc.strerror}", file=sys.stderr)
         return 2
     signal.signal(signal.SIGTERM, lambda *_: link.stop())
     signal.signal(signal.SIGINT, lambda *_: link.stop())
     host, port = gcs.address
-    print(f"hauv-autopilot: listening for the simulator on {args.sim}; ground stations: "
+    print(f"hauv-autopilot: listening for the simulator on {sim_url}; ground stations: "
           f"udp {host}:{port}, sending to {', '.join(f'{h}:{p}' for h, p in outs)}",
           file=sys.stderr, flush=True)
     try:

@@ -109,3 +109,18 @@ def test_position_targets_in_offset_and_body_frames():
     msg.coordinate_frame = mav.MAV_FRAME_GLOBAL  # not a local frame: refused, target kept
     assert commands.position_target_local(c, here, msg)[0] == mav.MAV_RESULT_DENIED
     assert c.guided_target == (n, e, h)
+
+
+def test_px4_style_mode_changes_from_mavsdk():
+    c = Commander(V)
+    flying(c)
+    from hauv import mission as m
+    c.set_mission(m.validate([m.MissionItem(m.NAV_LOITER_TIME, m.FRAME_MISSION, 1.0)], c.site))
+    base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mav.MAV_MODE_FLAG_SAFETY_ARMED
+    for sub, name in ((4, "AUTO"), (3, "GUIDED"), (5, "RTL")):
+        result, _ = commands.command(c, st(), mav.MAV_CMD_DO_SET_MODE,
+                                     [base, 4, sub, math.nan, math.nan, math.nan, math.nan])
+        assert result == mav.MAV_RESULT_ACCEPTED and c.mode.name == name
+    # without a sub mode, 4 is ArduCopter's GUIDED (MAVProxy)
+    commands.command(c, st(), mav.MAV_CMD_DO_SET_MODE, [base, 4, 0, 0, 0, 0, 0])
+    assert c.mode.name == "GUIDED"

@@ -87,7 +87,7 @@ def test_every_mode_entered_and_left_over_udp(tmp_path):
     mission = tmp_path / "m.yaml"
     mission.write_text("mission:\n  - loiter: {seconds: 1}\n")
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
-                           f"udpin:127.0.0.1:{sim_port}", "--gcs", f"udp:127.0.0.1:{gcs_port}",
+                           f"udpin:127.0.0.1:{sim_port}", "--out", f"udp:127.0.0.1:{gcs_port}",
                            "--mission", str(mission)], stderr=subprocess.PIPE, text=True)
     sim = None
     outs = {}

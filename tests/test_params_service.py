@@ -79,7 +79,7 @@ def test_a_restart_finds_the_set_values(tmp_path):
     gcs.bind(("127.0.0.1", gcs_port))
     gcs.settimeout(0.5)
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
-                           f"udpin:127.0.0.1:{port}", "--gcs", f"udp:127.0.0.1:{gcs_port}",
+                           f"udpin:127.0.0.1:{port}", "--out", f"udp:127.0.0.1:{gcs_port}",
                            "--state-dir", str(state)], stderr=subprocess.PIPE, text=True)
     try:
         g, parser = mav.MAVLink(None, 255, 190), mav.MAVLink(None, 255, 190)

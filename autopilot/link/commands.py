@@ -15,6 +15,8 @@ from autopilot.commander import Commander, Reply
 from autopilot.modes.nav import PilotInput, VehicleState
 
 INT16_MAX = 32767
+PX4_AUTO = 4  # PX4 main mode AUTO; its sub modes, as MAVSDK sends them in param3:
+PX4_AUTO_SUB = {2: "GUIDED", 3: "HOLD", 4: "AUTO", 5: "RTL", 6: "LAND"}
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2: disarm in flight
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 DENIED = mavlink.MAV_RESULT_DENIED
@@ -41,6 +43,13 @@ def command(c: Commander, st: VehicleState, cmd: int, p: list[float]) -> tuple[i
         if not (_whole(p[0]) and _whole(p[1])) \
                 or not int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return DENIED, "Mode: set MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and a custom mode"
+        if p[1] == PX4_AUTO and _whole(p[2]) and int(p[2]) in PX4_AUTO_SUB:
+            # PX4's encoding (main mode AUTO in param2, sub mode in param3), which MAVSDK uses
+            # for a generic autopilot: its mission start, hold, RTL and land
+            name = PX4_AUTO_SUB[int(p[2])]
+            if name == "HOLD":
+                name = "DEPTH_HOLD" if st.in_water else "GUIDED"
+            return _result(c.set_mode(name, st))
         return _result(c.set_mode(int(p[1]), st))
     if cmd == mavlink.MAV_CMD_NAV_TAKEOFF:
         if not c.armed:

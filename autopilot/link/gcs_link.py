@@ -1,12 +1,13 @@
 """The ground-station link: identity and heartbeat, commands and modes (by number and by
-standard mode, with AVAILABLE_MODES for names), pilot input, GUIDED targets, telemetry streams
-and message requests, over UDP to 127.0.0.1:14550 (and --gcs URLs) and to whoever talks to it.
+standard mode, with AVAILABLE_MODES for names), pilot input, GUIDED targets, parameters
+(autopilot.paramtable), missions (autopilot.link.missions), telemetry streams (autopilot.link.
+telemetry) and message requests. Over UDP to 127.0.0.1:14550 and 14540 (and --out URLs), and to
+whoever talks to it.
 
-The parameter and mission protocols come next (issue 4); MAVLink FTP is answered with a NAK so
-that MAVProxy falls back to the parameter protocol at once. The heartbeat runs on the wall
-clock (ground stations time out on it); the streams run on the sim clock (autopilot.link.
-telemetry), so in lockstep they come as fast as the sim runs. Garbage and messages for other
-systems are dropped, never fatal. Dialect: development (common plus the standard modes).
+MAVLink FTP is answered with a NAK, so MAVProxy asks for parameters with the parameter protocol
+at once. The heartbeat runs on the wall clock (ground stations time out on it); the streams run
+on the sim clock, so in lockstep they come as fast as the sim runs. Garbage and messages for
+other systems are dropped, never fatal. Dialect: development (common plus the standard modes).
 """
 
 from __future__ import annotations
