@@ -110,6 +110,16 @@ class Autopilot:
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
         self._last_out: TickOutput | None = None
 
+    def restart(self) -> None:
+        """A new simulation (its clock went back): start over from boot, disarmed, keeping the
+        commander's mission, its listeners and every parameter value."""
+        c, v = self.commander, self.v
+        self.__init__(v, self.ground_truth)  # type: ignore[misc]
+        c.armed, c.landed, c.behaviour, c.guided_target, c.runner = False, True, None, None, None
+        c.mission_seq, c.ready = 0, False
+        self.commander = c
+        c.say("Sim restarted: booting again, disarmed")
+
     def _gain_sets(self) -> list:
         """(air, water) gains for the attitude, position and height controllers."""
         w = water_values(self.v)

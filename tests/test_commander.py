@@ -124,3 +124,22 @@ def test_px4_style_mode_changes_from_mavsdk():
     # without a sub mode, 4 is ArduCopter's GUIDED (MAVProxy)
     commands.command(c, st(), mav.MAV_CMD_DO_SET_MODE, [base, 4, 0, 0, 0, 0, 0])
     assert c.mode.name == "GUIDED"
+
+
+def test_a_new_simulation_restarts_the_autopilot_disarmed():
+    ap = Autopilot(load_values())
+    link = SimLink(ap, ("127.0.0.1", 0))
+    g = mav.MAVLink(None, 1, 1)
+
+    def frame(t_us):
+        return mav.MAVLink_hil_sensor_message(t_us, 0, 0, -9.81, 0, 0, 0, 0.2, 0, 0.4, 1010.0,
+                                              0, 20, 20, 0x1BFF).pack(g)
+    for k in range(1, 2000):  # 5 s of a first simulation
+        link.handle(frame(2500 * k), ("127.0.0.1", 9))
+    ap.commander.armed = True
+    said = []
+    ap.commander.listeners.append(said.append)
+    link.handle(frame(2500), ("127.0.0.1", 9))  # a second one starts from zero
+    link.close()
+    assert ap.last_time_s == 0.0025 and not ap.commander.armed
+    assert "Sim restarted" in said[-1]

@@ -165,6 +165,9 @@ class SimLink:
                   m.abs_pressure)
         last = self.ap.last_time_s
         t = m.time_usec * 1e-6
+        if last is not None and 0.0 < t < last - 0.5 and all(map(math.isfinite, fields)):
+            self.ap.restart()  # a new simulation: its clock started again
+            last = None
         if not all(map(math.isfinite, fields)) or (last is not None and t > last + 1.0):
             self.stats.bad_datagrams += 1  # not a sensor frame to fly on (or a time leap)
             return
