@@ -106,11 +106,20 @@ def main(argv: list[str] | None = None) -> int:
         ap = Autopilot(load_values({**overrides, **saved}), ground_truth=args.ground_truth)
         if args.mission:
             ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
-        link = SimLink(ap, parse_udpin(sim_url))
+        try:
+            link = SimLink(ap, parse_udpin(sim_url))
+        except OSError as exc:
+            raise ValueError(f"cannot listen for the simulator on {sim_url}: "
+                             f"{exc.strerror}") from None
         link.after_tick.append(StartUp(ap, args.height, args.auto))
         outs = [("127.0.0.1", 14550 + add), ("127.0.0.1", 14540 + add),
                 *(parse_udp(u) for u in args.out)]
-        gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), table, state)
+        try:
+            gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), table, state)
+        except OSError as exc:
+            link.close()
+            raise ValueError(f"cannot listen for ground stations on {args.gcs_bind}: "
+                             f"{exc.strerror}") from None
         link.after_tick.append(gcs.after_tick)
     except (ParamError, ValueError) as exc:
         print(f"hauv-autopilot: {exc}", file=sys.stderr)
