@@ -11,6 +11,7 @@ from autopilot.link.gcs_link import GcsLink
 from autopilot.loop import Autopilot, load_values
 from sim.model import load_config
 from sim.simulator import Simulator
+from tests.gcsclient import exchange
 from tests.test_closed_loop import run
 
 
@@ -24,20 +25,6 @@ def link():
     yield ap, lk, gcs
     lk.close()
     gcs.close()
-
-
-def exchange(lk: GcsLink, gcs: socket.socket, data: bytes) -> list:
-    """Send data to the link as the GCS would, let it handle it, return what came back."""
-    gcs.sendto(data, lk.address)
-    got, addr = lk.sock.recvfrom(65535)
-    lk.handle(got, addr)
-    out, parser = [], mav.MAVLink(None, 255, 190)
-    gcs.settimeout(0.05)
-    while True:
-        try:
-            out += parser.parse_buffer(gcs.recv(65535)) or []
-        except TimeoutError:
-            return out
 
 
 def acks(msgs) -> list:
@@ -93,16 +80,7 @@ def test_identity_modes_by_name_intervals_and_ftp_nak(link):
     g = dev.MAVLink(None, 255, 190)
 
     def send(msg):
-        gcs.sendto(msg.pack(g), lk.address)
-        got, addr = lk.sock.recvfrom(65535)
-        lk.handle(got, addr)
-        out, parser = [], dev.MAVLink(None, 255, 190)
-        gcs.settimeout(0.05)
-        while True:
-            try:
-                out += parser.parse_buffer(gcs.recv(65535)) or []
-            except TimeoutError:
-                return out
+        return exchange(lk, gcs, msg.pack(g))
 
     got = send(g.command_long_encode(1, 1, dev.MAV_CMD_REQUEST_MESSAGE, 0,
                                      dev.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0))

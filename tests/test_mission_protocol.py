@@ -14,6 +14,7 @@ from autopilot.link.missions import RETRIES
 from autopilot.loop import Autopilot, load_values
 from hauv import mission as msn
 from hauv import missionfile as mf
+from tests.gcsclient import replies
 
 
 class Client:
@@ -23,7 +24,6 @@ class Client:
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.05)
         self.g = mav.MAVLink(None, 255, 190)
-        self.parser = mav.MAVLink(None, 255, 190)
 
     def send(self, msg) -> list:
         """Send, let the link handle it, return its replies."""
@@ -33,13 +33,7 @@ class Client:
         return self.replies()
 
     def replies(self) -> list:
-        out = []
-        while True:
-            try:
-                out += [m for m in self.parser.parse_buffer(self.sock.recv(65535)) or []
-                        if m.get_type() not in ("HEARTBEAT",)]
-            except TimeoutError:
-                return out
+        return [m for m in replies(self.sock) if m.get_type() != "HEARTBEAT"]
 
     def item(self, seq: int, it: msn.MissionItem, current: int = 0):
         return self.g.mission_item_int_encode(

@@ -16,6 +16,7 @@ from autopilot.link.gcs_link import GcsLink
 from autopilot.loop import Autopilot, load_values
 from autopilot.paramtable import ParamTable
 from autopilot.statedir import StateDir
+from tests.gcsclient import exchange
 from tests.test_sitl import free_udp_port
 
 
@@ -29,16 +30,7 @@ def make(tmp_path):
 
 
 def talk(lk, gcs, msg, g) -> list:
-    gcs.sendto(msg.pack(g), lk.address)
-    data, addr = lk.sock.recvfrom(65535)
-    lk.handle(data, addr)
-    out, parser = [], mav.MAVLink(None, 255, 190)
-    gcs.settimeout(0.05)
-    while True:
-        try:
-            out += parser.parse_buffer(gcs.recv(65535)) or []
-        except TimeoutError:
-            return out
+    return exchange(lk, gcs, msg.pack(g))
 
 
 def test_list_read_set_refuse_and_persist(tmp_path):
