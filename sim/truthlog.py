@@ -88,3 +88,19 @@ def read(path: str | Path) -> dict[str, list[float]]:
         for h, x in zip(head, row, strict=True):
             out[h].append(float(x))
     return out
+
+
+def crossings(log: dict[str, list[float]]) -> list[tuple[float, float]]:
+    """(start, end) times of each surface crossing: from the first rotor into the band (or the
+    rotors in different media) to the last one out."""
+    t, n = log["t_s"], sum(1 for k in log if k.startswith("wet"))
+    out, start = [], None
+    for k, tk in enumerate(t):
+        wet = [log[f"wet{i}"][k] for i in range(n)]
+        mixed = any(0.0 < w < 1.0 for w in wet) or (max(wet) >= 1.0 and min(wet) <= 0.0)
+        if mixed and start is None:
+            start = tk
+        elif not mixed and start is not None:
+            out.append((start, tk))
+            start = None
+    return out

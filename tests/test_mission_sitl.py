@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import missions
-from sim.truthlog import read
+from sim.truthlog import crossings, read
 from tests.test_sitl import free_udp_port
 
 OMEGA_AIR, OMEGA_WATER, BAND_M = 773.1, 23.25, 0.06
@@ -36,21 +36,6 @@ def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float) -> tuple[
         _, ap_err = ap.communicate(timeout=30)
     assert sim.returncode == 0 and ap.returncode == 0, sim.stderr + ap_err
     return read(log), sim.stderr, ap_err
-
-
-def crossings(log: dict) -> list[tuple[float, float]]:
-    """(start, end) of each crossing: the first rotor into the band to the last one out."""
-    t, n = log["t_s"], sum(1 for k in log if k.startswith("wet"))
-    out, start = [], None
-    for k, tk in enumerate(t):
-        wet = [log[f"wet{i}"][k] for i in range(n)]
-        mixed = any(0.0 < w < 1.0 for w in wet) or (max(wet) >= 1.0 and min(wet) <= 0.0)
-        if mixed and start is None:
-            start = tk
-        elif not mixed and start is not None:
-            out.append((start, tk))
-            start = None
-    return out
 
 
 def peaks_at(log: dict, spans: list[tuple[float, float]], margin_s: float = 0.3):

@@ -1,0 +1,22 @@
+"""The README's main job: `hauv-sitl --demo` flies the paper's mission with both processes and
+writes a tlog (readable by pymavlink), the truth log, a plot when matplotlib is there, and a
+summary; exit 0 only because the mission completed."""
+
+import subprocess
+import sys
+
+from pymavlink import mavutil
+
+
+def test_hauv_sitl_demo_flies_the_mission_and_writes_its_logs(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "gcs.sitl", "--demo", "--log-dir", str(tmp_path)],
+                       capture_output=True, text=True, timeout=400)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "mission: 7/7 items" in r.stdout and "crossings:" in r.stdout
+    tlog = next(tmp_path.glob("*.tlog"))
+    log = mavutil.mavlink_connection(str(tlog), dialect="development")
+    types = set()
+    while (m := log.recv_match()) is not None:
+        types.add(m.get_type())
+    assert {"HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "STATUSTEXT"} <= types
+    assert next(tmp_path.glob("*-truth.csv")).stat().st_size > 10_000
