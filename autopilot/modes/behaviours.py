@@ -209,34 +209,43 @@ class Surface(Behaviour):
         return Nav(pos_ne_m=self.here, height_m=-self.v["SURFACE_DEPTH_M"])
 
 
-class Dive(Behaviour):
-    """Straight down through the surface with the cut to c.dive_depth_m; then DEPTH_HOLD."""
+class Crossing(Behaviour):
+    """Straight through the surface with the cut to a height, then hand over to `then`,
+    holding that height."""
+
+    then = ""
+    done = ""
+
+    def target_height_m(self, c: Commander) -> float:
+        raise NotImplementedError
 
     def __init__(self, c: Commander, st: VehicleState) -> None:
         super().__init__(c, st)
-        self.leg = Leg(c.leg_params, math.nan, math.nan, -c.dive_depth_m)
+        self.leg = Leg(c.leg_params, math.nan, math.nan, self.target_height_m(c))
 
     def update(self, st: VehicleState) -> Nav:
         nav = self.leg.update(st)
         if self.leg.arrived:
-            self.c.switch("DEPTH_HOLD", st, reason="DIVE: at depth",
-                          hold_height_m=self.leg.target[2])
+            self.c.switch(self.then, st, reason=self.done, hold_height_m=self.leg.target[2])
         return nav
 
 
-class Breach(Behaviour):
-    """Straight up through the surface with the cut to c.breach_alt_m; then POSHOLD."""
+class Dive(Crossing):
+    """Down through the surface to c.dive_depth_m; then DEPTH_HOLD."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
-        super().__init__(c, st)
-        self.leg = Leg(c.leg_params, math.nan, math.nan, c.breach_alt_m)
+    then, done = "DEPTH_HOLD", "DIVE: at depth"
 
-    def update(self, st: VehicleState) -> Nav:
-        nav = self.leg.update(st)
-        if self.leg.arrived:
-            self.c.switch("POSHOLD", st, reason="BREACH: at altitude",
-                          hold_height_m=self.leg.target[2])
-        return nav
+    def target_height_m(self, c: Commander) -> float:
+        return -c.dive_depth_m
+
+
+class Breach(Crossing):
+    """Up through the surface to c.breach_alt_m; then POSHOLD."""
+
+    then, done = "POSHOLD", "BREACH: at altitude"
+
+    def target_height_m(self, c: Commander) -> float:
+        return c.breach_alt_m
 
 
 BEHAVIOURS: dict[str, type[Behaviour]] = {
