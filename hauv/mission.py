@@ -75,13 +75,20 @@ class MissionItem:
 
 @dataclass(frozen=True, slots=True)
 class Mission:
-    """A validated list of items; item 0 is flown first (MAVLink's item 0 is not home here:
-    home is the pad, known to the autopilot)."""
+    """A validated list of items; item 0 is flown first (home is the pad, known to the
+    autopilot). home_slot: it came in ArduPilot's layout, where the wire's seq 0 is home and
+    item k is seq k + 1 (DO_JUMP targets too); the mission service answers in that layout."""
 
     items: tuple[MissionItem, ...] = field(default_factory=tuple)
+    home_slot: bool = False
 
     def __len__(self) -> int:
         return len(self.items)
+
+    @property
+    def wire_offset(self) -> int:
+        """Seq on the wire minus index in `items`."""
+        return int(self.home_slot)
 
 
 @dataclass(frozen=True, slots=True)

@@ -82,6 +82,12 @@ def all_same(xs, ys) -> bool:
     return len(xs) == len(ys) and all(same(a, b) for a, b in zip(xs, ys, strict=True))
 
 
+def mf_item(m) -> msn.MissionItem:
+    """A MISSION_ITEM_INT as the model's item."""
+    return msn.MissionItem(m.command, m.frame, m.param1, m.param2, m.param3, m.param4,
+                           m.x * 1e-7, m.y * 1e-7, m.z, bool(m.autocontinue))
+
+
 def acks(got):
     return [m for m in got if m.get_type() == "MISSION_ACK"]
 
@@ -146,12 +152,32 @@ def test_home_slot_clear_and_set_current(link):
     site = ap.commander.site
     home = msn.MissionItem(msn.NAV_WAYPOINT, msn.FRAME_GLOBAL, 0, 0, 0, 0, site.home_lat_deg,
                            site.home_lon_deg, site.surface_alt_amsl_m)
-    got = cl.upload([home, *DEMO], current0=1)  # MAVProxy's `wp load` of an ArduPilot file
+    # MAVProxy's `wp load` of an ArduPilot file: home in seq 0, a DO_JUMP counting it
+    jump = msn.MissionItem(msn.DO_JUMP, msn.FRAME_MISSION, 2.0, 1.0)
+    wire = [home, *DEMO[:3], jump, *DEMO[3:]]
+    got = cl.upload(wire, current0=1)
     assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED
-    assert all_same(ap.commander.mission.items, DEMO)
+    flown = ap.commander.mission.items
+    assert all_same(flown[:3], DEMO[:3]) and all_same(flown[4:], DEMO[3:])
+    assert flown[3].command == msn.DO_JUMP and flown[3].param1 == 1.0  # our item 1
     assert any("home slot" in m.text for m in got if m.get_type() == "STATUSTEXT")
+    # downloaded in the uploader's numbering: the file comes back as it went
+    count = [m for m in cl.send(cl.g.mission_request_list_encode(1, 1, 0))
+             if m.get_type() == "MISSION_COUNT"][0]
+    assert count.count == len(wire)
+    back = [next(m for m in cl.send(cl.g.mission_request_int_encode(1, 1, seq, 0))
+                 if m.get_type() == "MISSION_ITEM_INT") for seq in range(len(wire))]
+    assert all_same([mf_item(m) for m in back], wire)
     cl.send(cl.g.mission_set_current_encode(1, 1, 3))
-    assert ap.commander.mission_seq == 3
+    assert ap.commander.mission_seq == 2  # wire seq 3 is our item 2
+    got = cl.send(cl.g.command_long_encode(1, 1, mav.MAV_CMD_DO_SET_MISSION_CURRENT, 0,
+                                           0, 0, 0, 0, 0, 0, 0))
+    assert [m.result for m in got if m.get_type() == "COMMAND_ACK"] == [mav.MAV_RESULT_DENIED]
+    assert ap.commander.mission_seq == 2  # home is not flown: refused, nothing changed
+    # a bad item is named as the uploader numbers it
+    got = cl.upload([home, *DEMO[:2], msn.MissionItem(msn.NAV_LOITER_TIME, param1=-1.0)],
+                    current0=1)
+    assert any("item 3:" in m.text for m in got if m.get_type() == "STATUSTEXT")
     got = cl.send(cl.g.mission_clear_all_encode(1, 1, 0))
     assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED and len(ap.commander.mission) == 0
     fence = [m for m in cl.send(cl.g.mission_request_list_encode(1, 1, 1))

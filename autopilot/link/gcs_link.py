@@ -143,7 +143,8 @@ class GcsLink:
         if runner is not None and runner.reached_total != self._reached_sent:
             new = min(runner.reached_total - self._reached_sent, len(runner.reached))
             for seq in list(runner.reached)[-new:] if new > 0 else []:
-                self._send(mavlink.MAVLink_mission_item_reached_message(seq))
+                self._send(mavlink.MAVLink_mission_item_reached_message(
+                    seq + c.mission.wire_offset))
             self._reached_sent = runner.reached_total
 
     def autopilot_version(self):

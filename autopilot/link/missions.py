@@ -8,7 +8,10 @@ mission is validated (hauv.mission) before it replaces the old one.
 
 Seq 0 is the first item (MAVLink and PX4). ArduPilot-made files keep a home slot in line 0,
 which MAVProxy's `wp load` sends as seq 0 with `current` set: such an item (NAV_WAYPOINT in
-the absolute GLOBAL frame, current 1) is dropped, and a STATUSTEXT says so.
+the absolute GLOBAL frame, current 1) is not flown, and a STATUSTEXT says so. That mission
+then keeps ArduPilot's numbering on the wire (home at seq 0, DO_JUMP targets counting it;
+`Mission.home_slot`), so that a download, MISSION_CURRENT and MISSION_ITEM_REACHED match the
+uploader's file; the home sent back is the autopilot's.
 
 Download: MISSION_REQUEST_LIST -> MISSION_COUNT; any MISSION_REQUEST_INT or MISSION_REQUEST, in
 any order and repeated, is answered with MISSION_ITEM_INT. Fence and rally lists are empty.
@@ -17,6 +20,7 @@ Wall time is passed in.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -119,13 +123,13 @@ class MissionService:
 
     def _finish(self, addr, sysid: int, compid: int, items: list[msn.MissionItem],
                 home_slot: bool = False) -> None:
-        if items and home_slot and items[0].command == msn.NAV_WAYPOINT \
-                and items[0].frame == msn.FRAME_GLOBAL:
-            items = items[1:]
-            self.say("Mission: item 0 is a home slot (ArduPilot file); dropped",
-                     mavlink.MAV_SEVERITY_INFO)
+        home_slot = bool(home_slot and items and items[0].command == msn.NAV_WAYPOINT
+                         and items[0].frame == msn.FRAME_GLOBAL)
         try:
+            if home_slot:
+                items = [_jump_shift(it, -1, i) for i, it in enumerate(items[1:])]
             mission = msn.validate(items, self.c.site)
+            mission = dataclasses.replace(mission, home_slot=home_slot)
         except msn.MissionError as exc:
             result = mavlink.MAV_MISSION_ERROR
             if exc.seq is not None and "not supported" in exc.reason:
@@ -138,6 +142,8 @@ class MissionService:
                                  mavlink.MAV_MISSION_INVALID)
             elif exc.seq is not None:
                 result = mavlink.MAV_MISSION_INVALID
+            if home_slot and exc.seq is not None:  # name the item as the uploader numbers it
+                exc = msn.MissionError(exc.seq + 1, exc.reason)
             self._send_ack(addr, sysid, compid, result)
             self.say(f"Mission refused: {exc}", mavlink.MAV_SEVERITY_WARNING)
             return
@@ -147,7 +153,8 @@ class MissionService:
             self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
             return
         self._send_ack(addr, sysid, compid, mavlink.MAV_MISSION_ACCEPTED)
-        self.say(f"Mission: {len(mission)} items", mavlink.MAV_SEVERITY_INFO)
+        slot = ", after a home slot (ArduPilot layout; not flown)" if home_slot else ""
+        self.say(f"Mission: {len(mission)} items{slot}", mavlink.MAV_SEVERITY_INFO)
 
     def poll(self, now: float) -> None:
         """Ask again for a late item; drop an upload that has stalled."""
@@ -165,19 +172,26 @@ class MissionService:
 
     # download
     def on_request_list(self, m, addr) -> None:
-        count = len(self.c.mission) if m.mission_type == MISSION else 0
+        mission = self.c.mission
+        count = len(mission) + mission.wire_offset if m.mission_type == MISSION else 0
         self.send(mavlink.MAVLink_mission_count_message(
             m.get_srcSystem(), m.get_srcComponent(), count, m.mission_type), addr)
 
     def on_request(self, m, addr) -> None:
-        items = self.c.mission.items
-        if m.mission_type != MISSION or not 0 <= m.seq < len(items):
+        mission = self.c.mission
+        k = mission.wire_offset
+        if m.mission_type != MISSION or not 0 <= m.seq < len(mission) + k:
             self._ack(addr, m, mavlink.MAV_MISSION_INVALID_SEQUENCE, m.mission_type)
             return
-        it = items[m.seq]
+        if m.seq < k:
+            site = self.c.site
+            it = msn.MissionItem(msn.NAV_WAYPOINT, msn.FRAME_GLOBAL, 0.0, 0.0, 0.0, 0.0,
+                                 site.home_lat_deg, site.home_lon_deg, site.surface_alt_amsl_m)
+        else:
+            it = _jump_shift(mission.items[m.seq - k], k, m.seq)
         self.send(mavlink.MAVLink_mission_item_int_message(
             m.get_srcSystem(), m.get_srcComponent(), m.seq, it.frame, it.command,
-            int(m.seq == self.c.mission_seq), int(it.autocontinue), it.param1, it.param2,
+            int(m.seq == self.c.mission_seq + k), int(it.autocontinue), it.param1, it.param2,
             it.param3, it.param4, round(it.lat_deg * 1e7), round(it.lon_deg * 1e7), it.alt_m,
             MISSION), addr)
 
@@ -191,12 +205,15 @@ class MissionService:
             self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
 
     def set_current(self, seq: float) -> tuple[bool, str]:
-        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT."""
-        if not (math.isfinite(seq) and 0 <= seq < len(self.c.mission)):
-            return False, f"Mission: no item {seq:g}"
-        self.c.mission_seq = int(seq)
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (seq as on the wire)."""
+        k = self.c.mission.wire_offset
+        if not (math.isfinite(seq) and k <= seq < len(self.c.mission) + k):
+            what = "is home, not flown" if math.isfinite(seq) and 0 <= seq < k else "is not"
+            return False, f"Mission: item {seq:g} {what} (items {k}..{len(self.c.mission) + k - 1})"
+        index = int(seq) - k
+        self.c.mission_seq = index
         if self.c.runner is not None:
-            self.c.runner.seq = int(seq)
+            self.c.runner.seq = index
             self.c.runner._leg = None  # fly the new current item from where the vehicle is
         return True, ""
 
@@ -207,3 +224,12 @@ class MissionService:
                   mission_type: int = MISSION) -> None:
         self.send(mavlink.MAVLink_mission_ack_message(sysid, compid, result, mission_type),
                   addr)
+
+
+def _jump_shift(item: msn.MissionItem, by: int, seq: int) -> msn.MissionItem:
+    """A DO_JUMP renumbered by `by` (to or from ArduPilot's layout); other items as they are."""
+    if item.command != msn.DO_JUMP:
+        return item
+    if item.param1 + by < 0:
+        raise msn.MissionError(seq, "DO_JUMP to the home slot (seq 0), which is not flown")
+    return dataclasses.replace(item, param1=item.param1 + by)

@@ -148,7 +148,27 @@ def status(ap: Autopilot) -> list:
     landed = (mavlink.MAV_LANDED_STATE_ON_GROUND if c.landed or not c.armed
               else mavlink.MAV_LANDED_STATE_IN_AIR)
     return [mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, landed),
-            mavlink.MAVLink_mission_current_message(c.mission_seq), *current_mode(ap)]
+            mission_current(ap), *current_mode(ap)]
+
+
+def mission_current(ap: Autopilot):
+    """MISSION_CURRENT in the wire's numbering, with the total and the mission's state."""
+    c = ap.commander
+    k, n = c.mission.wire_offset, len(c.mission)
+    runner = c.runner
+    if n == 0:
+        state = mavlink.MISSION_STATE_NO_MISSION
+    elif runner is not None and runner.finished:
+        state = mavlink.MISSION_STATE_COMPLETE
+    elif c.mode.name == "AUTO" and c.armed:
+        state = mavlink.MISSION_STATE_ACTIVE
+    elif runner is not None:
+        state = mavlink.MISSION_STATE_PAUSED
+    else:
+        state = mavlink.MISSION_STATE_NOT_STARTED
+    in_auto = 1 if c.mode.name == "AUTO" else 2
+    return mavlink.MAVLink_mission_current_message(min(c.mission_seq, max(n - 1, 0)) + k,
+                                                   n + k if n else 0, state, in_auto)
 
 
 def current_mode(ap: Autopilot) -> list:
