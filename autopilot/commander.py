@@ -111,17 +111,25 @@ class Commander:
     def _medium(self, st: VehicleState) -> str:
         return WATER if st.in_water else AIR
 
+    def prearm_failures(self) -> list[str]:
+        """What would stop an arming now, whatever the mode (empty: all passed)."""
+        failed = []
+        if not self.ready:
+            failed.append("estimator not ready (attitude and pressure reference)")
+        if self.mode.name == "AUTO" and not self.mission.items:
+            failed.append("AUTO has no mission")
+        return failed
+
     def arm(self, st: VehicleState) -> Reply:
         if self.armed:
             return OK
-        if not self.ready:
-            return Reply(False, "Arm: estimator not ready (attitude and pressure reference)")
+        failed = self.prearm_failures()
+        if failed:
+            return Reply(False, f"Arm: {failed[0]}")
         name = self.mode.name
         if name not in ARMABLE or self._medium(st) not in self.mode.media:
             return Reply(False, f"Arm: not in {name}; use GUIDED, POSHOLD, ALT_HOLD, "
                                 "STABILIZE, DEPTH_HOLD or AUTO")
-        if name == "AUTO" and not self.mission.items:
-            return Reply(False, "Arm: AUTO has no mission")
         if name == "AUTO":
             self.mission_seq, self.runner = 0, None  # arming in AUTO starts the mission
         self.armed, self.landed = True, True
@@ -219,6 +227,22 @@ class Commander:
         if not r.ok:
             self.dive_depth_m = old
         return r
+
+    def change_speed(self, speed_m_s: float) -> Reply:
+        """The horizontal speed limit (m/s) for GUIDED and AUTO legs, from now on: -1 keeps
+        it, -2 (or 0) goes back to the tuned maximum (VEL_MAX_M_S)."""
+        if speed_m_s == -1.0:
+            return OK
+        if speed_m_s in (-2.0, 0.0):
+            speed = None
+        elif math.isfinite(speed_m_s) and 0.1 <= speed_m_s <= 50.0:
+            speed = speed_m_s
+        else:
+            return Reply(False, "Speed: 0.1 to 50 m/s (-1: no change, -2: default)")
+        self.speed_max_m_s = speed
+        if self.runner is not None:
+            self.runner.set_speed(speed)
+        return OK
 
     def manual(self, pilot: PilotInput) -> None:
         self._pilot = pilot

@@ -3,6 +3,10 @@ both the wire's numbers and the commander's API.
 
 Heights: NAV_TAKEOFF's altitude (param 7) and SET_POSITION_TARGET_LOCAL_NED's -z are metres
 above the water surface at home (ArduPilot's relative convention; home sits on the surface).
+Global targets (DO_REPOSITION, SET_POSITION_TARGET_GLOBAL_INT, a GUIDED mission item) take
+their altitude as their frame says: AMSL in GLOBAL(_INT), above home in GLOBAL_RELATIVE_ALT
+(_INT); DO_REPOSITION in a COMMAND_LONG has no frame and is AMSL, as PX4 and MAVSDK take it.
+A reason with several lines is sent as one STATUSTEXT per line.
 """
 
 from __future__ import annotations
@@ -13,11 +17,13 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander import Commander, Reply
 from autopilot.modes.nav import PilotInput, VehicleState
+from hauv import mission as msn
 
 INT16_MAX = 32767
 PX4_AUTO = 4  # PX4 main mode AUTO; its sub modes, as MAVSDK sends them in param3:
 PX4_AUTO_SUB = {2: "GUIDED", 3: "HOLD", 4: "AUTO", 5: "RTL", 6: "LAND"}
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2: disarm in flight
+MAX_RANGE_M = 5000.0  # a global target farther from home than this is refused
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 DENIED = mavlink.MAV_RESULT_DENIED
 UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
@@ -31,8 +37,10 @@ def _result(r: Reply) -> tuple[int, str]:
     return (ACCEPTED, "") if r.ok else (DENIED, r.reason)
 
 
-def command(c: Commander, st: VehicleState, cmd: int, p: list[float]) -> tuple[int, str]:
-    """Carry out COMMAND_LONG/COMMAND_INT `cmd` with params p[0..6]: (MAV_RESULT, reason)."""
+def command(c: Commander, st: VehicleState, cmd: int, p: list[float],
+            frame: int | None = None) -> tuple[int, str]:
+    """Carry out `cmd` with params p[0..6] (a COMMAND_INT's x, y already in degrees, NaN if
+    not set) and the COMMAND_INT's frame (None: a COMMAND_LONG): (MAV_RESULT, reason)."""
     if cmd == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
         if p[0] == 1.0:
             return _result(c.arm(st))
@@ -67,7 +75,60 @@ def command(c: Commander, st: VehicleState, cmd: int, p: list[float]) -> tuple[i
         return _result(c.set_mode("RTL", st))
     if cmd == mavlink.MAV_CMD_MISSION_START:
         return _result(c.start_mission(st))
+    if cmd == mavlink.MAV_CMD_DO_CHANGE_SPEED:
+        if p[0] not in (0.0, 1.0):  # 0 airspeed, 1 ground speed; 2, 3 climb and descent
+            return DENIED, "Speed: only horizontal speed (type 0 or 1) can be set"
+        return _result(c.change_speed(p[1]))
+    if cmd == mavlink.MAV_CMD_DO_REPOSITION:
+        return reposition(c, st, p, mavlink.MAV_FRAME_GLOBAL if frame is None else frame)
+    if cmd == mavlink.MAV_CMD_RUN_PREARM_CHECKS:
+        failed = c.prearm_failures()
+        return ACCEPTED, "\n".join(f"PreArm: {f}" for f in failed) or "PreArm: checks passed"
     return UNSUPPORTED, ""
+
+
+def reposition(c: Commander, st: VehicleState, p: list[float], frame: int) -> tuple[int, str]:
+    """DO_REPOSITION: p[0] speed (m/s, -1 none), p[1] flags, p[4..6] lat, lon (deg; NaN:
+    here), alt. Switches to GUIDED when flagged to (as MAVSDK's goto does) or already there."""
+    flagged = _whole(p[1]) and int(p[1]) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+    if c.mode.name != "GUIDED" and not flagged:
+        return DENIED, "Reposition: switch to GUIDED first (or set the change-mode flag)"
+    r, why = global_target(c, st, frame, p[4], p[5], p[6], switch=True)
+    if r == ACCEPTED and math.isfinite(p[0]) and p[0] > 0.0:
+        return _result(c.change_speed(p[0]))
+    return r, why
+
+
+def global_target(c: Commander, st: VehicleState, frame: int, lat_deg: float, lon_deg: float,
+                  alt_m: float, switch: bool = False) -> tuple[int, str]:
+    """A GUIDED target at WGS84 lat, lon (NaN: where the vehicle is) and alt (in `frame`;
+    NaN: the current height); switch: enter GUIDED first."""
+    if frame in msn.AMSL_FRAMES:
+        height = alt_m - c.site.surface_alt_amsl_m
+    elif frame in msn.RELATIVE_FRAMES:
+        height = alt_m
+    else:
+        return DENIED, (f"Target: frame {frame} is not flown (GLOBAL, GLOBAL_RELATIVE_ALT "
+                        "and their _INT forms)")
+    if math.isnan(height):
+        height = st.height_m
+    if math.isnan(lat_deg) != math.isnan(lon_deg):
+        return DENIED, "Target: give latitude and longitude, or neither"
+    if math.isnan(lat_deg):
+        n, e = math.nan, math.nan
+    elif math.isfinite(lat_deg) and math.isfinite(lon_deg) \
+            and abs(lat_deg) <= 90.0 and abs(lon_deg) <= 180.0:
+        n, e, _ = msn.local_target(msn.MissionItem(msn.NAV_WAYPOINT, frame, lat_deg=lat_deg,
+                                                   lon_deg=lon_deg), c.site)
+        if math.hypot(n, e) > MAX_RANGE_M:
+            return DENIED, f"Target: {math.hypot(n, e):.0f} m from home, beyond {MAX_RANGE_M:.0f} m"
+    else:
+        return DENIED, "Target: latitude/longitude out of range"
+    if switch and c.mode.name != "GUIDED":
+        r = c.set_mode("GUIDED", st)
+        if not r.ok:
+            return _result(r)
+    return _result(c.goto(n, e, height, st))
 
 
 def _whole(x: float) -> bool:
@@ -108,3 +169,10 @@ def position_target_local(c: Commander, st: VehicleState, m) -> tuple[int, str]:
         n, e = st.pos_ne_m
         return _result(c.goto(n + x, e + y, st.height_m - z, st))
     return DENIED, f"Position target: frame {frame} is not flown (LOCAL_NED, offsets, body)"
+
+
+def position_target_global(c: Commander, st: VehicleState, m) -> tuple[int, str]:
+    """SET_POSITION_TARGET_GLOBAL_INT: a GUIDED target (lat_int, lon_int in degE7)."""
+    if m.type_mask & IGNORE_POS:
+        return DENIED, "Position target: only positions are flown"
+    return global_target(c, st, m.coordinate_frame, m.lat_int * 1e-7, m.lon_int * 1e-7, m.alt)

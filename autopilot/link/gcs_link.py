@@ -32,7 +32,14 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
+GLOBAL_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                           mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                           mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                           mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
+INT32_MAX = 2 ** 31 - 1  # COMMAND_INT x, y: not given
+GUIDED_ITEM = 2  # MISSION_ITEM current = 2: a GUIDED target, not part of an upload
 MISSION_IDS = frozenset({
     mavlink.MAVLINK_MSG_ID_MISSION_COUNT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
     mavlink.MAVLINK_MSG_ID_MISSION_ITEM, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
@@ -187,25 +194,35 @@ class GcsLink:
         if mid in (mavlink.MAVLINK_MSG_ID_COMMAND_LONG, mavlink.MAVLINK_MSG_ID_COMMAND_INT):
             if not self._for_us(m):
                 return
+            frame = None
             if mid == mavlink.MAVLINK_MSG_ID_COMMAND_LONG:
                 p = [m.param1, m.param2, m.param3, m.param4, m.param5, m.param6, m.param7]
             else:
-                p = [m.param1, m.param2, m.param3, m.param4, m.x, m.y, m.z]
+                frame = m.frame
+                k = 1e-7 if frame in GLOBAL_FRAMES else 1e-4  # degE7, or local metres * 1e4
+                p = [m.param1, m.param2, m.param3, m.param4,
+                     math.nan if m.x == INT32_MAX else m.x * k,
+                     math.nan if m.y == INT32_MAX else m.y * k, m.z]
             link_level = self._link_command(m.command, p, addr)
             if link_level is not None:
                 result, why = link_level
             elif st is None:
                 result, why = mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
             else:
-                result, why = commands.command(self.ap.commander, st, m.command, p)
+                result, why = commands.command(self.ap.commander, st, m.command, p, frame)
             self._send(mavlink.MAVLink_command_ack_message(m.command, result, 0, 0,
                                                            m.get_srcSystem(),
                                                            m.get_srcComponent()), to=addr)
-            if why:
-                self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
+            severity = (mavlink.MAV_SEVERITY_INFO if why == "PreArm: checks passed"
+                        else mavlink.MAV_SEVERITY_WARNING)
+            for line in why.splitlines():
+                self._statustext(line, severity)
             self.after_command()
         elif mid in MISSION_IDS and self._for_us(m):
-            self._mission(mid, m, addr)
+            if getattr(m, "current", 0) == GUIDED_ITEM and getattr(m, "mission_type", 0) == 0:
+                self._guided_item(m, addr, st)
+            else:
+                self._mission(mid, m, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST and self._for_us(m):
             for i in range(len(self.table)):
                 self._send(self._param_value(i), to=addr)
@@ -238,9 +255,13 @@ class GcsLink:
             self.after_command()
         elif mid == mavlink.MAVLINK_MSG_ID_MANUAL_CONTROL and m.target in (0, SYSID):
             commands.manual_control(self.ap.commander, st, m)
-        elif (mid == mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED
+        elif (mid in (mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED,
+                      mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT)
               and self._for_us(m)):
-            _, why = commands.position_target_local(self.ap.commander, st, m)
+            target = (commands.position_target_local
+                      if mid == mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED
+                      else commands.position_target_global)
+            _, why = target(self.ap.commander, st, m)
             now = time.monotonic()
             if why and (why != self._last_refusal[0] or now - self._last_refusal[1] > 2.0):
                 self._last_refusal = (why, now)  # setpoints stream: say it once in a while
@@ -286,6 +307,24 @@ class GcsLink:
             r = self.ap.commander.set_mode(info.name, st)
             return (ok, "") if r.ok else (no, r.reason)
         return None
+
+    def _guided_item(self, m, addr, st) -> None:
+        """A MISSION_ITEM(_INT) with current = 2: ArduPilot's GUIDED target (MAVProxy's
+        `guided LAT LON ALT`), answered with a MISSION_ACK; needs GUIDED, as ArduPilot does."""
+        k = 1e-7 if m.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT else 1.0
+        if st is None:
+            result, why = mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
+        elif self.ap.commander.mode.name != "GUIDED":
+            result, why = mavlink.MAV_RESULT_DENIED, "Guided target: switch to GUIDED first"
+        else:
+            result, why = commands.global_target(self.ap.commander, st, m.frame, m.x * k,
+                                                 m.y * k, m.z)
+        ok = result == mavlink.MAV_RESULT_ACCEPTED
+        self._send(mavlink.MAVLink_mission_ack_message(
+            m.get_srcSystem(), m.get_srcComponent(),
+            mavlink.MAV_MISSION_ACCEPTED if ok else mavlink.MAV_MISSION_ERROR, 0), to=addr)
+        if why:
+            self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
 
     def _mission(self, mid: int, m, addr) -> None:
         ms, now = self.missions, time.monotonic()

@@ -47,6 +47,12 @@ class MissionRunner:
         self.reached.append(seq)
         self.reached_total += 1
 
+    def set_speed(self, speed_m_s: float | None) -> None:
+        """A new horizontal speed limit (None: the tuned one), the current leg included."""
+        self._speed = speed_m_s
+        if self._leg is not None:
+            self._leg.speed_max_m_s = speed_m_s
+
     def _leg_to(self, target: tuple[float, float, float]) -> Leg:
         """A leg to target; its NaN parts ('here') are the last leg's target, if any: a
         loiter after a waypoint holds that waypoint, not wherever the vehicle has drifted."""

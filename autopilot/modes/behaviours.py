@@ -140,6 +140,7 @@ class Guided(Behaviour):
         if self.leg is None or target is not self._target:  # a new target (NaN != NaN)
             self._target = target
             self.leg = Leg(self.c.leg_params, *target, speed_max_m_s=self.c.speed_max_m_s)
+        self.leg.speed_max_m_s = self.c.speed_max_m_s  # DO_CHANGE_SPEED takes effect at once
         return self.leg.update(st)
 
 

@@ -1,0 +1,144 @@
+"""Commands with positions and speeds over the GCS link, in process: DO_REPOSITION (COMMAND_LONG
+and COMMAND_INT), SET_POSITION_TARGET_GLOBAL_INT, MAVProxy's GUIDED mission item,
+DO_CHANGE_SPEED and RUN_PREARM_CHECKS; each with its refusal."""
+
+import math
+import socket
+
+import pytest
+from pymavlink.dialects.v20 import development as mav
+
+from autopilot.link.gcs_link import GcsLink
+from autopilot.loop import Autopilot, load_values
+from hauv import mission as msn
+from sim.model import load_config
+from sim.simulator import Simulator
+from tests.gcsclient import exchange
+from tests.test_closed_loop import run
+
+
+@pytest.fixture
+def flying():
+    """An autopilot armed in GUIDED after a takeoff to 1.5 m, and a ground station."""
+    gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    gcs.bind(("127.0.0.1", 0))
+    ap = Autopilot(load_values())
+    lk = GcsLink(ap, [gcs.getsockname()])
+    g = mav.MAVLink(None, 255, 190)
+    sim = Simulator(load_config(), seed=4)
+
+    def send(msg) -> list:
+        return exchange(lk, gcs, msg.pack(g))
+
+    run(sim, ap, 0.05)
+    got = send(g.command_long_encode(1, 1, mav.MAV_CMD_RUN_PREARM_CHECKS, 0, 0, 0, 0, 0, 0, 0,
+                                     0))
+    assert result(got) == mav.MAV_RESULT_ACCEPTED
+    assert "PreArm: estimator not ready" in texts(got)[0]
+    run(sim, ap, 1.2)
+    got = send(g.command_long_encode(1, 1, mav.MAV_CMD_RUN_PREARM_CHECKS, 0, 0, 0, 0, 0, 0, 0,
+                                     0))
+    assert texts(got) == ["PreArm: checks passed"]
+    send(g.command_long_encode(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0))
+    got = send(g.command_long_encode(1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 1.5))
+    assert result(got) == mav.MAV_RESULT_ACCEPTED
+    run(sim, ap, 3.0)
+    yield ap, g, send
+    lk.close()
+    gcs.close()
+
+
+def result(got) -> int:
+    return [m.result for m in got if m.get_type() == "COMMAND_ACK"][-1]
+
+
+def texts(got) -> list[str]:
+    return [m.text for m in got if m.get_type() == "STATUSTEXT"]
+
+
+def latlon(site, n_m: float, e_m: float) -> tuple[float, float]:
+    return msn.from_local(n_m, e_m, site)
+
+
+def near(target, n, e, h, tol=0.02) -> bool:
+    return all(abs(a - b) <= tol for a, b in zip(target, (n, e, h)))
+
+
+def test_reposition_long_and_int_and_its_refusals(flying):
+    ap, g, send = flying
+    c, site = ap.commander, ap.commander.site
+    lat, lon = latlon(site, 3.0, -2.0)
+    # COMMAND_LONG: no frame, altitude AMSL (PX4's reading); float32 degrees are good to
+    # about 0.4 m here, which is why COMMAND_INT exists
+    got = send(g.command_long_encode(1, 1, mav.MAV_CMD_DO_REPOSITION, 0, -1, 0, 0, math.nan,
+                                     lat, lon, site.surface_alt_amsl_m + 2.0))
+    assert result(got) == mav.MAV_RESULT_ACCEPTED
+    assert near(c.guided_target, 3.0, -2.0, 2.0, tol=0.5)
+    # COMMAND_INT above home, with a speed; a depth is a negative relative altitude
+    lat, lon = latlon(site, 6.0, 1.0)
+    got = send(g.command_int_encode(1, 1, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                    mav.MAV_CMD_DO_REPOSITION, 0, 0, 0.8, 0, 0, math.nan,
+                                    round(lat * 1e7), round(lon * 1e7), -1.0))
+    assert result(got) == mav.MAV_RESULT_ACCEPTED and near(c.guided_target, 6.0, 1.0, -1.0)
+    assert c.speed_max_m_s == pytest.approx(0.8)
+    # out of GUIDED without the change-mode flag: refused, target unchanged
+    send(g.command_long_encode(1, 1, mav.MAV_CMD_DO_SET_MODE, 0,
+                               mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 16, 0, 0, 0, 0, 0))
+    assert c.mode.name == "POSHOLD"
+    got = send(g.command_int_encode(1, 1, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                    mav.MAV_CMD_DO_REPOSITION, 0, 0, -1, 0, 0, math.nan,
+                                    round(lat * 1e7), round(lon * 1e7), 1.0))
+    assert result(got) == mav.MAV_RESULT_DENIED and "GUIDED" in texts(got)[0]
+    # with it: back to GUIDED and off to the target
+    got = send(g.command_int_encode(1, 1, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                    mav.MAV_CMD_DO_REPOSITION, 0, 0, -1,
+                                    mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, math.nan,
+                                    round(lat * 1e7), round(lon * 1e7), 1.0))
+    assert result(got) == mav.MAV_RESULT_ACCEPTED and c.mode.name == "GUIDED"
+    assert near(c.guided_target, 6.0, 1.0, 1.0)
+    # refusals: no such frame, below the floor, too far, latitude out of range
+    before = c.guided_target
+    for frame, x, y, z in ((mav.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT, lat, lon, 1.0),
+                           (mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, lat, lon, -50.0),
+                           (mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, lat + 1.0, lon, 1.0),
+                           (mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 95.0, lon, 1.0)):
+        got = send(g.command_int_encode(1, 1, frame, mav.MAV_CMD_DO_REPOSITION, 0, 0, -1, 0, 0,
+                                        math.nan, round(x * 1e7), round(y * 1e7), z))
+        assert result(got) == mav.MAV_RESULT_DENIED and texts(got), (frame, x, z)
+    assert c.guided_target == before
+
+
+def test_global_targets_guided_items_and_speed(flying):
+    ap, g, send = flying
+    c, site = ap.commander, ap.commander.site
+    lat, lon = latlon(site, -4.0, 5.0)
+    send(g.set_position_target_global_int_encode(0, 1, 1, mav.MAV_FRAME_GLOBAL_INT, 0b110111111000,
+                                                 round(lat * 1e7), round(lon * 1e7),
+                                                 site.surface_alt_amsl_m + 1.0,
+                                                 0, 0, 0, 0, 0, 0, 0, 0))
+    assert near(c.guided_target, -4.0, 5.0, 1.0)
+    # MAVProxy's `guided LAT LON ALT`: a MISSION_ITEM_INT with current = 2
+    lat, lon = latlon(site, 2.0, 2.0)
+    got = send(g.mission_item_int_encode(1, 1, 0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                         mav.MAV_CMD_NAV_WAYPOINT, 2, 0, 0, 0, 0, 0,
+                                         round(lat * 1e7), round(lon * 1e7), 1.2, 0))
+    ack = [m for m in got if m.get_type() == "MISSION_ACK"]
+    assert ack[0].type == mav.MAV_MISSION_ACCEPTED and near(c.guided_target, 2.0, 2.0, 1.2)
+    assert len(c.mission) == 0  # a target, not an upload
+    # DO_CHANGE_SPEED: ground speed taken, -2 back to the default, climb speed refused
+    for args, want, speed in (((1, 0.5), mav.MAV_RESULT_ACCEPTED, 0.5),
+                              ((1, -1), mav.MAV_RESULT_ACCEPTED, 0.5),
+                              ((2, 0.3), mav.MAV_RESULT_DENIED, 0.5),
+                              ((1, 99.0), mav.MAV_RESULT_DENIED, 0.5),
+                              ((0, -2), mav.MAV_RESULT_ACCEPTED, None)):
+        got = send(g.command_long_encode(1, 1, mav.MAV_CMD_DO_CHANGE_SPEED, 0, *args, 0, 0, 0,
+                                         0, 0))
+        assert result(got) == want and c.speed_max_m_s == speed, args
+    # the GUIDED item outside GUIDED: a MISSION_ERROR with the reason
+    send(g.command_long_encode(1, 1, mav.MAV_CMD_DO_SET_MODE, 0,
+                               mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 16, 0, 0, 0, 0, 0))
+    got = send(g.mission_item_int_encode(1, 1, 0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                         mav.MAV_CMD_NAV_WAYPOINT, 2, 0, 0, 0, 0, 0,
+                                         round(lat * 1e7), round(lon * 1e7), 1.2, 0))
+    ack = [m for m in got if m.get_type() == "MISSION_ACK"]
+    assert ack[0].type == mav.MAV_MISSION_ERROR and "GUIDED" in texts(got)[0]
