@@ -1,66 +1,25 @@
-"""hauv-sitl: the whole SITL in one command (a first version; issue 5 completes it).
+"""hauv-sitl: the whole SITL in one command, as ArduPilot's sim_vehicle.py.
 
-`hauv-sitl --demo` flies the paper's five-stage mission (missions/naviator.yaml) headless and
-as fast as lockstep allows. It starts hauv-autopilot and hauv-sim as separate processes on free
-loopback ports and records the ground-station traffic as a tlog (readable by pymavlink's
-mavlogdump.py). When the mission ends with the landing, it writes the sim's truth log and a
-PNG like the paper's Figs 6-7, prints a summary and the paths, and exits 0. Ctrl-C or SIGTERM
-ends both children.
+`hauv-sitl` starts hauv-autopilot and hauv-sim as separate processes (gcs.launcher) and runs
+until Ctrl-C or SIGTERM, which end both: connect QGroundControl or MAVProxy to udp 14550 and
+MAVSDK to 14540 (plus 10 per --instance). `hauv-sitl --demo` flies the paper's five-stage
+mission (missions/naviator.yaml) headless and as fast as lockstep allows, then writes the sim's
+truth log and a PNG like the paper's Figs 6-7, prints a summary and the paths, and exits 0 only
+if the mission completed. Every run records the ground-station traffic as a tlog (readable by
+pymavlink's mavlogdump.py).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
+import math
 import signal
-import socket
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import missions
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class TlogRecorder:
-    """A ground-station socket that writes every MAVLink message it receives to a tlog: each
-    message prefixed by its arrival time, microseconds since 1970 as a big-endian uint64 (the
-    format pymavlink's mavlogdump.py and MAVProxy read)."""
-
-    def __init__(self, path: Path) -> None:
-        from pymavlink.dialects.v20 import development as mav
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", 0))
-        self.port = self.sock.getsockname()[1]
-        self.mav = mav.MAVLink(None, 255, 190)
-        self.mav.robust_parsing = True
-        self.file = path.open("wb")
-        self.messages = 0
-
-    def poll(self, timeout_s: float) -> None:
-        """Record what arrives within timeout_s."""
-        import select
-        import struct
-        end = time.monotonic() + timeout_s
-        while (left := end - time.monotonic()) > 0:
-            if not select.select([self.sock], [], [], left)[0]:
-                return
-            data = self.sock.recv(65535)
-            usec = int(time.time() * 1e6)
-            for m in self.mav.parse_buffer(data) or []:
-                if m.get_type() != "BAD_DATA":
-                    self.file.write(struct.pack(">Q", usec) + m.get_msgbuf())
-                    self.messages += 1
-
-    def close(self) -> None:
-        self.file.close()
-        self.sock.close()
+from gcs.launcher import LaunchError, Options, Ports, Sitl
 
 
 def summary(truth_csv: Path) -> str:
@@ -87,92 +46,108 @@ def summary(truth_csv: Path) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
+def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hauv-sitl", description=__doc__.splitlines()[0])
     ap.add_argument("--demo", action="store_true",
-                    help="fly the paper's five-stage mission and write the log, plot, summary")
+                    help="fly the paper's five-stage mission as fast as lockstep allows and "
+                         "write the log, plot and summary")
+    ap.add_argument("--instance", type=int, default=0, metavar="N",
+                    help="vehicle N of several: every port plus 10*N (default 0)")
+    ap.add_argument("--speedup", type=float, default=None, metavar="S",
+                    help="sim time per wall time: 1 real time (default), 0 as fast as "
+                         "lockstep allows (the --demo default)")
+    ap.add_argument("--out", action="append", default=[], metavar="URL",
+                    help="also send to this ground station, udp:HOST:PORT (repeatable)")
+    ap.add_argument("--state-dir", default=None, metavar="DIR",
+                    help="keep parameters set from a ground station here, across runs")
+    ap.add_argument("--params", default=None, metavar="FILE",
+                    help="YAML overrides of any declared parameter")
     ap.add_argument("--log-dir", default="hauv-logs", metavar="DIR",
-                    help="where the tlog, truth log and plot go (default ./hauv-logs)")
+                    help="where the tlog, truth log, process logs and plot go "
+                         "(default ./hauv-logs)")
     ap.add_argument("--seed", type=int, default=0, metavar="N", help="the sim's noise seed")
+    ap.add_argument("--duration", type=float, default=None, metavar="S",
+                    help="stop after this much sim time (default: run until stopped)")
     ap.add_argument("--timeout", type=float, default=600.0, metavar="S",
-                    help="give up after this many seconds of wall time")
-    args = ap.parse_args(argv)
-    if not args.demo:
-        ap.error("only --demo is there yet (issue 5 adds the rest)")
+                    help="--demo: give up after this many seconds of wall time")
+    return ap
 
-    out = Path(args.log_dir)
-    out.mkdir(parents=True, exist_ok=True)
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)
+    for name, x, lo, hi in (("--instance", args.instance, 0, 99),
+                            ("--speedup", speedup, 0.0, 1000.0)):
+        if not (math.isfinite(x) and lo <= x <= hi):
+            print(f"hauv-sitl: {name} must be {lo:g} to {hi:g}", file=sys.stderr)
+            return 2
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    tlog, truth, png = (out / f"demo-{stamp}.tlog", out / f"demo-{stamp}-truth.csv",
-                        out / f"demo-{stamp}.png")
-    ap_log, sim_log = out / f"demo-{stamp}-autopilot.log", out / f"demo-{stamp}-sim.log"
-    sim_port = free_port()
-    gcs = TlogRecorder(tlog)
-    gcs_port = gcs.port
-    children: list[subprocess.Popen] = []
+    opt = Options(Path(args.log_dir), f"{'demo' if args.demo else 'sitl'}-{stamp}",
+                  instance=args.instance, speedup=speedup, seed=args.seed, outs=args.out,
+                  state_dir=args.state_dir, params=args.params, duration_s=args.duration)
+    if args.demo:
+        opt.mission, opt.auto = str(missions.path("naviator")), True
+        opt.stop_on_disarm_s, opt.duration_s = 1.0, opt.duration_s or 300.0
 
-    def stop(*_: object) -> None:
-        for p in children:
-            if p.poll() is None:
-                os.kill(p.pid, signal.SIGTERM)
+    def terminate(*_: object) -> None:
+        raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, lambda *a: (stop(), sys.exit(130)))
+    signal.signal(signal.SIGTERM, terminate)
+    sitl = Sitl(opt)
     try:
-        children.append(subprocess.Popen(
-            [sys.executable, "-m", "autopilot.cli", "--sim", f"udpin:127.0.0.1:{sim_port}",
-             "--out", f"udp:127.0.0.1:{gcs_port}", "--mission",
-             str(missions.path("naviator")), "--auto"], stderr=ap_log.open("w")))
-        time.sleep(0.5)
-        if children[0].poll() is not None:
-            print(f"hauv-sitl: hauv-autopilot ended at start: {ap_log.read_text()}",
-                  file=sys.stderr)
-            return 1
-        children.append(subprocess.Popen(
-            [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{sim_port}",
-             "--speedup", "0", "--seed", str(args.seed), "--log", str(truth),
-             "--stop-on-disarm", "1", "--duration", "300"], stderr=sim_log.open("w")))
-        end = time.monotonic() + args.timeout
-        while children[1].poll() is None and time.monotonic() < end:
-            gcs.poll(0.2)
-            if children[0].poll() is not None:
-                print(f"hauv-sitl: hauv-autopilot died during the flight; see {ap_log}",
-                      file=sys.stderr)
+        with sitl:
+            if not args.demo:
+                print(banner(sitl, speedup), flush=True)
+            end = time.monotonic() + (args.timeout if args.demo else math.inf)
+            while not sitl.sim_done and time.monotonic() < end:
+                sitl.run_for(0.2)
+                sitl.check()
+            if not sitl.sim_done:
+                print(f"hauv-sitl: no landing within {args.timeout:.0f} s", file=sys.stderr)
                 return 1
-        if children[1].poll() is None:
-            print(f"hauv-sitl: no landing within {args.timeout:.0f} s", file=sys.stderr)
-            return 1
-    except KeyboardInterrupt:
-        print("hauv-sitl: interrupted; stopping both processes", file=sys.stderr)
-        return 130
-    finally:
-        stop()
-        for p in children:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                os.kill(p.pid, signal.SIGKILL)
-        gcs.close()
-    if children[1].returncode != 0:
-        print(f"hauv-sitl: hauv-sim failed; see {sim_log}", file=sys.stderr)
+    except LaunchError as exc:
+        print(f"hauv-sitl: {exc}", file=sys.stderr)
         return 1
-    done = [line for line in ap_log.read_text().splitlines() if "mission=" in line]
+    except KeyboardInterrupt:
+        print("hauv-sitl: stopped; both processes ended", file=sys.stderr)
+        print(f"tlog:  {sitl.tlog}\ntruth: {sitl.truth}\nlogs:  {sitl.ap_log}, {sitl.sim_log}")
+        return 0 if not args.demo else 130
+    return report(sitl) if args.demo else 0
+
+
+def banner(sitl: Sitl, speedup: float) -> str:
+    p: Ports = sitl.ports
+    pace = "as fast as lockstep allows" if speedup == 0 else f"at {speedup:g}x real time"
+    return (f"hauv-sitl: instance {p.instance} running {pace}; Ctrl-C stops both processes\n"
+            f"  ground stations (QGroundControl, MAVProxy): udp 127.0.0.1:{p.gcs}, e.g. "
+            f"mavproxy.py --master=udpin:0.0.0.0:{p.gcs}\n"
+            f"  API (MAVSDK): udp 127.0.0.1:{p.api}, e.g. udpin://0.0.0.0:{p.api}\n"
+            f"  simulator link: udp 127.0.0.1:{p.sim}; pids: hauv-autopilot "
+            f"{sitl.autopilot.pid if sitl.autopilot else '-'}, hauv-sim "
+            f"{sitl.sim.pid if sitl.sim else '-'}\n"
+            f"  logs: {sitl.tlog}, {sitl.ap_log}, {sitl.sim_log}")
+
+
+def report(sitl: Sitl) -> int:
+    """The demo's summary, plot and paths; 0 only if the mission completed."""
+    text = sitl.ap_log.read_text()
+    done = [line for line in text.splitlines() if "mission=" in line]
     progress = done[-1].split("mission=")[1] if done else "?"
-    print(summary(truth))
-    print(f"mission: {progress} items" + ("" if "Landed" in ap_log.read_text() else
-                                          " (no landing)"))
+    print(summary(sitl.truth))
+    print(f"mission: {progress} items" + ("" if "Landed" in text else " (no landing)"))
+    png: Path | None = sitl.tlog.with_suffix(".png")
     try:
         from sim.plot import plot
         from sim.truthlog import read
-        plot(read(truth), png, "missions/naviator.yaml: the paper's five stages")
+        plot(read(sitl.truth), png, "missions/naviator.yaml: the paper's five stages")
     except ImportError:
-        png = None  # type: ignore[assignment]
+        png = None
         print('hauv-sitl: no plot without matplotlib: pip install -e ".[plot]"',
               file=sys.stderr)
-    print(f"tlog:  {tlog}\ntruth: {truth}\nlogs:  {ap_log}, {sim_log}"
+    print(f"tlog:  {sitl.tlog}\ntruth: {sitl.truth}\nlogs:  {sitl.ap_log}, {sitl.sim_log}"
           + (f"\nplot:  {png}" if png else ""))
     total = progress.split("/")
-    ok = len(total) == 2 and total[0] == total[1] and "Landed" in ap_log.read_text()
-    return 0 if ok else 1
+    return 0 if len(total) == 2 and total[0] == total[1] and "Landed" in text else 1
 
 
 if __name__ == "__main__":

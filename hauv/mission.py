@@ -35,7 +35,7 @@ COMMAND_NAMES = {
 NAV_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND,
                           NAV_TAKEOFF, NAV_DELAY})
 POSITIONAL = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF})
-HERE_OK = frozenset({NAV_LOITER_TIME, NAV_LAND})  # in FRAME_MISSION: where the vehicle is
+HERE_OK = frozenset({NAV_LOITER_TIME, NAV_LAND})  # may be flown "here" (see is_here)
 
 # MAV_FRAME numbers the model accepts for positional items, and what their altitude means
 FRAME_GLOBAL = 0  # altitude AMSL
@@ -125,7 +125,7 @@ def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m:
         _finite(seq, f"{name} {pname}", getattr(item, pname))
     if math.isinf(item.param4):
         raise MissionError(seq, f"{name} param4 (yaw) is infinite (NaN: keep the heading)")
-    if cmd in POSITIONAL and not (item.frame == FRAME_MISSION and cmd in HERE_OK):
+    if cmd in POSITIONAL and not is_here(item):
         if item.frame not in RELATIVE_FRAMES | AMSL_FRAMES:
             raise MissionError(seq, f"{name}: frame {item.frame} is not supported (use "
                                     "GLOBAL_RELATIVE_ALT_INT, 6)")
@@ -171,11 +171,20 @@ def validate(items: list[MissionItem] | tuple[MissionItem, ...], site: Site,
     return Mission(tuple(items))
 
 
+def is_here(item: MissionItem) -> bool:
+    """A loiter or land where the vehicle is, at its height: in FRAME_MISSION, or at latitude,
+    longitude and altitude 0 in any frame (ArduPilot's convention; MAVProxy, Mission Planner
+    and our WPL writer write it so)."""
+    return item.command in HERE_OK and (
+        item.frame == FRAME_MISSION
+        or (item.lat_deg == 0.0 and item.lon_deg == 0.0 and item.alt_m == 0.0))
+
+
 def local_target(item: MissionItem, site: Site) -> tuple[float, float, float]:
     """North, east (m from home) and height above the surface (m; negative: depth). An item
     at latitude and longitude 0 means 'here' (MAVLink's convention): north and east are NaN;
-    one in FRAME_MISSION (loiter or land) is 'here' at the current height too: all NaN."""
-    if item.frame == FRAME_MISSION:
+    a loiter or land `is_here` is 'here' at the current height too: all NaN."""
+    if is_here(item):
         return float("nan"), float("nan"), float("nan")
     if item.frame in AMSL_FRAMES:
         h = item.alt_m - site.surface_alt_amsl_m

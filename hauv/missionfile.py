@@ -101,9 +101,10 @@ def _yaml_item(where: str, entry: Any, site: m.Site) -> m.MissionItem:
         if "m_s" not in a:
             raise MissionFileError(f"{where}: speed needs m_s")
         p1, p2 = 1.0, a["m_s"]  # param1 1: ground speed
-    here = lat == 0.0 and lon == 0.0 and "alt" not in a  # loiter or land where it is
-    frame = m.FRAME_MISSION if cmd in (m.DO_JUMP, m.DO_CHANGE_SPEED, m.NAV_DELAY) or (
-        here and cmd in m.HERE_OK) else m.FRAME_GLOBAL_RELATIVE_ALT_INT
+    # a loiter or land with no position is flown where the vehicle is: lat, lon, alt 0
+    # (m.is_here), as ArduPilot's tools write it
+    frame = m.FRAME_MISSION if cmd in (m.DO_JUMP, m.DO_CHANGE_SPEED, m.NAV_DELAY) \
+        else m.FRAME_GLOBAL_RELATIVE_ALT_INT
     if cmd == m.NAV_DELAY:
         p1, p2 = a["seconds"], -1.0
     return m.MissionItem(cmd, frame, p1, p2, 0.0, a.get("yaw", float("nan")), lat, lon,
@@ -153,8 +154,6 @@ def parse_wpl(text: str, name: str = "<mission>") -> list[m.MissionItem]:
             p1 -= 1  # WPL numbers items from home (0); ours from the first item
         if cmd in m.POSITIONAL and p4 == 0.0:
             p4 = math.nan  # what MAVProxy, QGC and Mission Planner write for "no heading"
-        if cmd in m.HERE_OK and lat == 0.0 and lon == 0.0 and alt == 0.0:
-            frame = m.FRAME_MISSION  # ArduPilot's "here, at the current altitude"
         items.append(m.MissionItem(cmd, frame, p1, p2, p3, p4, lat, lon, alt, bool(auto)))
     return items
 

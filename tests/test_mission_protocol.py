@@ -190,4 +190,4 @@ def test_ardupilot_here_items_loiter_where_the_vehicle_is(link):
     here = msn.MissionItem(msn.NAV_LOITER_TIME, msn.FRAME_GLOBAL_RELATIVE_ALT_INT, 2.0)
     items = [*DEMO[:3], here, *DEMO[4:]]  # a loiter at lat, lon, alt 0 (MAVProxy's wp load)
     assert acks(cl.upload(items))[-1].type == mav.MAV_MISSION_ACCEPTED
-    assert ap.commander.mission.items[3].frame == msn.FRAME_MISSION  # here, at its depth
+    assert msn.is_here(ap.commander.mission.items[3])  # here, at its depth

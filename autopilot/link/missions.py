@@ -52,14 +52,10 @@ class Upload:
 
 
 def to_item(m, is_int: bool) -> msn.MissionItem:
-    """A MISSION_ITEM_INT (x, y in degE7) or MISSION_ITEM (degrees) as the model's item. A
-    loiter or land at latitude, longitude and altitude 0 is ArduPilot's "here, at the current
-    altitude" (MAVProxy and Mission Planner write it so): FRAME_MISSION in the model."""
+    """A MISSION_ITEM_INT (x, y in degE7) or MISSION_ITEM (degrees) as the model's item, frame
+    and all as sent (a loiter at 0, 0, 0 is "here": `hauv.mission.is_here`)."""
     k = 1e-7 if is_int else 1.0
-    frame = m.frame
-    if m.command in msn.HERE_OK and m.x == 0 and m.y == 0 and m.z == 0:
-        frame = msn.FRAME_MISSION
-    return msn.MissionItem(m.command, frame, m.param1, m.param2, m.param3, m.param4,
+    return msn.MissionItem(m.command, m.frame, m.param1, m.param2, m.param3, m.param4,
                            m.x * k, m.y * k, m.z, bool(m.autocontinue))
 
 
@@ -189,9 +185,12 @@ class MissionService:
                                  site.home_lat_deg, site.home_lon_deg, site.surface_alt_amsl_m)
         else:
             it = _jump_shift(mission.items[m.seq - k], k, m.seq)
+        current = self.c.mission_seq + k
+        if k and self.c.runner is None and self.c.mission_seq == 0:
+            current = 0  # not started: ArduPilot's files flag home current
         self.send(mavlink.MAVLink_mission_item_int_message(
             m.get_srcSystem(), m.get_srcComponent(), m.seq, it.frame, it.command,
-            int(m.seq == self.c.mission_seq + k), int(it.autocontinue), it.param1, it.param2,
+            int(m.seq == current), int(it.autocontinue), it.param1, it.param2,
             it.param3, it.param4, round(it.lat_deg * 1e7), round(it.lon_deg * 1e7), it.alt_m,
             MISSION), addr)
 

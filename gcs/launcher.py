@@ -1,0 +1,201 @@
+"""The two SITL processes, started and ended together: hauv-autopilot, then hauv-sim, on
+matching loopback ports, each writing its own log, plus a tlog of the ground-station traffic.
+
+Ports for instance N (as PX4 and ArduPilot SITL number them): the autopilot listens for the sim
+on 4560 + 10N and sends to ground stations on 14550 + 10N and to APIs on 14540 + 10N. The tlog
+recorder is one more output on a free port. Children are ended by PID: SIGTERM, then SIGKILL
+after a grace period.
+"""
+
+from __future__ import annotations
+
+import os
+import select
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+READY_TIMEOUT_S = 15.0  # the autopilot says it is listening within this (imports included)
+GRACE_S = 10.0
+
+
+class LaunchError(RuntimeError):
+    """A child that could not start or died; the message names it and its log."""
+
+
+@dataclass(frozen=True)
+class Ports:
+    instance: int = 0
+
+    @property
+    def sim(self) -> int:
+        return 4560 + 10 * self.instance
+
+    @property
+    def gcs(self) -> int:
+        return 14550 + 10 * self.instance
+
+    @property
+    def api(self) -> int:
+        return 14540 + 10 * self.instance
+
+
+class TlogRecorder:
+    """A ground-station socket that writes every MAVLink message it receives to a tlog: each
+    message prefixed by its arrival time, microseconds since 1970 as a big-endian uint64 (the
+    format pymavlink's mavlogdump.py and MAVProxy read)."""
+
+    def __init__(self, path: Path) -> None:
+        from pymavlink.dialects.v20 import development as mav
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.port = self.sock.getsockname()[1]
+        self.mav = mav.MAVLink(None, 255, 190)
+        self.mav.robust_parsing = True
+        self.file = path.open("wb")
+        self.messages = 0
+
+    def poll(self, timeout_s: float) -> None:
+        """Record what arrives within timeout_s."""
+        end = time.monotonic() + timeout_s
+        while (left := end - time.monotonic()) > 0:
+            if not select.select([self.sock], [], [], left)[0]:
+                return
+            data = self.sock.recv(65535)
+            usec = int(time.time() * 1e6)
+            for m in self.mav.parse_buffer(data) or []:
+                if m.get_type() != "BAD_DATA":
+                    self.file.write(struct.pack(">Q", usec) + m.get_msgbuf())
+                    self.messages += 1
+
+    def close(self) -> None:
+        self.file.close()
+        self.sock.close()
+
+
+@dataclass
+class Options:
+    """What both processes are started with (paths may be None: not used)."""
+
+    log_dir: Path
+    name: str  # the logs' common prefix
+    instance: int = 0
+    speedup: float = 1.0
+    seed: int = 0
+    outs: list[str] = field(default_factory=list)
+    state_dir: str | None = None
+    params: str | None = None
+    mission: str | None = None
+    auto: bool = False
+    stop_on_disarm_s: float | None = None
+    duration_s: float | None = None
+
+
+class Sitl:
+    """Both processes of one SITL vehicle. Use as a context manager: the children end with it."""
+
+    def __init__(self, opt: Options) -> None:
+        self.opt = opt
+        self.ports = Ports(opt.instance)
+        d, n = opt.log_dir, opt.name
+        self.tlog, self.truth = d / f"{n}.tlog", d / f"{n}-truth.csv"
+        self.ap_log, self.sim_log = d / f"{n}-autopilot.log", d / f"{n}-sim.log"
+        self.recorder: TlogRecorder | None = None
+        self.autopilot: subprocess.Popen | None = None
+        self.sim: subprocess.Popen | None = None
+
+    def __enter__(self) -> Sitl:
+        try:
+            self.start()
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.stop()
+
+    def start(self) -> None:
+        o, p = self.opt, self.ports
+        o.log_dir.mkdir(parents=True, exist_ok=True)
+        self.recorder = TlogRecorder(self.tlog)
+        cmd = [sys.executable, "-m", "autopilot.cli", "--instance", str(o.instance),
+               "--sim", f"udpin:127.0.0.1:{p.sim}", "--out",
+               f"udp:127.0.0.1:{self.recorder.port}"]
+        for url in o.outs:
+            cmd += ["--out", url]
+        for flag, value in (("--state-dir", o.state_dir), ("--params", o.params),
+                            ("--mission", o.mission)):
+            if value is not None:
+                cmd += [flag, str(value)]
+        if o.auto:
+            cmd.append("--auto")
+        self.autopilot = subprocess.Popen(cmd, stderr=self.ap_log.open("w"),
+                                          stdout=subprocess.DEVNULL)
+        self._wait_listening()
+        cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{p.sim}",
+               "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth)]
+        for flag, value in (("--stop-on-disarm", o.stop_on_disarm_s),
+                            ("--duration", o.duration_s)):
+            if value is not None:
+                cmd += [flag, str(value)]
+        self.sim = subprocess.Popen(cmd, stderr=self.sim_log.open("w"), stdout=subprocess.DEVNULL)
+
+    def _wait_listening(self) -> None:
+        assert self.autopilot is not None
+        end = time.monotonic() + READY_TIMEOUT_S
+        while time.monotonic() < end:
+            text = self.ap_log.read_text()
+            if "listening for the simulator" in text:
+                return
+            if self.autopilot.poll() is not None:
+                raise LaunchError(f"hauv-autopilot did not start: {last_line(text)}")
+            time.sleep(0.05)
+        raise LaunchError(f"hauv-autopilot did not start within {READY_TIMEOUT_S:.0f} s; "
+                          f"see {self.ap_log}")
+
+    def check(self) -> None:
+        """LaunchError if a child has died; the sim ending by itself (duration, disarm) is not
+        a death when it exited 0."""
+        assert self.autopilot is not None and self.sim is not None
+        if self.autopilot.poll() is not None:
+            raise LaunchError(f"hauv-autopilot ended (exit {self.autopilot.returncode}): "
+                              f"{last_line(self.ap_log.read_text())}; see {self.ap_log}")
+        if self.sim.poll() not in (None, 0):
+            raise LaunchError(f"hauv-sim ended (exit {self.sim.returncode}): "
+                              f"{last_line(self.sim_log.read_text())}; see {self.sim_log}")
+
+    @property
+    def sim_done(self) -> bool:
+        return self.sim is not None and self.sim.poll() == 0
+
+    def run_for(self, seconds: float) -> None:
+        """Record the tlog for `seconds` of wall time."""
+        assert self.recorder is not None
+        self.recorder.poll(seconds)
+
+    def stop(self) -> None:
+        """End the children by PID (SIGTERM, then SIGKILL after GRACE_S) and close the tlog."""
+        children = [p for p in (self.sim, self.autopilot) if p is not None]
+        for p in children:
+            if p.poll() is None:
+                os.kill(p.pid, signal.SIGTERM)
+        for p in children:
+            try:
+                p.wait(timeout=GRACE_S)
+            except subprocess.TimeoutExpired:
+                os.kill(p.pid, signal.SIGKILL)
+                p.wait(timeout=GRACE_S)
+        if self.recorder is not None:
+            self.recorder.close()
+            self.recorder = None
+
+
+def last_line(text: str) -> str:
+    lines = [x for x in text.strip().splitlines() if x.strip()]
+    return lines[-1] if lines else "(no output)"

@@ -1,0 +1,155 @@
+"""Test helpers for real processes: `hauv-sitl` on a free instance, and a line-oriented child
+(MAVProxy on a pipe) to send commands to and wait for output from. Every child is ended by its
+PID, even when the test fails, and every wait has a timeout."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import queue
+import random
+import re
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from gcs.launcher import Ports
+
+
+def _free(port: int, kind: int = socket.SOCK_DGRAM) -> bool:
+    with socket.socket(socket.AF_INET, kind) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def free_instance() -> int:
+    """An instance number whose sim, GCS and API ports are all free now."""
+    for n in random.Random(os.getpid() ^ time.monotonic_ns()).sample(range(20, 100), 80):
+        p = Ports(n)
+        if all(_free(x) for x in (p.sim, p.gcs, p.api)):
+            return n
+    raise RuntimeError("no free SITL instance between 20 and 99")
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def end(p: subprocess.Popen, grace_s: float = 15.0) -> bool:
+    """SIGTERM, then SIGKILL after grace_s, by PID; False if it had to be killed."""
+    if p.poll() is None:
+        os.kill(p.pid, signal.SIGTERM)
+        try:
+            p.wait(timeout=grace_s)
+        except subprocess.TimeoutExpired:
+            os.kill(p.pid, signal.SIGKILL)
+            p.wait(timeout=grace_s)
+            return False
+    return True
+
+
+class Sitl:
+    """`hauv-sitl --instance N` as a process; its children's PIDs come from its banner so
+    that they can be ended too if it cannot end them itself."""
+
+    def __init__(self, log_dir: Path, *extra: str, speedup: float = 1.0) -> None:
+        self.instance = free_instance()
+        self.ports = Ports(self.instance)
+        self.log_dir = log_dir
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "gcs.sitl", "--instance", str(self.instance), "--speedup",
+             f"{speedup:g}", "--log-dir", str(log_dir), *extra],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lines = Lines(self.proc)
+        m = self.lines.expect(r"pids: hauv-autopilot (\d+), hauv-sim (\d+)", 30.0)
+        self.child_pids = [int(m.group(1)), int(m.group(2))]
+
+    def close(self) -> None:
+        if not end(self.proc, 25.0):  # it could not end its children: end them by PID
+            for pid in self.child_pids:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGKILL)
+
+    def log(self, which: str) -> str:
+        """The autopilot's or the sim's log ('autopilot' or 'sim')."""
+        return next(self.log_dir.glob(f"*-{which}.log")).read_text()
+
+
+class Lines:
+    """A child's output, line by line, read on a thread; expect() waits for a pattern."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        self.proc = proc
+        self.seen: list[str] = []
+        self._q: queue.Queue[str | None] = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self._q.put(line.rstrip("\n"))
+        self._q.put(None)
+
+    def expect(self, pattern: str, timeout_s: float) -> re.Match:
+        """The first new line matching pattern; AssertionError with the output on a timeout."""
+        rx = re.compile(pattern)
+        end_t = time.monotonic() + timeout_s
+        while (left := end_t - time.monotonic()) > 0:
+            try:
+                line = self._q.get(timeout=left)
+            except queue.Empty:
+                break
+            if line is None:
+                break
+            self.seen.append(line)
+            if m := rx.search(line):
+                return m
+        tail = "\n".join(self.seen[-25:])
+        raise AssertionError(f"no line matching {pattern!r} within {timeout_s:g} s; "
+                             f"last output:\n{tail}")
+
+    def drain(self, seconds: float) -> list[str]:
+        """Every line that arrives within `seconds`."""
+        got, end_t = [], time.monotonic() + seconds
+        while (left := end_t - time.monotonic()) > 0:
+            try:
+                line = self._q.get(timeout=left)
+            except queue.Empty:
+                break
+            if line is None:
+                break
+            self.seen.append(line)
+            got.append(line)
+        return got
+
+
+class Child:
+    """A command-line program on a pipe (MAVProxy): send lines, expect output."""
+
+    def __init__(self, cmd: list[str], cwd: Path) -> None:
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, cwd=cwd, bufsize=1)
+        self.lines = Lines(self.proc)
+
+    def send(self, line: str) -> None:
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(line + "\n")
+        self.proc.stdin.flush()
+
+    def expect(self, pattern: str, timeout_s: float = 10.0) -> re.Match:
+        return self.lines.expect(pattern, timeout_s)
+
+    def drain(self, seconds: float) -> list[str]:
+        return self.lines.drain(seconds)
+
+    def close(self) -> None:
+        end(self.proc, 10.0)
