@@ -1,0 +1,115 @@
+"""MAVSDK (mavsdk-grpc with its bundled mavsdk_server) against `hauv-sitl` on the API port, as a
+user's script drives it: it connects, reads the version, uploads a mission_raw with a depth
+and downloads it exactly, gets and sets a parameter, arms, takes off and lands with the action
+API, and sees the vehicle disarm on the pad."""
+
+import asyncio
+import importlib.util
+import math
+import struct
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from autopilot.loop import load_values
+from hauv import mission as msn
+from tests.sitlproc import Sitl, end, free_tcp_port
+
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk_grpc") is None,
+                                reason="mavsdk-grpc is not installed: pip install mavsdk-grpc")
+
+
+def f32(x: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", x))[0]
+
+
+def server_binary() -> Path:
+    import mavsdk_grpc
+    return Path(mavsdk_grpc.__file__).parent / "bin" / "mavsdk_server"
+
+
+async def first(gen, timeout_s: float):
+    return await asyncio.wait_for(gen.__anext__(), timeout_s)
+
+
+async def until(gen, cond, timeout_s: float, what: str):
+    async def scan():
+        async for x in gen:
+            if cond(x):
+                return x
+    try:
+        return await asyncio.wait_for(scan(), timeout_s)
+    except TimeoutError:
+        raise AssertionError(f"timed out waiting for {what}") from None
+
+
+async def session(grpc_port: int) -> dict:
+    from mavsdk_grpc import System
+    from mavsdk_grpc.mission_raw import MissionItem
+    drone = System(mavsdk_server_address="127.0.0.1", port=grpc_port)
+    await drone.connect()
+    await until(drone.core.connection_state(), lambda s: s.is_connected, 30, "connection")
+    out: dict = {"version": await asyncio.wait_for(drone.info.get_version(), 10)}
+
+    site = msn.site_from_values(load_values())
+    lat, lon = msn.from_local(5.0, 0.0, site)
+    x, y = round(lat * 1e7), round(lon * 1e7)
+    nan = math.nan
+    items = [MissionItem(0, 6, 22, 1, 1, 0, 0, 0, nan, 0, 0, 1.2, 0),
+             MissionItem(1, 6, 16, 0, 1, 0, 0, 0, nan, x, y, 1.0, 0),
+             MissionItem(2, 6, 16, 0, 1, 0, 0, 0, nan, x, y, -1.25, 0),
+             MissionItem(3, 6, 19, 0, 1, 1.5, 0, 0, nan, x, y, -1.25, 0),
+             MissionItem(4, 6, 20, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0)]
+    await asyncio.wait_for(drone.mission_raw.upload_mission(items), 20)
+    out["sent"] = items
+    out["back"] = await asyncio.wait_for(drone.mission_raw.download_mission(), 20)
+
+    out["kp_before"] = await asyncio.wait_for(drone.param.get_param_float("HGT_KP"), 10)
+    await asyncio.wait_for(drone.param.set_param_float("HGT_KP", 1.1), 10)
+    out["kp_after"] = await asyncio.wait_for(drone.param.get_param_float("HGT_KP"), 10)
+    try:
+        await asyncio.wait_for(drone.param.set_param_float("HGT_KP", 1e6), 10)
+        out["refused"] = None
+    except Exception as exc:  # noqa: BLE001 - the refusal is what is wanted
+        out["refused"] = type(exc).__name__
+    out["kp_kept"] = await asyncio.wait_for(drone.param.get_param_float("HGT_KP"), 10)
+
+    await asyncio.wait_for(drone.action.set_takeoff_altitude(1.5), 10)
+    await asyncio.wait_for(drone.action.arm(), 10)
+    await asyncio.wait_for(drone.action.takeoff(), 10)
+    pos = await until(drone.telemetry.position(), lambda p: p.relative_altitude_m > 1.3, 40,
+                      "the takeoff to 1.5 m")
+    out["up_m"] = pos.relative_altitude_m
+    await asyncio.wait_for(drone.action.land(), 10)
+    await until(drone.telemetry.armed(), lambda a: not a, 60, "disarm after the landing")
+    out["landed_m"] = (await first(drone.telemetry.position(), 10)).relative_altitude_m
+    return out
+
+
+def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
+    sitl = Sitl(tmp_path / "logs")
+    grpc_port = free_tcp_port()
+    server = subprocess.Popen([str(server_binary()), "-p", str(grpc_port),
+                               f"udpin://127.0.0.1:{sitl.ports.api}"],
+                              stdout=(tmp_path / "mavsdk_server.log").open("w"),
+                              stderr=subprocess.STDOUT)
+    try:
+        out = asyncio.run(asyncio.wait_for(session(grpc_port), 150))
+    finally:
+        end(server, 5.0)
+        sitl.close()
+    v = out["version"]
+    assert (v.flight_sw_major, v.flight_sw_minor, v.flight_sw_patch) == (0, 1, 0)
+    sent, back = out["sent"], out["back"]
+    assert len(back) == len(sent)
+    for a, b in zip(sent, back, strict=True):
+        assert (a.seq, a.frame, a.command, a.x, a.y) == (b.seq, b.frame, b.command, b.x, b.y)
+        assert f32(a.z) == f32(b.z)  # exact as the wire's float32, the depth included
+        assert f32(a.param1) == f32(b.param1)
+    assert back[2].z == pytest.approx(-1.25)
+    assert out["kp_before"] == pytest.approx(1.2) and out["kp_after"] == pytest.approx(1.1)
+    assert out["refused"] is not None and out["kp_kept"] == pytest.approx(1.1)
+    assert out["up_m"] > 1.3 and abs(out["landed_m"]) < 0.5
+    log = sitl.log("autopilot")
+    assert "Armed" in log and "Landed: disarmed" in log
