@@ -62,6 +62,10 @@ def parser() -> argparse.ArgumentParser:
                     help="keep parameters set from a ground station here, across runs")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of any declared parameter")
+    ap.add_argument("--mission", default=None, metavar="FILE",
+                    help="load this mission at start (YAML or QGC WPL 110)")
+    ap.add_argument("--auto", action="store_true",
+                    help="with --mission: arm and fly it in AUTO once the estimator is ready")
     ap.add_argument("--log-dir", default="hauv-logs", metavar="DIR",
                     help="where the tlog, truth log, process logs and plot go "
                          "(default ./hauv-logs)")
@@ -84,7 +88,11 @@ def main(argv: list[str] | None = None) -> int:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     opt = Options(Path(args.log_dir), f"{'demo' if args.demo else 'sitl'}-{stamp}",
                   instance=args.instance, speedup=speedup, seed=args.seed, outs=args.out,
-                  state_dir=args.state_dir, params=args.params, duration_s=args.duration)
+                  state_dir=args.state_dir, params=args.params, duration_s=args.duration,
+                  mission=args.mission, auto=args.auto)
+    if args.auto and not (args.mission or args.demo):
+        print("hauv-sitl: --auto needs --mission FILE", file=sys.stderr)
+        return 2
     if args.demo:
         opt.mission, opt.auto = str(missions.path("naviator")), True
         opt.stop_on_disarm_s, opt.duration_s = 1.0, opt.duration_s or 300.0
