@@ -50,10 +50,12 @@ MAX_ITEMS = 1000
 
 
 class MissionError(ValueError):
-    """A mission that cannot be flown; `seq` names the item (None: the whole mission)."""
+    """A mission that cannot be flown; `seq` names the item (None: the whole mission) and
+    `field` the part of it at fault: command, frame, param1..param4, x (latitude), y
+    (longitude) or z (altitude); None: the item as a whole."""
 
-    def __init__(self, seq: int | None, reason: str) -> None:
-        self.seq, self.reason = seq, reason
+    def __init__(self, seq: int | None, reason: str, field: str | None = None) -> None:
+        self.seq, self.reason, self.field = seq, reason, field
         super().__init__(reason if seq is None else f"item {seq}: {reason}")
 
 
@@ -108,9 +110,9 @@ class Site:
         return self.pad_half_m > 0.0 and abs(north_m) < h and abs(east_m) < h
 
 
-def _finite(seq: int, name: str, value: float) -> None:
+def _finite(seq: int, name: str, value: float, field: str) -> None:
     if not math.isfinite(value):
-        raise MissionError(seq, f"{name} is not a finite number")
+        raise MissionError(seq, f"{name} is not a finite number", field)
 
 
 def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m: float,
@@ -120,41 +122,46 @@ def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m:
     name = COMMAND_NAMES.get(cmd)
     if name is None:
         raise MissionError(seq, f"command {cmd} is not supported (supported: "
-                                f"{', '.join(sorted(COMMAND_NAMES.values()))})")
+                                f"{', '.join(sorted(COMMAND_NAMES.values()))})", "command")
     for pname in ("param1", "param2", "param3"):
-        _finite(seq, f"{name} {pname}", getattr(item, pname))
+        _finite(seq, f"{name} {pname}", getattr(item, pname), pname)
     if math.isinf(item.param4):
-        raise MissionError(seq, f"{name} param4 (yaw) is infinite (NaN: keep the heading)")
+        raise MissionError(seq, f"{name} param4 (yaw) is infinite (NaN: keep the heading)",
+                           "param4")
     if cmd in POSITIONAL and not is_here(item):
         if item.frame not in RELATIVE_FRAMES | AMSL_FRAMES:
             raise MissionError(seq, f"{name}: frame {item.frame} is not supported (use "
-                                    "GLOBAL_RELATIVE_ALT_INT, 6)")
-        for pname in ("lat_deg", "lon_deg", "alt_m"):
-            _finite(seq, f"{name} {pname}", getattr(item, pname))
-        if not (-90.0 <= item.lat_deg <= 90.0 and -180.0 <= item.lon_deg <= 180.0):
-            raise MissionError(seq, f"{name}: latitude/longitude out of range")
+                                    "GLOBAL_RELATIVE_ALT_INT, 6)", "frame")
+        for pname, part in (("lat_deg", "x"), ("lon_deg", "y"), ("alt_m", "z")):
+            _finite(seq, f"{name} {pname}", getattr(item, pname), part)
+        if not -90.0 <= item.lat_deg <= 90.0:
+            raise MissionError(seq, f"{name}: latitude out of range", "x")
+        if not -180.0 <= item.lon_deg <= 180.0:
+            raise MissionError(seq, f"{name}: longitude out of range", "y")
         n, e, h = local_target(item, site)
         if (item.lat_deg or item.lon_deg) and math.hypot(n, e) > max_range_m:
             raise MissionError(seq, f"{name}: {math.hypot(n, e):.0f} m from home, beyond "
                                     f"{max_range_m:.0f} m")
         if h < -max_depth_m:
             raise MissionError(seq, f"{name}: depth {-h:.2f} m is below the {max_depth_m:.2f} m "
-                                    "allowed")
+                                    "allowed", "z")
         if h < 0.0 and (item.lat_deg or item.lon_deg) and site.over_pad(n, e):
             raise MissionError(seq, f"{name}: a depth over the launch pad (dive beside it)")
     if cmd == NAV_TAKEOFF and not local_target(item, site)[2] > 0.0:
-        raise MissionError(seq, "NAV_TAKEOFF needs an altitude above the surface")
+        raise MissionError(seq, "NAV_TAKEOFF needs an altitude above the surface", "z")
     if cmd in (NAV_LOITER_TIME, NAV_DELAY) and item.param1 < 0.0:
-        raise MissionError(seq, f"{name}: negative time")
+        raise MissionError(seq, f"{name}: negative time", "param1")
     if cmd == DO_JUMP:
         target = int(item.param1)
         if target != item.param1 or not 0 <= target < count or target == seq:
             raise MissionError(seq, f"DO_JUMP to item {item.param1:g}, which is not another "
-                                    f"item of this mission (0..{count - 1})")
+                                    f"item of this mission (0..{count - 1})", "param1")
         if item.param2 < -1 or item.param2 != int(item.param2):
-            raise MissionError(seq, "DO_JUMP repeat count must be a whole number (-1: forever)")
+            raise MissionError(seq, "DO_JUMP repeat count must be a whole number (-1: forever)",
+                               "param2")
     if cmd == DO_CHANGE_SPEED and not 0.0 <= item.param2 <= 50.0 and item.param2 != -1.0:
-        raise MissionError(seq, f"DO_CHANGE_SPEED speed {item.param2:g} m/s out of range")
+        raise MissionError(seq, f"DO_CHANGE_SPEED speed {item.param2:g} m/s out of range",
+                           "param2")
 
 
 def validate(items: list[MissionItem] | tuple[MissionItem, ...], site: Site,
@@ -167,7 +174,8 @@ def validate(items: list[MissionItem] | tuple[MissionItem, ...], site: Site,
     for seq, item in enumerate(items):  # a loop must fly somewhere, or it spins forever
         target = int(item.param1) if item.command == DO_JUMP else seq
         if target < seq and not any(it.command in NAV_COMMANDS for it in items[target:seq]):
-            raise MissionError(seq, f"DO_JUMP back to {target} loops over no navigation item")
+            raise MissionError(seq, f"DO_JUMP back to {target} loops over no navigation item",
+                               "param1")
     return Mission(tuple(items))
 
 

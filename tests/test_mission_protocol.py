@@ -191,3 +191,54 @@ def test_ardupilot_here_items_loiter_where_the_vehicle_is(link):
     items = [*DEMO[:3], here, *DEMO[4:]]  # a loiter at lat, lon, alt 0 (MAVProxy's wp load)
     assert acks(cl.upload(items))[-1].type == mav.MAV_MISSION_ACCEPTED
     assert msn.is_here(ap.commander.mission.items[3])  # here, at its depth
+
+
+WP = DEMO[2]  # a waypoint beside the pad, in the air
+
+
+def with_(k: int, **kw) -> list:
+    """DEMO with item k replaced by WP changed by kw."""
+    import dataclasses
+    items = list(DEMO)
+    items[k] = dataclasses.replace(WP, **kw)
+    return items
+
+
+@pytest.mark.parametrize("items, want", [
+    (with_(2, command=31000), "UNSUPPORTED"),
+    (with_(2, frame=1), "UNSUPPORTED_FRAME"),  # LOCAL_NED
+    (with_(2, command=msn.NAV_LOITER_TIME, param1=-1.0), "INVALID_PARAM1"),
+    (with_(2, command=msn.DO_CHANGE_SPEED, frame=msn.FRAME_MISSION, param2=99.0),
+     "INVALID_PARAM2"),
+    (with_(2, param3=float("nan")), "INVALID_PARAM3"),
+    (with_(2, param4=float("inf")), "INVALID_PARAM4"),
+    (with_(2, lat_deg=95.0), "INVALID_PARAM5_X"),
+    (with_(2, lon_deg=200.0), "INVALID_PARAM6_Y"),
+    (with_(2, alt_m=-9.0), "INVALID_PARAM7"),  # below the pool floor
+])
+def test_each_refusal_has_its_precise_result_and_keeps_the_old_mission(link, items, want):
+    ap, lk, cl = link
+    cl.upload(DEMO[:3])
+    got = cl.upload(items)
+    assert acks(got)[-1].type == getattr(mav, f"MAV_MISSION_{want}")
+    assert any("item 2" in m.text for m in got if m.get_type() == "STATUSTEXT")
+    assert all_same(ap.commander.mission.items, DEMO[:3])
+
+
+def test_no_space_other_lists_and_a_flying_auto_are_refused(link):
+    from autopilot.modes.registry import mode
+    ap, lk, cl = link
+    cl.upload(DEMO)
+    got = cl.send(cl.g.mission_count_encode(1, 1, msn.MAX_ITEMS + 1, 0))
+    assert acks(got)[-1].type == mav.MAV_MISSION_NO_SPACE
+    got = cl.send(cl.g.mission_count_encode(1, 1, 3, mav.MAV_MISSION_TYPE_FENCE))
+    assert acks(got)[-1].type == mav.MAV_MISSION_UNSUPPORTED  # no fence here
+    assert acks(got)[-1].mission_type == mav.MAV_MISSION_TYPE_FENCE
+    c = ap.commander
+    c.mode, c.armed, c.landed = mode("AUTO"), True, False  # AUTO in flight
+    got = cl.upload(DEMO[:3])
+    assert acks(got)[-1].type == mav.MAV_MISSION_DENIED
+    assert any("AUTO is flying" in m.text for m in got if m.get_type() == "STATUSTEXT")
+    got = cl.send(cl.g.mission_clear_all_encode(1, 1, 0))
+    assert acks(got)[-1].type == mav.MAV_MISSION_DENIED
+    assert all_same(c.mission.items, DEMO)

@@ -2,12 +2,7 @@
 --state-dir, refusals that keep the value and say why, and a restart that finds them."""
 
 import math
-import os
-import signal
 import socket
-import subprocess
-import sys
-import time
 
 from pymavlink.dialects.v20 import development as mav
 
@@ -17,7 +12,8 @@ from autopilot.loop import Autopilot, load_values
 from autopilot.paramtable import ParamTable
 from autopilot.statedir import StateDir
 from tests.gcsclient import exchange
-from tests.test_sitl import free_udp_port
+from tests.sitlproc import Sitl
+from tests.udpgcs import Gcs
 
 
 def make(tmp_path):
@@ -63,32 +59,38 @@ def test_list_read_set_refuse_and_persist(tmp_path):
     gcs.close()
 
 
+def param(gcs: Gcs, name: str) -> float:
+    """PARAM_REQUEST_READ by name, resent until answered."""
+    gcs.last.pop("PARAM_VALUE", None)
+    gcs.wait(lambda: gcs.last["PARAM_VALUE"].param_id == name, 5, f"the value of {name}",
+             each=lambda: gcs.conn.mav.param_request_read_send(1, 1, name.encode(), -1))
+    return gcs.last["PARAM_VALUE"].param_value
+
+
 def test_a_restart_finds_the_set_values(tmp_path):
+    """Set over MAVLink on the running SITL, stop both processes, start again on the same
+    --state-dir: the accepted set is there, the refused one never was."""
     state = tmp_path / "state"
-    StateDir(state).save_params({"CUT_BAND_M": 0.1, "RATE_KP": 10.0})
-    port, gcs_port = free_udp_port(), free_udp_port()
-    gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    gcs.bind(("127.0.0.1", gcs_port))
-    gcs.settimeout(0.5)
-    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
-                           f"udpin:127.0.0.1:{port}", "--out", f"udp:127.0.0.1:{gcs_port}",
-                           "--state-dir", str(state)], stderr=subprocess.PIPE, text=True)
+    sitl = Sitl(tmp_path / "run1", "--state-dir", str(state))
     try:
-        g, parser = mav.MAVLink(None, 255, 190), mav.MAVLink(None, 255, 190)
-        src, value, end = None, None, time.monotonic() + 20.0
-        while value is None and time.monotonic() < end:
-            try:
-                data, src = gcs.recvfrom(65535)  # the heartbeat tells where the autopilot is
-            except TimeoutError:
-                continue
-            for m in parser.parse_buffer(data) or []:
-                if m.get_type() == "HEARTBEAT":
-                    gcs.sendto(g.param_request_read_encode(1, 1, b"CUT_BAND_M", -1).pack(g),
-                               src)
-                if m.get_type() == "PARAM_VALUE" and m.param_id == "CUT_BAND_M":
-                    value = m.param_value
-        assert value is not None and abs(value - 0.1) < 1e-7
+        gcs = Gcs(sitl.ports.gcs)
+        gcs.wait(lambda: "HEARTBEAT" in gcs.last, 10, "the heartbeat")
+        assert param(gcs, "CUT_BAND_M") != 0.1
+        gcs.conn.mav.param_set_send(1, 1, b"CUT_BAND_M", 0.1, mav.MAV_PARAM_TYPE_REAL32)
+        gcs.wait(lambda: gcs.last["PARAM_VALUE"].param_id == "CUT_BAND_M", 5, "the echo")
+        assert abs(gcs.last["PARAM_VALUE"].param_value - 0.1) < 1e-7
+        before = param(gcs, "RATE_KP")
+        gcs.conn.mav.param_set_send(1, 1, b"RATE_KP", -5.0, mav.MAV_PARAM_TYPE_REAL32)
+        gcs.wait(lambda: any("RATE_KP" in t for t in gcs.texts), 5, "the refusal")
+        gcs.conn.close()
     finally:
-        os.kill(ap.pid, signal.SIGTERM)
-        ap.communicate(timeout=30)
-        gcs.close()
+        sitl.close()
+    sitl = Sitl(tmp_path / "run2", "--state-dir", str(state))
+    try:
+        gcs = Gcs(sitl.ports.gcs)
+        gcs.wait(lambda: "HEARTBEAT" in gcs.last, 10, "the heartbeat")
+        assert abs(param(gcs, "CUT_BAND_M") - 0.1) < 1e-7
+        assert param(gcs, "RATE_KP") == before
+        gcs.conn.close()
+    finally:
+        sitl.close()

@@ -33,6 +33,12 @@ from hauv import mission as msn
 ITEM_TIMEOUT_S = 0.25  # between requests, as the spec's per-item timeout
 RETRIES = 5
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION
+RESULT_OF_FIELD = {  # MissionError.field -> the precise MAV_MISSION_RESULT
+    "command": mavlink.MAV_MISSION_UNSUPPORTED, "frame": mavlink.MAV_MISSION_UNSUPPORTED_FRAME,
+    "param1": mavlink.MAV_MISSION_INVALID_PARAM1, "param2": mavlink.MAV_MISSION_INVALID_PARAM2,
+    "param3": mavlink.MAV_MISSION_INVALID_PARAM3, "param4": mavlink.MAV_MISSION_INVALID_PARAM4,
+    "x": mavlink.MAV_MISSION_INVALID_PARAM5_X, "y": mavlink.MAV_MISSION_INVALID_PARAM6_Y,
+    "z": mavlink.MAV_MISSION_INVALID_PARAM7}
 
 
 @dataclass
@@ -127,19 +133,10 @@ class MissionService:
             mission = msn.validate(items, self.c.site)
             mission = dataclasses.replace(mission, home_slot=home_slot)
         except msn.MissionError as exc:
-            result = mavlink.MAV_MISSION_ERROR
-            if exc.seq is not None and "not supported" in exc.reason:
-                result = mavlink.MAV_MISSION_UNSUPPORTED
-            elif exc.seq is not None and "frame" in exc.reason:
-                result = mavlink.MAV_MISSION_UNSUPPORTED_FRAME
-            elif exc.seq is not None and "param" in exc.reason:
-                p = next((d for d in "1234" if f"param{d}" in exc.reason), None)
-                result = getattr(mavlink, f"MAV_MISSION_INVALID_PARAM{p}",
-                                 mavlink.MAV_MISSION_INVALID)
-            elif exc.seq is not None:
-                result = mavlink.MAV_MISSION_INVALID
+            result = RESULT_OF_FIELD.get(exc.field, mavlink.MAV_MISSION_INVALID) \
+                if exc.seq is not None else mavlink.MAV_MISSION_ERROR
             if home_slot and exc.seq is not None:  # name the item as the uploader numbers it
-                exc = msn.MissionError(exc.seq + 1, exc.reason)
+                exc = msn.MissionError(exc.seq + 1, exc.reason, exc.field)
             self._send_ack(addr, sysid, compid, result)
             self.say(f"Mission refused: {exc}", mavlink.MAV_SEVERITY_WARNING)
             return
@@ -230,5 +227,6 @@ def _jump_shift(item: msn.MissionItem, by: int, seq: int) -> msn.MissionItem:
     if item.command != msn.DO_JUMP:
         return item
     if item.param1 + by < 0:
-        raise msn.MissionError(seq, "DO_JUMP to the home slot (seq 0), which is not flown")
+        raise msn.MissionError(seq, "DO_JUMP to the home slot (seq 0), which is not flown",
+                               "param1")
     return dataclasses.replace(item, param1=item.param1 + by)
