@@ -94,6 +94,7 @@ class Options:
     auto: bool = False
     stop_on_disarm_s: float | None = None
     duration_s: float | None = None
+    sim_port: int | None = None  # None: 4560 + 10N; a headless run takes a free one
 
 
 class Sitl:
@@ -102,6 +103,7 @@ class Sitl:
     def __init__(self, opt: Options) -> None:
         self.opt = opt
         self.ports = Ports(opt.instance)
+        self.sim_port = opt.sim_port or self.ports.sim
         d, n = opt.log_dir, opt.name
         self.tlog, self.truth = d / f"{n}.tlog", d / f"{n}-truth.csv"
         self.ap_log, self.sim_log = d / f"{n}-autopilot.log", d / f"{n}-sim.log"
@@ -121,11 +123,11 @@ class Sitl:
         self.stop()
 
     def start(self) -> None:
-        o, p = self.opt, self.ports
+        o = self.opt
         o.log_dir.mkdir(parents=True, exist_ok=True)
         self.recorder = TlogRecorder(self.tlog)
         cmd = [sys.executable, "-m", "autopilot.cli", "--instance", str(o.instance),
-               "--sim", f"udpin:127.0.0.1:{p.sim}", "--out",
+               "--sim", f"udpin:127.0.0.1:{self.sim_port}", "--out",
                f"udp:127.0.0.1:{self.recorder.port}"]
         for url in o.outs:
             cmd += ["--out", url]
@@ -138,7 +140,7 @@ class Sitl:
         self.autopilot = subprocess.Popen(cmd, stderr=self.ap_log.open("w"),
                                           stdout=subprocess.DEVNULL)
         self._wait_listening()
-        cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{p.sim}",
+        cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{self.sim_port}",
                "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth)]
         for flag, value in (("--stop-on-disarm", o.stop_on_disarm_s),
                             ("--duration", o.duration_s)):
@@ -199,3 +201,10 @@ class Sitl:
 def last_line(text: str) -> str:
     lines = [x for x in text.strip().splitlines() if x.strip()]
     return lines[-1] if lines else "(no output)"
+
+
+def free_udp_port() -> int:
+    """A loopback UDP port free now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]

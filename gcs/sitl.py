@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 import missions
-from gcs.launcher import LaunchError, Options, Ports, Sitl
+from gcs.launcher import LaunchError, Options, Ports, Sitl, free_udp_port
 
 
 def summary(truth_csv: Path) -> str:
@@ -96,6 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.demo:
         opt.mission, opt.auto = str(missions.path("naviator")), True
         opt.stop_on_disarm_s, opt.duration_s = 1.0, opt.duration_s or 300.0
+        opt.sim_port = free_udp_port()  # headless: never in the way of a running SITL
 
     def terminate(*_: object) -> None:
         raise KeyboardInterrupt
@@ -130,7 +131,7 @@ def banner(sitl: Sitl, speedup: float) -> str:
             f"  ground stations (QGroundControl, MAVProxy): udp 127.0.0.1:{p.gcs}, e.g. "
             f"mavproxy.py --master=udpin:0.0.0.0:{p.gcs}\n"
             f"  API (MAVSDK): udp 127.0.0.1:{p.api}, e.g. udpin://0.0.0.0:{p.api}\n"
-            f"  simulator link: udp 127.0.0.1:{p.sim}; pids: hauv-autopilot "
+            f"  simulator link: udp 127.0.0.1:{sitl.sim_port}; pids: hauv-autopilot "
             f"{sitl.autopilot.pid if sitl.autopilot else '-'}, hauv-sim "
             f"{sitl.sim.pid if sitl.sim else '-'}\n"
             f"  logs: {sitl.tlog}, {sitl.ap_log}, {sitl.sim_log}")

@@ -142,3 +142,16 @@ def test_global_targets_guided_items_and_speed(flying):
                                          round(lat * 1e7), round(lon * 1e7), 1.2, 0))
     ack = [m for m in got if m.get_type() == "MISSION_ACK"]
     assert ack[0].type == mav.MAV_MISSION_ERROR and "GUIDED" in texts(got)[0]
+
+
+def test_sys_status_prearm_bit_says_whether_it_would_arm():
+    from autopilot.link import telemetry
+    ap = Autopilot(load_values())
+    sim = Simulator(load_config(), seed=5)
+    run(sim, ap, 0.05)
+    bit = mav.MAV_SYS_STATUS_PREARM_CHECK
+    status = telemetry.sys_status(ap)[0]
+    assert status.onboard_control_sensors_present & bit
+    assert not status.onboard_control_sensors_health & bit  # estimator not ready yet
+    run(sim, ap, 1.2)
+    assert telemetry.sys_status(ap)[0].onboard_control_sensors_health & bit

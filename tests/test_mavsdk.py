@@ -76,11 +76,20 @@ async def session(grpc_port: int) -> dict:
     out["kp_kept"] = await asyncio.wait_for(drone.param.get_param_float("HGT_KP"), 10)
 
     await asyncio.wait_for(drone.action.set_takeoff_altitude(1.5), 10)
+    await until(drone.telemetry.health(), lambda h: h.is_armable, 20, "armable (SYS_STATUS)")
     await asyncio.wait_for(drone.action.arm(), 10)
     await asyncio.wait_for(drone.action.takeoff(), 10)
     pos = await until(drone.telemetry.position(), lambda p: p.relative_altitude_m > 1.3, 40,
                       "the takeoff to 1.5 m")
     out["up_m"] = pos.relative_altitude_m
+    for n_m, e_m in ((4.0, 3.0), (0.0, 0.0)):  # out over the water and back over the pad
+        to_lat, to_lon = msn.from_local(n_m, e_m, site)
+        await asyncio.wait_for(drone.action.goto_location(  # its altitude is AMSL
+            to_lat, to_lon, site.surface_alt_amsl_m + 1.5, 0.0), 10)
+        pos = await until(drone.telemetry.position(), lambda p, la=to_lat, lo=to_lon: math.hypot(
+            (p.latitude_deg - la) * 111_000.0, (p.longitude_deg - lo) * 84_500.0) < 0.4,
+            60, f"the goto to {n_m:g} N {e_m:g} E")
+        out.setdefault("goto_up_m", []).append(pos.relative_altitude_m)
     await asyncio.wait_for(drone.action.land(), 10)
     await until(drone.telemetry.armed(), lambda a: not a, 60, "disarm after the landing")
     out["landed_m"] = (await first(drone.telemetry.position(), 10)).relative_altitude_m
@@ -110,6 +119,7 @@ def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
     assert back[2].z == pytest.approx(-1.25)
     assert out["kp_before"] == pytest.approx(1.2) and out["kp_after"] == pytest.approx(1.1)
     assert out["refused"] is not None and out["kp_kept"] == pytest.approx(1.1)
-    assert out["up_m"] > 1.3 and abs(out["landed_m"]) < 0.5
+    assert out["up_m"] > 1.3 and all(abs(h - 1.5) < 0.3 for h in out["goto_up_m"])
+    assert abs(out["landed_m"]) < 0.5  # on the pool floor would be -3 m
     log = sitl.log("autopilot")
     assert "Armed" in log and "Landed: disarmed" in log

@@ -29,7 +29,8 @@ SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR
            | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
            | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
            | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
-           | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY)
+           | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+           | mavlink.MAV_SYS_STATUS_PREARM_CHECK)  # healthy: it would arm (MAVSDK's is_armable)
 
 
 def _i16(x: float) -> int:
@@ -116,6 +117,8 @@ def sys_status(ap: Autopilot) -> list:
     if st is None or not st.pos_valid:
         healthy &= ~mavlink.MAV_SYS_STATUS_SENSOR_GPS
     healthy |= mavlink.MAV_SYS_STATUS_GEOFENCE  # no fence, so none breached (as ArduPilot)
+    if c.prearm_failures():
+        healthy &= ~mavlink.MAV_SYS_STATUS_PREARM_CHECK
     enabled = SENSORS if c.armed else SENSORS & ~mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
     volt, amp = ap.battery
     return [mavlink.MAVLink_sys_status_message(
