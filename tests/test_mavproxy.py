@@ -1,7 +1,8 @@
 """MAVProxy 1.8.75, headless on a pipe, against `hauv-sitl` (both processes, real time), as a
 user drives it: it connects, fetches every parameter, sets one (kept in --state-dir), loads a
 QGC WPL mission with underwater waypoints, lists it and saves it back equal, switches modes by
-name, arms and disarms, and hears a refusal's reason."""
+name (the water modes too, with our MAVProxy module), arms and disarms, and hears a refusal's
+reason."""
 
 import importlib.util
 import sys
@@ -95,6 +96,10 @@ def test_mavproxy_params_mission_modes_and_arming(tmp_path):
         mp.expect(r"AP: Mode GUIDED", 10)
         mp.send("mode 31")  # CRUISE, a water mode, by number: refused in the air, with why
         mp.expect(r"CRUISE: not available in the air", 10)
+        mp.send("module load gcs.mavproxy_hauv")  # our names for the water modes
+        mp.expect(r"hauv: modes 30 DEPTH_HOLD, 31 CRUISE, 32 SURFACE, 33 DIVE, 34 BREACH", 10)
+        mp.send("mode DIVE")  # now by name; on the pad it is refused, with why
+        mp.expect(r"DIVE: over the pad", 10)
         mp.send("arm throttle")
         mp.expect(r"^ARMED", 10)
         mp.send("disarm")
