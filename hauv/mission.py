@@ -47,6 +47,10 @@ RELATIVE_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_AL
 AMSL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
 
 MAX_ITEMS = 1000
+# the params each command needs (must be finite); any other may be NaN ("unused", as MAVSDK
+# fills them); NAV_WAYPOINT's hold time (param1) NaN is no hold
+USED_PARAMS = {NAV_LOITER_TIME: ("param1",), NAV_DELAY: ("param1",),
+               DO_JUMP: ("param1", "param2"), DO_CHANGE_SPEED: ("param2",)}
 
 
 class MissionError(ValueError):
@@ -123,8 +127,12 @@ def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m:
     if name is None:
         raise MissionError(seq, f"command {cmd} is not supported (supported: "
                                 f"{', '.join(sorted(COMMAND_NAMES.values()))})", "command")
-    for pname in ("param1", "param2", "param3"):
-        _finite(seq, f"{name} {pname}", getattr(item, pname), pname)
+    for pname in ("param1", "param2", "param3"):  # NaN: unused (MAVSDK sends it so)
+        value = getattr(item, pname)
+        if math.isinf(value) or (math.isnan(value) and pname in USED_PARAMS.get(cmd, ())):
+            _finite(seq, f"{name} {pname}", value, pname)
+    if cmd == NAV_WAYPOINT and item.param1 < 0.0:
+        raise MissionError(seq, "NAV_WAYPOINT: negative hold time", "param1")
     if math.isinf(item.param4):
         raise MissionError(seq, f"{name} param4 (yaw) is infinite (NaN: keep the heading)",
                            "param4")

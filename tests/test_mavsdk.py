@@ -96,18 +96,78 @@ async def session(grpc_port: int) -> dict:
     return out
 
 
-def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
-    sitl = Sitl(tmp_path / "logs")
+def with_mavsdk(tmp_path, script, speedup: float = 1.0) -> tuple[dict, Sitl]:
+    """Run script(grpc_port) against hauv-sitl through a mavsdk_server of our own."""
+    sitl = Sitl(tmp_path / "logs", speedup=speedup)
     grpc_port = free_tcp_port()
     server = subprocess.Popen([str(server_binary()), "-p", str(grpc_port),
                                f"udpin://127.0.0.1:{sitl.ports.api}"],
                               stdout=(tmp_path / "mavsdk_server.log").open("w"),
                               stderr=subprocess.STDOUT)
     try:
-        out = asyncio.run(asyncio.wait_for(session(grpc_port), 150))
+        out = asyncio.run(asyncio.wait_for(script(grpc_port), 150))
     finally:
         end(server, 5.0)
         sitl.close()
+    return out, sitl
+
+
+async def plan_session(grpc_port: int) -> dict:
+    """MAVSDK's mission plugin: a plan with a speed, a loiter at depth and RTL after it."""
+    from mavsdk_grpc import System
+    from mavsdk_grpc.mission import MissionItem, MissionPlan
+    drone = System(mavsdk_server_address="127.0.0.1", port=grpc_port)
+    await drone.connect()
+    await until(drone.core.connection_state(), lambda s: s.is_connected, 30, "connection")
+    site = msn.site_from_values(load_values())
+    nan = math.nan
+
+    def item(n_m, e_m, alt_m, speed=nan, loiter_s=nan):
+        lat, lon = msn.from_local(n_m, e_m, site)
+        return MissionItem(lat, lon, alt_m, speed, math.isnan(loiter_s), nan, nan,
+                           MissionItem.CameraAction.NONE, loiter_s, nan, nan, nan, nan,
+                           MissionItem.VehicleAction.NONE)
+
+    plan = MissionPlan([item(0.5, 0, 1.5), item(4, 0, 1.5, speed=0.8),
+                        item(4, 0, -1.0, loiter_s=2.0), item(4, 0, 1.5)])
+    await asyncio.wait_for(drone.mission.set_return_to_launch_after_mission(True), 10)
+    await asyncio.wait_for(drone.mission.upload_mission(plan), 20)
+    back = await asyncio.wait_for(drone.mission.download_mission(), 20)
+    await until(drone.telemetry.health(), lambda h: h.is_armable, 20, "armable")
+    await asyncio.wait_for(drone.action.arm(), 10)
+    await asyncio.wait_for(drone.mission.start_mission(), 10)
+    seen = []
+    deepest = 0.0
+
+    async def watch_depth():
+        nonlocal deepest
+        async for p in drone.telemetry.position():
+            deepest = min(deepest, p.relative_altitude_m)
+
+    watcher = asyncio.ensure_future(watch_depth())
+    done = await until(drone.mission.mission_progress(),
+                       lambda p: seen.append(p.current) or p.current == p.total, 120,
+                       "the mission's end")
+    await until(drone.telemetry.armed(), lambda a: not a, 60, "disarm after RTL")
+    watcher.cancel()
+    return {"sent": plan.mission_items, "back": back.mission_items, "done": done,
+            "seen": seen, "deepest": deepest}
+
+
+def test_mavsdk_mission_plugin_flies_a_plan_with_a_dive(tmp_path):
+    out, sitl = with_mavsdk(tmp_path, plan_session, speedup=0)
+    assert len(out["back"]) == len(out["sent"])
+    for a, b in zip(out["sent"], out["back"], strict=True):
+        assert round(a.latitude_deg * 1e7) == round(b.latitude_deg * 1e7)
+        assert f32(a.relative_altitude_m) == f32(b.relative_altitude_m)
+    assert out["done"].current == out["done"].total == len(out["sent"])
+    assert out["deepest"] < -0.8  # the loiter at 1 m depth
+    log = sitl.log("autopilot")
+    assert "Mode AUTO" in log and "Landed: disarmed" in log
+
+
+def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
+    out, sitl = with_mavsdk(tmp_path, session)
     v = out["version"]
     assert (v.flight_sw_major, v.flight_sw_minor, v.flight_sw_patch) == (0, 1, 0)
     sent, back = out["sent"], out["back"]

@@ -210,7 +210,9 @@ def with_(k: int, **kw) -> list:
     (with_(2, command=msn.NAV_LOITER_TIME, param1=-1.0), "INVALID_PARAM1"),
     (with_(2, command=msn.DO_CHANGE_SPEED, frame=msn.FRAME_MISSION, param2=99.0),
      "INVALID_PARAM2"),
-    (with_(2, param3=float("nan")), "INVALID_PARAM3"),
+    (with_(2, param3=float("inf")), "INVALID_PARAM3"),
+    (with_(2, command=msn.DO_JUMP, frame=msn.FRAME_MISSION, param1=1.0, param2=float("nan")),
+     "INVALID_PARAM2"),  # a param the command needs may not be NaN
     (with_(2, param4=float("inf")), "INVALID_PARAM4"),
     (with_(2, lat_deg=95.0), "INVALID_PARAM5_X"),
     (with_(2, lon_deg=200.0), "INVALID_PARAM6_Y"),

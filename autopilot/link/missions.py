@@ -75,8 +75,10 @@ class MissionService:
 
     # upload
     def on_count(self, m, addr, now: float) -> None:
-        if m.mission_type != MISSION:
-            self._ack(addr, m, mavlink.MAV_MISSION_UNSUPPORTED, m.mission_type)
+        if m.mission_type != MISSION:  # no fence or rally here: only an empty one is taken
+            result = mavlink.MAV_MISSION_ACCEPTED if m.count == 0 else \
+                mavlink.MAV_MISSION_UNSUPPORTED
+            self._ack(addr, m, result, m.mission_type)
             return
         if m.count == 0:
             self._finish(addr, m.get_srcSystem(), m.get_srcComponent(), [])

@@ -117,6 +117,7 @@ class MissionRunner:
             nav = replace(nav, yaw_rad=math.radians(item.param4))
         if self._leg.arrived:
             hold = item.param1 if cmd in (m.NAV_WAYPOINT, m.NAV_LOITER_TIME) else 0.0
+            hold = hold if math.isfinite(hold) else 0.0  # a waypoint's NaN: no hold
             if self._wait_until is None:
                 self._wait_until = st.time_s + hold
             if st.time_s >= self._wait_until:
