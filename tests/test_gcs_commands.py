@@ -155,3 +155,24 @@ def test_sys_status_prearm_bit_says_whether_it_would_arm():
     assert not status.onboard_control_sensors_health & bit  # estimator not ready yet
     run(sim, ap, 1.2)
     assert telemetry.sys_status(ap)[0].onboard_control_sensors_health & bit
+
+
+def test_requests_before_the_first_sensor_frame():
+    gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    gcs.bind(("127.0.0.1", 0))
+    lk = GcsLink(Autopilot(load_values()), [])
+    g = mav.MAVLink(None, 255, 190)
+    try:
+        got = exchange(lk, gcs, g.command_long_encode(
+            1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0,
+            0, 0).pack(g))
+        assert result(got) == mav.MAV_RESULT_ACCEPTED  # home is known from the start
+        assert any(m.get_type() == "HOME_POSITION" for m in got)
+        got = exchange(lk, gcs, g.command_long_encode(
+            1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_ATTITUDE, 0, 0, 0, 0, 0,
+            0).pack(g))
+        assert result(got) == mav.MAV_RESULT_TEMPORARILY_REJECTED
+        assert texts(got) == ["No sensor data yet"]
+    finally:
+        lk.close()
+        gcs.close()

@@ -63,7 +63,7 @@ class Gcs:
                 continue
         self.ack_s.append(time.monotonic() - t0)
         ack = self.last["COMMAND_ACK"]
-        assert ack.result == want, (cmd, ack.result, self.texts[-3:])
+        assert ack.result == want, (cmd, p[0], ack.result, self.ack_s, self.texts[-3:])
 
     def set_mode(self, name: str) -> None:
         number = mode(name).number

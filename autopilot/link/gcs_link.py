@@ -283,7 +283,9 @@ class GcsLink:
             elif want == mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES:
                 idx = int(p[1]) if math.isfinite(p[1]) and 0 <= p[1] <= 255 else 0
                 msgs = telemetry.available_modes(idx)
-            elif want in telemetry.ON_REQUEST and self.ap.state is not None:
+            elif want in telemetry.ON_REQUEST:
+                if self.ap.state is None and want not in telemetry.STATELESS:
+                    return mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
                 msgs = telemetry.ON_REQUEST[want](self.ap)
             else:
                 return mavlink.MAV_RESULT_UNSUPPORTED, ""

@@ -239,6 +239,9 @@ ALIASES = {  # messages sent with another stream: their interval is that stream'
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
     mavlink.MAVLINK_MSG_ID_CURRENT_MODE: mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
 }
+STATELESS = frozenset({  # answered before the first sensor frame: they need no vehicle state
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION, mavlink.MAVLINK_MSG_ID_CURRENT_MODE,
+    mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES})
 ON_REQUEST: dict[int, Callable[[Autopilot], list]] = {
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     mavlink.MAVLINK_MSG_ID_CURRENT_MODE: current_mode,
