@@ -86,6 +86,15 @@ def test_qgc_connect_sequence_is_answered_step_by_step(sitl):
                    "MISSION_CURRENT", "CURRENT_MODE", "BATTERY_STATUS"):
         gcs.wait(lambda s=stream: s in gcs.last, 5, stream)
     assert max(gcs.ack_s) < ACK_LIMIT_S, gcs.ack_s
+    # a second ground station at once, on the API port: its own answers, the first keeps its
+    api = Gcs(sitl.ports.api)
+    api.wait(lambda: "HEARTBEAT" in api.last, 5, "the heartbeat on the API port")
+    gcs.last.pop("COMMAND_ACK", None)
+    api.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    gcs.pump(0.3)
+    assert "COMMAND_ACK" not in gcs.last  # the ack went to the one that asked
+    gcs.command(mav.MAV_CMD_RUN_PREARM_CHECKS)
+    assert max(api.ack_s + gcs.ack_s) < ACK_LIMIT_S
 
 
 def upload(gcs: Gcs, items: list[msn.MissionItem]) -> int:
