@@ -1,5 +1,6 @@
-"""Mission files: a readable YAML format of our own, and QGC WPL 110 (MAVProxy, QGC, Mission
-Planner). Errors name the line. The format is told by content: WPL files start `QGC WPL 110`.
+"""Mission files: a readable YAML format of our own, QGC WPL 110 (MAVProxy, QGC, Mission
+Planner) and QGC .plan (hauv/planfile.py). Errors name the line or item. The format read is
+told by content (WPL files start `QGC WPL 110`, plans are JSON), the one written by extension.
 
 YAML (positions in metres from home or in degrees; `alt` is metres above the water surface,
 negative is a depth; an item without a position is flown where the vehicle is):
@@ -170,14 +171,68 @@ def format_wpl(items: list[m.MissionItem] | tuple[m.MissionItem, ...], site: m.S
         if frame == m.FRAME_MISSION and it.command in m.HERE_OK:
             frame = m.FRAME_GLOBAL_RELATIVE_ALT_INT  # lat, lon, alt 0: here
         rows.append("\t".join([str(seq), "0", str(frame), str(it.command)]
-                              + [f"{x:.6g}" for x in (p1, it.param2, it.param3, p4)]
+                              + [f"{x:.9g}" for x in (p1, it.param2, it.param3, p4)]
                               + [f"{it.lat_deg:.8f}", f"{it.lon_deg:.8f}", f"{it.alt_m:.3f}",
                                  str(int(it.autocontinue))]))
     return "\n".join(rows) + "\n"
 
 
-def load(path: str | Path, site: m.Site) -> m.Mission:
-    """Read and validate a mission file (YAML or WPL, by content)."""
+def format_yaml(items: list[m.MissionItem] | tuple[m.MissionItem, ...], site: m.Site) -> str:
+    """Our YAML, positions in degrees (exact to the wire's 1e-7), altitudes above the
+    surface. MissionFileError for an item the YAML format cannot say."""
+    def num(x: float) -> float | int:
+        return int(x) if x == int(x) and abs(x) < 1e9 else float(x)
+
+    kinds = {cmd: kind for kind, (cmd, _) in _YAML_KINDS.items()}
+    rows = []
+    for k, it in enumerate(items):
+        kind = kinds.get(it.command)
+        if kind is None:
+            raise MissionFileError(f"item {k}: command {it.command} has no YAML form")
+        a: dict[str, float | int] = {}
+        if it.command in m.POSITIONAL and not m.is_here(it):
+            if it.lat_deg or it.lon_deg:
+                a["lat"], a["lon"] = round(it.lat_deg, 7), round(it.lon_deg, 7)
+            if it.command != m.NAV_LAND:
+                h = it.alt_m - site.surface_alt_amsl_m if it.frame in m.AMSL_FRAMES else it.alt_m
+                a["alt"] = num(round(h, 6))
+        if it.command in (m.NAV_LOITER_TIME, m.NAV_DELAY):
+            a["seconds"] = num(it.param1)
+        if it.command == m.NAV_WAYPOINT:
+            for key, x in (("hold", it.param1), ("radius", it.param2)):
+                if math.isfinite(x) and x:
+                    a[key] = num(x)
+        if it.command == m.DO_JUMP:
+            a["to"], a["repeat"] = num(it.param1), num(it.param2)
+        if it.command == m.DO_CHANGE_SPEED:
+            a["m_s"] = num(it.param2)
+        if it.command in m.POSITIONAL and math.isfinite(it.param4):
+            a["yaw"] = num(it.param4)
+        body = ", ".join(f"{key}: {value!r}" for key, value in a.items())
+        rows.append(f"  - {kind}: {{{body}}}")
+    return "mission:\n" + "\n".join(rows) + "\n"
+
+
+def split_home(items: list[m.MissionItem], site: m.Site) -> tuple[list[m.MissionItem], bool]:
+    """A downloaded list without ArduPilot's home slot (seq 0: a NAV_WAYPOINT in the GLOBAL
+    frame at home), and whether it had one; DO_JUMP targets renumbered to match."""
+    if not items:
+        return items, False
+    h = items[0]
+    at_home = (abs(h.lat_deg - site.home_lat_deg) < 1e-6
+               and abs(h.lon_deg - site.home_lon_deg) < 1e-6)
+    if not (h.command == m.NAV_WAYPOINT and h.frame == m.FRAME_GLOBAL and at_home):
+        return items, False
+    rest = [m.MissionItem(it.command, it.frame, it.param1 - 1, *(
+        it.param2, it.param3, it.param4, it.lat_deg, it.lon_deg, it.alt_m, it.autocontinue))
+        if it.command == m.DO_JUMP else it for it in items[1:]]
+    return rest, True
+
+
+def read_items(path: str | Path, site: m.Site) -> list[m.MissionItem]:
+    """The items of a mission file, not yet validated: QGC WPL 110, QGC .plan (JSON) or our
+    YAML, told by content."""
+    from hauv.planfile import PlanError, parse_plan
     p = Path(path)
     try:
         text = p.read_text()
@@ -185,9 +240,37 @@ def load(path: str | Path, site: m.Site) -> m.Mission:
         raise MissionFileError(f"{p}: {exc.strerror}") from None
     except UnicodeDecodeError:
         raise MissionFileError(f"{p}: not a text file") from None
-    items = (parse_wpl(text, str(p)) if text.lstrip().startswith("QGC WPL")
-             else parse_yaml(text, site, str(p)))
+    head = text.lstrip()
+    if head.startswith("QGC WPL"):
+        return parse_wpl(text, str(p))
+    if head.startswith("{"):
+        try:
+            return parse_plan(text, str(p))
+        except PlanError as exc:
+            raise MissionFileError(str(exc)) from None
+    return parse_yaml(text, site, str(p))
+
+
+def load(path: str | Path, site: m.Site) -> m.Mission:
+    """Read and validate a mission file (WPL, .plan or YAML, by content)."""
+    items = read_items(path, site)
     try:
         return m.validate(items, site)
     except m.MissionError as exc:
-        raise MissionFileError(f"{p}: {exc}") from None
+        raise MissionFileError(f"{path}: {exc}") from None
+
+
+def dumps(items: list[m.MissionItem] | tuple[m.MissionItem, ...], path: str | Path,
+          site: m.Site) -> str:
+    """The text of a mission file, in the format its extension names: .waypoints or .txt
+    (QGC WPL 110), .plan (QGC), .yaml or .yml (ours)."""
+    from hauv.planfile import format_plan
+    ext = Path(path).suffix.lower()
+    if ext in (".waypoints", ".txt", ".wpl"):
+        return format_wpl(items, site)
+    if ext == ".plan":
+        return format_plan(items, site)
+    if ext in (".yaml", ".yml"):
+        return format_yaml(items, site)
+    raise MissionFileError(f"{path}: unknown extension {ext or '(none)'!r}; use .waypoints, "
+                           ".plan or .yaml")

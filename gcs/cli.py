@@ -1,0 +1,407 @@
+"""hauv-gcs: a small ground station on the command line (`hauv-gcs --help`).
+
+Each command connects, does one thing and exits: 0 on success; 1 with the MAV_RESULT or
+MAV_MISSION_RESULT by name and the vehicle's reason when refused; 2 for bad input (a file, a
+name, a value); 3 when the vehicle does not answer in time. One line on stderr says why.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from pymavlink.dialects.v20 import development as mav
+
+from gcs.client import INT32_MAX, GcsError, Vehicle
+from gcs.paramfile import ParamFileError
+from hauv import mission as msn
+from hauv import missionfile as mf
+
+DEFAULT_URL = "udpin:127.0.0.1:14550"
+
+
+def _site(v: Vehicle) -> msn.Site:
+    """The vehicle's home as a Site (for local positions and WPL/plan home lines)."""
+    lat, lon, alt = v.home()
+    return msn.Site(lat, lon, alt)
+
+
+def _say(text: str) -> None:
+    print(text, flush=True)
+
+
+# flying
+def cmd_arm(v: Vehicle, a) -> None:
+    v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    v.wait(lambda: v.armed, "the armed heartbeat", timeout_s=3.0)
+    _say("armed")
+
+
+def cmd_disarm(v: Vehicle, a) -> None:
+    v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if a.force else 0)
+    v.wait(lambda: not v.armed, "the disarmed heartbeat", timeout_s=3.0)
+    _say("disarmed")
+
+
+def cmd_mode(v: Vehicle, a) -> None:
+    v.set_mode(a.name)
+    _say(f"mode {a.name.upper()}")
+
+
+def _wait_height(v: Vehicle, want_m: float, tol_m: float, timeout_s: float) -> None:
+    v.wait(lambda: abs(-v.last["LOCAL_POSITION_NED"].z - want_m) < tol_m,
+           f"the vehicle at {want_m:g} m", timeout_s=timeout_s)
+
+
+def cmd_takeoff(v: Vehicle, a) -> None:
+    if v.mode_name(v.last["HEARTBEAT"].custom_mode) != "GUIDED":
+        v.set_mode("GUIDED")
+    if not v.armed:
+        cmd_arm(v, a)
+    v.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, a.alt)
+    _say(f"taking off to {a.alt:g} m")
+    if a.wait:
+        _wait_height(v, a.alt, 0.15, a.wait)
+        _say(f"at {-v.last['LOCAL_POSITION_NED'].z:.2f} m")
+
+
+def _wait_disarmed(v: Vehicle, a) -> None:
+    if a.wait:
+        v.wait(lambda: not v.armed, "the landing (disarmed)", timeout_s=a.wait)
+        _say("landed and disarmed")
+
+
+def cmd_land(v: Vehicle, a) -> None:
+    v.command(mav.MAV_CMD_NAV_LAND)
+    _say("landing")
+    _wait_disarmed(v, a)
+
+
+def cmd_rtl(v: Vehicle, a) -> None:
+    v.command(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+    _say("returning home")
+    _wait_disarmed(v, a)
+
+
+def _reposition(v: Vehicle, lat: float | None, lon: float | None, rel_alt_m: float) -> None:
+    x = INT32_MAX if lat is None else round(lat * 1e7)
+    y = INT32_MAX if lon is None else round(lon * 1e7)
+    v.command_int(mav.MAV_CMD_DO_REPOSITION, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, -1,
+                  mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, math.nan, x, y, rel_alt_m)
+
+
+def cmd_goto(v: Vehicle, a) -> None:
+    if a.lat is not None or a.lon is not None or a.alt is not None:
+        if a.local or a.lat is None or a.lon is None or a.alt is None:
+            raise GcsError("goto: give N E U, or all of --lat --lon --alt", 2)
+        lat, lon, up = a.lat, a.lon, a.alt
+    else:
+        if len(a.local or []) != 3:
+            raise GcsError("goto: give N E U (metres from home; U < 0 is a depth)", 2)
+        n, e, up = a.local
+        lat, lon = msn.from_local(n, e, _site(v))
+    _reposition(v, lat, lon, up)
+    _say(f"going to {lat:.7f}, {lon:.7f} at {up:g} m")
+    if a.wait:
+        site = _site(v)
+        def there() -> bool:
+            p = v.last["LOCAL_POSITION_NED"]
+            n, e, _ = msn.local_target(msn.MissionItem(msn.NAV_WAYPOINT, lat_deg=lat,
+                                                       lon_deg=lon), site)
+            return math.hypot(p.x - n, p.y - e) < 0.5 and abs(-p.z - up) < 0.25
+        v.wait(there, "the vehicle at the target", timeout_s=a.wait)
+        _say("there")
+
+
+def cmd_dive(v: Vehicle, a) -> None:
+    if not a.depth > 0.0:
+        raise GcsError("dive: DEPTH is metres below the surface, > 0", 2)
+    _reposition(v, None, None, -a.depth)  # here, at the depth: GUIDED dives through
+    _say(f"diving to {a.depth:g} m")
+    if a.wait:
+        _wait_height(v, -a.depth, 0.2, a.wait)
+        _say(f"at {v.last['LOCAL_POSITION_NED'].z:.2f} m depth")
+
+
+def cmd_surface(v: Vehicle, a) -> None:
+    v.set_mode("SURFACE")
+    _say("surfacing")
+
+
+# status
+MEDIA = {0: "air", 1: "crossing", 2: "water"}
+STATUS_MSGS = ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "VFR_HUD", "SYS_STATUS")
+
+
+def status_text(v: Vehicle) -> str:
+    last = v.last
+    hb = last["HEARTBEAT"]
+    lines = [f"mode {v.mode_name(hb.custom_mode)}, {'ARMED' if v.armed else 'disarmed'}"]
+    named = getattr(v, "named", {})
+    medium = MEDIA.get(named.get("MEDIUM", -1), "?")
+    if "LOCAL_POSITION_NED" in last:
+        p = last["LOCAL_POSITION_NED"]
+        where = f"height {-p.z:.2f} m" if p.z <= 0 else f"depth {p.z:.2f} m"
+        lines.append(f"medium {medium}, {where}, N {p.x:.2f} E {p.y:.2f} m")
+    if "ATTITUDE" in last:
+        at = last["ATTITUDE"]
+        lines.append(f"attitude roll {math.degrees(at.roll):.1f} pitch "
+                     f"{math.degrees(at.pitch):.1f} yaw {math.degrees(at.yaw):.1f} deg")
+    if "VFR_HUD" in last:
+        lines.append(f"speed {last['VFR_HUD'].groundspeed:.2f} m/s, climb "
+                     f"{last['VFR_HUD'].climb:.2f} m/s")
+    if "SYS_STATUS" in last:
+        s = last["SYS_STATUS"]
+        lines.append(f"battery {s.voltage_battery / 1000:.2f} V, {s.current_battery / 100:.1f} A")
+    wet = named.get("WET")
+    if wet is not None:
+        rotors = [str(i + 1) for i in range(8) if wet >> i & 1]
+        lines.append("wet rotors: " + (", ".join(rotors) or "none"))
+    if "MISSION_CURRENT" in last:
+        mc = last["MISSION_CURRENT"]
+        lines.append(f"mission item {mc.seq} of {mc.total}")
+    if v.texts:
+        lines.append(f"last message: {v.texts[-1]}")
+    return "\n".join(lines)
+
+
+def _track_named(v: Vehicle) -> None:
+    v.named = {}  # type: ignore[attr-defined]
+
+    def take(m) -> None:
+        if m.get_type() == "NAMED_VALUE_INT":
+            v.named[m.name] = m.value  # type: ignore[attr-defined]
+    v.listeners.append(take)
+
+
+def cmd_status(v: Vehicle, a) -> None:
+    v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
+    v.pump(0.3)
+    _say(status_text(v))
+
+
+def cmd_watch(v: Vehicle, a) -> None:
+    end = time.monotonic() + (a.seconds if a.seconds else math.inf)
+    v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
+    try:
+        while time.monotonic() < end:
+            v.pump(a.every)
+            text = status_text(v)
+            if sys.stdout.isatty():
+                print("\x1b[H\x1b[2J" + text, flush=True)
+            else:
+                print(text + "\n", flush=True)
+    except KeyboardInterrupt:
+        pass
+
+
+# missions
+def _load(path: str, site: msn.Site) -> list[msn.MissionItem]:
+    """A mission file, validated against the vehicle's home before anything is sent."""
+    try:
+        items = mf.read_items(path, site)
+        msn.validate(items, site)
+    except mf.MissionFileError as exc:
+        raise GcsError(str(exc), 2) from None
+    except msn.MissionError as exc:
+        raise GcsError(f"{path}: {exc}", 2) from None
+    return items
+
+
+def cmd_mission(v: Vehicle, a) -> None:
+    if a.action == "upload":
+        site = _site(v)
+        items = _load(a.file, site)
+
+        def progress(done: int, total: int) -> None:
+            if total >= 20 and (done % 10 == 0 or done == total):
+                print(f"\r  sent {done}/{total}", end="" if done < total else "\n",
+                      file=sys.stderr, flush=True)
+        v.mission_upload(items, progress)
+        _say(f"uploaded {len(items)} items from {a.file}")
+    elif a.action == "download":
+        site = _site(v)
+        items, _home = mf.split_home(v.mission_download(), site)
+        try:
+            text = mf.dumps(items, a.file, site)
+        except mf.MissionFileError as exc:
+            raise GcsError(str(exc), 2) from None
+        Path(a.file).write_text(text)
+        _say(f"downloaded {len(items)} items to {a.file}")
+    elif a.action == "show":
+        items, home = mf.split_home(v.mission_download(), _site(v))
+        seq0 = 1 if home else 0
+        for k, it in enumerate(items):
+            name = msn.COMMAND_NAMES.get(it.command, str(it.command))
+            pos = ""
+            if msn.is_here(it):
+                pos = "here"
+            elif it.command in msn.POSITIONAL:
+                pos = (f"{it.lat_deg:.7f} {it.lon_deg:.7f}" if it.lat_deg or it.lon_deg
+                       else "here,") + f" {it.alt_m:g} m"
+            _say(f"{k + seq0:3d} {name:<20} p1={it.param1:g} p2={it.param2:g} {pos}".rstrip())
+        _say(f"{len(items)} items" + (" (after a home slot)" if home else ""))
+    elif a.action == "clear":
+        v.mission_clear()
+        _say("mission cleared")
+    elif a.action == "start":
+        v.command(mav.MAV_CMD_MISSION_START)
+        _say("mission started")
+        if a.wait:
+            v.wait(lambda: not v.armed and v.last["MISSION_CURRENT"].mission_state
+                   == mav.MISSION_STATE_COMPLETE, "the mission's end (landed)",
+                   timeout_s=a.wait)
+            _say("mission complete, landed and disarmed")
+
+
+# parameters
+def cmd_param(v: Vehicle, a) -> None:
+    import fnmatch
+
+    from gcs import paramfile
+    if a.action == "list":
+        pattern = (a.name or "*").upper()
+        for p in v.params():
+            if fnmatch.fnmatchcase(p.name, pattern):
+                _say(f"{p.name:<16} {p.value:.7g}")
+    elif a.action == "get":
+        _say(f"{a.name} {v.param_get(a.name):.7g}")
+    elif a.action == "set":
+        if a.value is None:
+            raise GcsError("param set NAME VALUE", 2)
+        _say(f"{a.name} {v.param_set(a.name, a.value):.7g}")
+    elif a.action == "save":
+        values = {p.name: p.value for p in v.params()}
+        try:
+            Path(a.name).write_text(paramfile.format_for(a.name, values))
+        except ParamFileError as exc:
+            raise GcsError(str(exc), 2) from None
+        _say(f"saved {len(values)} parameters to {a.name}")
+    elif a.action == "load":
+        try:
+            values = paramfile.read(a.name)
+        except ParamFileError as exc:
+            raise GcsError(str(exc), 2) from None
+        known = {p.name: p.value for p in v.params()}
+        unknown = [k for k in values if k not in known]
+        if unknown:
+            raise GcsError(f"{a.name}: not parameters of this vehicle: {', '.join(unknown)}", 2)
+        changed = 0
+        for k, x in values.items():
+            if not math.isclose(known[k], x, rel_tol=1e-6, abs_tol=1e-7):
+                v.param_set(k, x)
+                changed += 1
+        _say(f"loaded {a.name}: {changed} changed, {len(values) - changed} already so")
+
+
+# logs (no vehicle)
+def cmd_log(a) -> None:
+    from gcs import tlogview
+    try:
+        flight = tlogview.read(a.tlog)
+    except (OSError, ValueError) as exc:
+        raise GcsError(f"{a.tlog}: {exc}" if isinstance(exc, OSError) else str(exc), 2) \
+            from None
+    if a.action == "summary":
+        _say(tlogview.summary(flight))
+        return
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise GcsError('log plot needs matplotlib: pip install -e ".[plot]"', 2) from None
+    out = a.output or str(Path(a.tlog).with_suffix(".png"))
+    tlogview.plot(flight, out, f"{Path(a.tlog).name}: the ground station's view")
+    _say(out)
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="hauv-gcs", description=__doc__.splitlines()[0])
+    ap.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
+                    help=f"the vehicle's link (default {DEFAULT_URL}, where the autopilot "
+                         "sends; udpout:HOST:PORT talks to its GCS port instead)")
+    ap.add_argument("--timeout", type=float, default=10.0, metavar="S",
+                    help="give up on an answer after S seconds (default 10)")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def add(name: str, fn: Callable, text: str, wait: bool = False) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=text, description=text)
+        p.set_defaults(fn=fn)
+        if wait:
+            p.add_argument("--wait", type=float, default=0.0, metavar="S", nargs="?",
+                           const=120.0, help="wait until it is done (at most S s, default 120)")
+        return p
+
+    add("status", cmd_status, "one look at the vehicle")
+    p = add("watch", cmd_watch, "a live view (Ctrl-C ends it)")
+    p.add_argument("--every", type=float, default=0.5, metavar="S")
+    p.add_argument("--seconds", type=float, default=0.0, metavar="S", help="stop after S s")
+    add("arm", cmd_arm, "arm the motors")
+    p = add("disarm", cmd_disarm, "disarm (only on the ground, unless --force)")
+    p.add_argument("--force", action="store_true", help="stop the rotors in flight")
+    p = add("mode", cmd_mode, "switch mode by name (the names come from the vehicle)")
+    p.add_argument("name")
+    p = add("takeoff", cmd_takeoff, "GUIDED, arm, and climb to ALT m above the surface", True)
+    p.add_argument("alt", type=float)
+    add("land", cmd_land, "land where it is", True)
+    add("rtl", cmd_rtl, "return home and land on the pad", True)
+    p = add("goto", cmd_goto, "fly to N E U (m from home; U < 0 is a depth) or --lat --lon "
+                              "--alt, in GUIDED", True)
+    p.add_argument("local", nargs="*", type=float, metavar="N E U")
+    p.add_argument("--lat", type=float)
+    p.add_argument("--lon", type=float)
+    p.add_argument("--alt", type=float, help="m above the surface (< 0: depth)")
+    p = add("dive", cmd_dive, "dive here to DEPTH m below the surface, in GUIDED", True)
+    p.add_argument("depth", type=float)
+    add("surface", cmd_surface, "rise to the surface (SURFACE mode)")
+    p = add("mission", cmd_mission, "upload FILE, download FILE, show, clear, start", True)
+    p.add_argument("action", choices=["upload", "download", "show", "clear", "start"])
+    p.add_argument("file", nargs="?")
+    p = add("param", cmd_param, "list [PATTERN], get NAME, set NAME VALUE, save FILE, "
+                                "load FILE")
+    p.add_argument("action", choices=["list", "get", "set", "save", "load"])
+    p.add_argument("name", nargs="?")
+    p.add_argument("value", nargs="?", type=float)
+    p = sub.add_parser("log", help="plot TLOG [-o PNG], summary TLOG: a recorded tlog")
+    p.set_defaults(fn=None)
+    p.add_argument("action", choices=["plot", "summary"])
+    p.add_argument("tlog")
+    p.add_argument("-o", "--output", default=None, metavar="PNG")
+    return ap
+
+
+NEEDS_ARG = {("mission", "upload"), ("mission", "download"), ("param", "get"),
+             ("param", "set"), ("param", "save"), ("param", "load")}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        if args.command == "log":
+            cmd_log(args)
+            return 0
+        key = (args.command, getattr(args, "action", None))
+        if key in NEEDS_ARG and not (getattr(args, "file", None) or getattr(args, "name", None)):
+            what = "NAME" if key in (("param", "get"), ("param", "set")) else "FILE"
+            raise GcsError(f"{' '.join(key)}: needs a {what}", 2)
+        v = Vehicle(args.connect, args.timeout)
+        try:
+            _track_named(v)
+            v.connect()
+            args.fn(v, args)
+        finally:
+            v.close()
+    except GcsError as exc:
+        print(f"hauv-gcs: {exc}", file=sys.stderr)
+        return exc.code
+    except KeyboardInterrupt:
+        print("hauv-gcs: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,326 @@
+"""A ground station's connection to one vehicle (sysid 1, compid 1), over pymavlink: commands
+with their acks and refusal reasons, modes by name (from AVAILABLE_MODES), parameters and the
+mission protocol. The CLI (gcs/cli.py) is a thin shell over it; every wait is bounded.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import development as mav
+
+from hauv import mission as msn
+
+TARGET = (1, 1)
+RESEND_S = 0.5  # a command or request unanswered this long is sent again
+INT32_MAX = 2 ** 31 - 1
+
+
+class GcsError(RuntimeError):
+    """A one-line reason the CLI prints; `code` is its exit status (1 refused, 3 timed out)."""
+
+    def __init__(self, text: str, code: int = 1) -> None:
+        super().__init__(text)
+        self.code = code
+
+
+def result_name(result: int) -> str:
+    return mav.enums["MAV_RESULT"][result].name if result in mav.enums["MAV_RESULT"] \
+        else str(result)
+
+
+def mission_result_name(result: int) -> str:
+    e = mav.enums["MAV_MISSION_RESULT"]
+    return e[result].name if result in e else str(result)
+
+
+@dataclass
+class Param:
+    name: str
+    value: float
+    index: int
+
+
+class Vehicle:
+    """The vehicle at `url` (pymavlink form: udpin:HOST:PORT, udpout:HOST:PORT)."""
+
+    def __init__(self, url: str, timeout_s: float = 10.0) -> None:
+        self.url, self.timeout_s = url, timeout_s
+        try:
+            self.conn = mavutil.mavlink_connection(url, source_system=255, source_component=190,
+                                                   dialect="development")
+        except OSError as exc:
+            raise GcsError(f"cannot open {url}: {exc.strerror}", 2) from None
+        self.conn.mav.robust_parsing = True
+        self.last: dict[str, object] = {}
+        self.texts: list[str] = []  # every STATUSTEXT, in order
+        self.listeners: list[Callable[[object], None]] = []
+        self._modes: dict[str, int] | None = None
+        self._chunks: dict[int, dict[int, str]] = {}
+
+    def close(self) -> None:
+        self.conn.close()
+
+    # receiving
+    def pump(self, seconds: float) -> None:
+        """Take in what arrives within `seconds` (at least one read)."""
+        end = time.monotonic() + seconds
+        while True:
+            m = self.conn.recv_match(blocking=True, timeout=max(0.0, end - time.monotonic()))
+            if m is not None and m.get_type() != "BAD_DATA" and (
+                    m.get_srcSystem(), m.get_srcComponent()) == TARGET:
+                self.last[m.get_type()] = m
+                if m.get_type() == "STATUSTEXT":
+                    self._statustext(m)
+                for fn in self.listeners:
+                    fn(m)
+            if time.monotonic() >= end:
+                return
+
+    def _statustext(self, m) -> None:
+        """A STATUSTEXT, its chunks (MAVLink 2: one id, up to 50 bytes each) joined."""
+        if not m.id:
+            self.texts.append(m.text)
+            return
+        parts = self._chunks.setdefault(m.id, {})
+        parts[m.chunk_seq] = m.text
+        if len(m.text.encode()) < 50:  # the last chunk is short (or empty)
+            self.texts.append("".join(parts[k] for k in sorted(parts)))
+            del self._chunks[m.id]
+
+    def wait(self, cond: Callable[[], bool], what: str, timeout_s: float | None = None,
+             each: Callable[[], None] | None = None, every_s: float = RESEND_S) -> None:
+        """Pump until cond() holds; `each` is called at once and every `every_s` (a resend).
+        GcsError (exit 3) naming `what` on a timeout."""
+        end = time.monotonic() + (self.timeout_s if timeout_s is None else timeout_s)
+        next_each = 0.0
+        while True:
+            now = time.monotonic()
+            if each is not None and now >= next_each:
+                each()
+                next_each = now + every_s
+            try:
+                if cond():
+                    return
+            except (KeyError, AttributeError, IndexError):
+                pass
+            if now >= end:
+                raise GcsError(f"timed out waiting for {what} on {self.url}", 3)
+            self.pump(0.05)
+
+    def connect(self) -> None:
+        """Wait for the vehicle's heartbeat; from then on it knows where to answer."""
+        def hello() -> None:
+            self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        self.wait(lambda: "HEARTBEAT" in self.last, "a heartbeat from system 1", each=hello,
+                  every_s=1.0)
+
+    @property
+    def armed(self) -> bool:
+        return bool(self.last["HEARTBEAT"].base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
+
+    # commands
+    def command(self, cmd: int, *params: float, allowed: tuple[int, ...] = ()) -> int:
+        """COMMAND_LONG (resent until acked); GcsError with the MAV_RESULT's name and the
+        vehicle's STATUSTEXT reason unless ACCEPTED (or in `allowed`)."""
+        p = [*params, *([0.0] * (7 - len(params)))]
+        return self._acked(cmd, lambda: self.conn.mav.command_long_send(*TARGET, cmd, 0, *p),
+                           allowed)
+
+    def command_int(self, cmd: int, frame: int, p1: float, p2: float, p3: float, p4: float,
+                    x: int, y: int, z: float) -> int:
+        return self._acked(cmd, lambda: self.conn.mav.command_int_send(
+            *TARGET, frame, cmd, 0, 0, p1, p2, p3, p4, x, y, z), ())
+
+    def _acked(self, cmd: int, send: Callable[[], None], allowed: tuple[int, ...]) -> int:
+        self.last.pop("COMMAND_ACK", None)
+        seen = len(self.texts)
+        name = mav.enums["MAV_CMD"][cmd].name if cmd in mav.enums["MAV_CMD"] else str(cmd)
+        self.wait(lambda: self.last["COMMAND_ACK"].command == cmd, f"the ack of {name}",
+                  each=send)
+        result = self.last["COMMAND_ACK"].result
+        if result != mav.MAV_RESULT_ACCEPTED and result not in allowed:
+            self.pump(0.1)  # the reason follows the ack
+            why = self.texts[seen:]
+            raise GcsError(f"{name}: {result_name(result)}" + (f": {why[-1]}" if why else ""))
+        return result
+
+    # modes
+    def modes(self) -> dict[str, int]:
+        """Mode name -> custom_mode, from AVAILABLE_MODES (asked for once)."""
+        if self._modes is None:
+            got: dict[int, tuple[str, int]] = {}
+            total = [0]
+
+            def take(m) -> None:
+                if m.get_type() == "AVAILABLE_MODES":
+                    got[m.mode_index] = (m.mode_name, m.custom_mode)
+                    total[0] = m.number_modes
+
+            self.listeners.append(take)
+            try:
+                self.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
+                self.wait(lambda: total[0] > 0 and len(got) >= total[0], "AVAILABLE_MODES")
+            finally:
+                self.listeners.remove(take)
+            self._modes = {name: number for name, number in got.values()}
+        return self._modes
+
+    def mode_name(self, number: int) -> str:
+        names = {n: name for name, n in self.modes().items()}
+        return names.get(number, f"Mode({number})")
+
+    def set_mode(self, name: str) -> None:
+        modes = self.modes()
+        number = modes.get(name.upper())
+        if number is None:
+            raise GcsError(f"no mode {name!r}; modes: {', '.join(modes)}", 2)
+        self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
+        self.wait(lambda: self.last["HEARTBEAT"].custom_mode == number, f"mode {name.upper()}",
+                  timeout_s=3.0)
+
+    # parameters
+    def params(self, progress: Callable[[int, int], None] | None = None) -> list[Param]:
+        """Every parameter (missing indices asked for again, as MAVProxy does)."""
+        got: dict[int, Param] = {}
+        count = [0]
+
+        def take(m) -> None:
+            if m.get_type() == "PARAM_VALUE" and 0 <= m.param_index < 65535:
+                got[m.param_index] = Param(m.param_id, m.param_value, m.param_index)
+                count[0] = m.param_count
+                if progress:
+                    progress(len(got), m.param_count)
+
+        def ask() -> None:
+            missing = [i for i in range(count[0]) if i not in got]
+            if not got or len(missing) > 20:
+                self.conn.mav.param_request_list_send(*TARGET)
+            else:
+                for i in missing:
+                    self.conn.mav.param_request_read_send(*TARGET, b"", i)
+
+        self.listeners.append(take)
+        try:
+            self.wait(lambda: count[0] > 0 and len(got) == count[0], "the parameter list",
+                      each=ask, every_s=1.0)
+        finally:
+            self.listeners.remove(take)
+        return [got[i] for i in range(count[0])]
+
+    def param_get(self, name: str) -> float:
+        self.last.pop("PARAM_VALUE", None)
+        self.wait(lambda: self.last["PARAM_VALUE"].param_id == name, f"parameter {name}",
+                  each=lambda: self.conn.mav.param_request_read_send(*TARGET, name.encode(), -1),
+                  timeout_s=min(self.timeout_s, 3.0))
+        return self.last["PARAM_VALUE"].param_value
+
+    def param_set(self, name: str, value: float) -> float:
+        """Set and wait for the echo; GcsError with the vehicle's reason if it was refused."""
+        seen = len(self.texts)
+        self.last.pop("PARAM_VALUE", None)
+        self.wait(lambda: self.last["PARAM_VALUE"].param_id == name, f"the echo of {name}",
+                  each=lambda: self.conn.mav.param_set_send(*TARGET, name.encode(), value,
+                                                            mav.MAV_PARAM_TYPE_REAL32))
+        echoed = self.last["PARAM_VALUE"].param_value
+        if not math.isclose(echoed, value, rel_tol=1e-6, abs_tol=1e-7):
+            self.pump(0.1)
+            why = [t for t in self.texts[seen:] if "Param" in t]
+            raise GcsError(f"{name} refused (still {echoed:g})" + (f": {why[-1]}" if why else ""))
+        return echoed
+
+    # missions
+    def mission_upload(self, items: list[msn.MissionItem] | tuple[msn.MissionItem, ...],
+                       progress: Callable[[int, int], None] | None = None) -> None:
+        """The mission protocol, seq 0 the first item; GcsError naming the MAV_MISSION_RESULT
+        and the vehicle's reason if refused."""
+        seen, n = len(self.texts), len(items)
+        sent: set[int] = set()
+        self.last.pop("MISSION_ACK", None)
+        self.last.pop("MISSION_REQUEST_INT", None)
+        self.last.pop("MISSION_REQUEST", None)
+
+        def next_request():
+            if "MISSION_ACK" in self.last:
+                return None
+            for key in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+                r = self.last.pop(key, None)
+                if r is not None:
+                    return r
+            return None
+
+        self.wait(lambda: "MISSION_REQUEST_INT" in self.last or "MISSION_REQUEST" in self.last
+                  or "MISSION_ACK" in self.last, "the first mission request",
+                  each=lambda: self.conn.mav.mission_count_send(*TARGET, n, 0))
+        deadline = time.monotonic() + self.timeout_s + 0.05 * n
+        while "MISSION_ACK" not in self.last:
+            req = next_request()
+            if req is None:
+                if time.monotonic() > deadline:
+                    raise GcsError(f"mission upload timed out on {self.url}", 3)
+                self.pump(0.05)
+                continue
+            if not 0 <= req.seq < n:
+                continue
+            it = items[req.seq]
+            self.conn.mav.mission_item_int_send(
+                *TARGET, req.seq, it.frame, it.command, 0, int(it.autocontinue), it.param1,
+                it.param2, it.param3, it.param4, round(it.lat_deg * 1e7),
+                round(it.lon_deg * 1e7), it.alt_m, 0)
+            sent.add(req.seq)
+            if progress:
+                progress(len(sent), n)
+            self.pump(0.0)
+        ack = self.last["MISSION_ACK"]
+        if ack.type != mav.MAV_MISSION_ACCEPTED:
+            self.pump(0.1)
+            why = [t for t in self.texts[seen:] if "Mission" in t]
+            raise GcsError(f"mission refused: {mission_result_name(ack.type)}"
+                           + (f": {why[-1]}" if why else ""))
+
+    def mission_download(self) -> list[msn.MissionItem]:
+        """The mission as the wire numbers it (a home slot, if it was uploaded with one,
+        included: see hauv.missionfile.split_home)."""
+        self.last.pop("MISSION_COUNT", None)
+        self.wait(lambda: "MISSION_COUNT" in self.last, "the mission count",
+                  each=lambda: self.conn.mav.mission_request_list_send(*TARGET, 0))
+        n = self.last["MISSION_COUNT"].count
+        got: dict[int, object] = {}
+
+        def take(m) -> None:
+            if m.get_type() == "MISSION_ITEM_INT":
+                got[m.seq] = m
+
+        self.listeners.append(take)
+        try:
+            for seq in range(n):
+                self.wait(lambda s=seq: s in got, f"mission item {seq}",
+                          each=lambda s=seq: self.conn.mav.mission_request_int_send(*TARGET, s, 0))
+        finally:
+            self.listeners.remove(take)
+        self.conn.mav.mission_ack_send(*TARGET, mav.MAV_MISSION_ACCEPTED, 0)
+        return [msn.MissionItem(m.command, m.frame, m.param1, m.param2, m.param3, m.param4,
+                                m.x * 1e-7, m.y * 1e-7, m.z, bool(m.autocontinue))
+                for m in (got[s] for s in range(n))]
+
+    def mission_clear(self) -> None:
+        self.last.pop("MISSION_ACK", None)
+        self.wait(lambda: "MISSION_ACK" in self.last, "the ack of the clear",
+                  each=lambda: self.conn.mav.mission_clear_all_send(*TARGET, 0))
+        ack = self.last["MISSION_ACK"]
+        if ack.type != mav.MAV_MISSION_ACCEPTED:
+            self.pump(0.1)
+            raise GcsError(f"mission clear refused: {mission_result_name(ack.type)}"
+                           + (f": {self.texts[-1]}" if self.texts else ""))
+
+    def home(self) -> tuple[float, float, float]:
+        """Home latitude, longitude (deg) and altitude (m AMSL)."""
+        self.last.pop("HOME_POSITION", None)
+        self.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
+        self.wait(lambda: "HOME_POSITION" in self.last, "HOME_POSITION", timeout_s=3.0)
+        h = self.last["HOME_POSITION"]
+        return h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3

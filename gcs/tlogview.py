@@ -1,0 +1,173 @@
+"""What a tlog of ours says: the ground station's view of a flight (`hauv-gcs log summary`,
+`hauv-gcs log plot`). Time is the vehicle's (ATTITUDE.time_boot_ms, the sim clock in lockstep);
+positions are LOCAL_POSITION_NED from home on the surface; the medium and the wet rotors are
+the NAMED_VALUE_INTs MEDIUM and WET; rotor commands are SERVO_OUTPUT_RAW (1000-2000 us as
+0-1 of the air maximum speed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pymavlink import mavutil
+
+from autopilot.modes.registry import BY_NUMBER
+
+ROTORS = 8
+
+
+@dataclass
+class Flight:
+    t_s: list[float] = field(default_factory=list)  # at each LOCAL_POSITION_NED
+    n_m: list[float] = field(default_factory=list)
+    e_m: list[float] = field(default_factory=list)
+    up_m: list[float] = field(default_factory=list)
+    att_t_s: list[float] = field(default_factory=list)
+    roll_deg: list[float] = field(default_factory=list)
+    pitch_deg: list[float] = field(default_factory=list)
+    servo_t_s: list[float] = field(default_factory=list)
+    rotor: list[list[float]] = field(default_factory=lambda: [[] for _ in range(ROTORS)])
+    wet_t_s: list[float] = field(default_factory=list)
+    wet: list[int] = field(default_factory=list)  # bit i: rotor i in water
+    medium_t_s: list[float] = field(default_factory=list)
+    medium: list[int] = field(default_factory=list)  # 0 air, 1 crossing, 2 water
+    modes: list[tuple[float, str]] = field(default_factory=list)  # each change
+    armed: list[tuple[float, bool]] = field(default_factory=list)
+    texts: list[tuple[float, str]] = field(default_factory=list)
+    mission: tuple[int, int] | None = None  # the last MISSION_CURRENT: seq, total
+    messages: int = 0
+
+
+def read(path: str | Path) -> Flight:
+    """The flight in a tlog; ValueError if it holds no MAVLink from system 1."""
+    import math
+    f, now = Flight(), 0.0
+    log = mavutil.mavlink_connection(str(path), dialect="development")
+    try:
+        while (m := log.recv_match()) is not None:
+            if m.get_type() == "BAD_DATA" or m.get_srcSystem() != 1:
+                continue
+            f.messages += 1
+            kind = m.get_type()
+            if kind == "ATTITUDE":
+                now = m.time_boot_ms / 1000.0
+                f.att_t_s.append(now)
+                f.roll_deg.append(math.degrees(m.roll))
+                f.pitch_deg.append(math.degrees(m.pitch))
+            elif kind == "LOCAL_POSITION_NED":
+                f.t_s.append(m.time_boot_ms / 1000.0)
+                f.n_m.append(m.x)
+                f.e_m.append(m.y)
+                f.up_m.append(-m.z)
+            elif kind == "SERVO_OUTPUT_RAW":
+                f.servo_t_s.append(now)
+                for i in range(ROTORS):
+                    pwm = getattr(m, f"servo{i + 1}_raw")
+                    f.rotor[i].append(max(0.0, min(1.0, (pwm - 1000) / 1000.0)))
+            elif kind == "NAMED_VALUE_INT" and m.name in ("WET", "MEDIUM"):
+                ts, vs = (f.wet_t_s, f.wet) if m.name == "WET" else (f.medium_t_s, f.medium)
+                ts.append(m.time_boot_ms / 1000.0)
+                vs.append(m.value)
+            elif kind == "HEARTBEAT" and m.get_srcComponent() == 1:
+                info = BY_NUMBER.get(m.custom_mode)
+                name = info.name if info else f"Mode({m.custom_mode})"
+                if not f.modes or f.modes[-1][1] != name:
+                    f.modes.append((now, name))
+                arm = bool(m.base_mode & 128)
+                if not f.armed or f.armed[-1][1] != arm:
+                    f.armed.append((now, arm))
+            elif kind == "STATUSTEXT":
+                f.texts.append((now, m.text))
+            elif kind == "MISSION_CURRENT":
+                f.mission = (m.seq, m.total)
+    finally:
+        log.close()
+    if not f.messages:
+        raise ValueError(f"{path}: no MAVLink from system 1 (is it a tlog?)")
+    return f
+
+
+def _runs(t: list[float], flags: list[bool]) -> list[tuple[float, float]]:
+    out, start = [], None
+    for ti, on in zip(t, flags, strict=True):
+        if on and start is None:
+            start = ti
+        elif not on and start is not None:
+            out.append((start, ti))
+            start = None
+    if start is not None:
+        out.append((start, t[-1]))
+    return out
+
+
+def summary(f: Flight) -> str:
+    """A few lines: span, modes, crossings, time under water and depth, mission, texts."""
+    lines = []
+    if f.t_s:
+        lines.append(f"flight: {f.t_s[0]:.1f}-{f.t_s[-1]:.1f} s, highest {max(f.up_m):.2f} m, "
+                     f"deepest {max(0.0, -min(f.up_m)):.2f} m")
+        under = _runs(f.t_s, [u < 0.0 for u in f.up_m])
+        if under:
+            lines.append(f"under water {sum(b - a for a, b in under):.1f} s in "
+                         f"{len(under)} stretch(es)")
+    cross = _runs(f.medium_t_s, [v == 1 for v in f.medium]) if f.medium else []
+    lines.append("crossings: " + (", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in cross)
+                                  or "none"))
+    if f.modes:
+        lines.append("modes: " + " > ".join(f"{name} ({t:.1f} s)" for t, name in f.modes))
+    if f.mission is not None:
+        lines.append(f"mission: item {f.mission[0]} of {f.mission[1]}")
+    lines.append(f"messages: {f.messages}, status texts: {len(f.texts)}"
+                 + (f", last: {f.texts[-1][1]!r}" if f.texts else ""))
+    return "\n".join(lines)
+
+
+def plot(f: Flight, png: str | Path, title: str = "") -> None:
+    """North/east, height (negative: depth), attitude, rotor commands and wet state against
+    time; under water shaded blue, crossings orange, mode changes marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(5, 1, figsize=(11, 12), sharex=True,
+                             gridspec_kw={"height_ratios": [1, 1.2, 1, 1.2, 0.9]})
+    under = _runs(f.t_s, [u < 0.0 for u in f.up_m]) if f.t_s else []
+    cross = _runs(f.medium_t_s, [v == 1 for v in f.medium]) if f.medium else []
+    for ax in axes:
+        for a, b in under:
+            ax.axvspan(a, b, color="tab:blue", alpha=0.08, lw=0)
+        for a, b in cross:
+            ax.axvspan(a, b, color="tab:orange", alpha=0.35, lw=0)
+        for t, _ in f.modes[1:]:
+            ax.axvline(t, color="k", lw=0.4, alpha=0.4)
+        ax.grid(alpha=0.3)
+    axes[0].plot(f.t_s, f.n_m, label="north")
+    axes[0].plot(f.t_s, f.e_m, label="east")
+    axes[0].set_ylabel("position (m)")
+    axes[0].legend(loc="upper left", fontsize=8)
+    axes[1].plot(f.t_s, f.up_m, color="k")
+    axes[1].axhline(0.0, color="tab:blue", lw=1)
+    axes[1].set_ylabel("height above\nsurface (m)")
+    for t, name in f.modes:
+        axes[1].annotate(name, (t, 1.0), xycoords=("data", "axes fraction"), fontsize=7,
+                         rotation=90, va="top", ha="right")
+    axes[2].plot(f.att_t_s, [-p for p in f.pitch_deg], color="tab:green", label="nose down")
+    axes[2].plot(f.att_t_s, f.roll_deg, color="tab:gray", lw=0.8, label="roll")
+    axes[2].set_ylabel("attitude (deg)")
+    axes[2].legend(loc="upper left", fontsize=8)
+    for i in range(ROTORS):
+        axes[3].plot(f.servo_t_s, f.rotor[i], lw=0.8, label=f"rotor {i + 1}")
+    axes[3].set_ylabel("rotor command\n(of max air speed)")
+    axes[3].legend(loc="upper left", fontsize=7, ncol=4)
+    for i in range(ROTORS):
+        axes[4].step(f.wet_t_s, [((w >> i) & 1) + 1.2 * i for w in f.wet], lw=0.9, where="post")
+    axes[4].set_yticks([1.2 * i + 0.5 for i in range(ROTORS)],
+                       [f"{i + 1}" for i in range(ROTORS)], fontsize=7)
+    axes[4].set_ylabel("wet (rotor)")
+    axes[4].set_xlabel("vehicle time (s)")
+    fig.suptitle(title or "hauv-gcs: the ground station's view (blue: under water; orange: "
+                          "crossing)")
+    fig.tight_layout()
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
