@@ -60,9 +60,15 @@ def _wait_height(v: Vehicle, want_m: float, tol_m: float, timeout_s: float) -> N
 def cmd_takeoff(v: Vehicle, a) -> None:
     if v.mode_name(v.last["HEARTBEAT"].custom_mode) != "GUIDED":
         v.set_mode("GUIDED")
-    if not v.armed:
+    armed_here = not v.armed
+    if armed_here:
         cmd_arm(v, a)
-    v.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, a.alt)
+    try:
+        v.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, a.alt)
+    except GcsError:
+        if armed_here:  # a refused takeoff leaves the vehicle as it found it
+            v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+        raise
     _say(f"taking off to {a.alt:g} m")
     if a.wait:
         _wait_height(v, a.alt, 0.15, a.wait)

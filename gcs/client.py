@@ -213,10 +213,16 @@ class Vehicle:
         return [got[i] for i in range(count[0])]
 
     def param_get(self, name: str) -> float:
+        """GcsError (exit 2) if the vehicle says it has no such parameter."""
         self.last.pop("PARAM_VALUE", None)
-        self.wait(lambda: self.last["PARAM_VALUE"].param_id == name, f"parameter {name}",
-                  each=lambda: self.conn.mav.param_request_read_send(*TARGET, name.encode(), -1),
-                  timeout_s=min(self.timeout_s, 3.0))
+        seen = len(self.texts)
+        unknown = f"Param: no {name}"
+        self.wait(lambda: self.last.get("PARAM_VALUE") is not None and
+                  self.last["PARAM_VALUE"].param_id == name or unknown in self.texts[seen:],
+                  f"parameter {name}",
+                  each=lambda: self.conn.mav.param_request_read_send(*TARGET, name.encode(), -1))
+        if "PARAM_VALUE" not in self.last or self.last["PARAM_VALUE"].param_id != name:
+            raise GcsError(f"no parameter {name}", 2)
         return self.last["PARAM_VALUE"].param_value
 
     def param_set(self, name: str, value: float) -> float:

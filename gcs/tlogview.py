@@ -35,7 +35,7 @@ class Flight:
     modes: list[tuple[float, str]] = field(default_factory=list)  # each change
     armed: list[tuple[float, bool]] = field(default_factory=list)
     texts: list[tuple[float, str]] = field(default_factory=list)
-    mission: tuple[int, int] | None = None  # the last MISSION_CURRENT: seq, total
+    mission: tuple[int, int, int] | None = None  # the last MISSION_CURRENT: seq, total, state
     messages: int = 0
 
 
@@ -80,7 +80,7 @@ def read(path: str | Path) -> Flight:
             elif kind == "STATUSTEXT":
                 f.texts.append((now, m.text))
             elif kind == "MISSION_CURRENT":
-                f.mission = (m.seq, m.total)
+                f.mission = (m.seq, m.total, m.mission_state)
     finally:
         log.close()
     if not f.messages:
@@ -117,7 +117,8 @@ def summary(f: Flight) -> str:
     if f.modes:
         lines.append("modes: " + " > ".join(f"{name} ({t:.1f} s)" for t, name in f.modes))
     if f.mission is not None:
-        lines.append(f"mission: item {f.mission[0]} of {f.mission[1]}")
+        state = {5: ", complete", 3: ", active", 4: ", paused"}.get(f.mission[2], "")
+        lines.append(f"mission: item {f.mission[0]} of {f.mission[1]}{state}")
     lines.append(f"messages: {f.messages}, status texts: {len(f.texts)}"
                  + (f", last: {f.texts[-1][1]!r}" if f.texts else ""))
     return "\n".join(lines)

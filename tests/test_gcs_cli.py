@@ -1,0 +1,175 @@
+"""hauv-gcs as a user runs it, against hauv-sitl (both processes, lockstep as fast as it goes):
+every subcommand, each with a failure path and its exit code and message; a WPL, a .plan and
+a YAML mission each uploaded, downloaded back equal and flown in AUTO to the landing; params
+set, got, saved and loaded; the recorded tlog summarised and plotted."""
+
+import importlib.util
+import subprocess
+import sys
+
+import pytest
+
+from gcs.launcher import Ports
+from hauv import mission as msn
+from hauv import missionfile as mf
+from tests.sitlproc import Sitl, free_instance
+
+MISSION = """mission:
+  - takeoff: {alt: 1.2}
+  - waypoint: {north: 4, east: 0, alt: 1.0}
+  - waypoint: {north: 4, east: 0, alt: -0.8}
+  - speed: {m_s: 1.5}
+  - waypoint: {north: 4, east: 0.5, alt: 1.2}
+  - rtl: {}
+"""
+
+
+@pytest.fixture(scope="module")
+def sitl(tmp_path_factory):
+    s = Sitl(tmp_path_factory.mktemp("gcs_cli"), speedup=0)
+    yield s
+    s.close()
+
+
+def gcs(sitl, *args: str, timeout_s: float = 180.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
+                           f"udpin:127.0.0.1:{sitl.ports.gcs}", *args],
+                          capture_output=True, text=True, timeout=timeout_s)
+
+
+def ok(r: subprocess.CompletedProcess) -> str:
+    assert r.returncode == 0, r.stdout + r.stderr
+    return r.stdout
+
+
+def fails(r: subprocess.CompletedProcess, code: int, text: str) -> None:
+    assert r.returncode == code, (r.returncode, r.stdout, r.stderr)
+    assert text in r.stderr, r.stderr
+    assert r.stderr.startswith("hauv-gcs: ") and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def same_missions(a: list[msn.MissionItem], b: list[msn.MissionItem]) -> None:
+    assert len(a) == len(b)
+    for x, y in zip(a, b, strict=True):
+        assert (x.command, round(x.lat_deg * 1e7), round(x.lon_deg * 1e7)) == \
+            (y.command, round(y.lat_deg * 1e7), round(y.lon_deg * 1e7))
+        assert abs(x.alt_m - y.alt_m) <= 1e-3, (x, y)
+        assert (x.alt_m < 0) == (y.alt_m < 0)
+
+
+@pytest.mark.parametrize("ext", [".waypoints", ".plan", ".yaml"])
+def test_a_mission_file_uploads_downloads_equal_and_flies(sitl, tmp_path, ext):
+    site = msn.Site(40.5215, -74.4613, 20.0)  # world.yaml's home, as the vehicle reports it
+    items = mf.parse_yaml(MISSION, site)
+    path = tmp_path / f"m{ext}"
+    path.write_text(mf.dumps(items, path, site))
+    assert "uploaded 6 items" in ok(gcs(sitl, "mission", "upload", str(path)))
+    back = tmp_path / f"back{ext}"
+    assert "downloaded 6 items" in ok(gcs(sitl, "mission", "download", str(back)))
+    same_missions(mf.read_items(path, site), mf.read_items(back, site))
+    assert any(it.alt_m < 0 for it in mf.read_items(back, site))
+    out = ok(gcs(sitl, "mission", "start", "--wait", "150"))
+    assert "mission complete, landed and disarmed" in out
+
+
+def test_flying_commands_and_their_refusals(sitl):
+    fails(gcs(sitl, "takeoff", "500"), 1, "MAV_RESULT_DENIED: Takeoff: altitude must be")
+    out = ok(gcs(sitl, "takeoff", "1.5", "--wait", "60"))
+    assert "armed" in out and "taking off to 1.5 m" in out
+    fails(gcs(sitl, "disarm"), 1, "DENIED: Disarm: flying")
+    fails(gcs(sitl, "surface"), 1, "SURFACE: not available in the air")
+    fails(gcs(sitl, "goto", "1", "2"), 2, "give N E U")
+    fails(gcs(sitl, "goto", "0", "0", "-1"), 1, "a dive there would land on the pad")
+    assert "there" in ok(gcs(sitl, "goto", "4", "3", "1.2", "--wait", "60"))
+    fails(gcs(sitl, "dive", "-1"), 2, "DEPTH is metres below the surface")
+    assert "depth" in ok(gcs(sitl, "dive", "0.8", "--wait", "60"))
+    status = ok(gcs(sitl, "status"))
+    assert "medium water" in status and "wet rotors: 1, 2, 3, 4, 5, 6, 7, 8" in status
+    fails(gcs(sitl, "land"), 1, "LAND: not available under water")
+    fails(gcs(sitl, "mode", "LOITER"), 2, "no mode 'LOITER'; modes: STABILIZE")
+    ok(gcs(sitl, "surface"))
+    assert "mode BREACH" in ok(gcs(sitl, "mode", "breach"))
+    fails(gcs(sitl, "rtl", "--wait", "0.5"), 3, "timed out waiting for the landing")
+    assert "landed and disarmed" in ok(gcs(sitl, "rtl", "--wait", "120"))
+    fails(gcs(sitl, "arm"), 1, "Arm: not in RTL")
+    ok(gcs(sitl, "mode", "GUIDED"))
+    assert "armed" in ok(gcs(sitl, "arm"))
+    assert "disarmed" in ok(gcs(sitl, "disarm"))  # on the pad
+
+
+def test_land_and_watch(sitl):
+    ok(gcs(sitl, "takeoff", "1.0", "--wait", "60"))
+    assert "landed and disarmed" in ok(gcs(sitl, "land", "--wait", "60"))
+    out = ok(gcs(sitl, "watch", "--seconds", "1", "--every", "0.3"))
+    assert out.count("mode ") >= 2 and "disarmed" in out
+
+
+def test_mission_show_clear_start_and_refusals(sitl, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("mission:\n  - takeoff: {alt: 1}\n  - waypoint: {north: 4, alt: 1, x: 2}\n")
+    fails(gcs(sitl, "mission", "upload", str(bad)), 2, "bad.yaml:3: item 1: waypoint has no x")
+    deep = tmp_path / "deep.yaml"
+    deep.write_text("mission:\n  - takeoff: {alt: 1}\n  - waypoint: {north: 4, alt: -9}\n")
+    fails(gcs(sitl, "mission", "upload", str(deep)), 1,
+          "mission refused: MAV_MISSION_INVALID_PARAM7")
+    fails(gcs(sitl, "mission", "upload", str(tmp_path / "none.yaml")), 2, "No such file")
+    good = tmp_path / "good.yaml"
+    good.write_text(MISSION)
+    ok(gcs(sitl, "mission", "upload", str(good)))
+    shown = ok(gcs(sitl, "mission", "show"))
+    assert "NAV_WAYPOINT" in shown and "-0.8 m" in shown and "6 items" in shown
+    fails(gcs(sitl, "mission", "download", str(tmp_path / "m.xyz")), 2, "unknown extension")
+    assert "mission cleared" in ok(gcs(sitl, "mission", "clear"))
+    assert "0 items" in ok(gcs(sitl, "mission", "show"))
+    fails(gcs(sitl, "mission", "start"), 1, "Mission: none loaded")
+    fails(gcs(sitl, "mission", "upload"), 2, "mission upload: needs a FILE")
+
+
+def test_params_set_get_save_load(sitl, tmp_path):
+    assert ok(gcs(sitl, "param", "get", "HGT_KP")).split() == ["HGT_KP", "1.2"]
+    assert ok(gcs(sitl, "param", "set", "HGT_KP", "1.35")).split() == ["HGT_KP", "1.35"]
+    fails(gcs(sitl, "param", "set", "HGT_KP", "999"), 1, "refused (still 1.35): Param refused")
+    fails(gcs(sitl, "param", "get", "NOPE"), 2, "no parameter NOPE")
+    listed = ok(gcs(sitl, "param", "list", "CUT_*")).splitlines()
+    assert len(listed) == 5 and all(x.startswith("CUT_") for x in listed)
+    for ext in (".parm", ".params"):
+        saved = tmp_path / f"p{ext}"
+        assert "saved 66 parameters" in ok(gcs(sitl, "param", "save", str(saved)))
+        ok(gcs(sitl, "param", "set", "HGT_KP", "1.2"))
+        assert "1 changed" in ok(gcs(sitl, "param", "load", str(saved)))
+        assert ok(gcs(sitl, "param", "get", "HGT_KP")).split() == ["HGT_KP", "1.35"]
+    fails(gcs(sitl, "param", "save", str(tmp_path / "p.txt")), 2, "unknown extension")
+    wrong = tmp_path / "wrong.parm"
+    wrong.write_text("HGT_KP,1.3\nNOT_OURS,2\n")
+    fails(gcs(sitl, "param", "load", str(wrong)), 2, "not parameters of this vehicle: NOT_OURS")
+    ok(gcs(sitl, "param", "set", "HGT_KP", "1.2"))
+
+
+def test_no_vehicle_times_out_with_a_reason(tmp_path):
+    port = Ports(free_instance()).gcs  # nothing sends there
+    r = subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
+                        f"udpin:127.0.0.1:{port}", "--timeout", "1", "status"],
+                       capture_output=True, text=True, timeout=30)
+    fails(r, 3, "timed out waiting for a heartbeat from system 1")
+    r = subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
+                        f"udpin:127.0.0.1:{port}", "--timeout", "1", "watch"],
+                       capture_output=True, text=True, timeout=30)
+    fails(r, 3, "timed out waiting for a heartbeat")
+
+
+@pytest.mark.skipif(importlib.util.find_spec("matplotlib") is None,
+                    reason="log plot needs the plot extra (matplotlib)")
+def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):
+    tlog = next(sitl.log_dir.glob("*.tlog"))
+    out = subprocess.run([sys.executable, "-m", "gcs.cli", "log", "summary", str(tlog)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "modes: GUIDED" in out.stdout, out.stderr
+    png = tmp_path / "flight.png"
+    r = subprocess.run([sys.executable, "-m", "gcs.cli", "log", "plot", str(tlog), "-o",
+                        str(png)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and png.stat().st_size > 20_000, r.stderr
+    junk = tmp_path / "junk.tlog"
+    junk.write_bytes(b"not a tlog at all" * 10)
+    fails(subprocess.run([sys.executable, "-m", "gcs.cli", "log", "summary", str(junk)],
+                         capture_output=True, text=True, timeout=60), 2, "no MAVLink")
