@@ -34,6 +34,9 @@ def parser() -> argparse.ArgumentParser:
                          "written atomically) and start from them")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of params/autopilot.yaml (or any declared name)")
+    ap.add_argument("--world", default=None, metavar="FILE",
+                    help="YAML overrides of params/world.yaml (home, water depth, pad), the "
+                         "same file as hauv-sim's --world")
     ap.add_argument("--ground-truth", action="store_true",
                     help="fly on the simulator's HIL_STATE_QUATERNION instead of the estimator "
                          "(debugging only; run hauv-sim with --truth-rate equal to its --rate)")
@@ -96,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         sim_url = args.sim or f"udpin:127.0.0.1:{4560 + add}"
         if args.auto and not args.mission:
             raise ValueError("--auto needs --mission FILE")
-        overrides = params.load_file(args.params) if args.params else {}
+        overrides = params.load_file(args.world) if args.world else {}
+        overrides.update(params.load_file(args.params) if args.params else {})
         state = StateDir(args.state_dir) if args.state_dir else None
         saved = state.load_params() if state else {}
         mine = params.load("autopilot")

@@ -61,9 +61,10 @@ class TlogRecorder:
         self.messages = 0
 
     def poll(self, timeout_s: float) -> None:
-        """Record what arrives within timeout_s."""
+        """Record what arrives within timeout_s (0: what is waiting now)."""
         end = time.monotonic() + timeout_s
-        while (left := end - time.monotonic()) > 0:
+        for _ in range(100_000):  # bounded even under a flood
+            left = max(0.0, end - time.monotonic())
             if not select.select([self.sock], [], [], left)[0]:
                 return
             data = self.sock.recv(65535)
@@ -90,6 +91,7 @@ class Options:
     outs: list[str] = field(default_factory=list)
     state_dir: str | None = None
     params: str | None = None
+    world: str | None = None
     mission: str | None = None
     auto: bool = False
     stop_on_disarm_s: float | None = None
@@ -132,7 +134,7 @@ class Sitl:
         for url in o.outs:
             cmd += ["--out", url]
         for flag, value in (("--state-dir", o.state_dir), ("--params", o.params),
-                            ("--mission", o.mission)):
+                            ("--mission", o.mission), ("--world", o.world)):
             if value is not None:
                 cmd += [flag, str(value)]
         if o.auto:
@@ -142,7 +144,7 @@ class Sitl:
         self._wait_listening()
         cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{self.sim_port}",
                "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth)]
-        for flag, value in (("--stop-on-disarm", o.stop_on_disarm_s),
+        for flag, value in (("--world", o.world), ("--stop-on-disarm", o.stop_on_disarm_s),
                             ("--duration", o.duration_s)):
             if value is not None:
                 cmd += [flag, str(value)]

@@ -2,11 +2,12 @@
 
 `hauv-sitl` starts hauv-autopilot and hauv-sim as separate processes (gcs.launcher) and runs
 until Ctrl-C or SIGTERM, which end both: connect QGroundControl or MAVProxy to udp 14550 and
-MAVSDK to 14540 (plus 10 per --instance). `hauv-sitl --demo` flies the paper's five-stage
-mission (missions/naviator.yaml) headless and as fast as lockstep allows, then writes the sim's
-truth log and a PNG like the paper's Figs 6-7, prints a summary and the paths, and exits 0 only
-if the mission completed. Every run records the ground-station traffic as a tlog (readable by
-pymavlink's mavlogdump.py).
+MAVSDK to 14540 (plus 10 per --instance). `--mission FILE --auto` uploads the mission over
+MAVLink as a ground station does, starts it, waits for the landing, prints a summary and exits
+0 only if the mission completed. `--demo` does that with the paper's five-stage mission
+(missions/naviator.yaml), headless and as fast as lockstep allows, and also writes a PNG like
+the paper's Figs 6-7. Every run records the ground-station traffic as a tlog (readable by
+pymavlink's mavlogdump.py) and the sim's truth log.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import time
 from pathlib import Path
 
 import missions
+from gcs.client import GcsError, Vehicle
 from gcs.launcher import LaunchError, Options, Ports, Sitl, free_udp_port
 
 
@@ -51,6 +53,12 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--demo", action="store_true",
                     help="fly the paper's five-stage mission as fast as lockstep allows and "
                          "write the log, plot and summary")
+    ap.add_argument("--mission", default=None, metavar="FILE",
+                    help="a mission (YAML, QGC WPL 110 or QGC .plan); with --auto it is "
+                         "uploaded over MAVLink and flown, else only uploaded")
+    ap.add_argument("--auto", action="store_true",
+                    help="with --mission: fly it in AUTO, wait for the landing, print a summary "
+                         "and exit (0 only if it completed)")
     ap.add_argument("--instance", type=int, default=0, metavar="N",
                     help="vehicle N of several: every port plus 10*N (default 0)")
     ap.add_argument("--speedup", type=float, default=None, metavar="S",
@@ -58,14 +66,12 @@ def parser() -> argparse.ArgumentParser:
                          "lockstep allows (the --demo default)")
     ap.add_argument("--out", action="append", default=[], metavar="URL",
                     help="also send to this ground station, udp:HOST:PORT (repeatable)")
+    ap.add_argument("--world", default=None, metavar="FILE",
+                    help="YAML overrides of params/world.yaml, for both processes")
+    ap.add_argument("--params", default=None, metavar="FILE",
+                    help="YAML overrides of any declared parameter, for the autopilot")
     ap.add_argument("--state-dir", default=None, metavar="DIR",
                     help="keep parameters set from a ground station here, across runs")
-    ap.add_argument("--params", default=None, metavar="FILE",
-                    help="YAML overrides of any declared parameter")
-    ap.add_argument("--mission", default=None, metavar="FILE",
-                    help="load this mission at start (YAML or QGC WPL 110)")
-    ap.add_argument("--auto", action="store_true",
-                    help="with --mission: arm and fly it in AUTO once the estimator is ready")
     ap.add_argument("--log-dir", default="hauv-logs", metavar="DIR",
                     help="where the tlog, truth log, process logs and plot go "
                          "(default ./hauv-logs)")
@@ -73,30 +79,41 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--duration", type=float, default=None, metavar="S",
                     help="stop after this much sim time (default: run until stopped)")
     ap.add_argument("--timeout", type=float, default=600.0, metavar="S",
-                    help="--demo: give up after this many seconds of wall time")
+                    help="--auto, --demo: give up after this many seconds of wall time")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    auto = args.auto or args.demo
     speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)
     for name, x, lo, hi in (("--instance", args.instance, 0, 99),
                             ("--speedup", speedup, 0.0, 1000.0)):
         if not (math.isfinite(x) and lo <= x <= hi):
             print(f"hauv-sitl: {name} must be {lo:g} to {hi:g}", file=sys.stderr)
             return 2
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    opt = Options(Path(args.log_dir), f"{'demo' if args.demo else 'sitl'}-{stamp}",
-                  instance=args.instance, speedup=speedup, seed=args.seed, outs=args.out,
-                  state_dir=args.state_dir, params=args.params, duration_s=args.duration,
-                  mission=args.mission, auto=args.auto)
-    if args.auto and not (args.mission or args.demo):
+    if args.demo:
+        args.mission = str(missions.path("naviator"))
+    if args.auto and not args.mission:
         print("hauv-sitl: --auto needs --mission FILE", file=sys.stderr)
         return 2
-    if args.demo:
-        opt.mission, opt.auto = str(missions.path("naviator")), True
-        opt.stop_on_disarm_s, opt.duration_s = 1.0, opt.duration_s or 300.0
-        opt.sim_port = free_udp_port()  # headless: never in the way of a running SITL
+    if args.mission and not Path(args.mission).is_file():
+        print(f"hauv-sitl: {args.mission}: no such file", file=sys.stderr)
+        return 2
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    name = "demo" if args.demo else (Path(args.mission).stem if auto else "sitl")
+    opt = Options(Path(args.log_dir), f"{name}-{stamp}", instance=args.instance,
+                  speedup=speedup, seed=args.seed, outs=list(args.out),
+                  state_dir=args.state_dir, params=args.params, world=args.world,
+                  duration_s=args.duration)
+    gcs_port = free_udp_port() if args.mission else None
+    if gcs_port is not None:  # our own ground station, for the upload and the flight
+        opt.outs.append(f"udp:127.0.0.1:{gcs_port}")
+    if auto:
+        opt.stop_on_disarm_s = 1.0
+        opt.duration_s = opt.duration_s or 3600.0
+        if args.demo:
+            opt.sim_port = free_udp_port()  # headless: never in the way of a running SITL
 
     def terminate(*_: object) -> None:
         raise KeyboardInterrupt
@@ -107,21 +124,73 @@ def main(argv: list[str] | None = None) -> int:
         with sitl:
             if not args.demo:
                 print(banner(sitl, speedup), flush=True)
-            end = time.monotonic() + (args.timeout if args.demo else math.inf)
-            while not sitl.sim_done and time.monotonic() < end:
+            if args.mission:
+                done = fly(sitl, args.mission, gcs_port, auto, args.timeout)  # type: ignore[arg-type]
+                if auto:
+                    return report(sitl, done, args.mission, plot=args.demo)
+            while not sitl.sim_done:
                 sitl.run_for(0.2)
                 sitl.check()
-            if not sitl.sim_done:
-                print(f"hauv-sitl: no landing within {args.timeout:.0f} s", file=sys.stderr)
-                return 1
-    except LaunchError as exc:
+    except (LaunchError, GcsError) as exc:
         print(f"hauv-sitl: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("hauv-sitl: stopped; both processes ended", file=sys.stderr)
         print(f"tlog:  {sitl.tlog}\ntruth: {sitl.truth}\nlogs:  {sitl.ap_log}, {sitl.sim_log}")
-        return 0 if not args.demo else 130
-    return report(sitl) if args.demo else 0
+        return 130 if auto else 0
+    return 0
+
+
+def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float) -> bool:
+    """Upload the mission over MAVLink as a ground station; with auto, start it and wait for
+    the landing. True if it completed."""
+    from pymavlink.dialects.v20 import development as mav
+
+    from hauv import mission as msn
+    from hauv import missionfile as mf
+
+    def alive() -> None:
+        sitl.run_for(0.0)  # keep the tlog going
+        sitl.check()
+
+    v = Vehicle(f"udpin:127.0.0.1:{gcs_port}", timeout_s=15.0)
+    try:
+        v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
+               each=alive, every_s=0.1)
+        lat, lon, alt = v.home()
+        site = msn.Site(lat, lon, alt)
+        try:
+            items = mf.read_items(mission, site)
+            msn.validate(items, site)
+        except (mf.MissionFileError, msn.MissionError) as exc:
+            raise GcsError(f"{mission}: {exc}") from None
+        v.mission_upload(items)
+        print(f"hauv-sitl: uploaded {len(items)} items from {mission}", flush=True)
+        if not auto:
+            return False
+        end = time.monotonic() + 20.0
+        while True:  # the estimator needs its boot calibration before the arming
+            v.wait(lambda: "SYS_STATUS" in v.last, "SYS_STATUS", each=alive, every_s=0.1)
+            try:
+                v.command(mav.MAV_CMD_MISSION_START)
+                break
+            except GcsError:
+                if time.monotonic() > end:
+                    raise
+                v.pump(0.3)
+                alive()
+        print("hauv-sitl: mission started", flush=True)
+        try:
+            v.wait(lambda: not v.armed and v.last["MISSION_CURRENT"].mission_state
+                   == mav.MISSION_STATE_COMPLETE, "the landing", timeout_s=timeout_s,
+                   each=alive, every_s=0.1)
+        except GcsError:
+            if not v.armed:
+                return False  # disarmed without completing
+            raise
+        return True
+    finally:
+        v.close()
 
 
 def banner(sitl: Sitl, speedup: float) -> str:
@@ -137,26 +206,29 @@ def banner(sitl: Sitl, speedup: float) -> str:
             f"  logs: {sitl.tlog}, {sitl.ap_log}, {sitl.sim_log}")
 
 
-def report(sitl: Sitl) -> int:
-    """The demo's summary, plot and paths; 0 only if the mission completed."""
+def report(sitl: Sitl, done: bool, mission: str, plot: bool) -> int:
+    """The summary (and the demo's plot) and the paths; 0 only if the mission completed."""
+    sitl.stop()  # the truth log is complete once the sim has ended
     text = sitl.ap_log.read_text()
-    done = [line for line in text.splitlines() if "mission=" in line]
-    progress = done[-1].split("mission=")[1] if done else "?"
+    last = [line for line in text.splitlines() if "mission=" in line]
+    progress = last[-1].split("mission=")[1] if last else "?"
     print(summary(sitl.truth))
-    print(f"mission: {progress} items" + ("" if "Landed" in text else " (no landing)"))
-    png: Path | None = sitl.tlog.with_suffix(".png")
-    try:
-        from sim.plot import plot
-        from sim.truthlog import read
-        plot(read(sitl.truth), png, "missions/naviator.yaml: the paper's five stages")
-    except ImportError:
-        png = None
-        print('hauv-sitl: no plot without matplotlib: pip install -e ".[plot]"',
-              file=sys.stderr)
+    print(f"mission: {progress} items, " + ("completed, landed and disarmed" if done
+                                             else "NOT completed"))
+    png: Path | None = None
+    if plot:
+        png = sitl.tlog.with_suffix(".png")
+        try:
+            from sim.plot import plot as draw
+            from sim.truthlog import read
+            draw(read(sitl.truth), png, f"{Path(mission).name}: the paper's five stages")
+        except ImportError:
+            png = None
+            print('hauv-sitl: no plot without matplotlib: pip install -e ".[plot]"',
+                  file=sys.stderr)
     print(f"tlog:  {sitl.tlog}\ntruth: {sitl.truth}\nlogs:  {sitl.ap_log}, {sitl.sim_log}"
           + (f"\nplot:  {png}" if png else ""))
-    total = progress.split("/")
-    return 0 if len(total) == 2 and total[0] == total[1] and "Landed" in text else 1
+    return 0 if done else 1
 
 
 if __name__ == "__main__":

@@ -1,0 +1,72 @@
+"""hauv-sitl as a process: `--mission FILE --auto` uploads over MAVLink, flies and reports;
+SIGTERM ends both children; a port in use and bad flags are named, with a non-zero exit."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+from gcs.launcher import Ports
+from tests.sitlproc import Sitl, free_instance
+
+
+def sitl(*args: str, timeout_s: float = 300.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "gcs.sitl", *args], capture_output=True,
+                          text=True, timeout=timeout_s)
+
+
+def test_mission_auto_uploads_flies_and_reports(tmp_path):
+    plan = tmp_path / "hop.yaml"
+    plan.write_text("mission:\n  - takeoff: {alt: 1.2}\n"
+                    "  - waypoint: {north: 3, east: 0, alt: -0.6}\n  - rtl: {}\n")
+    r = sitl("--mission", str(plan), "--auto", "--speedup", "0", "--instance",
+             str(free_instance()), "--log-dir", str(tmp_path / "logs"))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "uploaded 3 items" in r.stdout and "mission: 3/3 items, completed" in r.stdout
+    assert "under water" in r.stdout  # the waypoint at 0.6 m depth
+    assert list((tmp_path / "logs").glob("hop-*.tlog"))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("mission:\n  - waypoint: {north: 3, alt: -60}\n")  # below the pool floor
+    r = sitl("--mission", str(bad), "--auto", "--speedup", "0", "--instance",
+             str(free_instance()), "--log-dir", str(tmp_path / "logs2"))
+    assert r.returncode == 1 and "MAV_MISSION_INVALID_PARAM7" in r.stderr, r.stderr
+
+
+def test_sigterm_ends_both_children(tmp_path):
+    s = Sitl(tmp_path / "logs")
+    try:
+        assert all(_alive(pid) for pid in s.child_pids)
+        os.kill(s.proc.pid, signal.SIGTERM)
+        s.proc.wait(timeout=30)
+        end = time.monotonic() + 10
+        while any(_alive(pid) for pid in s.child_pids) and time.monotonic() < end:
+            time.sleep(0.1)
+        assert not any(_alive(pid) for pid in s.child_pids)
+        assert "both processes ended" in "\n".join(s.lines.drain(1.0))
+    finally:
+        s.close()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_a_port_in_use_and_bad_flags_are_named(tmp_path):
+    n = free_instance()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", Ports(n).sim))
+        r = sitl("--instance", str(n), "--log-dir", str(tmp_path), timeout_s=60)
+    assert r.returncode == 1
+    assert f"cannot listen for the simulator on udpin:127.0.0.1:{Ports(n).sim}" in r.stderr
+    r = sitl("--auto", timeout_s=60)
+    assert r.returncode == 2 and "--auto needs --mission FILE" in r.stderr
+    r = sitl("--mission", str(tmp_path / "nope.yaml"), "--auto", timeout_s=60)
+    assert r.returncode == 2 and "no such file" in r.stderr
+    r = sitl("--instance", "120", timeout_s=60)
+    assert r.returncode == 2 and "--instance must be 0 to 99" in r.stderr
