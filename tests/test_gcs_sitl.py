@@ -24,6 +24,7 @@ def sitl(tmp_path):
     mission = tmp_path / "two.yaml"
     mission.write_text("mission:\n  - takeoff: {alt: 1.5}\n  - rtl: {}\n")
     s = Sitl(tmp_path / "logs", "--mission", str(mission), speedup=0)
+    s.lines.expect(r"uploaded 2 items", 30)  # hauv-sitl's own upload, over MAVLink
     yield s
     s.close()
 
