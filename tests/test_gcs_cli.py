@@ -120,6 +120,9 @@ def test_mission_show_clear_start_and_refusals(sitl, tmp_path):
     shown = ok(gcs(sitl, "mission", "show"))
     assert "NAV_WAYPOINT" in shown and "-0.8 m" in shown and "6 items" in shown
     fails(gcs(sitl, "mission", "download", str(tmp_path / "m.xyz")), 2, "unknown extension")
+    assert "mission started" in ok(gcs(sitl, "mission", "start"))
+    fails(gcs(sitl, "mission", "clear"), 1, "MAV_MISSION_DENIED: Mission: AUTO is flying")
+    assert "landed and disarmed" in ok(gcs(sitl, "rtl", "--wait", "120"))
     assert "mission cleared" in ok(gcs(sitl, "mission", "clear"))
     assert "0 items" in ok(gcs(sitl, "mission", "show"))
     fails(gcs(sitl, "mission", "start"), 1, "Mission: none loaded")
@@ -146,16 +149,14 @@ def test_params_set_get_save_load(sitl, tmp_path):
     ok(gcs(sitl, "param", "set", "HGT_KP", "1.2"))
 
 
-def test_no_vehicle_times_out_with_a_reason(tmp_path):
+@pytest.mark.parametrize("args", [["status"], ["watch"], ["mission", "show"],
+                                  ["mission", "clear"], ["param", "list"]])
+def test_no_vehicle_times_out_with_a_reason(args):
     port = Ports(free_instance()).gcs  # nothing sends there
     r = subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
-                        f"udpin:127.0.0.1:{port}", "--timeout", "1", "status"],
+                        f"udpin:127.0.0.1:{port}", "--timeout", "1", *args],
                        capture_output=True, text=True, timeout=30)
-    fails(r, 3, "timed out waiting for a heartbeat from system 1")
-    r = subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
-                        f"udpin:127.0.0.1:{port}", "--timeout", "1", "watch"],
-                       capture_output=True, text=True, timeout=30)
-    fails(r, 3, "timed out waiting for a heartbeat")
+    fails(r, 3, f"timed out waiting for a heartbeat from system 1 on udpin:127.0.0.1:{port}")
 
 
 @pytest.mark.skipif(importlib.util.find_spec("matplotlib") is None,
@@ -171,5 +172,6 @@ def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):
     assert r.returncode == 0 and png.stat().st_size > 20_000, r.stderr
     junk = tmp_path / "junk.tlog"
     junk.write_bytes(b"not a tlog at all" * 10)
-    fails(subprocess.run([sys.executable, "-m", "gcs.cli", "log", "summary", str(junk)],
-                         capture_output=True, text=True, timeout=60), 2, "no MAVLink")
+    for action in ("summary", "plot"):
+        fails(subprocess.run([sys.executable, "-m", "gcs.cli", "log", action, str(junk)],
+                             capture_output=True, text=True, timeout=60), 2, "no MAVLink")
