@@ -113,11 +113,15 @@ class Vehicle:
             self.pump(0.05)
 
     def connect(self) -> None:
-        """Wait for the vehicle's heartbeat; from then on it knows where to answer."""
+        """Wait for the vehicle's heartbeat; from then on it knows where to answer. Once
+        anything has come from it, the heartbeat is asked for rather than waited for."""
         def hello() -> None:
             self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            if self.last:
+                self.conn.mav.command_long_send(*TARGET, mav.MAV_CMD_REQUEST_MESSAGE, 0,
+                                                mav.MAVLINK_MSG_ID_HEARTBEAT, 0, 0, 0, 0, 0, 0)
         self.wait(lambda: "HEARTBEAT" in self.last, "a heartbeat from system 1", each=hello,
-                  every_s=1.0)
+                  every_s=0.2)
 
     @property
     def armed(self) -> bool:

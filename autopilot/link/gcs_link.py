@@ -278,6 +278,9 @@ class GcsLink:
             if not math.isfinite(want):
                 return no, "Request: message id not finite"
             want = int(want)
+            if want == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+                self.heartbeat()  # a ground station need not wait for the 1 Hz one
+                return ok, ""
             if want == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
                 msgs = [self.autopilot_version()]
             elif want == mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES:
