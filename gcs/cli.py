@@ -258,6 +258,7 @@ def cmd_mission(v: Vehicle, a) -> None:
         v.command(mav.MAV_CMD_MISSION_START)
         _say("mission started")
         if a.wait:
+            v.wait(lambda: v.armed, "the armed heartbeat", timeout_s=5.0)  # not a stale one
             v.wait(lambda: not v.armed and v.last["MISSION_CURRENT"].mission_state
                    == mav.MISSION_STATE_COMPLETE, "the mission's end (landed)",
                    timeout_s=a.wait)

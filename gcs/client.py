@@ -66,8 +66,9 @@ class Vehicle:
         self.conn.close()
 
     # receiving
-    def pump(self, seconds: float) -> None:
-        """Take in what arrives within `seconds` (at least one read)."""
+    def pump(self, seconds: float, first: bool = False) -> None:
+        """Take in what arrives within `seconds` (at least one read); first: return after
+        the first message from the vehicle."""
         end = time.monotonic() + seconds
         while True:
             m = self.conn.recv_match(blocking=True, timeout=max(0.0, end - time.monotonic()))
@@ -78,6 +79,8 @@ class Vehicle:
                     self._statustext(m)
                 for fn in self.listeners:
                     fn(m)
+                if first:
+                    return
             if time.monotonic() >= end:
                 return
 
@@ -110,7 +113,7 @@ class Vehicle:
                 pass
             if now >= end:
                 raise GcsError(f"timed out waiting for {what} on {self.url}", 3)
-            self.pump(0.05)
+            self.pump(0.05, first=True)
 
     def connect(self) -> None:
         """Wait for the vehicle's heartbeat; from then on it knows where to answer. Once
@@ -272,7 +275,7 @@ class Vehicle:
             if req is None:
                 if time.monotonic() > deadline:
                     raise GcsError(f"mission upload timed out on {self.url}", 3)
-                self.pump(0.05)
+                self.pump(0.05, first=True)
                 continue
             if not 0 <= req.seq < n:
                 continue
@@ -284,7 +287,6 @@ class Vehicle:
             sent.add(req.seq)
             if progress:
                 progress(len(sent), n)
-            self.pump(0.0)
         ack = self.last["MISSION_ACK"]
         if ack.type != mav.MAV_MISSION_ACCEPTED:
             self.pump(0.1)

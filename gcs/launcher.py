@@ -97,6 +97,7 @@ class Options:
     stop_on_disarm_s: float | None = None
     duration_s: float | None = None
     sim_port: int | None = None  # None: 4560 + 10N; a headless run takes a free one
+    cpu: int | None = None  # pin both processes to this CPU (the benchmark's arrangement)
 
 
 class Sitl:
@@ -149,6 +150,9 @@ class Sitl:
             if value is not None:
                 cmd += [flag, str(value)]
         self.sim = subprocess.Popen(cmd, stderr=self.sim_log.open("w"), stdout=subprocess.DEVNULL)
+        if o.cpu is not None and hasattr(os, "sched_setaffinity"):
+            for p in (self.autopilot, self.sim):
+                os.sched_setaffinity(p.pid, {o.cpu})
 
     def _wait_listening(self) -> None:
         assert self.autopilot is not None

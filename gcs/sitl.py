@@ -49,7 +49,8 @@ def summary(truth_csv: Path) -> str:
 
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hauv-sitl", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="hauv-sitl", description=__doc__.splitlines()[0],
+                                 epilog="`hauv-sitl bench --help`: the benchmarks")
     ap.add_argument("--demo", action="store_true",
                     help="fly the paper's five-stage mission as fast as lockstep allows and "
                          "write the log, plot and summary")
@@ -84,6 +85,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["bench"]:
+        from gcs.bench import main as bench
+        return bench(argv[1:])
     args = parser().parse_args(argv)
     auto = args.auto or args.demo
     speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)
@@ -180,15 +185,13 @@ def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float) -
                 v.pump(0.3)
                 alive()
         print("hauv-sitl: mission started", flush=True)
-        try:
-            v.wait(lambda: not v.armed and v.last["MISSION_CURRENT"].mission_state
-                   == mav.MISSION_STATE_COMPLETE, "the landing", timeout_s=timeout_s,
-                   each=alive, every_s=0.1)
-        except GcsError:
-            if not v.armed:
-                return False  # disarmed without completing
-            raise
-        return True
+        v.wait(lambda: v.armed, "the armed heartbeat", each=alive, every_s=0.1)
+        v.wait(lambda: not v.armed, "the landing", timeout_s=timeout_s, each=alive,
+               every_s=0.1)
+        v.last.pop("MISSION_CURRENT", None)  # disarmed: was the mission complete?
+        v.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_MISSION_CURRENT)
+        v.wait(lambda: "MISSION_CURRENT" in v.last, "MISSION_CURRENT", timeout_s=3.0)
+        return v.last["MISSION_CURRENT"].mission_state == mav.MISSION_STATE_COMPLETE
     finally:
         v.close()
 

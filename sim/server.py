@@ -36,6 +36,7 @@ class LinkStats:
     late_frames: int = 0
     datagrams_in: int = 0
     send_errors: int = 0
+    wall_s: float = 0.0  # wall time spent in run()
 
 
 class SimServer:
@@ -125,6 +126,14 @@ class SimServer:
     def run(self, duration_s: float | None = None,
             should_stop: Callable[[], bool] | None = None) -> LinkStats:
         """Run until duration_s of sim time, stop(), or should_stop() returns True."""
+        t0 = time.monotonic()
+        try:
+            return self._run(duration_s, should_stop)
+        finally:
+            self.stats.wall_s += time.monotonic() - t0
+
+    def _run(self, duration_s: float | None,
+             should_stop: Callable[[], bool] | None) -> LinkStats:
         sim, stats = self.sim, self.stats
         if sim.frame == 0:
             # report after one physics step (motors stopped): no frame is stamped 0, which PX4
@@ -192,7 +201,8 @@ class SimServer:
                 f"frames={s.frames} resends={s.resends} "
                 f"stale={s.stale_replies} late={s.late_frames} in={s.datagrams_in} "
                 f"bad_datagrams={c.bad_datagrams} bad_messages={c.bad_messages} "
-                f"invalid_controls={c.invalid_controls} send_errors={s.send_errors}")
+                f"invalid_controls={c.invalid_controls} send_errors={s.send_errors} "
+                f"wall={s.wall_s:.3f}")
 
 
 def _resolve_ipv4(addr: tuple[str, int]) -> tuple[str, int]:

@@ -104,3 +104,22 @@ def crossings(log: dict[str, list[float]]) -> list[tuple[float, float]]:
             out.append((start, tk))
             start = None
     return out
+
+
+def crossing_peaks(log: dict[str, list[float]], spans: list[tuple[float, float]],
+                   margin_s: float = 0.3) -> tuple[float, float, float]:
+    """Around the crossings: the largest motoring current (A) of a rotor touching the water
+    (the paper's spike; a dry rotor spinning up to take over a cut one's thrust reaches the
+    25 A ESC limit either way), the largest current of all motors together (A), and the
+    largest |vertical acceleration| (m/s^2)."""
+    t = log["t_s"]
+    n = sum(1 for k in log if k.startswith("wet"))
+    cur = acc = bus = 0.0
+    for k, tk in enumerate(t):
+        if any(a - margin_s <= tk <= b + margin_s for a, b in spans):
+            wet_now = [i for i in range(n) if log[f"wet{i}"][k] > 0.0
+                       or (k > 0 and log[f"wet{i}"][k - 1] > 0.0)]
+            cur = max(cur, *(log[f"current_peak{i}_a"][k] for i in wet_now), 0.0)
+            acc = max(acc, log["acc_up_peak_m_s2"][k])
+            bus = max(bus, log["bus_peak_a"][k])
+    return cur, bus, acc

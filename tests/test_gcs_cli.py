@@ -3,7 +3,6 @@ every subcommand, each with a failure path and its exit code and message; a WPL,
 a YAML mission each uploaded, downloaded back equal and flown in AUTO to the landing; params
 set, got, saved and loaded; the recorded tlog summarised and plotted."""
 
-import importlib.util
 import subprocess
 import sys
 
@@ -159,8 +158,6 @@ def test_no_vehicle_times_out_with_a_reason(args):
     fails(r, 3, f"timed out waiting for a heartbeat from system 1 on udpin:127.0.0.1:{port}")
 
 
-@pytest.mark.skipif(importlib.util.find_spec("matplotlib") is None,
-                    reason="log plot needs the plot extra (matplotlib)")
 def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):
     tlog = next(sitl.log_dir.glob("*.tlog"))
     out = subprocess.run([sys.executable, "-m", "gcs.cli", "log", "summary", str(tlog)],

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import missions
-from sim.truthlog import crossings, read
+from sim.truthlog import crossing_peaks, crossings, read
 from tests.test_sitl import free_udp_port
 
 OMEGA_AIR, OMEGA_WATER, BAND_M = 773.1, 23.25, 0.06
@@ -36,24 +36,6 @@ def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float) -> tuple[
         _, ap_err = ap.communicate(timeout=30)
     assert sim.returncode == 0 and ap.returncode == 0, sim.stderr + ap_err
     return read(log), sim.stderr, ap_err
-
-
-def peaks_at(log: dict, spans: list[tuple[float, float]], margin_s: float = 0.3):
-    """Around the crossings: the largest motoring current (A) of a rotor touching the water
-    (the paper's spike; a dry rotor spinning up to take over a cut one's thrust reaches the
-    25 A ESC limit either way), the largest current of all motors together (A), and the
-    largest |vertical acceleration| (m/s^2)."""
-    t = log["t_s"]
-    n = sum(1 for k in log if k.startswith("wet"))
-    cur = acc = bus = 0.0
-    for k, tk in enumerate(t):
-        if any(a - margin_s <= tk <= b + margin_s for a, b in spans):
-            wet_now = [i for i in range(n) if log[f"wet{i}"][k] > 0.0
-                       or (k > 0 and log[f"wet{i}"][k - 1] > 0.0)]
-            cur = max(cur, *(log[f"current_peak{i}_a"][k] for i in wet_now), 0.0)
-            acc = max(acc, log["acc_up_peak_m_s2"][k])
-            bus = max(bus, log["bus_peak_a"][k])
-    return cur, bus, acc
 
 
 @pytest.fixture(scope="module")
@@ -102,8 +84,8 @@ def test_the_papers_five_stages_over_udp(with_cut):
 def test_the_cut_lowers_the_crossing_peaks(with_cut, tmp_path):
     on_log = with_cut[0]
     off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 40.0)
-    on = peaks_at(on_log, crossings(on_log)[:1])  # the dive, where the spike is
-    off = peaks_at(off_log, crossings(off_log)[:1])
+    on = crossing_peaks(on_log, crossings(on_log)[:1])  # the dive, where the spike is
+    off = crossing_peaks(off_log, crossings(off_log)[:1])
     print(f"first crossing: peak current of a wet rotor cut {on[0]:.1f} A, no cut {off[0]:.1f} A;"
           f" of all motors cut {on[1]:.1f} A, no cut {off[1]:.1f} A; peak vertical acceleration"
           f" cut {on[2]:.1f}, no cut {off[2]:.1f} m/s^2")

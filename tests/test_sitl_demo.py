@@ -20,3 +20,5 @@ def test_hauv_sitl_demo_flies_the_mission_and_writes_its_logs(tmp_path):
         types.add(m.get_type())
     assert {"HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "STATUSTEXT"} <= types
     assert next(tmp_path.glob("*-truth.csv")).stat().st_size > 10_000
+    png = next(tmp_path.glob("demo-*.png"))  # matplotlib comes with the test extra
+    assert png.stat().st_size > 50_000 and f"plot:  {png}" in r.stdout

@@ -80,6 +80,7 @@ class GcsLink:
         self._reached_sent = 0
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int] | None = None
+        self._seen_mission: tuple[int, int, int] | None = None
         self._text_id = 0
         self._last_refusal = ("", 0.0)
         ap.commander.listeners.append(self._statustext)
@@ -146,6 +147,11 @@ class GcsLink:
                 self._send(msg)
         for msg in self.streams.due(ap, ap.state.time_s):
             self._send(msg)
+        progress = telemetry.mission_current(ap)
+        key = (progress.seq, progress.total, progress.mission_state)
+        if key != self._seen_mission:  # a new item, mission or state shows at once
+            self._seen_mission = key
+            self._send(progress)
         runner = c.runner
         if runner is not None and runner.reached_total != self._reached_sent:
             new = min(runner.reached_total - self._reached_sent, len(runner.reached))

@@ -241,12 +241,13 @@ ALIASES = {  # messages sent with another stream: their interval is that stream'
 }
 STATELESS = frozenset({  # answered before the first sensor frame: they need no vehicle state
     mavlink.MAVLINK_MSG_ID_HOME_POSITION, mavlink.MAVLINK_MSG_ID_CURRENT_MODE,
-    mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES})
+    mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES, mavlink.MAVLINK_MSG_ID_MISSION_CURRENT})
 ON_REQUEST: dict[int, Callable[[Autopilot], list]] = {
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     mavlink.MAVLINK_MSG_ID_CURRENT_MODE: current_mode,
     mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES: lambda _ap: available_modes(0),
     **{mid: fn for mid, (_, fn) in STREAMS.items()},
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: lambda ap: [mission_current(ap)],
 }
 
 

@@ -1,0 +1,371 @@
+"""hauv-sitl bench: the whole SITL's speed against the bare MAVLink floor, measured side by side
+in one run, with the per-tick budget, a paced real-time run, the transitions' quality and a
+100-item upload. Medians over repeats; the machine is described in the output.
+
+  1. The floor: a bare pymavlink HIL_SENSOR / HIL_ACTUATOR_CONTROLS ping-pong between two
+     processes (sim.bench), no physics, no control.
+  2. The full stack: hauv-sim and hauv-autopilot in lockstep at 400 Hz, the estimator, the
+     whole cascade, the allocation and the default streams to a GCS socket, over a fixed
+     mission (takeoff, a dive, a breach, RTL): real-time factor and its ratio to (1).
+  3. Per tick, in process (microseconds): physics, sensors, codec both ways, estimator, modes
+     and control, allocation, telemetry.
+  4. Paced (speedup 1) for --paced seconds: the mean frame rate and the fraction of late
+     frames (more than one frame behind the wall clock).
+  5. The demo mission with the interface cut and without: each crossing's duration, height
+     reversal and attitude excursion; the peak current of a wetting rotor and the peak
+     vertical acceleration at the first crossing, and their ratios.
+  6. Time to upload a 100-item mission on loopback.
+Both lockstep processes are pinned to one CPU by default (--no-pin: the scheduler decides).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from gcs.launcher import Options, Sitl, free_udp_port
+
+BENCH_MISSION = """mission:
+  - takeoff: {alt: 1.2}
+  - waypoint: {north: 4, east: 0, alt: 1.0}
+  - waypoint: {north: 4, east: 0, alt: -1.0}
+  - waypoint: {north: 4, east: 0, alt: 1.2}
+  - rtl: {}
+"""
+TARGETS = {"rtf": 15.0, "ratio": 0.5, "rate_err": 0.01, "late": 0.01, "cross_s": 1.5,
+           "reversal_m": 0.2, "tilt_deg": 10.0, "cut_ratio": 3.0, "upload_s": 1.0}
+
+
+def machine() -> str:
+    import pymavlink
+
+    from sim.bench import _cpu_name
+    try:
+        import fastcrc  # noqa: F401
+        crc = "native CRC (fastcrc)"
+    except ImportError:
+        crc = "pure-Python CRC"
+    return (f"{_cpu_name()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
+            f"pymavlink {pymavlink.__version__}, {crc}")
+
+
+def _opts(tmp: Path, name: str, cpu: int | None, speedup: float = 0.0) -> Options:
+    return Options(tmp / name, name, speedup=speedup, sim_port=free_udp_port(), cpu=cpu)
+
+
+def full_stack(tmp: Path, cpu: int | None, k: int) -> tuple[float, float]:
+    """(real-time factor, frames per second) of one lockstep flight of BENCH_MISSION, from
+    the MISSION_START to the sim's end."""
+    from gcs.sitl import fly
+    mission = tmp / "bench.yaml"
+    mission.write_text(BENCH_MISSION)
+    opt = _opts(tmp, f"stack{k}", cpu)
+    port = free_udp_port()
+    opt.outs.append(f"udp:127.0.0.1:{port}")
+    opt.stop_on_disarm_s, opt.duration_s = 0.5, 600.0
+    with Sitl(opt) as sitl:
+        t0 = time.monotonic()
+        if not fly(sitl, str(mission), port, True, 300.0):
+            raise RuntimeError("the benchmark mission did not complete")
+        while not sitl.sim_done:
+            sitl.run_for(0.05)
+        wall = time.monotonic() - t0
+    from sim.truthlog import read
+    t = read(sitl.truth)["t_s"]
+    return (t[-1] - t[0]) / wall, (t[-1] - t[0]) * 400.0 / wall
+
+
+def per_tick(seconds: float) -> dict[str, float]:
+    """Median-free mean microseconds per 400 Hz frame of each stage, timed in one process
+    over a scripted flight (takeoff, hover, a dive to 1 m): every stage wrapped in a timer."""
+    import autopilot.loop as loop
+    from autopilot.link.gcs_link import GcsLink
+    from autopilot.link.sim_link import SimLink
+    from autopilot.loop import Autopilot, load_values
+    from sim.hil import HilCodec
+    from sim.model import load_config
+    from sim.simulator import Simulator
+
+    spent: dict[str, float] = {}
+
+    def timed(fn, key):
+        def run(*a, **kw):
+            t = time.perf_counter()
+            try:
+                return fn(*a, **kw)
+            finally:
+                spent[key] = spent.get(key, 0.0) + time.perf_counter() - t
+        return run
+
+    class Sink:
+        """A socket stand-in that keeps nothing (the cost of sendto is the kernel's)."""
+
+        def __init__(self) -> None:
+            self.last = b""
+
+        def sendto(self, data: bytes, _addr) -> int:
+            self.last = data
+            return len(data)
+
+        def close(self) -> None:
+            pass
+
+    sim = Simulator(load_config(), seed=1)
+    codec = HilCodec()
+    ap = Autopilot(load_values())
+    sim_link = SimLink(ap, ("127.0.0.1", 0))
+    sim_link.sock.close()
+    sim_link.sock = Sink()  # type: ignore[assignment]
+    gcs = GcsLink(ap, [("127.0.0.1", 9)])
+    gcs.sock.close()
+    gcs.sock = Sink()  # type: ignore[assignment]
+    sim_link.after_tick.append(timed(gcs.after_tick, "telemetry"))
+    for obj, name, key in ((ap.att_est, "update", "estimator"), (ap.hgt_est, "update",
+                                                                  "estimator"),
+                           (ap.hor_est, "predict", "estimator"),
+                           (ap.hor_est, "model", "estimator")):
+        setattr(obj, name, timed(getattr(obj, name), key))
+    saved = loop.allocate, loop.effectiveness
+    loop.allocate = timed(loop.allocate, "allocation")
+    loop.effectiveness = timed(loop.effectiveness, "allocation")
+    tick = ap.tick
+    ap.tick = timed(tick, "tick")  # type: ignore[method-assign]
+    step, frame_fn, decode = (timed(sim.step, "physics"), timed(codec.frame, "sim encode"),
+                              timed(codec.decode, "sim decode"))
+    sim_imu, sim_gps = sim.imu, sim.gps
+    sim.imu = timed(sim_imu, "sensors")  # type: ignore[method-assign]
+    sim.gps = timed(sim_gps, "sensors")  # type: ignore[method-assign]
+    messages = timed(sim_link._messages, "autopilot decode")
+    sim_link._messages = messages  # type: ignore[method-assign]
+    try:
+        frames = int(seconds * 400)
+        controls, armed = [0.0] * 8, False
+        for k in range(frames):
+            data = frame_fn(sim)
+            st = ap.state
+            c = ap.commander
+            if st is not None and c.ready and not c.armed and k < 2000:
+                c.arm(st)
+                c.takeoff(1.2, st)
+            if k == int(frames * 0.5) and st is not None:
+                c.goto(3.0, 0.0, 1.2, st)
+            if k == int(frames * 0.7) and st is not None:
+                c.goto(3.0, 0.0, -1.0, st)
+            sim_link.handle(data, ("127.0.0.1", 9))
+            replies = decode(sim_link.sock.last)
+            if replies:
+                controls, armed = list(replies[-1].controls[:8]), replies[-1].armed
+            step(controls, armed)
+    finally:
+        loop.allocate, loop.effectiveness = saved
+    per = {k: v / frames * 1e6 for k, v in spent.items()}
+    per["sensors"] = per.get("sensors", 0.0)
+    per["sim encode"] -= per["sensors"]  # the frame's encoding samples the sensors
+    per["modes and control"] = per["tick"] - per["estimator"] - per["allocation"]
+    per["autopilot encode"] = _reply_pack_us()
+    return per
+
+
+def _reply_pack_us() -> float:
+    from pymavlink.dialects.v20 import common as mavlink
+    mav = mavlink.MAVLink(None, 1, 1)
+    r = mavlink.MAVLink_hil_actuator_controls_message(0, [0.5] * 16, 128, 0)
+    n = 4000
+    t = time.perf_counter()
+    for k in range(n):
+        r.time_usec = k
+        r.pack(mav)
+    return (time.perf_counter() - t) / n * 1e6
+
+
+def paced(seconds: float) -> tuple[float, float]:
+    """(mean frames per second, fraction of late frames) of a hover at speedup 1, from the
+    sim's own counters."""
+    import re
+    import subprocess
+    import sys
+    port = free_udp_port()
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
+                           f"udpin:127.0.0.1:{port}", "--height", "1.5"],
+                          stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+    try:
+        sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot",
+                              f"127.0.0.1:{port}", "--speedup", "1", "--duration",
+                              str(seconds)], capture_output=True, text=True,
+                             timeout=seconds * 3 + 60)
+    finally:
+        ap.terminate()
+        ap.wait(timeout=30)
+    m = re.search(r"frames=(\d+) .*late=(\d+) .*wall=([\d.]+)", sim.stderr)
+    if m is None:
+        raise RuntimeError(f"hauv-sim printed no counters: {sim.stderr[-300:]}")
+    frames, late, wall = int(m.group(1)), int(m.group(2)), float(m.group(3))
+    return frames / wall, late / max(1, frames)
+
+
+def transitions(tmp: Path, cut: int, cpu: int | None) -> dict:
+    """The demo mission, cut on or off: per crossing (duration s, height reversal m, largest
+    tilt deg), and the first crossing's peaks (wetting rotor A, vertical accel m/s^2)."""
+    import missions
+    from gcs.sitl import fly
+    from sim.truthlog import crossing_peaks, crossings, read
+    opt = _opts(tmp, f"cut{cut}", cpu)
+    opt.params = str(tmp / f"cut{cut}.yaml")
+    Path(opt.params).write_text(f"CUT_ENABLE: {cut}\n")
+    port = free_udp_port()
+    opt.outs.append(f"udp:127.0.0.1:{port}")
+    opt.stop_on_disarm_s, opt.duration_s, opt.seed = 0.5, 600.0, 3
+    with Sitl(opt) as sitl:
+        done = fly(sitl, str(missions.path("naviator")), port, True, 400.0)
+        while not sitl.sim_done:
+            sitl.run_for(0.05)
+    log = read(sitl.truth)
+    spans = crossings(log)
+    t, up = log["t_s"], log["up_m"]
+    rows = []
+    for a, b in spans:
+        ks = [k for k, tk in enumerate(t) if a - 0.5 <= tk <= b + 0.5]
+        hs = [up[k] for k in ks]
+        going_down = hs[0] > hs[-1]
+        reversal = max((h - min(hs[:i + 1]) if going_down else max(hs[:i + 1]) - h)
+                       for i, h in enumerate(hs))
+        tilt = max(max(abs(log["roll_deg"][k]), abs(log["pitch_deg"][k])) for k in ks)
+        rows.append((b - a, reversal, tilt))
+    cur, _bus, acc = crossing_peaks(log, spans[:1])
+    return {"done": done, "crossings": rows, "current_a": cur, "accel_m_s2": acc}
+
+
+def upload_100(cpu: int | None, tmp: Path, repeats: int) -> list[float]:
+    """Seconds to upload a 100-item mission (99 waypoints and an RTL) over loopback."""
+    from gcs.client import Vehicle
+    from hauv import mission as msn
+    opt = _opts(tmp, "upload", cpu, speedup=1.0)
+    port = free_udp_port()
+    opt.outs.append(f"udp:127.0.0.1:{port}")
+    with Sitl(opt) as sitl:
+        v = Vehicle(f"udpin:127.0.0.1:{port}", 15.0)
+        try:
+            v.wait(lambda: "HEARTBEAT" in v.last, "the heartbeat",
+                   each=lambda: sitl.run_for(0.0))
+            lat, lon, alt = v.home()
+            site = msn.Site(lat, lon, alt)
+            items = []
+            for k in range(99):
+                la, lo = msn.from_local(3.0 + 0.1 * k, 2.0, site)
+                items.append(msn.MissionItem(msn.NAV_WAYPOINT, lat_deg=la, lon_deg=lo,
+                                             alt_m=1.0 + 0.01 * k))
+            items.append(msn.MissionItem(msn.NAV_RETURN_TO_LAUNCH))
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                v.mission_upload(items)
+                times.append(time.perf_counter() - t0)
+            if len(v.mission_download()) != 100:
+                raise RuntimeError("the 100 items did not all arrive")
+            return times
+        finally:
+            v.close()
+
+
+def _verdict(ok: bool) -> str:
+    return "meets" if ok else "MISSES"
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    ap = argparse.ArgumentParser(prog="hauv-sitl bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3, help="repeats of (1), (2), (6)")
+    ap.add_argument("--paced", type=float, default=60.0, metavar="S",
+                    help="seconds of the paced run (4)")
+    ap.add_argument("--tick-seconds", type=float, default=20.0, metavar="S",
+                    help="sim seconds of the in-process per-tick run (3)")
+    ap.add_argument("--no-pin", action="store_true", help="do not pin both processes")
+    ap.add_argument("--skip", default="", help="comma-separated parts to skip (1-6)")
+    args = ap.parse_args(argv)
+    skip = {s.strip() for s in args.skip.split(",") if s.strip()}
+    cpu = None
+    if not args.no_pin and hasattr(os, "sched_getaffinity"):
+        cpu = min(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpu})
+    print(f"machine: {machine()}")
+    pin = f"pinned to CPU {cpu}" if cpu is not None else "unpinned"
+    print(f"lockstep processes: {pin}; repeats {args.repeats}, medians shown\n", flush=True)
+    from sim.bench import echo_floor
+    T = TARGETS
+    with tempfile.TemporaryDirectory(prefix="hauv-bench-") as d:
+        tmp = Path(d)
+        floor = rtf = None
+        if "1" not in skip or "2" not in skip:
+            floors, stacks = [], []
+            for k in range(args.repeats):  # side by side: floor, stack, floor, stack...
+                if "1" not in skip:
+                    floors.append(echo_floor(4000, cpu))
+                if "2" not in skip:
+                    stacks.append(full_stack(tmp, cpu, k))
+            if floors:
+                floor = statistics.median(floors)
+                print(f"1. floor (bare pymavlink HIL echo): {floor:8.0f} round trips/s   runs: "
+                      + " ".join(f"{x:.0f}" for x in floors))
+            if stacks:
+                rtf = statistics.median(x[0] for x in stacks)
+                fps = statistics.median(x[1] for x in stacks)
+                print(f"2. full stack, lockstep at 400 Hz: {fps:8.0f} frames/s = {rtf:.1f}x "
+                      f"real time   runs: " + " ".join(f"{x[0]:.1f}x" for x in stacks))
+                print(f"   target >= {T['rtf']:.0f}x: {_verdict(rtf >= T['rtf'])}")
+                if floor:
+                    print(f"   ratio to the floor: {fps / floor:.2f} (target >= "
+                          f"{T['ratio']}: {_verdict(fps / floor >= T['ratio'])})")
+            print(flush=True)
+        if "3" not in skip:
+            per = per_tick(args.tick_seconds)
+            order = ["physics", "sensors", "sim encode", "autopilot decode", "estimator",
+                     "modes and control", "allocation", "autopilot encode", "sim decode",
+                     "telemetry"]
+            total = sum(per[k] for k in order)
+            print(f"3. per tick, in one process ({args.tick_seconds:g} s of takeoff, hover "
+                  "and a dive; us per frame):")
+            for k in order:
+                print(f"   {k:<20} {per[k]:7.1f}")
+            print(f"   {'total':<20} {total:7.1f}   (15x real time at 400 Hz leaves "
+                  f"{1e6 / (15 * 400):.0f} us a frame for both processes and the link)\n",
+                  flush=True)
+        if "4" not in skip:
+            rate, late = paced(args.paced)
+            print(f"4. paced at speedup 1 for {args.paced:g} s: {rate:.1f} frames/s "
+                  f"({abs(rate / 400 - 1) * 100:.2f}% from 400), late frames {late * 100:.2f}%")
+            print(f"   targets within 1% and under 1% late: "
+                  f"{_verdict(abs(rate / 400 - 1) <= T['rate_err'] and late < T['late'])}\n",
+                  flush=True)
+        if "5" not in skip:
+            on, off = transitions(tmp, 1, cpu), transitions(tmp, 0, cpu)
+            print("5. the demo mission's crossings (seed 3):")
+            for name, r in (("cut", on), ("no cut", off)):
+                print(f"   {name:<7} " + "; ".join(
+                    f"{dur:.2f} s, reversal {rev:.2f} m, tilt {tilt:.1f} deg"
+                    for dur, rev, tilt in r["crossings"])
+                    + ("" if r["done"] else "  (mission NOT completed)"))
+            rc = off["current_a"] / max(on["current_a"], 1e-9)
+            ra = off["accel_m_s2"] / max(on["accel_m_s2"], 1e-9)
+            print(f"   first crossing, wetting rotor's peak current: cut {on['current_a']:.1f} A,"
+                  f" no cut {off['current_a']:.1f} A, ratio {rc:.1f}")
+            print(f"   first crossing, peak vertical acceleration: cut {on['accel_m_s2']:.1f},"
+                  f" no cut {off['accel_m_s2']:.1f} m/s^2, ratio {ra:.1f}")
+            rows = on["crossings"]
+            print(f"   targets: crossings <= {T['cross_s']} s "
+                  f"{_verdict(all(r[0] <= T['cross_s'] for r in rows))}, reversal <= "
+                  f"{T['reversal_m']} m {_verdict(all(r[1] <= T['reversal_m'] for r in rows))},"
+                  f" tilt <= {T['tilt_deg']:.0f} deg "
+                  f"{_verdict(all(r[2] <= T['tilt_deg'] for r in rows))}, cut ratios >= "
+                  f"{T['cut_ratio']:.0f} {_verdict(min(rc, ra) >= T['cut_ratio'])}\n",
+                  flush=True)
+        if "6" not in skip:
+            times = upload_100(cpu, tmp, args.repeats)
+            med = statistics.median(times)
+            print(f"6. 100-item mission upload on loopback: {med * 1000:.0f} ms   runs: "
+                  + " ".join(f"{x * 1000:.0f}" for x in times)
+                  + f"   (target < 1 s: {_verdict(med < T['upload_s'])})")
+    return 0
