@@ -285,6 +285,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="sim seconds of the in-process per-tick run (3)")
     ap.add_argument("--no-pin", action="store_true", help="do not pin both processes")
     ap.add_argument("--skip", default="", help="comma-separated parts to skip (1-6)")
+    ap.add_argument("--keep", default=None, metavar="DIR",
+                    help="keep every run's logs (tlog, truth log, process logs) in DIR")
     args = ap.parse_args(argv)
     skip = {s.strip() for s in args.skip.split(",") if s.strip()}
     cpu = None
@@ -297,7 +299,8 @@ def main(argv: list[str] | None = None) -> int:
     from sim.bench import echo_floor
     T = TARGETS
     with tempfile.TemporaryDirectory(prefix="hauv-bench-") as d:
-        tmp = Path(d)
+        tmp = Path(args.keep or d)
+        tmp.mkdir(parents=True, exist_ok=True)
         floor = rtf = None
         if "1" not in skip or "2" not in skip:
             floors, stacks = [], []

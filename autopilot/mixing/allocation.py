@@ -2,10 +2,12 @@
 
 The unknowns are u_i = omega_i^2 (rad^2/s^2), bounded per rotor by the caller (its medium's
 speed limit, the interface cut). The solution is the least-norm u meeting the demand, found by
-redistributing around the rotors that hit a bound. When the demand cannot be met, the priority
-is roll and pitch, then collective thrust, then yaw (yaw on an X8 comes from the upper/lower
-split inside each arm and is the first to give): yaw is scaled down first, then thrust moves
-towards the middle of its range, and only then are roll and pitch scaled. Each concession is
+redistributing around the rotors that hit a bound (the redistributed pseudo-inverse, in plain
+floats); only when that finds no exact answer does scipy's bounded least squares decide.
+When the demand cannot be met, the priority is roll and pitch, then collective thrust, then
+yaw (yaw on an X8 comes from the upper/lower split inside each arm and is the first to give):
+yaw is scaled down first, then thrust moves towards the middle of its range, and only then
+are roll and pitch scaled. Each concession is
 reported so that the integrators feeding the demand can stop winding up.
 """
 
@@ -96,16 +98,58 @@ def _bounded_least_norm(rows: Sequence[Sequence[float]], target: Sequence[float]
     u = [hi[i] if hi[i] <= lo[i] else 0.0 for i in range(n)]
     resid = [t[r] - sum(a[r][i] * u[i] for i in range(n) if hi[i] <= lo[i]) for r in range(m)]
     if free:
-        g = [[sum(a[r][i] * a[c][i] for i in free) + (1e-12 if r == c else 0.0)
-              for c in range(m)] for r in range(m)]
-        y = _solve(g, resid)
-        for i in free:
-            u[i] = sum(a[r][i] * y[r] for r in range(m))
+        _least_norm(a, resid, free, u)
         if any(u[i] < lo[i] or u[i] > hi[i] for i in free):
-            u = _bvls(a, t, lo, hi, free, u)
+            u = _redistribute(a, t, lo, hi, free, u) or _bvls(a, t, lo, hi, free, u)
     err = max(abs(sum(a[r][i] * u[i] for i in range(n)) - t[r]) for r in range(m))
     size = max(1.0, max(abs(v) for v in t))
     return u, err <= _TOL * size
+
+
+def _least_norm(a: list[list[float]], resid: list[float], free: list[int],
+                u: list[float]) -> bool:
+    """u[free] = the least-norm solution of a[:, free] u = resid (in place); False if the
+    free columns cannot span the rows (too few left)."""
+    m = len(resid)
+    if len(free) < m:
+        return False
+    g = [[sum(a[r][i] * a[c][i] for i in free) + (1e-12 if r == c else 0.0)
+          for c in range(m)] for r in range(m)]
+    y = _solve(g, resid)
+    for i in free:
+        u[i] = sum(a[r][i] * y[r] for r in range(m))
+    return True
+
+
+def _redistribute(a: list[list[float]], t: list[float], lo: Sequence[float],
+                  hi: Sequence[float], free: list[int], u: list[float]) -> list[float] | None:
+    """The redistributed pseudo-inverse: rotors past a bound are fixed at it and the demand
+    is solved least-norm over the rest, until none is past; an exact solution within the
+    bounds, or None (then the exact bounded least squares decides)."""
+    n, m = len(lo), len(t)
+    u = list(u)
+    left = list(free)
+    for _ in range(len(free)):
+        out = [i for i in left if u[i] < lo[i] or u[i] > hi[i]]
+        if not out:
+            # one step of iterative refinement: the regularised solve leaves ~1e-7 behind
+            resid = [t[r] - sum(a[r][i] * u[i] for i in range(n)) for r in range(m)]
+            du = [0.0] * n
+            _least_norm(a, resid, left, du)
+            for i in left:
+                u[i] += du[i]
+            err = max(abs(sum(a[r][i] * u[i] for i in range(n)) - t[r]) for r in range(m))
+            inside = all(lo[i] - 1e-9 * (hi[i] - lo[i]) <= u[i] <= hi[i] + 1e-9 * (hi[i] - lo[i])
+                         for i in left)
+            return u if inside and err <= _TOL * max(1.0, max(abs(v) for v in t)) else None
+        for i in out:
+            u[i] = lo[i] if u[i] < lo[i] else hi[i]
+        left = [i for i in left if i not in out]
+        fixed = [i for i in range(n) if i not in left]
+        resid = [t[r] - sum(a[r][i] * u[i] for i in fixed) for r in range(m)]
+        if not _least_norm(a, resid, left, u):
+            return None
+    return None
 
 
 def _bvls(a: list[list[float]], t: list[float], lo: Sequence[float], hi: Sequence[float],
