@@ -218,7 +218,7 @@ def transitions(tmp: Path, cut: int, cpu: int | None) -> dict:
     Path(opt.params).write_text(f"CUT_ENABLE: {cut}\n")
     port = free_udp_port()
     opt.outs.append(f"udp:127.0.0.1:{port}")
-    opt.stop_on_disarm_s, opt.duration_s, opt.seed = 0.5, 600.0, 3
+    opt.stop_on_disarm_s, opt.duration_s, opt.seed = 0.5, 150.0, 3  # the demo takes ~70 s
     with Sitl(opt) as sitl:
         done = fly(sitl, str(missions.path("naviator")), port, True, 400.0)
         while not sitl.sim_done:
@@ -288,6 +288,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep", default=None, metavar="DIR",
                     help="keep every run's logs (tlog, truth log, process logs) in DIR")
     args = ap.parse_args(argv)
+    import signal
+
+    def terminate(*_: object) -> None:
+        raise KeyboardInterrupt  # the runs' context managers end their children
+
+    signal.signal(signal.SIGTERM, terminate)
     skip = {s.strip() for s in args.skip.split(",") if s.strip()}
     cpu = None
     if not args.no_pin and hasattr(os, "sched_getaffinity"):

@@ -186,8 +186,10 @@ def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float) -
                 alive()
         print("hauv-sitl: mission started", flush=True)
         v.wait(lambda: v.armed, "the armed heartbeat", each=alive, every_s=0.1)
-        v.wait(lambda: not v.armed, "the landing", timeout_s=timeout_s, each=alive,
-               every_s=0.1)
+        v.wait(lambda: not v.armed or sitl.sim_done, "the landing", timeout_s=timeout_s,
+               each=alive, every_s=0.1)
+        if v.armed:  # the sim reached its --duration with the vehicle still flying
+            return False
         v.last.pop("MISSION_CURRENT", None)  # disarmed: was the mission complete?
         v.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_MISSION_CURRENT)
         v.wait(lambda: "MISSION_CURRENT" in v.last, "MISSION_CURRENT", timeout_s=3.0)
