@@ -71,7 +71,7 @@ def cmd_takeoff(v: Vehicle, a) -> None:
         raise
     _say(f"taking off to {a.alt:g} m")
     if a.wait:
-        _wait_height(v, a.alt, 0.15, a.wait)
+        _wait_height(v, a.alt, 0.1, a.wait)
         _say(f"at {-v.last['LOCAL_POSITION_NED'].z:.2f} m")
 
 
@@ -129,7 +129,7 @@ def cmd_dive(v: Vehicle, a) -> None:
     _reposition(v, None, None, -a.depth)  # here, at the depth: GUIDED dives through
     _say(f"diving to {a.depth:g} m")
     if a.wait:
-        _wait_height(v, -a.depth, 0.2, a.wait)
+        _wait_height(v, -a.depth, 0.1, a.wait)
         _say(f"at {v.last['LOCAL_POSITION_NED'].z:.2f} m depth")
 
 

@@ -26,8 +26,24 @@ MISSION = """mission:
 @pytest.fixture(scope="module")
 def sitl(tmp_path_factory):
     s = Sitl(tmp_path_factory.mktemp("gcs_cli"), speedup=0)
-    yield s
-    s.close()
+    try:
+        ready(s)
+        yield s
+    finally:
+        s.close()
+
+
+def ready(s: Sitl) -> None:
+    """Wait, as a user would, until SYS_STATUS says the vehicle would arm."""
+    from pymavlink.dialects.v20 import development as mav
+
+    from tests.udpgcs import Gcs
+    g = Gcs(s.ports.gcs)
+    try:
+        g.wait(lambda: g.last["SYS_STATUS"].onboard_control_sensors_health
+               & mav.MAV_SYS_STATUS_PREARM_CHECK, 20, "the pre-arm checks")
+    finally:
+        g.conn.close()
 
 
 def gcs(sitl, *args: str, timeout_s: float = 180.0) -> subprocess.CompletedProcess:
