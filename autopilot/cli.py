@@ -30,8 +30,9 @@ def parser() -> argparse.ArgumentParser:
                     help="the GCS port to listen on (default: any free loopback port; it is "
                          "printed)")
     ap.add_argument("--state-dir", default=None, metavar="DIR",
-                    help="keep parameters set from a ground station here (DIR/params.yaml, "
-                         "written atomically) and start from them")
+                    help="keep the parameters set and the mission accepted from a ground "
+                         "station here (DIR/params.yaml, DIR/mission.json, written "
+                         "atomically) and start from them")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of params/autopilot.yaml (or any declared name)")
     ap.add_argument("--world", default=None, metavar="FILE",
@@ -110,6 +111,17 @@ def main(argv: list[str] | None = None) -> int:
         ap = Autopilot(load_values({**overrides, **saved}), ground_truth=args.ground_truth)
         if args.mission:
             ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
+        elif state is not None:
+            from autopilot.statedir import StateError
+            try:
+                kept = state.load_mission(ap.commander.site)
+            except StateError as exc:  # damaged: say so and start without it, keeping the file
+                print(f"hauv-autopilot: the kept mission is not used: {exc}", file=sys.stderr)
+                kept = None
+            if kept is not None:
+                ap.commander.set_mission(kept)
+                print(f"hauv-autopilot: mission of {len(kept)} items from {state.mission_file}",
+                      file=sys.stderr)
         try:
             link = SimLink(ap, parse_udpin(sim_url))
         except OSError as exc:

@@ -68,13 +68,23 @@ def param(gcs: Gcs, name: str) -> float:
 
 
 def test_a_restart_finds_the_set_values(tmp_path):
-    """Set over MAVLink on the running SITL, stop both processes, start again on the same
-    --state-dir: the accepted set is there, the refused one never was."""
+    """Set a parameter and upload a mission over MAVLink on the running SITL, stop both
+    processes, start again on the same --state-dir: the accepted set and mission are there,
+    the refused ones never were."""
+    from hauv import mission as msn
+    from tests.test_gcs_sitl import upload
     state = tmp_path / "state"
+    site = msn.site_from_values(load_values())
+    lat, lon = msn.from_local(4.0, 0.0, site)
+    items = [msn.MissionItem(msn.NAV_TAKEOFF, alt_m=1.2),
+             msn.MissionItem(msn.NAV_WAYPOINT, lat_deg=lat, lon_deg=lon, alt_m=-1.0),
+             msn.MissionItem(msn.NAV_RETURN_TO_LAUNCH)]
     sitl = Sitl(tmp_path / "run1", "--state-dir", str(state))
     try:
         gcs = Gcs(sitl.ports.gcs)
         gcs.wait(lambda: "HEARTBEAT" in gcs.last, 10, "the heartbeat")
+        assert upload(gcs, items) == mav.MAV_MISSION_ACCEPTED
+        assert upload(gcs, [*items[:1], msn.MissionItem(31000)]) == mav.MAV_MISSION_UNSUPPORTED
         assert param(gcs, "CUT_BAND_M") != 0.1
         gcs.conn.mav.param_set_send(1, 1, b"CUT_BAND_M", 0.1, mav.MAV_PARAM_TYPE_REAL32)
         gcs.wait(lambda: gcs.last["PARAM_VALUE"].param_id == "CUT_BAND_M", 5, "the echo")
@@ -91,6 +101,26 @@ def test_a_restart_finds_the_set_values(tmp_path):
         gcs.wait(lambda: "HEARTBEAT" in gcs.last, 10, "the heartbeat")
         assert abs(param(gcs, "CUT_BAND_M") - 0.1) < 1e-7
         assert param(gcs, "RATE_KP") == before
+        gcs.last.pop("MISSION_COUNT", None)
+        gcs.wait(lambda: gcs.last["MISSION_COUNT"].count == 3, 5, "the kept mission",
+                 each=lambda: gcs.conn.mav.mission_request_list_send(1, 1, 0))
+        gcs.last.pop("MISSION_ITEM_INT", None)
+        gcs.wait(lambda: gcs.last["MISSION_ITEM_INT"].seq == 1, 5, "item 1",
+                 each=lambda: gcs.conn.mav.mission_request_int_send(1, 1, 1, 0))
+        it = gcs.last["MISSION_ITEM_INT"]
+        assert (it.x, it.y, it.z) == (round(lat * 1e7), round(lon * 1e7), -1.0)
         gcs.conn.close()
     finally:
         sitl.close()
+    assert "mission of 3 items from" in next((tmp_path / "run2").glob("*-autopilot.log")
+                                              ).read_text()
+    (state / "mission.json").write_text("{ damaged")  # a third start: reported, not fatal
+    sitl = Sitl(tmp_path / "run3", "--state-dir", str(state))
+    try:
+        gcs = Gcs(sitl.ports.gcs)
+        gcs.wait(lambda: "HEARTBEAT" in gcs.last, 10, "the heartbeat")
+        gcs.conn.close()
+    finally:
+        sitl.close()
+    log = next((tmp_path / "run3").glob("*-autopilot.log")).read_text()
+    assert "the kept mission is not used" in log and "mission.json" in log

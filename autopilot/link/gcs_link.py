@@ -76,7 +76,7 @@ class GcsLink:
         self._next_hb = 0.0
         self.streams = telemetry.Streams()
         self.missions = MissionService(ap.commander, lambda msg, to: self._send(msg, to=to),
-                                       self._statustext)
+                                       self._statustext, self._keep_mission)
         self._reached_sent = 0
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int] | None = None
@@ -382,6 +382,16 @@ class GcsLink:
             self._statustext(f"Param refused: {why}", mavlink.MAV_SEVERITY_WARNING)
         if name in self.table.decls:
             self._send(self._param_value(self.table.index(name)), to=None if ok else addr)
+
+    def _keep_mission(self, mission) -> None:
+        """An accepted mission goes to the state dir (atomically), if there is one."""
+        if self.state is None:
+            return
+        try:
+            self.state.save_mission(mission)
+        except OSError as exc:
+            self._statustext(f"Mission: accepted, not saved: {exc.strerror}",
+                             mavlink.MAV_SEVERITY_ERROR)
 
     def _ftp_nak(self, m, addr) -> None:
         """MAVLink FTP: no file system here; NAK at once (MAVProxy then asks for parameters

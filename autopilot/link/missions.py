@@ -68,9 +68,11 @@ def to_item(m, is_int: bool) -> msn.MissionItem:
 class MissionService:
     def __init__(self, commander: Commander,
                  send: Callable[[object, tuple | None], None],
-                 say: Callable[[str, int], None]) -> None:
+                 say: Callable[[str, int], None],
+                 accepted: Callable[[msn.Mission], None] | None = None) -> None:
         self.c = commander
         self.send, self.say = send, say
+        self.accepted = accepted  # told each mission that replaces the old one (to keep it)
         self.upload: Upload | None = None
 
     # upload
@@ -148,6 +150,8 @@ class MissionService:
             self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
             return
         self._send_ack(addr, sysid, compid, mavlink.MAV_MISSION_ACCEPTED)
+        if self.accepted is not None:
+            self.accepted(mission)
         slot = ", after a home slot (ArduPilot layout; not flown)" if home_slot else ""
         self.say(f"Mission: {len(mission)} items{slot}", mavlink.MAV_SEVERITY_INFO)
 
@@ -201,6 +205,8 @@ class MissionService:
         self._ack(addr, m, mavlink.MAV_MISSION_ACCEPTED if r.ok else mavlink.MAV_MISSION_DENIED)
         if not r.ok:
             self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
+        elif self.accepted is not None:
+            self.accepted(self.c.mission)
 
     def set_current(self, seq: float) -> tuple[bool, str]:
         """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (seq as on the wire)."""
