@@ -72,7 +72,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of any declared parameter, for the autopilot")
     ap.add_argument("--state-dir", default=None, metavar="DIR",
-                    help="keep parameters set from a ground station here, across runs")
+                    help="keep the parameters set and the mission accepted from a ground "
+                         "station here, across runs")
     ap.add_argument("--log-dir", default="hauv-logs", metavar="DIR",
                     help="where the tlog, truth log, process logs and plot go "
                          "(default ./hauv-logs)")
