@@ -270,20 +270,33 @@ class Vehicle:
                   or "MISSION_ACK" in self.last, "the first mission request",
                   each=lambda: self.conn.mav.mission_count_send(*TARGET, n, 0))
         deadline = time.monotonic() + self.timeout_s + 0.05 * n
+
+        def send_item(seq: int) -> None:
+            it = items[seq]
+            self.conn.mav.mission_item_int_send(
+                *TARGET, seq, it.frame, it.command, 0, int(it.autocontinue), it.param1,
+                it.param2, it.param3, it.param4, round(it.lat_deg * 1e7),
+                round(it.lon_deg * 1e7), it.alt_m, 0)
+
+        last_seq, last_at = None, time.monotonic()
         while "MISSION_ACK" not in self.last:
             req = next_request()
             if req is None:
-                if time.monotonic() > deadline:
+                now = time.monotonic()
+                if now > deadline:
                     raise GcsError(f"mission upload timed out on {self.url}", 3)
+                if now - last_at > RESEND_S:  # silence: the item or the final ACK was lost
+                    if last_seq is None:
+                        self.conn.mav.mission_count_send(*TARGET, n, 0)
+                    else:
+                        send_item(last_seq)
+                    last_at = now
                 self.pump(0.05, first=True)
                 continue
             if not 0 <= req.seq < n:
                 continue
-            it = items[req.seq]
-            self.conn.mav.mission_item_int_send(
-                *TARGET, req.seq, it.frame, it.command, 0, int(it.autocontinue), it.param1,
-                it.param2, it.param3, it.param4, round(it.lat_deg * 1e7),
-                round(it.lon_deg * 1e7), it.alt_m, 0)
+            send_item(req.seq)
+            last_seq, last_at = req.seq, time.monotonic()
             sent.add(req.seq)
             if progress:
                 progress(len(sent), n)

@@ -244,3 +244,15 @@ def test_no_space_other_lists_and_a_flying_auto_are_refused(link):
     got = cl.send(cl.g.mission_clear_all_encode(1, 1, 0))
     assert acks(got)[-1].type == mav.MAV_MISSION_DENIED
     assert all_same(c.mission.items, DEMO)
+
+
+def test_the_last_item_again_gets_the_same_ack(link):
+    """A lost final MISSION_ACK: the sender repeats its last item, and is answered again."""
+    ap, lk, cl = link
+    got = cl.upload(DEMO[:3])
+    assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED
+    again = cl.send(cl.item(2, DEMO[2]))
+    assert [a.type for a in acks(again)] == [mav.MAV_MISSION_ACCEPTED]
+    assert not any(m.get_type() == "MISSION_REQUEST_INT" for m in again)
+    assert not acks(cl.send(cl.item(1, DEMO[1])))  # any other item: not part of an upload
+    assert len(ap.commander.mission) == 3

@@ -74,6 +74,7 @@ class MissionService:
         self.send, self.say = send, say
         self.accepted = accepted  # told each mission that replaces the old one (to keep it)
         self.upload: Upload | None = None
+        self._done: tuple | None = None  # the last finished upload: addr, count, ids, result
 
     # upload
     def on_count(self, m, addr, now: float) -> None:
@@ -103,6 +104,12 @@ class MissionService:
 
     def on_item(self, m, addr, now: float, is_int: bool) -> None:
         up = self.upload
+        done = self._done
+        if (up is None and done is not None and m.mission_type == MISSION
+                and done[0] == addr and m.seq == done[1] - 1):
+            # the last item again: its ACK was lost on the way; say the same again
+            self._send_ack(addr, done[2], done[3], done[4])
+            return
         if m.mission_type != MISSION or up is None or addr != up.addr:
             return  # not part of an upload in progress: nothing to change
         seq = m.seq
@@ -125,10 +132,12 @@ class MissionService:
             return
         self.upload = None
         items = [x for x in up.items if x is not None]
-        self._finish(addr, up.sysid, up.compid, items, home_slot=up.home_slot)
+        result = self._finish(addr, up.sysid, up.compid, items, home_slot=up.home_slot)
+        self._done = (addr, up.count, up.sysid, up.compid, result)
 
     def _finish(self, addr, sysid: int, compid: int, items: list[msn.MissionItem],
-                home_slot: bool = False) -> None:
+                home_slot: bool = False) -> int:
+        """Validate and take the mission; send and return the MISSION_ACK's result."""
         home_slot = bool(home_slot and items and items[0].command == msn.NAV_WAYPOINT
                          and items[0].frame == msn.FRAME_GLOBAL)
         try:
@@ -143,17 +152,18 @@ class MissionService:
                 exc = msn.MissionError(exc.seq + 1, exc.reason, exc.field)
             self._send_ack(addr, sysid, compid, result)
             self.say(f"Mission refused: {exc}", mavlink.MAV_SEVERITY_WARNING)
-            return
+            return result
         r = self.c.set_mission(mission)
         if not r.ok:
             self._send_ack(addr, sysid, compid, mavlink.MAV_MISSION_DENIED)
             self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
-            return
+            return mavlink.MAV_MISSION_DENIED
         self._send_ack(addr, sysid, compid, mavlink.MAV_MISSION_ACCEPTED)
         if self.accepted is not None:
             self.accepted(mission)
         slot = ", after a home slot (ArduPilot layout; not flown)" if home_slot else ""
         self.say(f"Mission: {len(mission)} items{slot}", mavlink.MAV_SEVERITY_INFO)
+        return mavlink.MAV_MISSION_ACCEPTED
 
     def poll(self, now: float) -> None:
         """Ask again for a late item; drop an upload that has stalled."""
