@@ -13,6 +13,7 @@ from pathlib import Path
 from pymavlink import mavutil
 
 from autopilot.modes.registry import BY_NUMBER
+from sim.plot import spans as _runs  # (start, end) of each run of true flags
 
 ROTORS = 8
 
@@ -86,19 +87,6 @@ def read(path: str | Path) -> Flight:
     if not f.messages:
         raise ValueError(f"{path}: no MAVLink from system 1 (is it a tlog?)")
     return f
-
-
-def _runs(t: list[float], flags: list[bool]) -> list[tuple[float, float]]:
-    out, start = [], None
-    for ti, on in zip(t, flags, strict=True):
-        if on and start is None:
-            start = ti
-        elif not on and start is not None:
-            out.append((start, ti))
-            start = None
-    if start is not None:
-        out.append((start, t[-1]))
-    return out
 
 
 def summary(f: Flight) -> str:

@@ -99,18 +99,23 @@ class Lines:
             self._q.put(line.rstrip("\n"))
         self._q.put(None)
 
-    def expect(self, pattern: str, timeout_s: float) -> re.Match:
-        """The first new line matching pattern; AssertionError with the output on a timeout."""
-        rx = re.compile(pattern)
-        end_t = time.monotonic() + timeout_s
+    def _lines(self, seconds: float):
+        """The lines that arrive within `seconds`, as they come (each also kept in seen)."""
+        end_t = time.monotonic() + seconds
         while (left := end_t - time.monotonic()) > 0:
             try:
                 line = self._q.get(timeout=left)
             except queue.Empty:
-                break
+                return
             if line is None:
-                break
+                return
             self.seen.append(line)
+            yield line
+
+    def expect(self, pattern: str, timeout_s: float) -> re.Match:
+        """The first new line matching pattern; AssertionError with the output on a timeout."""
+        rx = re.compile(pattern)
+        for line in self._lines(timeout_s):
             if m := rx.search(line):
                 return m
         tail = "\n".join(self.seen[-25:])
@@ -119,17 +124,7 @@ class Lines:
 
     def drain(self, seconds: float) -> list[str]:
         """Every line that arrives within `seconds`."""
-        got, end_t = [], time.monotonic() + seconds
-        while (left := end_t - time.monotonic()) > 0:
-            try:
-                line = self._q.get(timeout=left)
-            except queue.Empty:
-                break
-            if line is None:
-                break
-            self.seen.append(line)
-            got.append(line)
-        return got
+        return list(self._lines(seconds))
 
 
 class Child:
