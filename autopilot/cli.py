@@ -33,6 +33,13 @@ def parser() -> argparse.ArgumentParser:
                     help="keep the parameters set and the mission accepted from a ground "
                          "station here (DIR/params.yaml, DIR/mission.json, written "
                          "atomically) and start from them")
+    ap.add_argument("--signing-key", default=None, metavar="FILE",
+                    help="MAVLink 2 signing on the ground-station link: the key is sha256 of "
+                         "the passphrase on FILE's first line (as MAVProxy's `signing setup "
+                         "PASSPHRASE`); every message out is signed, and unsigned or badly "
+                         "signed commands, modes, parameter sets, mission writes and pilot "
+                         "input are refused (heartbeats, reads and REQUEST_MESSAGE still "
+                         "answered)")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of params/autopilot.yaml (or any declared name)")
     ap.add_argument("--world", default=None, metavar="FILE",
@@ -53,17 +60,25 @@ def parser() -> argparse.ArgumentParser:
 
 
 class StartUp:
-    """What the command line asked for, done on the first tick the estimator is ready; and the
+    """What the command line asked for, done on the first tick the pre-arm checks pass (or,
+    WAIT_S of sim time after the estimator is ready, refused with the reason); and the
     commander's messages printed as they come."""
+
+    WAIT_S = 20.0
 
     def __init__(self, ap, height_m: float | None, auto: bool) -> None:
         self.ap, self.height_m, self.auto = ap, height_m, auto
         self.done = height_m is None and not auto
+        self._ready_s: float | None = None
         ap.commander.listeners.append(self.say)
 
     def __call__(self, _out) -> None:
         c, st = self.ap.commander, self.ap.state
         if not self.done and c.ready and st is not None:
+            if self._ready_s is None:
+                self._ready_s = st.time_s
+            if c.prearm_failures() and st.time_s - self._ready_s < self.WAIT_S:
+                return
             self.done = True
             if self.auto:
                 r = c.start_mission(st)
@@ -75,7 +90,7 @@ class StartUp:
             if not r.ok:
                 print(f"hauv-autopilot: {r.reason}", file=sys.stderr, flush=True)
 
-    def say(self, text: str) -> None:
+    def say(self, text: str, _severity: int = 6) -> None:
         st = self.ap.state
         t = st.time_s if st is not None else 0.0
         print(f"hauv-autopilot: t={t:.2f} {text}", file=sys.stderr, flush=True)
@@ -85,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(sys.argv[1:] if argv is None else argv)
     import params
     from autopilot.link.gcs_link import GcsLink, parse_udp
+    from autopilot.link.signing import load_key
     from autopilot.link.sim_link import SimLink, parse_udpin
     from autopilot.loop import Autopilot, load_values
     from autopilot.paramtable import ParamTable
@@ -100,6 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         sim_url = args.sim or f"udpin:127.0.0.1:{4560 + add}"
         if args.auto and not args.mission:
             raise ValueError("--auto needs --mission FILE")
+        key = load_key(args.signing_key) if args.signing_key else None
         overrides = params.load_file(args.world) if args.world else {}
         overrides.update(params.load_file(args.params) if args.params else {})
         state = StateDir(args.state_dir) if args.state_dir else None
@@ -131,7 +148,8 @@ def main(argv: list[str] | None = None) -> int:
         outs = [("127.0.0.1", 14550 + add), ("127.0.0.1", 14540 + add),
                 *(parse_udp(u) for u in args.out)]
         try:
-            gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), table, state)
+            gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), table, state,
+                          key)
         except OSError as exc:
             link.close()
             raise ValueError(f"cannot listen for ground stations on {args.gcs_bind}: "
@@ -148,7 +166,8 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, lambda *_: link.stop())
     host, port = gcs.address
     print(f"hauv-autopilot: listening for the simulator on {sim_url}; ground stations: "
-          f"udp {host}:{port}, sending to {', '.join(f'{h}:{p}' for h, p in outs)}",
+          f"udp {host}:{port}, sending to {', '.join(f'{h}:{p}' for h, p in outs)}"
+          + ("; signed (MAVLink 2 signing)" if gcs.signing else ""),
           file=sys.stderr, flush=True)
     try:
         stats = link.run([(gcs.sock, gcs.handle)], idle=gcs.wall)
@@ -156,8 +175,9 @@ def main(argv: list[str] | None = None) -> int:
         link.close()
         gcs.close()
     c = ap.commander
+    refused = f" signing_refused={gcs.signing.refused}" if gcs.signing else ""
     print(f"hauv-autopilot: frames={stats.frames} gps={stats.gps} "
-          f"bad_datagrams={stats.bad_datagrams} height={link.last_height_m:.3f} m "
+          f"bad_datagrams={stats.bad_datagrams}{refused} height={link.last_height_m:.3f} m "
           f"mode={c.mode.name} armed={int(c.armed)} "
           f"mission={c.mission_seq}/{len(c.mission)}",
           file=sys.stderr, flush=True)

@@ -13,6 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from autopilot import failsafe as fs
+from autopilot import prearm
 from autopilot.modes.behaviours import BEHAVIOURS, Behaviour
 from autopilot.modes.leg import LegParams
 from autopilot.modes.nav import Nav, PilotInput, VehicleState
@@ -29,6 +31,8 @@ class Reply:
 OK = Reply(True)
 ARMABLE = frozenset({"GUIDED", "POSHOLD", "ALT_HOLD", "STABILIZE", "DEPTH_HOLD", "AUTO"})
 IDLE = Nav()  # disarmed, or armed on the ground before a takeoff: rotors stopped
+RANK = {"RTL": 1, "BREACH": 1, "DIVE": 1, "LAND": 2, "SURFACE": 2}  # a failsafe's mode is
+# not replaced by a weaker one's
 
 
 class Commander:
@@ -48,18 +52,37 @@ class Commander:
         self.dive_depth_m = v["DIVE_DEPTH_M"]
         self.breach_alt_m = v["BREACH_ALT_M"]
         self.events: deque[str] = deque(maxlen=64)  # the last messages, newest last
-        self.listeners: list[Callable[[str], None]] = []  # told each message (STATUSTEXT, log)
+        # told each message and its MAV_SEVERITY (STATUSTEXT, the log)
+        self.listeners: list[Callable[[str, int], None]] = []
         self.ready = False  # the estimator has converged (the loop says so each tick)
+        self.checks: Callable[[], list[str]] | None = None  # the autopilot's sensor checks
+        self.fs_mode: str | None = None  # the mode the last failsafe switched to
         self._pilot: PilotInput | None = None
 
-    def say(self, text: str) -> None:
+    def say(self, text: str, severity: int = fs.INFO) -> None:
         """Tell the ground station and the log (STATUSTEXT)."""
-        self._event(text)
+        self._event(text, severity)
 
-    def _event(self, text: str) -> None:
+    def _event(self, text: str, severity: int = fs.INFO) -> None:
         self.events.append(text)
         for fn in self.listeners:
-            fn(text)
+            fn(text, severity)
+
+    def failsafe(self, trip: fs.Trip, st: VehicleState) -> None:
+        """Say a failsafe's trip (or clearing) and switch to its mode if it has one, unless a
+        failsafe already put the vehicle in a stronger one (LAND over RTL)."""
+        self._event(trip.text, trip.severity)
+        if trip.mode is None or not self.armed or self.landed:
+            return
+        if self.mode.name == trip.mode:
+            self.fs_mode = trip.mode
+            return
+        if self.mode.name == self.fs_mode and RANK[trip.mode] < RANK.get(self.fs_mode, 0):
+            return
+        self.fs_mode = trip.mode
+        level = trip.kind == fs.EKF and trip.mode == "LAND"  # no position to hold
+        self.switch(trip.mode, st, reason=f"failsafe: {trip.kind}",
+                    **({"level": True} if level else {}))
 
     # what the loop calls
     def update(self, st: VehicleState, ready: bool) -> Nav:
@@ -89,7 +112,7 @@ class Commander:
             self.runner.touchdown()
             self.mission_seq = self.runner.seq
         self.armed, self.landed = False, True
-        self.behaviour = None
+        self.behaviour, self.fs_mode = None, None
         self.guided_target = None
         self._event("Landed: disarmed")
 
@@ -113,11 +136,14 @@ class Commander:
 
     def prearm_failures(self) -> list[str]:
         """What would stop an arming now, whatever the mode (empty: all passed)."""
-        failed = []
-        if not self.ready:
-            failed.append("estimator not ready (attitude and pressure reference)")
-        if self.mode.name == "AUTO" and not self.mission.items:
-            failed.append("AUTO has no mission")
+        if self.checks is not None:
+            failed = self.checks()
+        else:
+            failed = [] if self.ready else ["estimator not ready (attitude and pressure "
+                                            "reference)"]
+        failed += prearm.param_failures(self.v)
+        if self.mode.name == "AUTO":
+            failed += prearm.mission_failures(self.mission, self.site, self.v)
         return failed
 
     def arm(self, st: VehicleState) -> Reply:
@@ -150,7 +176,7 @@ class Commander:
         if not (self.landed or force or self.on_deck(st)):
             return Reply(False, "Disarm: flying (use force to stop the rotors in flight)")
         self.armed, self.landed, self.behaviour = False, True, None
-        self.guided_target = None
+        self.guided_target, self.fs_mode = None, None
         self._event("Disarmed")
         return OK
 
@@ -165,6 +191,9 @@ class Commander:
             return Reply(False, f"{info.name}: not available {where}")
         if info.name == "AUTO" and not self.mission.items:
             return Reply(False, "AUTO: no mission loaded")
+        if info.name == "AUTO" and (why := prearm.mission_failures(self.mission, self.site,
+                                                                    self.v)):
+            return Reply(False, f"AUTO: {why[0]}")
         if info.name == "DIVE":
             r = self._dive_check(st)
             if not r.ok:

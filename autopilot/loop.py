@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import params
+from autopilot import failsafe as fs
+from autopilot import prearm
 from autopilot.commander import IDLE, Commander
 from autopilot.control.attitude import AttitudeController, AttitudeGains, tilt_quat
 from autopilot.control.gains import blend, water_values
@@ -80,7 +82,7 @@ class Autopilot:
             v["EST_POS_TAU_S"], v["EST_DR_TAU_S"],
             0.5 * v["rho_water_kg_m3"] * v["drag_coefficient"] * v["area_m2"],
             v["mass_kg"] + v["added_mass_x"] * displaced,
-            (v["home_lat_deg"], v["home_lon_deg"]))
+            (v["home_lat_deg"], v["home_lon_deg"]), v["EST_GPS_GATE_M"], v["EST_GPS_RESET_S"])
         self._thrust_ne_n = (0.0, 0.0)  # last tick's horizontal thrust, for dead reckoning
         self._pos_due = self._att_due = -math.inf  # when the outer loops run next (sim s)
         self._pos_last: float | None = None
@@ -94,6 +96,11 @@ class Autopilot:
         self._immersion = 0.0  # of the hull column: 0 in air, 1 under water; blends the gains
         self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
         self.commander = Commander(v)
+        self.commander.checks = lambda: prearm.sensor_failures(self)
+        self.failsafes = fs.Failsafes(v)
+        self.gcs_silent_s: float | None = None  # wall s since a GCS heartbeat (the GCS link)
+        self.last_imu: ImuFrame | None = None
+        self._across: str | None = None  # the last demand was across the surface, to ...
         self.state: VehicleState | None = None  # the last tick's, for telemetry
         self.attitude: AttitudeEstimate | None = None
         self.wet: list[bool] = [False] * len(self.geom)  # each rotor's medium as estimated
@@ -115,6 +122,7 @@ class Autopilot:
         commander's mission, its listeners and every parameter value."""
         c, v = self.commander, self.v
         self.__init__(v, self.ground_truth)  # type: ignore[misc]
+        c.checks = self.commander.checks
         c.armed, c.landed, c.behaviour, c.guided_target, c.runner = False, True, None, None, None
         c.mission_seq, c.ready = 0, False
         self.commander = c
@@ -137,6 +145,7 @@ class Autopilot:
         self.att_est.p = AttitudeParams.from_values(v)
         self.hgt_est.p = HeightParams.from_values(v)
         self.hor_est.tau_s, self.hor_est.model_tau_s = v["EST_POS_TAU_S"], v["EST_DR_TAU_S"]
+        self.hor_est.gate_m, self.hor_est.reset_s = v["EST_GPS_GATE_M"], v["EST_GPS_RESET_S"]
         self.load_medium.omega_min = v["EST_WET_OMEGA"]
         self.load_medium.rho_split = v["EST_WET_RHO"]
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * len(self.geom)
@@ -173,8 +182,9 @@ class Autopilot:
         """Run one tick on a sensor frame; a frame not newer than the last gets the last answer."""
         if self._last_t is not None and imu.time_s <= self._last_t and self._last_out:
             return self._last_out  # the same frame again (a resend): answer as before
-        dt = 1.0 / 400.0 if self._last_t is None else imu.time_s - self._last_t
+        dt = 1.0 / 400.0 if self._last_t is None else min(0.1, imu.time_s - self._last_t)
         self._last_t = imu.time_s
+        self.last_imu = imu
         out = self._tick(imu, dt)
         self._last_out = out
         return out
@@ -194,12 +204,12 @@ class Autopilot:
                           self.commander.mode.name)
 
     def _outer(self, dt: float, nav: Nav, pos_valid: bool, pos_ne: tuple[float, float],
-               vel_ne: tuple[float, float],
-               hgt: HeightEstimate) -> tuple[float, float, float]:
+               vel_ne: tuple[float, float], hgt: HeightEstimate,
+               vel_valid: bool = False) -> tuple[float, float, float]:
         """Position/velocity and height/climb loops: (north, east, up) acceleration (m/s^2)."""
-        # horizontal: pilot tilt, or velocity, or position (while the position is known)
+        # horizontal: pilot tilt, or velocity (while the velocity is known), or position
         a_n = a_e = 0.0
-        if nav.tilt_rp_rad is None and pos_valid and nav.vel_ne_m_s is not None:
+        if nav.tilt_rp_rad is None and (pos_valid or vel_valid) and nav.vel_ne_m_s is not None:
             a_n, a_e = self.pos_ctl.update_velocity(dt, nav.vel_ne_m_s, vel_ne,
                                                     hold=self._sat.roll_pitch)
         elif nav.tilt_rp_rad is None and pos_valid and nav.pos_ne_m is not None:
@@ -268,9 +278,21 @@ class Autopilot:
                                          self._gains, strict=True):
                 ctl.set_gains(blend(air, water, immersed))
 
-        # the mode's demand
+        # the failsafes, on this tick's estimate and the last tick's rotor media
         c = self.commander
+        wet = self.wet
+        medium = fs.WATER if all(wet) else (fs.CROSS if any(wet) else fs.AIR)
+        finite = math.isfinite(att.quat[0] + hgt.height_m + pos_ne[0] + pos_ne[1])
+        for trip in self.failsafes.update(fs.Watch(
+                imu.time_s, c.armed and not c.landed, st.in_water, hgt.height_m, medium,
+                self._across, self.battery[0], self.gcs_silent_s,
+                self.hor_est.refused_s(imu.time_s), finite)):
+            c.failsafe(trip, st)
+
+        # the mode's demand
         nav = c.update(st, ready)
+        side = None if nav.height_m is None else fs.WATER if nav.height_m < 0.0 else fs.AIR
+        self._across = None if side == medium else side  # rotors not all where it is going
         if not c.armed or nav is IDLE:
             return self._idle(hgt.height_m, c.armed)
         if self.yaw_sp_rad is None:
@@ -285,14 +307,15 @@ class Autopilot:
             pdt = dt if self._pos_last is None else imu.time_s - self._pos_last
             self._pos_last = imu.time_s
             self._pos_due = imu.time_s + 1.0 / v["POS_LOOP_HZ"] - 1e-6
-            self._acc = self._outer(pdt, nav, pos_valid, pos_ne, vel_ne, hgt)
+            self._acc = self._outer(pdt, nav, pos_valid, pos_ne, vel_ne, hgt,
+                                    self.hor_est.velocity_fresh(imu.time_s))
         a_n, a_e, a_up = self._acc
 
         # attitude: the horizontal mode's pitch (slewed), the pilot's tilt, or the tilt that
         # points the thrust along the demanded acceleration
         cruise_to = nav.cruise_pitch_rad if nav.cruise_pitch_rad is not None \
             and hgt.height_m < 0.0 else 0.0
-        step = math.radians(v["CRUISE_RATE_DEG_S"]) * dt
+        step = math.radians(v["CRUISE_ROT_DEG_S"]) * dt
         cp = self._cruise_pitch_rad
         self._cruise_pitch_rad = cp = min(cruise_to, cp + step) if cruise_to > cp \
             else max(cruise_to, cp - step)

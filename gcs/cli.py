@@ -16,6 +16,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import development as mav
 
+from autopilot.link.signing import load_key
 from gcs.client import INT32_MAX, GcsError, Vehicle
 from gcs.paramfile import ParamFileError
 from hauv import mission as msn
@@ -332,6 +333,10 @@ def parser() -> argparse.ArgumentParser:
                          "sends; udpout:HOST:PORT talks to its GCS port instead)")
     ap.add_argument("--timeout", type=float, default=10.0, metavar="S",
                     help="give up on an answer after S seconds (default 10)")
+    ap.add_argument("--signing-key", default=None, metavar="FILE",
+                    help="sign every message with the key from the passphrase on FILE's first "
+                         "line (the vehicle's --signing-key FILE; MAVProxy's `signing setup "
+                         "PASSPHRASE`) and take only signed ones")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def add(name: str, fn: Callable, text: str, wait: bool = False) -> argparse.ArgumentParser:
@@ -394,7 +399,11 @@ def main(argv: list[str] | None = None) -> int:
         if key in NEEDS_ARG and not (getattr(args, "file", None) or getattr(args, "name", None)):
             what = "NAME" if key in (("param", "get"), ("param", "set")) else "FILE"
             raise GcsError(f"{' '.join(key)}: needs a {what}", 2)
-        v = Vehicle(args.connect, args.timeout)
+        try:
+            key = load_key(args.signing_key) if args.signing_key else None
+        except ValueError as exc:
+            raise GcsError(str(exc), 2) from None
+        v = Vehicle(args.connect, args.timeout, key)
         try:
             _track_named(v)
             v.connect()

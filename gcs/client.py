@@ -6,6 +6,7 @@ mission protocol. The CLI (gcs/cli.py) is a thin shell over it; every wait is bo
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -13,6 +14,7 @@ from dataclasses import dataclass
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import development as mav
 
+from autopilot.link import signing
 from hauv import mission as msn
 
 TARGET = (1, 1)
@@ -46,21 +48,28 @@ class Param:
 
 
 class Vehicle:
-    """The vehicle at `url` (pymavlink form: udpin:HOST:PORT, udpout:HOST:PORT)."""
+    """The vehicle at `url` (pymavlink form: udpin:HOST:PORT, udpout:HOST:PORT); with a
+    signing key (autopilot.link.signing) every message is signed and only signed ones taken."""
 
-    def __init__(self, url: str, timeout_s: float = 10.0) -> None:
+    def __init__(self, url: str, timeout_s: float = 10.0, key: bytes | None = None) -> None:
         self.url, self.timeout_s = url, timeout_s
+        if key is not None:  # MAVLink 2 from the start: mavutil would otherwise start with 1
+            os.environ["MAVLINK20"] = "1"  # and swap in a new, unsigned parser on hearing 2
         try:
             self.conn = mavutil.mavlink_connection(url, source_system=255, source_component=190,
                                                    dialect="development")
         except OSError as exc:
             raise GcsError(f"cannot open {url}: {exc.strerror}", 2) from None
         self.conn.mav.robust_parsing = True
+        if key is not None:  # the vehicle's unsigned or badly signed messages are counted
+            signing.setup(self.conn.mav, key, lambda _mav, _msg_id: False,
+                          signing.client_link_id())
         self.last: dict[str, object] = {}
         self.texts: list[str] = []  # every STATUSTEXT, in order
         self.listeners: list[Callable[[object], None]] = []
         self._modes: dict[str, int] | None = None
         self._chunks: dict[int, dict[int, str]] = {}
+        self._hb_due = 0.0
 
     def close(self) -> None:
         self.conn.close()
@@ -71,7 +80,12 @@ class Vehicle:
         the first message from the vehicle."""
         end = time.monotonic() + seconds
         while True:
-            m = self.conn.recv_match(blocking=True, timeout=max(0.0, end - time.monotonic()))
+            if time.monotonic() >= self._hb_due:  # a ground station's 1 Hz heartbeat: the
+                self._hb_due = time.monotonic() + 1.0  # vehicle's GCS failsafe counts on it
+                self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID,
+                                             0, 0, 0)
+            m = self.conn.recv_match(blocking=True, timeout=max(0.0, min(
+                end, self._hb_due) - time.monotonic()))
             if m is not None and m.get_type() != "BAD_DATA" and (
                     m.get_srcSystem(), m.get_srcComponent()) == TARGET:
                 self.last[m.get_type()] = m
@@ -112,7 +126,10 @@ class Vehicle:
             except (KeyError, AttributeError, IndexError):
                 pass
             if now >= end:
-                raise GcsError(f"timed out waiting for {what} on {self.url}", 3)
+                s = self.conn.mav.signing
+                hint = (f" ({s.reject_count} messages refused: unsigned or another key; check "
+                        "--signing-key)" if s.secret_key is not None and s.reject_count else "")
+                raise GcsError(f"timed out waiting for {what} on {self.url}{hint}", 3)
             self.pump(0.05, first=True)
 
     def connect(self) -> None:
@@ -242,7 +259,7 @@ class Vehicle:
         echoed = self.last["PARAM_VALUE"].param_value
         if not math.isclose(echoed, value, rel_tol=1e-6, abs_tol=1e-7):
             self.pump(0.1)
-            why = [t for t in self.texts[seen:] if "Param" in t]
+            why = [t for t in self.texts[seen:] if "Param" in t or "Signing" in t]
             raise GcsError(f"{name} refused (still {echoed:g})" + (f": {why[-1]}" if why else ""))
         return echoed
 
@@ -303,7 +320,7 @@ class Vehicle:
         ack = self.last["MISSION_ACK"]
         if ack.type != mav.MAV_MISSION_ACCEPTED:
             self.pump(0.1)
-            why = [t for t in self.texts[seen:] if "Mission" in t]
+            why = [t for t in self.texts[seen:] if "Mission" in t or "Signing" in t]
             raise GcsError(f"mission refused: {mission_result_name(ack.type)}"
                            + (f": {why[-1]}" if why else ""))
 

@@ -90,6 +90,7 @@ class Options:
     seed: int = 0
     outs: list[str] = field(default_factory=list)
     state_dir: str | None = None
+    signing_key: str | None = None  # the autopilot's --signing-key FILE
     params: str | None = None
     world: str | None = None
     mission: str | None = None
@@ -135,7 +136,8 @@ class Sitl:
         for url in o.outs:
             cmd += ["--out", url]
         for flag, value in (("--state-dir", o.state_dir), ("--params", o.params),
-                            ("--mission", o.mission), ("--world", o.world)):
+                            ("--mission", o.mission), ("--world", o.world),
+                            ("--signing-key", o.signing_key)):
             if value is not None:
                 cmd += [flag, str(value)]
         if o.auto:

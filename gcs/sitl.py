@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import missions
+from autopilot.link.signing import load_key
 from gcs.client import GcsError, Vehicle
 from gcs.launcher import LaunchError, Options, Ports, Sitl, free_udp_port
 
@@ -74,6 +75,11 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--state-dir", default=None, metavar="DIR",
                     help="keep the parameters set and the mission accepted from a ground "
                          "station here, across runs")
+    ap.add_argument("--signing-key", default=None, metavar="FILE",
+                    help="MAVLink 2 signing: the autopilot signs with the key from the "
+                         "passphrase on FILE's first line and refuses unsigned commands and "
+                         "writes; the --mission upload is signed too (MAVProxy: `signing "
+                         "setup PASSPHRASE`)")
     ap.add_argument("--log-dir", default="hauv-logs", metavar="DIR",
                     help="where the tlog, truth log, process logs and plot go "
                          "(default ./hauv-logs)")
@@ -106,12 +112,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.mission and not Path(args.mission).is_file():
         print(f"hauv-sitl: {args.mission}: no such file", file=sys.stderr)
         return 2
+    try:
+        key = load_key(args.signing_key) if args.signing_key else None
+    except ValueError as exc:
+        print(f"hauv-sitl: {exc}", file=sys.stderr)
+        return 2
     stamp = time.strftime("%Y%m%d-%H%M%S")
     name = "demo" if args.demo else (Path(args.mission).stem if auto else "sitl")
     opt = Options(Path(args.log_dir), f"{name}-{stamp}", instance=args.instance,
                   speedup=speedup, seed=args.seed, outs=list(args.out),
                   state_dir=args.state_dir, params=args.params, world=args.world,
-                  duration_s=args.duration)
+                  duration_s=args.duration, signing_key=args.signing_key)
     gcs_port = free_udp_port() if args.mission else None
     if gcs_port is not None:  # our own ground station, for the upload and the flight
         opt.outs.append(f"udp:127.0.0.1:{gcs_port}")
@@ -131,7 +142,8 @@ def main(argv: list[str] | None = None) -> int:
             if not args.demo:
                 print(banner(sitl, speedup), flush=True)
             if args.mission:
-                done = fly(sitl, args.mission, gcs_port, auto, args.timeout)  # type: ignore[arg-type]
+                done = fly(sitl, args.mission, gcs_port, auto, args.timeout,  # type: ignore[arg-type]
+                           key)
                 if auto:
                     return report(sitl, done, args.mission, plot=args.demo)
             while not sitl.sim_done:
@@ -147,9 +159,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float) -> bool:
-    """Upload the mission over MAVLink as a ground station; with auto, start it and wait for
-    the landing. True if it completed."""
+def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float,
+        key: bytes | None = None) -> bool:
+    """Upload the mission over MAVLink as a ground station (signed with key, if given);
+    with auto, start it and wait for the landing. True if it completed."""
     from pymavlink.dialects.v20 import development as mav
 
     from hauv import mission as msn
@@ -159,7 +172,7 @@ def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float) -
         sitl.run_for(0.0)  # keep the tlog going
         sitl.check()
 
-    v = Vehicle(f"udpin:127.0.0.1:{gcs_port}", timeout_s=15.0)
+    v = Vehicle(f"udpin:127.0.0.1:{gcs_port}", timeout_s=15.0, key=key)
     try:
         v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
                each=alive, every_s=0.1)
@@ -209,7 +222,10 @@ def banner(sitl: Sitl, speedup: float) -> str:
             f"  simulator link: udp 127.0.0.1:{sitl.sim_port}; pids: hauv-autopilot "
             f"{sitl.autopilot.pid if sitl.autopilot else '-'}, hauv-sim "
             f"{sitl.sim.pid if sitl.sim else '-'}\n"
-            f"  logs: {sitl.tlog}, {sitl.ap_log}, {sitl.sim_log}")
+            f"  logs: {sitl.tlog}, {sitl.ap_log}, {sitl.sim_log}"
+            + (f"\n  signing: key from {sitl.opt.signing_key}; unsigned commands and writes "
+               "refused (MAVProxy: --cmd=\"signing key PASSPHRASE\")"
+               if sitl.opt.signing_key else ""))
 
 
 def report(sitl: Sitl, done: bool, mission: str, plot: bool) -> int:

@@ -56,7 +56,7 @@ navigation:
   WP_RADIUS_W_M:    {value: 1.0,   unit: m,     min: 0.05, max: 50.0, source: assumption, doc: "the radius under water, where the position is dead-reckoned and no better than this"}
   WP_HGT_TOL_M:     {value: 0.15,  unit: m,     min: 0.02, max: 10.0, source: assumption, doc: "and within this height (or depth) of it"}
   CRUISE_PITCH_DEG: {value: 70.0,  unit: deg,   min: 65.0, max: 75.0, source: paper, doc: "pitch of the horizontal mode (Section IV: 65-75 deg)"}
-  CRUISE_RATE_DEG_S: {value: 10.0, unit: deg/s, min: 1.0, max: 180.0, source: assumption, doc: "rate of the rotation into and out of the horizontal mode: turning against the buoyancy righting moment takes thrust the rotors can only push with, so a faster turn lifts the vehicle (20 deg/s: 0.2 m)"}
+  CRUISE_ROT_DEG_S: {value: 10.0, unit: deg/s, min: 1.0, max: 180.0, source: assumption, doc: "rate of the rotation into and out of the horizontal mode: turning against the buoyancy righting moment takes thrust the rotors can only push with, so a faster turn lifts the vehicle (20 deg/s: 0.2 m)"}
   CRUISE_MIN_M:     {value: 1.5,   unit: m,     min: 0.2, max: 100.0, source: assumption, doc: "an underwater leg longer than this is flown in CRUISE; shorter ones upright"}
   CRUISE_STOP_M:    {value: 0.4,   unit: m,     min: 0.0, max: 10.0,  source: assumption, doc: "CRUISE rotates back upright this far short of its target"}
   DIVE_SPEED_M_S:   {value: 1.0,   unit: m/s,   min: 0.1, max: 5.0,   source: assumption, doc: "descent speed towards the surface in a dive (under water the rotors only push up: it sinks at most 0.17 m/s)"}
@@ -86,3 +86,33 @@ control_water:
   POS_KP_W:         {value: 0.8,   unit: 1/s,   min: 0.0, max: 10.0,  source: assumption, doc: "horizontal position loop gain under water (dead reckoning)"}
   VEL_KP_W:         {value: 1.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop gain under water"}
   VEL_KI_W:         {value: 0.3,   unit: 1/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity integral gain under water"}
+
+failsafe:
+  # Actions: 0 report only, 1 RTL, 2 LAND. Under water an RTL surfaces first (it breaches where
+  # it is, then flies home) and a LAND becomes SURFACE: the vehicle is heavier than the water it
+  # displaces, so it holds at the surface rather than sink. Each failsafe is reported by
+  # STATUSTEXT, SYS_STATUS health and HEARTBEAT system_status (CRITICAL; EMERGENCY for a
+  # critical battery or a lost simulator link).
+  FS_GCS_ENABLE:    {value: 0,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "1: act on a lost ground station (no GCS HEARTBEAT for FS_GCS_TIMEOUT_S after one was heard). Off by default, as ArduPilot and PX4 ship it: a command-line tool that exits is not a lost ground station"}
+  FS_GCS_TIMEOUT_S: {value: 5.0,   unit: s,     min: 1.0, max: 120.0, source: assumption, doc: "GCS silence (wall clock) that counts as a lost link; under water the radio is expected to be lost, so the mission goes on and the vehicle acts only if the link is still lost this long after it surfaces"}
+  FS_GCS_ACTION:    {value: 1,     unit: "1",   min: 0,   max: 2,     source: assumption, doc: "lost ground station: 0 report, 1 RTL, 2 LAND"}
+  FS_SIM_TIMEOUT_S: {value: 0.3,   unit: s,     min: 0.05, max: 5.0,  source: assumption, doc: "no sensor frame from the simulator for this long (wall clock) after the first: the link is lost, the rotors are commanded to stop, and it is reported"}
+  FS_SIM_ACTION:    {value: 0,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "lost simulator link: 0 rotors stopped while it is lost, control goes on when frames come back (a paused lockstep sim has frozen physics); 1 also disarm"}
+  BATT_LOW_V:       {value: 14.0,  unit: V,     min: 0.0, max: 60.0,  source: assumption, doc: "battery low below this bus voltage for BATT_LOW_S (4S: 3.5 V a cell); 0 off"}
+  BATT_CRT_V:       {value: 13.2,  unit: V,     min: 0.0, max: 60.0,  source: assumption, doc: "battery critical below this bus voltage for BATT_LOW_S (3.3 V a cell); 0 off"}
+  BATT_ARM_V:       {value: 14.8,  unit: V,     min: 0.0, max: 60.0,  source: assumption, doc: "pre-arm: the reserve; no arming below this bus voltage (3.7 V a cell, about a quarter of the charge); 0 off"}
+  BATT_LOW_S:       {value: 3.0,   unit: s,     min: 0.0, max: 60.0,  source: assumption, doc: "a threshold must be crossed this long (sim time) before it counts: the bus sags under a thrust peak"}
+  BATT_FS_LOW_ACT:  {value: 1,     unit: "1",   min: 0,   max: 2,     source: assumption, doc: "battery low: 0 report, 1 RTL, 2 LAND"}
+  BATT_FS_CRT_ACT:  {value: 2,     unit: "1",   min: 0,   max: 2,     source: assumption, doc: "battery critical: 0 report, 1 RTL, 2 LAND"}
+  FENCE_ENABLE:     {value: 1,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "1: the altitude and depth fences are on (also checked against the mission before arming in AUTO)"}
+  FENCE_ALT_M:      {value: 10.0,  unit: m,     min: 1.0, max: 1000.0, source: assumption, doc: "maximum height above the water surface; RTL flies home below it"}
+  FENCE_DEPTH_M:    {value: 2.5,   unit: m,     min: 0.3, max: 1000.0, source: assumption, doc: "maximum depth of the CG below the surface"}
+  FENCE_MARGIN_M:   {value: 0.3,   unit: m,     min: 0.0, max: 10.0,  source: assumption, doc: "a breached fence clears this far back inside it"}
+  FENCE_ACTION:     {value: 1,     unit: "1",   min: 0,   max: 2,     source: assumption, doc: "fence breached: 0 report, 1 RTL, 2 LAND"}
+  FS_CROSS_S:       {value: 4.0,   unit: s,     min: 0.0, max: 60.0,  source: assumption, doc: "a surface crossing not done in this long is aborted (the demo's take 0.4-0.7 s); 0 off"}
+  FS_CROSS_BAND_M:  {value: 0.5,   unit: m,     min: 0.1, max: 5.0,   source: assumption, doc: "a crossing is the mode asking for the other side of the surface while the rotors are split between the media, or, diving, while the CG is this close above the water (a vehicle bouncing off it); a bounce is the same crossing"}
+  FS_CROSS_ACTION:  {value: 1,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "crossing timeout: 0 report, 1 back to the medium it came from (BREACH to BREACH_ALT_M, or DIVE to DIVE_DEPTH_M)"}
+  EST_GPS_GATE_M:   {value: 3.0,   unit: m,     min: 0.0, max: 100.0, source: assumption, doc: "a GPS fix this far from the estimate while GPS is continuous is refused (a glitch, or a diverged estimate); 0: none refused"}
+  EST_GPS_RESET_S:  {value: 5.0,   unit: s,     min: 0.5, max: 120.0, source: assumption, doc: "after refusing GPS this long the estimator resets its position to GPS"}
+  FS_EKF_S:         {value: 1.0,   unit: s,     min: 0.1, max: 30.0,  source: assumption, doc: "GPS refused this long (or any estimate not finite) is estimator divergence"}
+  FS_EKF_ACTION:    {value: 1,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "estimator divergence: 0 report, 1 LAND where it is, level, without the horizontal position (SURFACE under water)"}

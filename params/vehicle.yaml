@@ -91,6 +91,9 @@ sensors:
   gps_noise_tau_s:      {value: 20.0,     unit: s,         min: 0.1,  max: 3600.0, source: assumption, doc: "correlation time of the position error"}
   gps_vel_noise_m_s:    {value: 0.05,     unit: m/s,       min: 0.0,  max: 5.0,    source: assumption, doc: "velocity white noise, 1-sigma per axis"}
   gps_reacquire_s:      {value: 2.0,      unit: s,         min: 0.0,  max: 120.0,  source: assumption, doc: "time to a new fix after the antenna leaves the water (hot start)"}
+  gps_glitch_s:         {value: -1.0,     unit: s,         min: -1.0, max: 1.0e6,  source: assumption, doc: "fault injection (ArduPilot's SIM_GPS_GLITCH): from this sim time on the GPS position is off by gps_glitch_n_m, gps_glitch_e_m; -1 never"}
+  gps_glitch_n_m:       {value: 0.0,      unit: m,         min: -1.0e4, max: 1.0e4, source: assumption, doc: "the glitch's north offset"}
+  gps_glitch_e_m:       {value: 0.0,      unit: m,         min: -1.0e4, max: 1.0e4, source: assumption, doc: "the glitch's east offset"}
   gps_satellites:       {value: 12,       unit: "1",       min: 0,    max: 40,     source: assumption, doc: "satellites reported with a fix"}
   esc_telemetry_hz:     {value: 100.0,    unit: Hz,        min: 1.0,  max: 1000.0, source: assumption, doc: "rate of the ESC telemetry array (rotor speed, current, voltage); capped at the frame rate"}
   battery_telemetry_hz: {value: 10.0,     unit: Hz,        min: 0.1,  max: 100.0,  source: assumption, doc: "BATTERY_STATUS rate"}

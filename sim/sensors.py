@@ -183,6 +183,9 @@ class Sensors:
         err[2] = a * err[2] + b * sv * w[2]
         if not self.gps_fix:
             return GpsSample(time_usec, GPS_FIX_NONE, 0, 0, 0, (0, 0, 0), 65535, 65535, 0)
+        if 0.0 <= p["gps_glitch_s"] <= t_s:  # fault injection
+            ant_n += p["gps_glitch_n_m"]
+            ant_e += p["gps_glitch_e_m"]
         lat = self.lat0 + (ant_n + err[0]) / EARTH_RADIUS_M
         lon = self.lon0 + (ant_e + err[1]) / (EARTH_RADIUS_M * math.cos(self.lat0))
         alt = p["surface_alt_amsl_m"] - ant_d + err[2]

@@ -19,7 +19,8 @@ def run(sim: Simulator, ap: Autopilot, seconds: float, each=None):
                           fix.lat_e7 * 1e-7, fix.lon_e7 * 1e-7))
         if sim.frame % 4 == 0:  # the ESC array comes at 100 Hz
             r = sim.rotors()
-            ap.esc(EscTelemetry(sim.time_s, r.omega_rad_s, r.current_a))
+            ap.esc(EscTelemetry(sim.time_s, r.omega_rad_s, r.current_a, sim.battery.voltage_v,
+                                sim.battery.current_a))
         imu = sim.imu()
         out = ap.tick(ImuFrame(sim.time_s, imu.accel_frd_m_s2, imu.gyro_frd_rad_s,
                                imu.mag_frd_gauss, imu.abs_pressure_hpa))
@@ -53,7 +54,10 @@ def test_takes_off_from_the_pad_and_holds_height_level():
 def dive_and_breach(cut_enable: int) -> dict:
     """Boot held at 1 m over the water, hover, ask for 1 m depth, then 1.5 m altitude."""
     sim = Simulator(load_config(), seed=11, start_ned_m=(5.0, 5.0, -1.0))
-    ap = Autopilot(load_values({"EST_BOOT_DH_M": 1.0 - 0.23, "CUT_ENABLE": cut_enable}))
+    # FS_CROSS_S 0: without the cut the dive is stuck at the surface, and the crossing
+    # failsafe would send it back up before the spike is measured
+    ap = Autopilot(load_values({"EST_BOOT_DH_M": 1.0 - 0.23, "CUT_ENABLE": cut_enable,
+                                "FS_CROSS_S": 0.0}))
     held = list(sim.state)
     for _ in range(480):  # booted in the hand: held still while it calibrates
         sim.body.state = list(held)

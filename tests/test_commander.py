@@ -138,8 +138,10 @@ def test_a_new_simulation_restarts_the_autopilot_disarmed():
         link.handle(frame(2500 * k), ("127.0.0.1", 9))
     ap.commander.armed = True
     said = []
-    ap.commander.listeners.append(said.append)
-    link.handle(frame(2500), ("127.0.0.1", 9))  # a second one starts from zero
+    ap.commander.listeners.append(lambda text, _severity: said.append(text))
+    link.handle(frame(2500), ("127.0.0.1", 9))  # a second one starts from zero ...
+    assert ap.commander.armed and ap.last_time_s == 4.9975  # ... one frame may be a spoof
+    link.handle(frame(2500), ("127.0.0.1", 9))  # its resend: a new clock
     link.close()
     assert ap.last_time_s == 0.0025 and not ap.commander.armed
     assert "Sim restarted" in said[-1]

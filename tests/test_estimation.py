@@ -155,3 +155,18 @@ def test_heading_error_is_corrected_by_the_magnetometer():
                                                     euler_321(*sim.state[6:10])[2])))
     assert errs[400] < 7.0  # falling after a second
     assert max(errs[-400:]) < 3.0
+
+
+def test_an_absurd_pressure_reading_is_not_fused():
+    """One broken barometer sample (the sim-link fuzz sent 3.4e38 hPa) must not throw the
+    height to 1e21 m: outside a high mountain to 10 m under water it is not fused."""
+    from autopilot.estimation.height import HeightFilter, HeightParams
+    from autopilot.loop import load_values
+    h = HeightFilter(HeightParams.from_values(load_values()))
+    level, rest = (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, -9.81)
+    for _ in range(800):
+        h.update(0.0025, level, rest, 1010.0)
+    before = h.height_m
+    for bad in (3.4e38, -1e30, 1e12, 0.0):
+        est = h.update(0.0025, level, rest, bad)
+        assert abs(est.height_m - before) < 0.01 and math.isfinite(est.climb_m_s)

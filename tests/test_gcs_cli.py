@@ -8,6 +8,7 @@ import sys
 
 import pytest
 
+import params
 from gcs.launcher import Ports
 from hauv import mission as msn
 from hauv import missionfile as mf
@@ -153,7 +154,8 @@ def test_params_set_get_save_load(sitl, tmp_path):
     assert len(listed) == 5 and all(x.startswith("CUT_") for x in listed)
     for ext in (".parm", ".params"):
         saved = tmp_path / f"p{ext}"
-        assert "saved 66 parameters" in ok(gcs(sitl, "param", "save", str(saved)))
+        n = len(params.load("autopilot"))
+        assert f"saved {n} parameters" in ok(gcs(sitl, "param", "save", str(saved)))
         ok(gcs(sitl, "param", "set", "HGT_KP", "1.2"))
         assert "1 changed" in ok(gcs(sitl, "param", "load", str(saved)))
         assert ok(gcs(sitl, "param", "get", "HGT_KP")).split() == ["HGT_KP", "1.35"]

@@ -1,8 +1,12 @@
 """Nothing lost: hauv-autopilot is killed with SIGKILL while a ground station sets a parameter
 as fast as it is answered (each accepted set is written atomically before its echo). Each
 time the state dir holds a whole file with the last echoed value, or one set after it whose
-echo had not left yet, and a restart serves exactly that."""
+echo had not left yet, and a restart serves exactly that. The same for missions uploaded back
+to back: a restart holds the last acknowledged one whole (or the one whose last item had just
+gone out), never a mix, never none."""
 
+import json
+import math
 import os
 import random
 import re
@@ -10,6 +14,8 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import yaml
@@ -87,3 +93,148 @@ def test_sigkill_during_writes_loses_nothing(tmp_path):
                 os.kill(ap.pid, signal.SIGTERM)
                 ap.wait(timeout=20)
         print(f"kill {round_}: {len(sent)} sets sent, {len(echoed)} echoed, kept {saved}")
+
+
+# missions: SIGKILL while a ground station uploads missions back to back
+
+MISSION = mavutil.mavlink.MAV_MISSION_TYPE_MISSION
+PHASES = ["after MISSION_COUNT", "after the first item", "after the last item", "after the ACK"]
+Item = tuple[int, int, int, int, float]  # command, frame, x, y, z as the wire carries them
+
+
+class MissionGcs:
+    """A pymavlink ground station for the mission protocol; it resends on silence."""
+
+    def __init__(self, port: int) -> None:
+        self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255,
+                                               dialect="development")
+        self.mav = self.conn.mav
+        self.sent_last = False  # the last upload's last item went out
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def _wait(self, types: list[str], resend: Callable[[], None], what: str):
+        """The next message of these types; resend() after each 0.3 s of silence (6 s in all)."""
+        for _ in range(20):
+            m = self.conn.recv_match(type=types, blocking=True, timeout=0.3)
+            if m is not None:
+                return m
+            resend()
+        raise AssertionError(f"no {what}")
+
+    def download(self) -> list[Item]:
+        ask = partial(self.mav.mission_request_list_send, 1, 1, MISSION)
+        ask()
+        count = self._wait(["MISSION_COUNT"], ask, "MISSION_COUNT").count
+        items = []
+        for seq in range(count):
+            ask = partial(self.mav.mission_request_int_send, 1, 1, seq, MISSION)
+            ask()
+            while (m := self._wait(["MISSION_ITEM_INT"], ask, f"item {seq}")).seq != seq:
+                pass
+            items.append((m.command, m.frame, m.x, m.y, m.z))
+        return items
+
+    def upload(self, mission: list[Item], stop: str | None = None) -> bool:
+        """Upload; True once ACCEPTED, False if stopped at `stop` (one of PHASES[:3])."""
+        self.sent_last = False
+        send = partial(self.mav.mission_count_send, 1, 1, len(mission), MISSION)
+        send()
+        if stop == PHASES[0]:
+            return False
+        while True:
+            m = self._wait(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], send,
+                           "an answer to the upload")
+            if m.get_type() == "MISSION_ACK":
+                if not self.sent_last:
+                    continue  # a late repeat of the ACK of the upload before
+                assert m.type == mavutil.mavlink.MAV_MISSION_ACCEPTED, m
+                return True
+            cmd, frame, x, y, z = mission[m.seq]
+            send = partial(self.mav.mission_item_int_send, 1, 1, m.seq, frame, cmd, 0, 1, 0.0,
+                           0.0, 0.0, math.nan, x, y, z, MISSION)
+            send()
+            self.sent_last |= m.seq == len(mission) - 1
+            if (stop == PHASES[1] and m.seq == 0
+                    or stop == PHASES[2] and m.seq == len(mission) - 1):
+                return False
+
+
+def mission_of(u: int, home: tuple[float, float]) -> list[Item]:
+    """Upload u's mission: 1 to 5 waypoints (GLOBAL_RELATIVE_ALT_INT); every latitude encodes
+    u, each longitude and altitude the item's index."""
+    return [(16, 6, round((home[0] + 1e-5 * u) * 1e7), round((home[1] + 1e-5 * i) * 1e7),
+             1.0 + 0.5 * i) for i in range(1 + u % 5)]
+
+
+def upload_number(items: list[Item], home: tuple[float, float]) -> int | None:
+    """Which upload a mission is (None: empty); AssertionError if it is no whole upload."""
+    if not items:
+        return None
+    u = round((items[0][2] * 1e-7 - home[0]) / 1e-5)
+    assert items == mission_of(u, home), f"not a whole upload: {items}"
+    return u
+
+
+def kept_file(state: Path) -> list[Item]:
+    """DIR/mission.json (it must parse) as wire items."""
+    doc = json.loads((state / "mission.json").read_text())
+    return [(r["command"], r["frame"], round(r["lat_deg"] * 1e7), round(r["lon_deg"] * 1e7),
+             r["alt_m"]) for r in doc["items"]]
+
+
+def test_sigkill_during_mission_uploads_keeps_a_whole_accepted_mission(tmp_path):
+    """Four SIGKILLs while missions are uploaded back to back, each at a seeded upload and
+    phase (after the count, the first item, the last item, the ACK). After each restart the
+    mission downloaded is exactly the last acknowledged upload, or the one after it if its
+    last item had gone out (its ACK may not have reached us), never a mix, never empty; and
+    DIR/mission.json parses to the same."""
+    from autopilot.loop import load_values
+    v = load_values()
+    home = (v["home_lat_deg"], v["home_lon_deg"])
+    rng = random.Random(5)
+    state = tmp_path / "state"
+    kept: int | None = None  # the upload the autopilot holds
+    u = 0  # upload number, over all rounds
+    logs = [open(tmp_path / f"ap{k}.log", "w") for k in range(len(PHASES) + 1)]  # noqa: SIM115
+    ap, port = start(state, logs[0])
+    try:
+        for round_, phase in enumerate(rng.sample(PHASES, len(PHASES))):
+            kill_at = rng.randint(1, 25)  # uploads into the round
+            acked, completed = kept, kept
+            gcs = MissionGcs(port)
+            try:
+                for j in range(kill_at + 1):
+                    stop = phase if j == kill_at and phase != PHASES[3] else None
+                    if gcs.upload(mission_of(u, home), stop):
+                        acked = u
+                    if gcs.sent_last:
+                        completed = u
+                    u += 1
+                os.kill(ap.pid, signal.SIGKILL)
+                ap.wait(timeout=10)
+            finally:
+                gcs.close()
+                if ap.poll() is None:
+                    os.kill(ap.pid, signal.SIGKILL)
+                    ap.wait(timeout=10)
+            saved = upload_number(kept_file(state), home)
+            ap, port = start(state, logs[round_ + 1])
+            gcs = MissionGcs(port)
+            try:
+                got = upload_number(gcs.download(), home)
+            finally:
+                gcs.close()
+            assert got is not None, "an accepted mission was lost"
+            assert got in {acked, completed}, (phase, got, acked, completed)
+            assert saved == got
+            kept = got
+            print(f"kill {round_} {phase} of upload {u - 1} ({kill_at + 1} in the round): last "
+                  f"acked {acked}, kept {got} ({len(mission_of(got, home))} items)")
+    finally:
+        if ap.poll() is None:
+            os.kill(ap.pid, signal.SIGTERM)
+            ap.wait(timeout=20)
+        for f in logs:
+            f.close()

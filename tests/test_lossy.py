@@ -5,6 +5,7 @@ parameter list comes down; both ends re-request as the protocols say."""
 import re
 import struct
 
+import params
 from gcs.client import Vehicle
 from hauv import mission as msn
 from tests.lossyproxy import LossyProxy
@@ -25,7 +26,8 @@ def test_mission_and_params_survive_a_lossy_link(tmp_path):
         v = Vehicle(f"udpout:127.0.0.1:{proxy.port}", timeout_s=30.0)
         v.connect()
         names = [p.name for p in v.params()]
-        assert len(names) == 66 and len(set(names)) == 66
+        n = len(params.load("autopilot"))
+        assert len(names) == n and len(set(names)) == n
         lat, lon, alt = v.home()
         site = msn.Site(lat, lon, alt)
         items = [msn.MissionItem(msn.NAV_TAKEOFF, alt_m=1.2)]
@@ -44,7 +46,7 @@ def test_mission_and_params_survive_a_lossy_link(tmp_path):
             assert f32(a.alt_m) == f32(b.alt_m)
         c = proxy.counts
         print(f"through the proxy: {c['in']} datagrams, {c['dropped']} dropped, "
-              f"{c['duplicated']} duplicated; 30 items exact both ways, 66 parameters")
+              f"{c['duplicated']} duplicated; 30 items exact both ways, {n} parameters")
         assert c["dropped"] > 0.1 * c["in"] and c["duplicated"] > 0
     finally:
         if v is not None:

@@ -44,3 +44,11 @@ def test_bad_override_files_name_the_problem(tmp_path, text, needle):
 def test_missing_file_is_a_param_error(tmp_path):
     with pytest.raises(params.ParamError, match="cannot read"):
         load_config(world_file=tmp_path / "nope.yaml")
+
+
+def test_autopilot_names_fit_mavlink_param_id():
+    """PARAM_VALUE's param_id holds 16 characters: a longer name could not be set over MAVLink."""
+    decls = params.load("autopilot")
+    too_long = [n for n in decls if len(n) > 16]
+    assert not too_long
+    assert not set(decls) & (set(params.load("vehicle")) | set(params.load("world")))

@@ -35,6 +35,10 @@ class HeightParams:
                    (p["baro_x_m"], p["baro_y_m"], p["baro_z_m"]))
 
 
+PLAUSIBLE_HPA = (300.0, 2000.0)  # a high mountain to 10 m under water: outside, a broken
+# reading, not fused (the height is predicted on the accelerometer alone)
+
+
 class HeightFilter:
     """State: height (m, up) and climb rate (m/s) of the CG."""
 
@@ -66,6 +70,9 @@ class HeightFilter:
         _, _, _, _, _, _, r20, r21, r22 = rotation(*quat)
         bx, by, bz = p.baro_frd_m
         sensor_below_cg = r20 * bx + r21 * by + r22 * bz  # m, + when the sensor is lower
+        plausible = PLAUSIBLE_HPA[0] < pressure_hpa < PLAUSIBLE_HPA[1]
+        if self.p_surface_hpa is None and not plausible:
+            return HeightEstimate(self.height_m, 0.0, False)
         if self.p_surface_hpa is None:  # boot: average the pressure at the known boot height
             self._cal_sum += pressure_hpa
             self._cal_n += 1
@@ -75,12 +82,12 @@ class HeightFilter:
             h_sensor = p.boot_height_m - sensor_below_cg
             self.p_surface_hpa = (self._cal_sum / self._cal_n
                                   + p.rho_air_kg_m3 * p.g_m_s2 * h_sensor / 100.0)
-        measured = self.sensor_height_m(pressure_hpa) + sensor_below_cg
         ax, ay, az = accel_frd_m_s2
         a_up = -(r20 * ax + r21 * ay + r22 * az + p.g_m_s2)
         k1, k2 = 2.0 / p.tau_s, 1.0 / (p.tau_s * p.tau_s)
-        err = measured - self.height_m
+        err = (self.sensor_height_m(pressure_hpa) + sensor_below_cg - self.height_m
+               if plausible else 0.0)
         self.height_m += (self.climb_m_s + k1 * err) * dt
         self.climb_m_s += (a_up + k2 * err) * dt
-        return HeightEstimate(self.height_m, self.climb_m_s,
-                              pressure_hpa > self.p_surface_hpa)
+        return HeightEstimate(self.height_m, self.climb_m_s, self.height_m < 0.0
+                              if not plausible else pressure_hpa > self.p_surface_hpa)

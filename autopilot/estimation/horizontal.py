@@ -7,7 +7,10 @@ vehicle model gives for the thrust it is making (quadratic drag on added mass, T
 A), which bounds the velocity error an accelerometer bias would grow; the position still drifts,
 as it honestly must. North and east are measured from `origin` (the site's home, the pad's
 surveyed centre, so that mission targets and the pad share the frame wherever the vehicle
-boots); without one, from the first 3D fix. Pure: times are arguments.
+boots); without one, from the first 3D fix. While GPS is continuous, a fix more than gate_m
+from the estimate is refused (a glitch, or a diverged estimate: the failsafes decide); after
+reset_s of refusals the position is reset to GPS. After a gap (surfacing) GPS is taken as it
+comes. Pure: times are arguments.
 """
 
 from __future__ import annotations
@@ -21,8 +24,13 @@ from hauv.frames import EARTH_RADIUS_M, rotation
 class HorizontalFilter:
     def __init__(self, tau_s: float, model_tau_s: float = 1.0, drag_n_s2_m2: float = 0.0,
                  mass_water_kg: float = 1.0,
-                 origin_deg: tuple[float, float] | None = None) -> None:
+                 origin_deg: tuple[float, float] | None = None, gate_m: float = 0.0,
+                 reset_s: float = 5.0) -> None:
         self.tau_s = tau_s
+        self.gate_m, self.reset_s = gate_m, reset_s
+        self.refused_since: float | None = None  # sim s of the first refused fix in a row
+        self.resets = 0
+        self._seen_s: float | None = None  # the last 3D fix, fused or refused
         self.model_tau_s = model_tau_s
         self.drag = drag_n_s2_m2  # F = drag |v| v under water
         self.mass_water_kg = mass_water_kg  # with added mass
@@ -65,6 +73,19 @@ class HorizontalFilter:
         lat0, lon0 = self.home
         meas = (math.radians(fix.lat_deg - lat0) * EARTH_RADIUS_M,
                 math.radians(fix.lon_deg - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0)))
+        seen, self._seen_s = self._seen_s, fix.time_s
+        if self._fixed and seen is not None and fix.time_s - seen < 1.0 and self.gate_m > 0.0:
+            off = math.hypot(meas[0] - self.pos_ne_m[0], meas[1] - self.pos_ne_m[1])
+            if off > self.gate_m:
+                if self.refused_since is None:
+                    self.refused_since = fix.time_s
+                if fix.time_s - self.refused_since < self.reset_s:
+                    k2 = min(1.0, (fix.time_s - seen) / self.tau_s)  # velocity still taken
+                    for i in range(2):
+                        self.vel_ne_m_s[i] += k2 * (fix.vel_ned_m_s[i] - self.vel_ne_m_s[i])
+                    return
+                self._fixed, self.resets = False, self.resets + 1  # give in: reset to GPS
+        self.refused_since = None
         if not self._fixed:
             self._fixed = True
             self.pos_ne_m = list(meas)
@@ -78,3 +99,14 @@ class HorizontalFilter:
         for i in range(2):
             self.pos_ne_m[i] += k1 * (meas[i] - self.pos_ne_m[i])
             self.vel_ne_m_s[i] += k2 * (fix.vel_ned_m_s[i] - self.vel_ne_m_s[i])
+
+    def velocity_fresh(self, now_s: float) -> bool:
+        """GPS velocity has been taken within the last second (the position may not)."""
+        return self._seen_s is not None and now_s - self._seen_s < 1.0
+
+    def refused_s(self, now_s: float) -> float:
+        """How long GPS fixes have been refused in a row (0: the last one was taken, or GPS
+        has been gone over a second, as under water)."""
+        if self.refused_since is None or self._seen_s is None or now_s - self._seen_s > 1.0:
+            return 0.0
+        return now_s - self.refused_since

@@ -8,6 +8,7 @@ MAVLink FTP is answered with a NAK, so MAVProxy asks for parameters with the par
 at once. The heartbeat runs on the wall clock (ground stations time out on it); the streams run
 on the sim clock, so in lockstep they come as fast as the sim runs. Garbage and messages for
 other systems are dropped, never fatal. Dialect: development (common plus the standard modes).
+With a key, messages are signed and only read-only ones taken unsigned (autopilot.link.signing).
 """
 
 from __future__ import annotations
@@ -15,12 +16,14 @@ from __future__ import annotations
 import contextlib
 import math
 import socket
+import struct
 import time
 
 from pymavlink.dialects.v20 import development as mavlink
 
 import params
-from autopilot.link import commands, telemetry
+from autopilot import failsafe as fs
+from autopilot.link import commands, signing, telemetry
 from autopilot.link.missions import MissionService
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.paramtable import ParamTable
@@ -61,7 +64,7 @@ def parse_udp(url: str) -> tuple[str, int]:
 class GcsLink:
     def __init__(self, ap: Autopilot, outs: list[tuple[str, int]],
                  bind: tuple[str, int] = ("127.0.0.1", 0), table: ParamTable | None = None,
-                 state: StateDir | None = None) -> None:
+                 state: StateDir | None = None, key: bytes | None = None) -> None:
         self.ap = ap
         self.table = table if table is not None else ParamTable(params.load("autopilot"))
         self.state = state
@@ -70,16 +73,20 @@ class GcsLink:
         self.sock.setblocking(False)
         self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
         self.mav.robust_parsing = True
+        self.signing = signing.Guard(self, key) if key is not None else None
         self.outs = list(outs)
         self.peers: dict[tuple[str, int], float] = {}  # address -> last heard (wall s)
         self.bad_datagrams = 0
+        self.unsendable = 0  # messages dropped because a field did not fit its type
         self._next_hb = 0.0
         self.streams = telemetry.Streams()
         self.missions = MissionService(ap.commander, lambda msg, to: self._send(msg, to=to),
                                        self._statustext, self._keep_mission)
         self._reached_sent = 0
         self._boot_wall = time.monotonic()
-        self._seen_state: tuple[bool, int] | None = None
+        self._seen_state: tuple[bool, int, int] = (False, -1, 0)
+        self._gcs_heard: float | None = None  # clock() of the last GCS heartbeat
+        self.clock = time.monotonic  # the GCS link failsafe's wall clock (s)
         self._seen_mission: tuple[int, int, int] | None = None
         self._text_id = 0
         self._last_refusal = ("", 0.0)
@@ -94,7 +101,11 @@ class GcsLink:
 
     # sending
     def _send(self, msg, to: tuple[str, int] | None = None) -> None:
-        data = msg.pack(self.mav)
+        try:
+            data = msg.pack(self.mav)
+        except (struct.error, OverflowError, ValueError):  # a field beyond its type: an
+            self.unsendable += 1  # estimate gone wild (1e21 m) is not worth a crash
+            return
         for addr in ([to] if to else [*self.outs, *(p for p in self.peers
                                                     if p not in self.outs)]):
             with contextlib.suppress(OSError):
@@ -105,24 +116,33 @@ class GcsLink:
         base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         if c.armed:
             base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-        status = mavlink.MAV_STATE_ACTIVE if c.armed else mavlink.MAV_STATE_STANDBY
+        status = self._status()
         self._send(mavlink.MAVLink_heartbeat_message(
             mavlink.MAV_TYPE_OCTOROTOR, mavlink.MAV_AUTOPILOT_GENERIC, base, c.mode.number,
             status, 3))
-        self._seen_state = (c.armed, c.mode.number)
+        self._seen_state = (c.armed, c.mode.number, status)
 
-    def _statustext(self, text: str, severity: int = mavlink.MAV_SEVERITY_INFO) -> None:
+    def _status(self) -> int:
+        """HEARTBEAT system_status: EMERGENCY or CRITICAL while a failsafe is active."""
+        f = self.ap.failsafes
+        if f.active:
+            return mavlink.MAV_STATE_EMERGENCY if f.grave else mavlink.MAV_STATE_CRITICAL
+        return mavlink.MAV_STATE_ACTIVE if self.ap.commander.armed else mavlink.MAV_STATE_STANDBY
+
+    def _statustext(self, text: str, severity: int = mavlink.MAV_SEVERITY_INFO,
+                    to: tuple[str, int] | None = None) -> None:
         """STATUSTEXT; a text over 50 bytes goes in chunks sharing an id (MAVLink 2)."""
         data = text.encode("utf-8", "replace")
         if len(data) <= 50:
-            self._send(mavlink.MAVLink_statustext_message(severity, data))
+            self._send(mavlink.MAVLink_statustext_message(severity, data), to=to)
             return
         self._text_id = self._text_id % 65535 + 1
         chunks = [data[i:i + 50] for i in range(0, len(data), 50)]
         if len(chunks[-1]) == 50:
             chunks.append(b"")  # a full last chunk needs an empty one to end the text
         for seq, chunk in enumerate(chunks):
-            self._send(mavlink.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
+            self._send(mavlink.MAVLink_statustext_message(severity, chunk, self._text_id, seq),
+                       to=to)
 
     # the clocks
     def wall(self, now: float | None = None) -> None:
@@ -133,6 +153,9 @@ class GcsLink:
         if now >= self._next_hb:
             self._next_hb = now + 1.0
             self.heartbeat()
+            if fs.SIM in self.ap.failsafes.active and self.ap.state is not None:
+                for msg in telemetry.sys_status(self.ap):  # no ticks, so no streams: say it
+                    self._send(msg)
             for p in [p for p, t in self.peers.items() if now - t > PEER_TIMEOUT_S]:
                 del self.peers[p]
 
@@ -141,8 +164,10 @@ class GcsLink:
         ap, c = self.ap, self.ap.commander
         if ap.state is None:
             return
-        if self._seen_state != (c.armed, c.mode.number):
-            self.heartbeat()  # an arm, disarm or mode change shows at once
+        heard = self._gcs_heard
+        ap.gcs_silent_s = None if heard is None else self.clock() - heard
+        if self._seen_state != (c.armed, c.mode.number, self._status()):
+            self.heartbeat()  # an arm, disarm, mode change or failsafe shows at once
             for msg in telemetry.current_mode(ap):
                 self._send(msg)
         for msg in self.streams.due(ap, ap.state.time_s):
@@ -180,7 +205,7 @@ class GcsLink:
         good = [m for m in msgs if m.get_type() != "BAD_DATA"]
         if len(good) < len(msgs) or leftover:
             self.bad_datagrams += 1
-        msgs = good
+        msgs = good if self.signing is None else self.signing.admit(good, addr)
         if msgs:  # a ground station: answer it from now on
             self.peers[addr] = time.monotonic()
         for m in msgs:
@@ -197,7 +222,10 @@ class GcsLink:
     def _dispatch(self, m, addr) -> None:
         st = self.ap.state
         mid = m.get_msgId()
-        if mid in (mavlink.MAVLINK_MSG_ID_COMMAND_LONG, mavlink.MAVLINK_MSG_ID_COMMAND_INT):
+        if mid == mavlink.MAVLINK_MSG_ID_HEARTBEAT and m.type == mavlink.MAV_TYPE_GCS:
+            if self.signing is None or m.get_signed():  # a watcher without the key cannot
+                self._gcs_heard = self.clock()  # hide the loss of the operator's link
+        elif mid in (mavlink.MAVLINK_MSG_ID_COMMAND_LONG, mavlink.MAVLINK_MSG_ID_COMMAND_INT):
             if not self._for_us(m):
                 return
             frame = None
@@ -410,7 +438,7 @@ class GcsLink:
 
     def after_command(self) -> None:
         c = self.ap.commander
-        if self._seen_state != (c.armed, c.mode.number):
+        if self._seen_state != (c.armed, c.mode.number, self._status()):
             self.heartbeat()
 
 

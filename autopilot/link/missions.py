@@ -4,7 +4,9 @@ Upload: MISSION_COUNT starts it (a repeated COUNT restarts it). Each item is ask
 MISSION_REQUEST_INT, addressed to the sender; a silent sender is asked again every
 ITEM_TIMEOUT_S, up to RETRIES times, then the upload is dropped with the old mission intact.
 An unknown command ends it at once with MAV_MISSION_UNSUPPORTED, naming the item. The whole
-mission is validated (hauv.mission) before it replaces the old one.
+mission is validated (hauv.mission) before it replaces the old one, and handed to `accepted`
+(the state dir writes it) before its MISSION_ACK goes out: an acknowledged mission survives a
+kill at any moment.
 
 Seq 0 is the first item (MAVLink and PX4). ArduPilot-made files keep a home slot in line 0,
 which MAVProxy's `wp load` sends as seq 0 with `current` set: such an item (NAV_WAYPOINT in
@@ -158,9 +160,9 @@ class MissionService:
             self._send_ack(addr, sysid, compid, mavlink.MAV_MISSION_DENIED)
             self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
             return mavlink.MAV_MISSION_DENIED
+        if self.accepted is not None:  # kept (the state dir) before the ACK says it is taken:
+            self.accepted(mission)  # a kill between the two must not lose an acknowledged one
         self._send_ack(addr, sysid, compid, mavlink.MAV_MISSION_ACCEPTED)
-        if self.accepted is not None:
-            self.accepted(mission)
         slot = ", after a home slot (ArduPilot layout; not flown)" if home_slot else ""
         self.say(f"Mission: {len(mission)} items{slot}", mavlink.MAV_SEVERITY_INFO)
         return mavlink.MAV_MISSION_ACCEPTED
@@ -212,11 +214,11 @@ class MissionService:
             self._ack(addr, m, mavlink.MAV_MISSION_ACCEPTED, m.mission_type)
             return
         r = self.c.set_mission(msn.Mission())
+        if r.ok and self.accepted is not None:  # kept before the ACK, as an upload
+            self.accepted(self.c.mission)
         self._ack(addr, m, mavlink.MAV_MISSION_ACCEPTED if r.ok else mavlink.MAV_MISSION_DENIED)
         if not r.ok:
             self.say(r.reason, mavlink.MAV_SEVERITY_WARNING)
-        elif self.accepted is not None:
-            self.accepted(self.c.mission)
 
     def set_current(self, seq: float) -> tuple[bool, str]:
         """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (seq as on the wire)."""

@@ -13,6 +13,7 @@ import errno
 import math
 import selectors
 import socket
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -30,15 +31,16 @@ ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 
 def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
           should_stop: Callable[[], bool], idle: Callable[[], None] | None = None) -> None:
-    """Read datagrams from every socket as they come and hand each to its handler; a socket
-    error other than a refused port (ICMP) ends the loop."""
+    """Read datagrams from every socket as they come and hand each to its handler, and call
+    idle() after each batch and at least every 0.05 s; a socket error other than a refused
+    port (ICMP) ends the loop."""
     sel = selectors.DefaultSelector()
     for sock, handler in socks:
         sock.setblocking(False)
         sel.register(sock, selectors.EVENT_READ, handler)
     try:
         while not should_stop():
-            for key, _ in sel.select(0.1):
+            for key, _ in sel.select(0.05):
                 sock = key.fileobj
                 while True:  # drain: lockstep keeps one in flight, a GCS may send bursts
                     try:
@@ -54,7 +56,10 @@ def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
                     except Exception as exc:  # noqa: BLE001 - one bad datagram never ends it
                         _report(exc)
             if idle is not None:
-                idle()
+                try:
+                    idle()
+                except Exception as exc:  # noqa: BLE001 - as for a datagram's handler
+                    _report(exc)
     finally:
         sel.close()
 
@@ -88,6 +93,7 @@ class SimLinkStats:
     frames: int = 0
     gps: int = 0
     bad_datagrams: int = 0
+    losses: int = 0  # times the link was lost (FS_SIM_TIMEOUT_S without a frame)
 
 
 class SimLink:
@@ -104,6 +110,9 @@ class SimLink:
         self.last_height_m = float("nan")
         self._stop = False
         self.after_tick: list[Callable[[TickOutput], None]] = []  # start-up script, GCS streams
+        self.last_frame_wall: float | None = None  # monotonic s of the last frame flown on
+        self._sim_addr: tuple[str, int] | None = None
+        self._off_s: float | None = None  # a frame off the clock: a new clock if more follow
         v = autopilot.v  # the site, to turn ground-truth lat/lon/alt into NED (debugging only)
         self._site = (v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"])
 
@@ -128,8 +137,42 @@ class SimLink:
             idle: Callable[[], None] | None = None) -> SimLinkStats:
         """Serve until stop(): this link's socket and any others (socket, handler), one
         datagram at a time as they come; idle() at least every 0.1 s."""
-        serve([(self.sock, self.handle), *others], lambda: self._stop, idle)
+        def _idle() -> None:
+            self.watch()
+            if idle is not None:
+                idle()
+        serve([(self.sock, self.handle), *others], lambda: self._stop, _idle)
         return self.stats
+
+    def watch(self, now: float | None = None) -> None:
+        """The simulator link failsafe, on the wall clock (now: monotonic s): once no frame
+        has come for FS_SIM_TIMEOUT_S, the rotors are told to stop and it is reported."""
+        if self.last_frame_wall is None:
+            return
+        now = time.monotonic() if now is None else now
+        ap = self.ap
+        trip = ap.failsafes.sim_link(now - self.last_frame_wall, ap.last_time_s or 0.0)
+        if trip is None:
+            return
+        c = ap.commander
+        if not trip.cleared:
+            self.stats.losses += 1
+            if ap.v["FS_SIM_ACTION"] == 1 and ap.state is not None:
+                c.disarm(ap.state, force=True)
+            self._send_stop()
+        if ap.state is not None:
+            c.failsafe(trip, ap.state)
+        else:
+            c.say(trip.text, trip.severity)
+
+    def _send_stop(self) -> None:
+        """Rotors stopped and the armed flag clear, to wherever the frames came from."""
+        if self._sim_addr is None:
+            return
+        r = mavlink.MAVLink_hil_actuator_controls_message(
+            round((self.ap.last_time_s or 0.0) * 1e6), [0.0] * 16, 0, 0)
+        with contextlib.suppress(OSError):
+            self.sock.sendto(r.pack(self.mav), self._sim_addr)
 
     def handle(self, data: bytes, addr: tuple) -> None:
         """One datagram from the simulator (or anyone: garbage is counted and dropped)."""
@@ -163,24 +206,38 @@ class SimLink:
     def _frame(self, m, addr: tuple[str, int]) -> None:
         fields = (m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.xmag, m.ymag, m.zmag,
                   m.abs_pressure)
+        if not all(map(math.isfinite, fields)):
+            self.stats.bad_datagrams += 1  # not a sensor frame to fly on
+            return
         last = self.ap.last_time_s
         t = m.time_usec * 1e-6
-        if last is not None and 0.0 < t < last - 0.5 and all(map(math.isfinite, fields)):
-            self.ap.restart()  # a new simulation: its clock started again
-            last = None
-        if not all(map(math.isfinite, fields)) or (last is not None and t > last + 1.0):
-            self.stats.bad_datagrams += 1  # not a sensor frame to fly on (or a time leap)
-            return
-        imu = ImuFrame(m.time_usec * 1e-6, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
+        if last is not None and not last - 0.5 <= t <= last + 1.0:
+            # off this clock: one such frame is garbage (or spoofed), but frames going on
+            # from it (a resend included) are a new clock: a restarted sim, or a leap
+            prev, self._off_s = self._off_s, t
+            if prev is None or not 0.0 <= t - prev < 0.1:
+                self.stats.bad_datagrams += 1
+                return
+            if t < last:
+                self.ap.restart()  # a new simulation: booting again, disarmed
+        self._off_s = None
+        self.last_frame_wall = time.monotonic()
+        self._sim_addr = addr
+        if self.ap.failsafes.sim_silent_s > 0.0:
+            self.watch(self.last_frame_wall)  # back: say so before flying on
+        imu = ImuFrame(t, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
                        (m.xmag, m.ymag, m.zmag), m.abs_pressure)
         out = self.ap.tick(imu)
         self.stats.frames += 1
         self.last_height_m = out.height_m
-        for fn in self.after_tick:
-            fn(out)
         r = self._reply
         r.time_usec = m.time_usec
         r.controls = [*out.commands, *([0.0] * (16 - len(out.commands)))]
         r.mode = ARMED if out.armed else 0
         with contextlib.suppress(OSError):  # the sim may be gone; it resends if it is not
             self.sock.sendto(r.pack(self.mav), addr)
+        for fn in self.after_tick:  # the answer is out first: nothing here can hold it up
+            try:
+                fn(out)
+            except Exception as exc:  # noqa: BLE001 - telemetry never stops the flight
+                _report(exc)

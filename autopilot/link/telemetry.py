@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import development as mavlink
 
+from autopilot import failsafe as fs
 from hauv import mission as msn
 from hauv.frames import euler_321
 
@@ -30,7 +31,19 @@ SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR
            | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
            | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
            | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY
+           | mavlink.MAV_SYS_STATUS_AHRS
            | mavlink.MAV_SYS_STATUS_PREARM_CHECK)  # healthy: it would arm (MAVSDK's is_armable)
+IMU = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+       | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE)
+UNHEALTHY = {  # failsafe kind -> the SYS_STATUS bits it clears (a lost GCS has none to clear)
+    fs.SIM: IMU,
+    fs.BATT_LOW: mavlink.MAV_SYS_STATUS_SENSOR_BATTERY,
+    fs.BATT_CRT: mavlink.MAV_SYS_STATUS_SENSOR_BATTERY,
+    fs.FENCE_ALT: mavlink.MAV_SYS_STATUS_GEOFENCE,
+    fs.FENCE_DEPTH: mavlink.MAV_SYS_STATUS_GEOFENCE,
+    fs.CROSSING: mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL,
+    fs.EKF: mavlink.MAV_SYS_STATUS_AHRS | mavlink.MAV_SYS_STATUS_SENSOR_GPS,
+}
 
 
 def _i16(x: float) -> int:
@@ -116,13 +129,18 @@ def sys_status(ap: Autopilot) -> list:
                      | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE)
     if st is None or not st.pos_valid:
         healthy &= ~mavlink.MAV_SYS_STATUS_SENSOR_GPS
-    healthy |= mavlink.MAV_SYS_STATUS_GEOFENCE  # no fence, so none breached (as ArduPilot)
+    present = SENSORS
+    if ap.v["FENCE_ENABLE"]:
+        present |= mavlink.MAV_SYS_STATUS_GEOFENCE
+    healthy |= mavlink.MAV_SYS_STATUS_GEOFENCE  # breached: cleared below
+    for kind in ap.failsafes.active:
+        healthy &= ~UNHEALTHY.get(kind, 0)
     if c.prearm_failures():
         healthy &= ~mavlink.MAV_SYS_STATUS_PREARM_CHECK
-    enabled = SENSORS if c.armed else SENSORS & ~mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    enabled = present if c.armed else present & ~mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
     volt, amp = ap.battery
     return [mavlink.MAVLink_sys_status_message(
-        SENSORS, enabled, healthy, 0,
+        present, enabled, healthy, 0,
         round(volt * 1000) if math.isfinite(volt) else UINT16_MAX,
         round(amp * 100) if math.isfinite(amp) else -1, -1, 0, 0, 0, 0, 0, 0)]
 

@@ -114,12 +114,12 @@ class PosHold(AltHold):
 
 
 class Land(Behaviour):
-    """Descend at LAND_SPEED_M_S where it is; the loop disarms on touchdown (a missed pad:
-    autopilot.modes.land)."""
+    """Descend at LAND_SPEED_M_S where it is (level: holding no position); the loop disarms
+    on touchdown (a missed pad: autopilot.modes.land)."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: Commander, st: VehicleState, level: bool = False) -> None:
         super().__init__(c, st)
-        self.lander = Lander(self.v, *st.pos_ne_m, say=c.say)
+        self.lander = Lander(self.v, *st.pos_ne_m, say=c.say, level=level)
 
     def update(self, st: VehicleState) -> Nav:
         return self.lander.update(st)
@@ -160,11 +160,16 @@ class Auto(Behaviour):
 
 
 class Rtl(Behaviour):
-    """Home at RTL_ALT_M (breaching first if under water), then land on the pad."""
+    """Home at RTL_ALT_M or higher if it is higher, but inside the altitude fence (breaching
+    first if under water), then land on the pad."""
 
     def __init__(self, c: Commander, st: VehicleState) -> None:
         super().__init__(c, st)
-        self.leg = Leg(c.leg_params, 0.0, 0.0, max(self.v["RTL_ALT_M"], st.height_m))
+        v = self.v
+        h = max(v["RTL_ALT_M"], st.height_m)
+        if v["FENCE_ENABLE"]:
+            h = min(h, v["FENCE_ALT_M"] - v["FENCE_MARGIN_M"])
+        self.leg = Leg(c.leg_params, 0.0, 0.0, h)
         self.lander: Lander | None = None
 
     def update(self, st: VehicleState) -> Nav:

@@ -14,6 +14,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from autopilot.modes.leg import GPS_SETTLE_S
 from autopilot.modes.nav import Nav, VehicleState
 
 DESCEND, RETRY, HOLD = "descend", "retry", "hold"
@@ -21,14 +22,21 @@ DESCEND, RETRY, HOLD = "descend", "retry", "hold"
 
 class Lander:
     def __init__(self, v: dict[str, Any], north_m: float, east_m: float,
-                 say: Callable[[str], None]) -> None:
-        self.v, self.target, self.say = v, (north_m, east_m), say
+                 say: Callable[[str], None], level: bool = False) -> None:
+        """level: straight down holding no position (the estimate is not trusted), braked
+        on GPS velocity while there is one, else level; once GPS is taken again for
+        GPS_SETTLE_S, where it is then is held."""
+        self.v, self.say = v, say
+        self.target: tuple[float, float] | None = None if level else (north_m, east_m)
         self.phase = DESCEND
         self.misses = 0
         self._until = 0.0
 
     def update(self, st: VehicleState) -> Nav:
         v = self.v
+        if self.target is None and st.pos_valid and st.gps_s >= GPS_SETTLE_S:
+            self.target = st.pos_ne_m
+        brake = (0.0, 0.0) if self.target is None else None
         if self.phase == DESCEND:
             if st.height_m < v["LAND_MISS_M"]:
                 self.misses += 1
@@ -40,11 +48,13 @@ class Lander:
                     self._until = st.time_s + v["LAND_RETRY_S"]
                     self.say("Land: missed the pad; climbing to try again")
             else:
-                return Nav(pos_ne_m=self.target, climb_m_s=-v["LAND_SPEED_M_S"], land=True)
-        over = math.hypot(st.pos_ne_m[0] - self.target[0],
-                          st.pos_ne_m[1] - self.target[1]) <= v["WP_RADIUS_M"]
+                return Nav(pos_ne_m=self.target, vel_ne_m_s=brake,
+                           climb_m_s=-v["LAND_SPEED_M_S"], land=True)
+        t = self.target
+        over = t is None or math.hypot(st.pos_ne_m[0] - t[0],
+                                       st.pos_ne_m[1] - t[1]) <= v["WP_RADIUS_M"]
         if self.phase == RETRY and st.time_s >= self._until and over \
                 and abs(st.height_m - v["LAND_RETRY_ALT_M"]) < v["WP_HGT_TOL_M"]:
             self.phase = DESCEND
             return self.update(st)
-        return Nav(pos_ne_m=self.target, height_m=v["LAND_RETRY_ALT_M"])
+        return Nav(pos_ne_m=self.target, vel_ne_m_s=brake, height_m=v["LAND_RETRY_ALT_M"])

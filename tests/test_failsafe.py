@@ -1,0 +1,217 @@
+"""The failsafe state machine, the pre-arm checks and the GPS gate, pure (time passed in)."""
+
+import math
+from dataclasses import replace
+
+import pytest
+
+from autopilot import failsafe as fs
+from autopilot import prearm
+from autopilot.commander import Commander
+from autopilot.estimation.horizontal import HorizontalFilter
+from autopilot.loop import load_values
+from autopilot.messages import GpsFix
+from autopilot.modes.nav import VehicleState
+from hauv import mission as m
+
+V = load_values()
+AIR = fs.Watch(time_s=0.0, flying=True, in_water=False, height_m=1.5, medium=fs.AIR,
+               across=None, battery_v=16.0, gcs_silent_s=None, gps_refused_s=0.0,
+               estimate_finite=True)
+WATER = replace(AIR, in_water=True, height_m=-1.2, medium=fs.WATER)
+
+
+def run(f: fs.Failsafes, w: fs.Watch, seconds: float, dt: float = 0.1, **change) -> list:
+    """Trips over `seconds` from w.time_s, with fields changing as given (callables of t)."""
+    trips, t = [], w.time_s
+    while t < w.time_s + seconds - 1e-9:
+        t += dt
+        now = replace(w, time_s=t, **{k: fn(t) if callable(fn) else fn
+                                      for k, fn in change.items()})
+        trips += f.update(now)
+    return trips
+
+
+def values(**kw) -> dict:
+    return {**V, **kw}
+
+
+def test_action_codes_by_medium():
+    assert fs.action_mode(0, False) is None
+    assert fs.action_mode(1, False) == fs.action_mode(1, True) == "RTL"  # RTL surfaces first
+    assert fs.action_mode(2, False) == "LAND" and fs.action_mode(2, True) == "SURFACE"
+
+
+def test_gcs_loss_in_the_air_returns_after_the_timeout():
+    f = fs.Failsafes(values(FS_GCS_ENABLE=1))
+    assert run(f, AIR, 5.0, gcs_silent_s=None) == []  # never heard: nothing to lose
+    trips = run(f, AIR, 10.0, gcs_silent_s=lambda t: t - 0.0)
+    (trip,) = trips
+    assert trip.mode == "RTL" and trip.severity == fs.CRITICAL and fs.GCS in f.active
+    assert "no ground station for 5 s" in trip.text
+    (back,) = f.update(replace(AIR, time_s=20.0, gcs_silent_s=0.2))
+    assert back.cleared and fs.GCS not in f.active
+
+
+def test_gcs_loss_is_off_by_default_and_ignored_on_the_ground():
+    assert run(fs.Failsafes(V), AIR, 10.0, gcs_silent_s=lambda t: t) == []
+    assert run(fs.Failsafes(values(FS_GCS_ENABLE=1)), replace(AIR, flying=False), 10.0,
+               gcs_silent_s=lambda t: t) == []
+
+
+def test_gcs_loss_under_water_goes_on_and_returns_only_after_surfacing():
+    f = fs.Failsafes(values(FS_GCS_ENABLE=1, FS_GCS_ACTION=1, FS_GCS_TIMEOUT_S=5.0))
+    (warn,) = run(f, WATER, 30.0, gcs_silent_s=lambda t: t)
+    assert warn.mode is None and warn.severity == fs.WARNING and "under water" in warn.text
+    surfaced = replace(AIR, time_s=30.0)
+    trips = run(f, surfaced, 4.9, gcs_silent_s=lambda t: t)
+    assert trips == []  # the radio gets FS_GCS_TIMEOUT_S after surfacing to come back
+    (act,) = run(f, replace(surfaced, time_s=34.9), 0.3, gcs_silent_s=lambda t: t)
+    assert act.mode == "RTL" and act.severity == fs.CRITICAL
+
+
+def test_gcs_heard_after_surfacing_means_no_return():
+    f = fs.Failsafes(values(FS_GCS_ENABLE=1))
+    run(f, WATER, 20.0, gcs_silent_s=lambda t: t)
+    trips = run(f, replace(AIR, time_s=20.0), 10.0, gcs_silent_s=lambda t: 0.5)
+    assert [t.cleared for t in trips] == [True]
+
+
+def test_battery_low_and_critical_by_medium():
+    f = fs.Failsafes(V)
+    assert run(f, AIR, 2.9, battery_v=13.9) == []  # under BATT_LOW_V, not yet BATT_LOW_S
+    (low,) = run(f, replace(AIR, time_s=2.9), 0.2, battery_v=13.9)
+    assert low.kind == fs.BATT_LOW and low.mode == "RTL" and low.severity == fs.WARNING
+    crit = run(f, replace(AIR, time_s=3.1), 3.3, battery_v=13.0)
+    assert [(t.kind, t.mode, t.severity) for t in crit] == [(fs.BATT_CRT, "LAND", fs.EMERGENCY)]
+    assert f.grave
+    g = fs.Failsafes(V)
+    (under,) = run(g, WATER, 3.1, battery_v=13.9)
+    assert under.mode == "RTL"  # which surfaces first: it breaches where it is
+    (crit_w,) = run(g, replace(WATER, time_s=3.1), 3.3, battery_v=13.0)
+    assert crit_w.mode == "SURFACE"
+
+
+def test_battery_sag_shorter_than_the_timer_and_no_telemetry_do_nothing():
+    f = fs.Failsafes(V)
+    assert run(f, AIR, 20.0, battery_v=lambda t: 13.0 if int(t) % 3 == 0 else 16.0) == []
+    assert run(f, AIR, 20.0, battery_v=math.nan) == []
+
+
+def test_battery_failsafe_clears_only_on_the_ground_with_a_good_battery():
+    f = fs.Failsafes(V)
+    run(f, AIR, 4.0, battery_v=13.9)
+    assert run(f, replace(AIR, time_s=4.0), 2.0, battery_v=16.0) == []  # still flying
+    (cleared,) = run(f, replace(AIR, time_s=6.0, flying=False), 0.2, battery_v=16.0)
+    assert cleared.cleared and not f.active
+
+
+def test_fences_trip_once_and_clear_inside_the_margin():
+    f = fs.Failsafes(values(FENCE_ALT_M=5.0, FENCE_MARGIN_M=0.3))
+    trips = run(f, AIR, 6.0, height_m=lambda t: t)
+    assert [(t.kind, t.mode) for t in trips] == [(fs.FENCE_ALT, "RTL")]
+    assert run(f, replace(AIR, time_s=6.0), 1.0, height_m=4.8) == []  # inside, not by margin
+    (cleared,) = run(f, replace(AIR, time_s=7.0), 0.2, height_m=4.6)
+    assert cleared.cleared
+    g = fs.Failsafes(values(FENCE_DEPTH_M=2.0, FENCE_ACTION=2))
+    (deep,) = run(g, WATER, 1.0, height_m=-2.1)
+    assert deep.kind == fs.FENCE_DEPTH and deep.mode == "SURFACE" and "2.10 m" in deep.text
+    assert run(fs.Failsafes(values(FENCE_ENABLE=0)), WATER, 1.0, height_m=-9.0) == []
+
+
+@pytest.mark.parametrize("across, back", [(fs.WATER, "BREACH"), (fs.AIR, "DIVE")])
+def test_a_stuck_crossing_goes_back_where_it_came_from(across, back):
+    f = fs.Failsafes(V)
+    at_surface = replace(AIR, height_m=0.1, across=across,
+                         medium=fs.AIR if across == fs.WATER else fs.CROSS)
+    # bouncing off the surface (out of the band for less than a second) is one crossing
+    trips = run(f, at_surface, 5.0, height_m=lambda t: 0.1 if t % 1.5 < 1.0 else 0.8)
+    assert [(t.kind, t.mode) for t in trips] == [(fs.CROSSING, back)]
+    (over,) = run(f, replace(at_surface, time_s=5.0), 1.2, across=None)
+    assert over.cleared
+
+
+def test_a_quick_crossing_and_a_pause_at_the_surface_are_fine():
+    f = fs.Failsafes(V)
+    assert run(f, replace(AIR, height_m=0.1, across=fs.WATER), 0.7) == []
+    assert run(f, replace(WATER, height_m=-0.3, time_s=0.7), 30.0) == []  # SURFACE holds
+    assert run(fs.Failsafes(values(FS_CROSS_S=0.0)), replace(AIR, height_m=0.1,
+                                                             across=fs.WATER), 20.0) == []
+
+
+def test_estimator_divergence_lands_or_surfaces():
+    f = fs.Failsafes(V)
+    (trip,) = run(f, AIR, 2.0, gps_refused_s=lambda t: t)
+    assert trip.kind == fs.EKF and trip.mode == "LAND" and "GPS refused" in trip.text
+    (back,) = f.update(replace(AIR, time_s=3.0))
+    assert back.cleared
+    (nan,) = fs.Failsafes(V).update(replace(WATER, estimate_finite=False))
+    assert nan.mode == "SURFACE" and "not finite" in nan.text
+
+
+def test_sim_link_loss_and_return():
+    f = fs.Failsafes(V)
+    assert f.sim_link(math.nan, 0.0) is None  # no frame yet: nothing lost
+    assert f.sim_link(0.29, 1.0) is None
+    lost = f.sim_link(0.31, 1.0)
+    assert lost.severity == fs.EMERGENCY and "rotors stopped" in lost.text and f.grave
+    assert f.sim_link(2.0, 1.0) is None  # said once
+    assert f.sim_link(0.0, 1.0).cleared and not f.active
+
+
+def test_gps_gate_refuses_a_jump_resets_after_a_while_and_takes_gps_after_a_gap():
+    h = HorizontalFilter(1.0, origin_deg=(40.0, -74.0), gate_m=3.0, reset_s=5.0)
+    deg_per_m = 1.0 / 111_195.0
+
+    def fix(t: float, north_m: float) -> None:
+        h.gps(GpsFix(t, True, (0.0, 0.0, 0.0), 40.0 + north_m * deg_per_m, -74.0))
+
+    for k in range(10):
+        fix(0.1 * k, 0.0)
+    for k in range(10, 40):  # a 20 m glitch for 3 s: refused
+        fix(0.1 * k, 20.0)
+        assert abs(h.pos_ne_m[0]) < 0.1
+    assert h.refused_s(3.9) == pytest.approx(2.9)
+    for k in range(40, 62):
+        fix(0.1 * k, 20.0)
+    assert h.resets == 1 and h.pos_ne_m[0] == pytest.approx(20.0, abs=0.1)
+    assert h.refused_s(6.2) == 0.0
+    fix(20.0, 30.0)  # after a gap (under water): taken, not refused
+    assert h.pos_ne_m[0] == pytest.approx(30.0, abs=0.1) and h.refused_since is None
+
+
+def test_param_consistency_checks():
+    assert prearm.param_failures(V) == []
+    bad = prearm.param_failures(values(BATT_CRT_V=14.5, RTL_ALT_M=12.0, DIVE_DEPTH_M=2.4))
+    assert any("BATT_CRT_V 14.5 must be below BATT_LOW_V" in b for b in bad)
+    assert any("RTL_ALT_M 12 is not inside FENCE_ALT_M" in b for b in bad)
+    assert any("DIVE_DEPTH_M 2.4 is not inside FENCE_DEPTH_M" in b for b in bad)
+    assert prearm.param_failures(values(FENCE_ENABLE=0, RTL_ALT_M=12.0)) == []
+
+
+def test_a_mission_beyond_a_fence_cannot_be_flown_in_auto():
+    site = m.site_from_values(V)
+    lat, lon = m.from_local(4.0, 0.0, site)
+    deep = m.Mission((m.MissionItem(m.NAV_TAKEOFF, alt_m=1.5),
+                      m.MissionItem(m.NAV_WAYPOINT, m.FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                    lat_deg=lat, lon_deg=lon, alt_m=-2.8)))
+    (why,) = prearm.mission_failures(deep, site, V)
+    assert why == "mission item 1: 2.80 m deep, below the fence FENCE_DEPTH_M 2.5 m"
+    c = Commander(V)
+    c.ready = True
+    c.set_mission(deep)
+    st = VehicleState(1.0, (0.0, 0.0), (0.0, 0.0), 0.23, 0.0, 0.0, 0.0, True)
+    r = c.start_mission(st)
+    assert not r.ok and r.reason == f"Arm: {why}" and not c.armed and c.mode.name == "GUIDED"
+
+
+def test_a_failsafe_mode_is_not_replaced_by_a_weaker_one():
+    c = Commander(V)
+    c.ready = True
+    st = VehicleState(1.0, (3.0, 0.0), (0.0, 0.0), 1.5, 0.0, 0.0, 0.0, True)
+    assert c.arm(st).ok and c.takeoff(1.5, st).ok
+    c.update(st, True)
+    c.failsafe(fs.Trip(fs.BATT_CRT, "Failsafe: battery critical", fs.EMERGENCY, "LAND"), st)
+    c.failsafe(fs.Trip(fs.GCS, "Failsafe: no ground station", fs.CRITICAL, "RTL"), st)
+    assert c.mode.name == "LAND" and c.fs_mode == "LAND"
+    assert c.events[-1] == "Failsafe: no ground station"  # said, all the same

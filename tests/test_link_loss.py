@@ -1,0 +1,170 @@
+"""The link failsafes on the real processes, timed on the wall clock: the simulator link cut
+between hauv-sim and hauv-autopilot (lockstep), and a ground station that stops sending its
+heartbeat. Each prints the time to detect."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import select
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+from pymavlink.dialects.v20 import development as mav
+
+from gcs.launcher import free_udp_port
+from tests.sitlproc import end
+from tests.udpgcs import Gcs
+
+
+class Cut:
+    """A loopback relay between the sim and the autopilot's sim port that can stop passing
+    the sim's frames; it keeps the autopilot's replies (wall time, message) as it passes them."""
+
+    def __init__(self, target: tuple[str, int]) -> None:
+        self.target = target
+        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.front.bind(("127.0.0.1", 0))
+        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.back.bind(("127.0.0.1", 0))
+        self.port = self.front.getsockname()[1]
+        self.cut = False
+        self.sim: tuple[str, int] | None = None
+        self.replies: list[tuple[float, object]] = []
+        self._parser = mav.MAVLink(None)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            ready, _, _ = select.select([self.front, self.back], [], [], 0.02)
+            for sock in ready:
+                try:
+                    data, addr = sock.recvfrom(65535)
+                except OSError:
+                    continue
+                if sock is self.front:
+                    self.sim = addr
+                    if not self.cut:
+                        with contextlib.suppress(OSError):
+                            self.back.sendto(data, self.target)
+                elif self.sim is not None:
+                    now = time.monotonic()
+                    for m in self._parser.parse_buffer(data) or []:
+                        if m.get_type() == "HIL_ACTUATOR_CONTROLS":
+                            self.replies.append((now, m))
+                    with contextlib.suppress(OSError):
+                        self.front.sendto(data, self.sim)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+        self.front.close()
+        self.back.close()
+
+
+def start(gcs_port: int, *ap_args: str) -> tuple[subprocess.Popen, int]:
+    """hauv-autopilot on a free sim port, sending to the test's ground station."""
+    sim_port = free_udp_port()
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
+                           f"udpin:127.0.0.1:{sim_port}", "--out", f"udp:127.0.0.1:{gcs_port}",
+                           *ap_args], stderr=subprocess.DEVNULL)
+    return ap, sim_port
+
+
+def sim_proc(port: int, speedup: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{port}",
+                             "--speedup", speedup, "--seed", "5", "--duration", "300"],
+                            stderr=subprocess.DEVNULL)
+
+
+def first_after(items, t0: float, pred):
+    return next((t for t, m in items if t >= t0 and pred(m)), None)
+
+
+def test_sim_link_cut_stops_the_rotors_within_half_a_second_and_flying_resumes():
+    gcs_port = free_udp_port()
+    gcs = Gcs(gcs_port, keep=("HEARTBEAT", "STATUSTEXT"))
+    ap, sim_port = start(gcs_port, "--height", "1.5")
+    cut = Cut(("127.0.0.1", sim_port))
+    sim = sim_proc(cut.port, "0")
+    try:
+        gcs.wait(lambda: gcs.up() > 1.4, 60.0, "the climb to 1.5 m")
+        gcs.pump(0.3)
+        n0 = len(gcs.all["HEARTBEAT"])
+        t_cut = time.monotonic()
+        cut.cut = True
+        lost: list[float] = []
+
+        def watch() -> None:
+            for m in gcs.all["STATUSTEXT"]:
+                if "simulator link lost" in m.text and not lost:
+                    lost.append(time.monotonic())
+        gcs.wait(lambda: lost, 3.0, "the simulator link lost", each=watch)
+        stop = first_after(cut.replies, t_cut, lambda m: not any(m.controls) and m.mode == 0)
+        assert stop is not None, "no stop command to the sim"
+        gcs.wait(lambda: gcs.last["HEARTBEAT"].system_status == mav.MAV_STATE_EMERGENCY, 2.0,
+                 "EMERGENCY in the heartbeat")
+        hb = next(m for m in gcs.all["HEARTBEAT"][n0:]
+                  if m.system_status == mav.MAV_STATE_EMERGENCY)
+        assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED  # FS_SIM_ACTION 0: stays armed
+        detect_s, stop_s = lost[0] - t_cut, stop - t_cut
+        print(f"sim link cut: stop command after {stop_s:.3f} s, STATUSTEXT after "
+              f"{detect_s:.3f} s (FS_SIM_TIMEOUT_S 0.3)")
+        assert stop_s < 0.5 and detect_s < 0.5
+        gcs.pump(0.7)  # a second without the simulator
+        cut.cut = False
+        gcs.wait(lambda: any("simulator link back" in m.text for m in gcs.all["STATUSTEXT"]),
+                 3.0, "the link back")
+        t_back = gcs.t()
+        gcs.wait(lambda: gcs.t() > t_back + 3.0, 20.0, "3 s of flight after")
+        assert gcs.armed() and abs(gcs.up() - 1.5) < 0.3  # the physics waited: flying on
+        gcs.wait(lambda: gcs.last["HEARTBEAT"].system_status == mav.MAV_STATE_ACTIVE, 3.0,
+                 "ACTIVE again")
+    finally:
+        for p in (sim, ap):
+            end(p)
+        cut.close()
+        gcs.conn.close()
+
+
+def test_ground_station_silence_returns_home_after_the_timeout():
+    gcs_port = free_udp_port()
+    gcs = Gcs(gcs_port, keep=("STATUSTEXT",))
+    ap, sim_port = start(gcs_port, "--height", "1.5")
+    sim = sim_proc(sim_port, "1")
+
+    def heartbeat() -> None:
+        gcs.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    try:
+        gcs.wait(lambda: gcs.up() > 1.4, 60.0, "the climb to 1.5 m")
+        gcs.conn.mav.param_set_send(1, 1, b"FS_GCS_ENABLE", 1, mav.MAV_PARAM_TYPE_REAL32)
+        gcs.wait(lambda: gcs.last["PARAM_VALUE"].param_id == "FS_GCS_ENABLE"
+                 and gcs.last["PARAM_VALUE"].param_value == 1, 5.0, "FS_GCS_ENABLE 1")
+        last = 0.0
+        end_t = time.monotonic() + 3.0
+        while time.monotonic() < end_t:  # a ground station's 1 Hz heartbeat, for 3 s
+            if time.monotonic() >= last + 1.0:
+                heartbeat()
+                last = time.monotonic()
+            gcs.pump(0.05)
+        quiet = last
+        rtl = 6  # RTL's custom_mode
+        gcs.wait(lambda: gcs.last["HEARTBEAT"].custom_mode == rtl, 10.0, "RTL")
+        t_rtl = time.monotonic()
+        text = next(m for m in gcs.all["STATUSTEXT"] if "no ground station" in m.text)
+        assert text.severity == mav.MAV_SEVERITY_CRITICAL
+        detect_s = t_rtl - quiet
+        print(f"ground station silent: RTL {detect_s:.2f} s after the last heartbeat "
+              "(FS_GCS_TIMEOUT_S 5)")
+        assert 5.0 <= detect_s < 5.6
+        gcs.wait(lambda: not gcs.armed(), 40.0, "the landing")
+        assert math.hypot(gcs.last["LOCAL_POSITION_NED"].x, gcs.last["LOCAL_POSITION_NED"].y) < 1
+    finally:
+        for p in (sim, ap):
+            end(p)
+        gcs.conn.close()
