@@ -70,6 +70,7 @@ class StartUp:
         self.ap, self.height_m, self.auto = ap, height_m, auto
         self.done = height_m is None and not auto
         self._ready_s: float | None = None
+        self._ticks = 0
         ap.commander.listeners.append(self.say)
 
     def __call__(self, _out) -> None:
@@ -77,6 +78,9 @@ class StartUp:
         if not self.done and c.ready and st is not None:
             if self._ready_s is None:
                 self._ready_s = st.time_s
+            self._ticks += 1
+            if self._ticks % 10:  # the checks every 10th frame: they are not free
+                return
             if c.prearm_failures() and st.time_s - self._ready_s < self.WAIT_S:
                 return
             self.done = True

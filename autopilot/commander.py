@@ -69,19 +69,26 @@ class Commander:
             fn(text, severity)
 
     def failsafe(self, trip: fs.Trip, st: VehicleState) -> None:
-        """Say a failsafe's trip (or clearing) and switch to its mode if it has one, unless a
-        failsafe already put the vehicle in a stronger one (LAND over RTL)."""
+        """Say a failsafe's trip (or clearing) and switch to its mode if it has one, unless
+        the vehicle is already in a stronger one (LAND over RTL: a landing is not climbed
+        out of). A stuck breach while a failsafe flies it home ends at the surface
+        (SURFACE), not back down where it came from."""
         self._event(trip.text, trip.severity)
         if trip.mode is None or not self.armed or self.landed:
             return
-        if self.mode.name == trip.mode:
-            self.fs_mode = trip.mode
+        mode_ = trip.mode
+        if trip.kind == fs.CROSSING and mode_ == "DIVE" and self.fs_mode in ("RTL", "LAND"):
+            mode_ = "SURFACE"
+        level = trip.kind == fs.EKF and mode_ == "LAND"  # no position to hold
+        here = self.mode.name
+        if here == mode_ and not (level and not getattr(self.behaviour, "level", True)):
+            self.fs_mode = mode_
             return
-        if self.mode.name == self.fs_mode and RANK[trip.mode] < RANK.get(self.fs_mode, 0):
+        stronger = self.fs_mode if here == self.fs_mode else ("LAND" if here == "LAND" else None)
+        if stronger is not None and RANK[mode_] < RANK.get(stronger, 0):
             return
-        self.fs_mode = trip.mode
-        level = trip.kind == fs.EKF and trip.mode == "LAND"  # no position to hold
-        self.switch(trip.mode, st, reason=f"failsafe: {trip.kind}",
+        self.fs_mode = mode_
+        self.switch(mode_, st, reason=f"failsafe: {trip.kind}",
                     **({"level": True} if level else {}))
 
     # what the loop calls

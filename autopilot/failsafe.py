@@ -195,7 +195,8 @@ class Failsafes:
         v = self.v
         bad = not w.estimate_finite or w.gps_refused_s >= v["FS_EKF_S"]
         if not bad:
-            return self._clear(EKF, "estimator agrees with GPS again")
+            return self._clear(EKF, "estimator takes GPS again (reset to it if it had "
+                                    "refused it EST_GPS_RESET_S)")
         if EKF in self.active:
             return None
         what = ("an estimate is not finite" if not w.estimate_finite

@@ -124,7 +124,7 @@ class Autopilot:
         self.__init__(v, self.ground_truth)  # type: ignore[misc]
         c.checks = self.commander.checks
         c.armed, c.landed, c.behaviour, c.guided_target, c.runner = False, True, None, None, None
-        c.mission_seq, c.ready = 0, False
+        c.mission_seq, c.ready, c.fs_mode = 0, False, None
         self.commander = c
         c.say("Sim restarted: booting again, disarmed")
 

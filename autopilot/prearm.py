@@ -12,7 +12,6 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from autopilot import failsafe as fs
-from autopilot.estimation.height import PLAUSIBLE_HPA
 from hauv import mission as m
 
 if TYPE_CHECKING:
@@ -41,7 +40,8 @@ def sensor_failures(ap: Autopilot) -> list[str]:
         out.append(f"accelerometer: {acc:.0f} m/s^2, at the end of its range")
     if not MAG_GAUSS[0] < mag < MAG_GAUSS[1]:
         out.append(f"compass: field {mag:.2f} gauss (interference?)")
-    if not PLAUSIBLE_HPA[0] < imu.abs_pressure_hpa < PLAUSIBLE_HPA[1]:
+    low, high = ap.hgt_est.p.plausible_hpa
+    if not low < imu.abs_pressure_hpa < high:
         out.append(f"barometer: {imu.abs_pressure_hpa:.0f} hPa")
     st = ap.state
     in_water = st is not None and st.in_water
@@ -92,14 +92,15 @@ def mission_failures(mission: m.Mission, site: m.Site, v: dict[str, Any]) -> lis
     if not v["FENCE_ENABLE"]:
         return []
     out = []
+    margin = v["FENCE_MARGIN_M"]  # as for the parameters: an overshoot must not breach it
     for seq, item in enumerate(mission.items):
         if item.command not in m.POSITIONAL or m.is_here(item):
             continue
         h = m.local_target(item, site)[2]
-        if h > v["FENCE_ALT_M"]:
-            out.append(f"mission item {seq + mission.wire_offset}: {h:.1f} m high, above "
-                       f"the fence FENCE_ALT_M {v['FENCE_ALT_M']:g} m")
-        elif -h > v["FENCE_DEPTH_M"]:
-            out.append(f"mission item {seq + mission.wire_offset}: {-h:.2f} m deep, below "
-                       f"the fence FENCE_DEPTH_M {v['FENCE_DEPTH_M']:g} m")
+        if h > v["FENCE_ALT_M"] - margin:
+            out.append(f"mission item {seq + mission.wire_offset}: {h:.1f} m high, not "
+                       f"inside FENCE_ALT_M {v['FENCE_ALT_M']:g} m less FENCE_MARGIN_M")
+        elif -h > v["FENCE_DEPTH_M"] - margin:
+            out.append(f"mission item {seq + mission.wire_offset}: {-h:.2f} m deep, not "
+                       f"inside FENCE_DEPTH_M {v['FENCE_DEPTH_M']:g} m less FENCE_MARGIN_M")
     return out

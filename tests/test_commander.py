@@ -3,6 +3,7 @@
 import math
 import socket
 import threading
+import time
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -139,8 +140,10 @@ def test_a_new_simulation_restarts_the_autopilot_disarmed():
     ap.commander.armed = True
     said = []
     ap.commander.listeners.append(lambda text, _severity: said.append(text))
-    link.handle(frame(2500), ("127.0.0.1", 9))  # a second one starts from zero ...
-    assert ap.commander.armed and ap.last_time_s == 4.9975  # ... one frame may be a spoof
+    link.handle(frame(2500), ("127.0.0.1", 9))  # from zero, with no gap before it
+    link.handle(frame(2500), ("127.0.0.1", 9))
+    assert ap.commander.armed and ap.last_time_s == 4.9975  # in flight: a spoof, refused
+    link.watch(time.monotonic() + 1.0)  # a real restart: the old sim fell silent first
     link.handle(frame(2500), ("127.0.0.1", 9))  # its resend: a new clock
     link.close()
     assert ap.last_time_s == 0.0025 and not ap.commander.armed

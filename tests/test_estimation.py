@@ -159,7 +159,7 @@ def test_heading_error_is_corrected_by_the_magnetometer():
 
 def test_an_absurd_pressure_reading_is_not_fused():
     """One broken barometer sample (the sim-link fuzz sent 3.4e38 hPa) must not throw the
-    height to 1e21 m: outside a high mountain to 10 m under water it is not fused."""
+    height to 1e21 m: outside a high mountain to 5 m below the pool floor it is not fused."""
     from autopilot.estimation.height import HeightFilter, HeightParams
     from autopilot.loop import load_values
     h = HeightFilter(HeightParams.from_values(load_values()))

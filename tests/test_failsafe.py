@@ -196,7 +196,8 @@ def test_a_mission_beyond_a_fence_cannot_be_flown_in_auto():
                       m.MissionItem(m.NAV_WAYPOINT, m.FRAME_GLOBAL_RELATIVE_ALT_INT,
                                     lat_deg=lat, lon_deg=lon, alt_m=-2.8)))
     (why,) = prearm.mission_failures(deep, site, V)
-    assert why == "mission item 1: 2.80 m deep, below the fence FENCE_DEPTH_M 2.5 m"
+    assert why == ("mission item 1: 2.80 m deep, not inside FENCE_DEPTH_M 2.5 m less "
+                   "FENCE_MARGIN_M")
     c = Commander(V)
     c.ready = True
     c.set_mission(deep)
@@ -215,3 +216,37 @@ def test_a_failsafe_mode_is_not_replaced_by_a_weaker_one():
     c.failsafe(fs.Trip(fs.GCS, "Failsafe: no ground station", fs.CRITICAL, "RTL"), st)
     assert c.mode.name == "LAND" and c.fs_mode == "LAND"
     assert c.events[-1] == "Failsafe: no ground station"  # said, all the same
+
+
+def flying_commander(mode_name: str = "GUIDED"):
+    c = Commander(V)
+    c.ready = True
+    st = VehicleState(1.0, (3.0, 0.0), (0.0, 0.0), 1.5, 0.0, 0.0, 0.0, True)
+    assert c.arm(st).ok and c.takeoff(1.5, st).ok
+    c.update(st, True)
+    if mode_name != "GUIDED":
+        assert c.set_mode(mode_name, st).ok
+    return c, st
+
+
+def test_a_landing_is_not_climbed_out_of_for_an_rtl():
+    c, st = flying_commander("LAND")  # the pilot's landing
+    c.failsafe(fs.Trip(fs.BATT_LOW, "Failsafe: battery low", fs.WARNING, "RTL"), st)
+    assert c.mode.name == "LAND"
+
+
+def test_estimator_divergence_during_a_landing_makes_it_level():
+    c, st = flying_commander("LAND")
+    assert not c.behaviour.level
+    c.failsafe(fs.Trip(fs.EKF, "Failsafe: estimator diverged", fs.CRITICAL, "LAND"), st)
+    assert c.mode.name == "LAND" and c.behaviour.level and c.behaviour.lander.target is None
+
+
+def test_a_stuck_breach_on_a_failsafe_rtl_ends_at_the_surface():
+    c, st = flying_commander()
+    c.failsafe(fs.Trip(fs.BATT_LOW, "Failsafe: battery low", fs.WARNING, "RTL"), st)
+    c.failsafe(fs.Trip(fs.CROSSING, "Failsafe: crossing", fs.CRITICAL, "DIVE"), st)
+    assert c.mode.name == "SURFACE" and c.fs_mode == "SURFACE"
+    d, st = flying_commander()  # the pilot's own breach: back down, to try again
+    d.failsafe(fs.Trip(fs.CROSSING, "Failsafe: crossing", fs.CRITICAL, "DIVE"), st)
+    assert d.mode.name == "DIVE"

@@ -192,3 +192,14 @@ def test_prearm_refuses_a_low_battery_and_reports_every_failed_check():
     f.param("BATT_ARM_V", 0.0)  # the reserve off, and RTL_ALT_M back inside the fence
     f.param("RTL_ALT_M", 2.0)
     assert not f.c.prearm_failures() and f.c.arm(f.ap.state).ok
+
+
+def test_a_failsafe_landing_that_misses_the_pad_settles_into_the_water():
+    f = Flight(sim={"gps_glitch_s": 12.0, "gps_glitch_n_m": 25.0})
+    f.takeoff(1.5)
+    f.goto(5.0, 0.0, 1.5)  # over open water
+    assert f.run(10.0, lambda: f.c.mode.name == "LAND")
+    assert f.run(20.0, lambda: f.c.mode.name == "SURFACE")
+    f.said("the pad missed, into the water")
+    f.run(15.0)
+    assert f.c.armed and -0.45 < f.height < -0.15 and all(f.ap.wet)  # holding at the surface

@@ -168,3 +168,43 @@ def test_ground_station_silence_returns_home_after_the_timeout():
         for p in (sim, ap):
             end(p)
         gcs.conn.close()
+
+
+def test_a_free_running_sim_flies_the_stop_and_control_resumes(tmp_path):
+    """Free-running (--no-lockstep), the sim's physics goes on through the cut: the stop
+    command it gets stops the rotors (the truth log), and once frames return the autopilot
+    flies again."""
+    from sim.truthlog import read
+    gcs_port = free_udp_port()
+    gcs = Gcs(gcs_port, keep=("STATUSTEXT",))
+    ap, sim_port = start(gcs_port, "--height", "1.5")
+    cut = Cut(("127.0.0.1", sim_port))
+    truth = tmp_path / "truth.csv"
+    sim = subprocess.Popen([sys.executable, "-m", "sim.cli", "--autopilot",
+                            f"127.0.0.1:{cut.port}", "--no-lockstep", "--seed", "5",
+                            "--duration", "300", "--log", str(truth), "--log-rate", "100"],
+                           stderr=subprocess.DEVNULL)
+    try:
+        gcs.wait(lambda: gcs.up() > 1.4, 60.0, "the climb to 1.5 m")
+        gcs.pump(0.5)
+        t_cut = gcs.t()
+        cut.cut = True
+        gcs.pump(1.0)
+        cut.cut = False
+        gcs.wait(lambda: any("simulator link back" in m.text for m in gcs.all["STATUSTEXT"]),
+                 3.0, "the link back")
+        gcs.wait(lambda: gcs.up() > 1.2 and gcs.t() > t_cut + 3.0, 20.0, "the climb back")
+    finally:
+        for p in (sim, ap):
+            end(p)
+        cut.close()
+        gcs.conn.close()
+    log = read(truth)
+    t = log["t_s"]
+    after = [i for i, x in enumerate(t) if t_cut + 0.6 <= x <= t_cut + 1.0]
+    assert after, (t_cut, t[-1])
+    stopped = [i for i in after if log["armed"][i] == 0
+               and max(log[f"omega{k}_rad_s"][i] for k in range(8)) < 20.0]
+    print(f"free-running sim: rotors stopped at {len(stopped)}/{len(after)} logged frames "
+          f"0.6-1.0 s after the cut; lowest {min(log['up_m'][i] for i in after):.2f} m")
+    assert stopped, [(t[i], log["armed"][i], log["omega0_rad_s"][i]) for i in after[::4]]

@@ -26,17 +26,17 @@ class HeightParams:
     rho_water_kg_m3: float
     g_m_s2: float
     baro_frd_m: tuple[float, float, float]
+    plausible_hpa: tuple[float, float] = (300.0, 2000.0)  # outside: a broken reading
 
     @classmethod
     def from_values(cls, p: dict[str, Any]) -> HeightParams:
+        # a high mountain, to the pool floor (and 5 m more) at the highest sea-level pressure
+        floor_hpa = 1085.0 + p["rho_water_kg_m3"] * p["g_air_m_s2"] * (
+            p["water_depth_m"] + 5.0) / 100.0
         return cls(p["EST_HGT_TAU_S"], p["EST_BARO_CAL_S"],
                    p["leg_foot_z_m"] + p["EST_BOOT_DH_M"],
                    p["rho_air_kg_m3"], p["rho_water_kg_m3"], p["g_air_m_s2"],
-                   (p["baro_x_m"], p["baro_y_m"], p["baro_z_m"]))
-
-
-PLAUSIBLE_HPA = (300.0, 2000.0)  # a high mountain to 10 m under water: outside, a broken
-# reading, not fused (the height is predicted on the accelerometer alone)
+                   (p["baro_x_m"], p["baro_y_m"], p["baro_z_m"]), (300.0, floor_hpa))
 
 
 class HeightFilter:
@@ -70,7 +70,8 @@ class HeightFilter:
         _, _, _, _, _, _, r20, r21, r22 = rotation(*quat)
         bx, by, bz = p.baro_frd_m
         sensor_below_cg = r20 * bx + r21 * by + r22 * bz  # m, + when the sensor is lower
-        plausible = PLAUSIBLE_HPA[0] < pressure_hpa < PLAUSIBLE_HPA[1]
+        low, high = p.plausible_hpa  # outside: not fused, the accelerometer carries it
+        plausible = low < pressure_hpa < high
         if self.p_surface_hpa is None and not plausible:
             return HeightEstimate(self.height_m, 0.0, False)
         if self.p_surface_hpa is None:  # boot: average the pressure at the known boot height

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot import failsafe as fs
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.messages import EscTelemetry, GpsFix, ImuFrame, TruthState
 from hauv.frames import EARTH_RADIUS_M
@@ -113,6 +114,7 @@ class SimLink:
         self.last_frame_wall: float | None = None  # monotonic s of the last frame flown on
         self._sim_addr: tuple[str, int] | None = None
         self._off_s: float | None = None  # a frame off the clock: a new clock if more follow
+        self._stop_due = 0.0  # while the link is lost, the stop command is sent again then
         v = autopilot.v  # the site, to turn ground-truth lat/lon/alt into NED (debugging only)
         self._site = (v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"])
 
@@ -153,20 +155,25 @@ class SimLink:
         ap = self.ap
         trip = ap.failsafes.sim_link(now - self.last_frame_wall, ap.last_time_s or 0.0)
         if trip is None:
+            if fs.SIM in ap.failsafes.active and now >= self._stop_due:
+                self._send_stop(now)  # again, in case the first was lost
             return
         c = ap.commander
         if not trip.cleared:
             self.stats.losses += 1
             if ap.v["FS_SIM_ACTION"] == 1 and ap.state is not None:
                 c.disarm(ap.state, force=True)
-            self._send_stop()
+            self._send_stop(now)
         if ap.state is not None:
             c.failsafe(trip, ap.state)
         else:
             c.say(trip.text, trip.severity)
 
-    def _send_stop(self) -> None:
-        """Rotors stopped and the armed flag clear, to wherever the frames came from."""
+    def _send_stop(self, now: float) -> None:
+        """Rotors stopped and the armed flag clear, to wherever the frames came from (a
+        free-running sim flies the latest commands; a lockstep one, whose physics waits for
+        the autopilot, drops it as the answer to a frame it has had)."""
+        self._stop_due = now + 0.5
         if self._sim_addr is None:
             return
         r = mavlink.MAVLink_hil_actuator_controls_message(
@@ -219,11 +226,15 @@ class SimLink:
                 self.stats.bad_datagrams += 1
                 return
             if t < last:
+                c, f = self.ap.commander, self.ap.failsafes
+                if c.armed and fs.SIM not in f.active:  # a real restart leaves a gap first
+                    self.stats.bad_datagrams += 1
+                    return
                 self.ap.restart()  # a new simulation: booting again, disarmed
         self._off_s = None
         self.last_frame_wall = time.monotonic()
         self._sim_addr = addr
-        if self.ap.failsafes.sim_silent_s > 0.0:
+        if fs.SIM in self.ap.failsafes.active:
             self.watch(self.last_frame_wall)  # back: say so before flying on
         imu = ImuFrame(t, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
                        (m.xmag, m.ymag, m.zmag), m.abs_pressure)

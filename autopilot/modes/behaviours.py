@@ -119,10 +119,18 @@ class Land(Behaviour):
 
     def __init__(self, c: Commander, st: VehicleState, level: bool = False) -> None:
         super().__init__(c, st)
+        self.level = level
         self.lander = Lander(self.v, *st.pos_ne_m, say=c.say, level=level)
 
     def update(self, st: VehicleState) -> Nav:
-        return self.lander.update(st)
+        nav = self.lander.update(st)
+        if self.lander.misses and self.c.fs_mode == "LAND":  # a failsafe's landing missed
+            # the pad: into the water, where the vehicle holds at the surface, rather than
+            # hover until the battery is gone
+            self.c.fs_mode = "SURFACE"
+            self.c.switch("SURFACE", st, reason="failsafe landing: the pad missed, into the "
+                                                "water")
+        return nav
 
 
 class Guided(Behaviour):
