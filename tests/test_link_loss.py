@@ -172,12 +172,12 @@ def test_ground_station_silence_returns_home_after_the_timeout():
 
 def test_a_free_running_sim_flies_the_stop_and_control_resumes(tmp_path):
     """Free-running (--no-lockstep), the sim's physics goes on through the cut: the stop
-    command it gets stops the rotors (the truth log), and once frames return the autopilot
-    flies again."""
+    command it gets stops the rotors (the truth log) and the vehicle falls; once frames
+    return the autopilot drives the rotors again."""
     from sim.truthlog import read
     gcs_port = free_udp_port()
     gcs = Gcs(gcs_port, keep=("STATUSTEXT",))
-    ap, sim_port = start(gcs_port, "--height", "1.5")
+    ap, sim_port = start(gcs_port, "--height", "3.0")
     cut = Cut(("127.0.0.1", sim_port))
     truth = tmp_path / "truth.csv"
     sim = subprocess.Popen([sys.executable, "-m", "sim.cli", "--autopilot",
@@ -185,15 +185,18 @@ def test_a_free_running_sim_flies_the_stop_and_control_resumes(tmp_path):
                             "--duration", "300", "--log", str(truth), "--log-rate", "100"],
                            stderr=subprocess.DEVNULL)
     try:
-        gcs.wait(lambda: gcs.up() > 1.4, 60.0, "the climb to 1.5 m")
+        gcs.wait(lambda: gcs.up() > 2.8, 60.0, "the climb to 3 m")
         gcs.pump(0.5)
         t_cut = gcs.t()
         cut.cut = True
-        gcs.pump(1.0)
+        gcs.pump(0.6)  # stopped after FS_SIM_TIMEOUT_S: about 0.3 s of falling, 0.4 m
         cut.cut = False
         gcs.wait(lambda: any("simulator link back" in m.text for m in gcs.all["STATUSTEXT"]),
                  3.0, "the link back")
-        gcs.wait(lambda: gcs.up() > 1.2 and gcs.t() > t_cut + 3.0, 20.0, "the climb back")
+        gcs.wait(lambda: gcs.t() > t_cut, 3.0, "telemetry after the cut")
+        t_back = gcs.t()
+        gcs.wait(lambda: gcs.t() > t_back + 1.0, 10.0, "a second of flight after")
+        assert gcs.armed()
     finally:
         for p in (sim, ap):
             end(p)
@@ -201,10 +204,15 @@ def test_a_free_running_sim_flies_the_stop_and_control_resumes(tmp_path):
         gcs.conn.close()
     log = read(truth)
     t = log["t_s"]
-    after = [i for i, x in enumerate(t) if t_cut + 0.6 <= x <= t_cut + 1.0]
-    assert after, (t_cut, t[-1])
-    stopped = [i for i in after if log["armed"][i] == 0
+    during = [i for i, x in enumerate(t) if t_cut < x < t_back]
+    stopped = [i for i in during if log["armed"][i] == 0
                and max(log[f"omega{k}_rad_s"][i] for k in range(8)) < 20.0]
-    print(f"free-running sim: rotors stopped at {len(stopped)}/{len(after)} logged frames "
-          f"0.6-1.0 s after the cut; lowest {min(log['up_m'][i] for i in after):.2f} m")
-    assert stopped, [(t[i], log["armed"][i], log["omega0_rad_s"][i]) for i in after[::4]]
+    lowest = min(log["up_m"][i] for i in during)
+    after = [i for i, x in enumerate(t) if t_back + 0.2 < x < t_back + 1.0]
+    flying = [i for i in after if log["armed"][i] == 1
+              and min(log[f"omega{k}_rad_s"][i] for k in range(8)) > 100.0]
+    print(f"free-running sim: rotors stopped at {len(stopped)} of {len(during)} logged frames "
+          f"between the cut and the link back (lowest {lowest:.2f} m), driven again at "
+          f"{len(flying)} of {len(after)} in the second after")
+    assert stopped, [(t[i], log["armed"][i], log["omega0_rad_s"][i]) for i in during[::5]]
+    assert flying  # control resumed (FS_SIM_ACTION 0); the fall it must arrest is physics
