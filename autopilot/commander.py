@@ -244,7 +244,14 @@ class Commander:
             return Reply(False, "Goto: give north and east, or neither")
         if height_m < -self.site.max_depth_m:
             return Reply(False, "Goto: below the pool floor")
+        v = self.v
+        if v["FENCE_ENABLE"] and not -v["FENCE_DEPTH_M"] <= height_m <= v["FENCE_ALT_M"]:
+            return Reply(False, f"Goto: {abs(height_m):g} m is beyond the "
+                                f"{'altitude' if height_m > 0 else 'depth'} fence")
         n, e = st.pos_ne_m if math.isnan(north_m) else (north_m, east_m)
+        if math.hypot(n, e) > m.MAX_RANGE_M:
+            return Reply(False, f"Goto: {math.hypot(n, e):.0f} m from home, beyond "
+                                f"{m.MAX_RANGE_M:.0f} m")
         if height_m < 0.0 and not st.in_water and self.site.over_pad(n, e):
             return Reply(False, "Goto: a dive there would land on the pad")
         if self.mode.name != "GUIDED":

@@ -47,6 +47,7 @@ RELATIVE_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_AL
 AMSL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
 
 MAX_ITEMS = 1000
+MAX_RANGE_M = 5000.0  # a target farther from home than this is refused (a typo, or garbage)
 # the params each command needs (must be finite); any other may be NaN ("unused", as MAVSDK
 # fills them); NAV_WAYPOINT's hold time (param1) NaN is no hold
 USED_PARAMS = {NAV_LOITER_TIME: ("param1",), NAV_DELAY: ("param1",),
@@ -173,7 +174,7 @@ def check_item(seq: int, item: MissionItem, count: int, site: Site, max_range_m:
 
 
 def validate(items: list[MissionItem] | tuple[MissionItem, ...], site: Site,
-             max_range_m: float = 5000.0) -> Mission:
+             max_range_m: float = MAX_RANGE_M) -> Mission:
     """The mission if every item can be flown; else MissionError naming the first bad one."""
     if len(items) > MAX_ITEMS:
         raise MissionError(None, f"{len(items)} items: at most {MAX_ITEMS}")

@@ -250,3 +250,12 @@ def test_a_stuck_breach_on_a_failsafe_rtl_ends_at_the_surface():
     d, st = flying_commander()  # the pilot's own breach: back down, to try again
     d.failsafe(fs.Trip(fs.CROSSING, "Failsafe: crossing", fs.CRITICAL, "DIVE"), st)
     assert d.mode.name == "DIVE"
+
+
+def test_a_guided_target_beyond_a_fence_or_5_km_is_refused():
+    c, st = flying_commander()
+    for args, why in (((1e30, 0.0, 1.5), "beyond 5000 m"), ((3.0, 0.0, 10.5), "altitude fence"),
+                      ((3.0, 0.0, -2.6), "depth fence")):
+        r = c.goto(*args, st)
+        assert not r.ok and why in r.reason, r
+    assert c.goto(3.0, 0.0, 9.0, st).ok and c.guided_target == (3.0, 0.0, 9.0)

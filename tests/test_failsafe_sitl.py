@@ -7,6 +7,7 @@ import math
 from pymavlink.dialects.v20 import development as mav
 
 from autopilot import failsafe as fs
+from autopilot.modes.nav import PilotInput
 from tests.flight import Flight
 
 BATTERY = mav.MAV_SYS_STATUS_SENSOR_BATTERY
@@ -67,26 +68,37 @@ def test_battery_critical_under_water_holds_at_the_surface():
     assert f.c.armed and -0.45 < f.height < -0.15  # SURFACE_DEPTH_M: rotors wet, not cut
 
 
-def test_altitude_fence_returns_below_it():
+def sticks(f: Flight, throttle: float, until, within_s: float) -> bool:
+    """The pilot's throttle stick held (MANUAL_CONTROL every 0.1 s) until until() holds."""
+    end = f.t + within_s
+    while f.t < end:
+        f.c.manual(PilotInput(f.t, throttle=throttle))
+        if f.run(0.1, until):
+            return True
+    return False
+
+
+def test_altitude_fence_turns_a_climbing_pilot_back_home():
     f = Flight({"FENCE_ALT_M": 3.0})
     f.takeoff(1.5)
-    assert f.c.goto(2.0, 0.0, 5.0, f.ap.state).ok
-    assert f.run(15.0, lambda: f.c.mode.name == "RTL")
-    top = f.height
+    refused = f.c.goto(2.0, 0.0, 5.0, f.ap.state)
+    assert not refused.ok and "altitude fence" in refused.reason  # a target beyond it
+    assert f.c.set_mode("POSHOLD", f.ap.state).ok
+    assert sticks(f, 1.0, lambda: f.c.mode.name == "RTL", 10.0)  # full throttle up
     reported(f, "Failsafe: altitude fence breached", fs.CRITICAL, mav.MAV_STATE_CRITICAL,
              FENCE)
-    highest = [top]
+    highest = [f.height]
     assert f.run(40.0, lambda: highest.append(f.height) or not f.c.armed)
-    assert max(highest) < 3.4  # turned back at the fence, flew home below it
+    assert max(highest) < 3.5  # turned back at the fence, flew home below it
     landed_home(f)
     assert f.healthy(FENCE) and fs.FENCE_ALT not in f.ap.failsafes.active
 
 
-def test_depth_fence_returns_through_the_surface():
+def test_depth_fence_brings_a_sinking_pilot_back_through_the_surface():
     f = Flight({"FENCE_DEPTH_M": 1.2, "DIVE_DEPTH_M": 0.8})
     dive(f, 0.6)
-    assert f.c.goto(4.0, 0.0, -2.0, f.ap.state).ok
-    assert f.run(20.0, lambda: f.c.mode.name == "RTL")
+    assert f.c.set_mode("DEPTH_HOLD", f.ap.state).ok
+    assert sticks(f, 0.0, lambda: f.c.mode.name == "RTL", 20.0)  # throttle down: sinking
     reported(f, "Failsafe: depth fence breached", fs.CRITICAL, mav.MAV_STATE_CRITICAL, FENCE)
     assert f.height > -1.6
     assert f.run(60.0, lambda: not f.c.armed)

@@ -178,7 +178,9 @@ def test_home_slot_clear_and_set_current(link):
     got = cl.upload([home, *DEMO[:2], msn.MissionItem(msn.NAV_LOITER_TIME, param1=-1.0)],
                     current0=1)
     assert any("item 3:" in m.text for m in got if m.get_type() == "STATUSTEXT")
-    got = cl.send(cl.g.mission_clear_all_encode(1, 1, 0))
+    got = cl.send(cl.g.mission_clear_all_encode(1, 1, 1))  # the fence: empty already
+    assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED and len(ap.commander.mission) > 0
+    got = cl.send(cl.g.mission_clear_all_encode(1, 1, mav.MAV_MISSION_TYPE_ALL))
     assert acks(got)[-1].type == mav.MAV_MISSION_ACCEPTED and len(ap.commander.mission) == 0
     fence = [m for m in cl.send(cl.g.mission_request_list_encode(1, 1, 1))
              if m.get_type() == "MISSION_COUNT"]

@@ -210,7 +210,8 @@ class MissionService:
             MISSION), addr)
 
     def on_clear_all(self, m, addr) -> None:
-        if m.mission_type != MISSION:
+        if m.mission_type not in (MISSION, mavlink.MAV_MISSION_TYPE_ALL):  # fence, rally:
+            # empty already
             self._ack(addr, m, mavlink.MAV_MISSION_ACCEPTED, m.mission_type)
             return
         r = self.c.set_mission(msn.Mission())
