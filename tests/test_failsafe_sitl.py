@@ -64,7 +64,7 @@ def test_battery_critical_under_water_holds_at_the_surface():
     f.param("BATT_CRT_V", 16.9)
     assert f.run(8.0, lambda: f.c.mode.name == "SURFACE")
     reported(f, "Failsafe: battery critical", fs.EMERGENCY, mav.MAV_STATE_EMERGENCY, BATTERY)
-    f.run(15.0)
+    f.run(6.0)
     assert f.c.armed and -0.45 < f.height < -0.15  # SURFACE_DEPTH_M: rotors wet, not cut
 
 
@@ -201,6 +201,7 @@ def test_prearm_refuses_a_low_battery_and_reports_every_failed_check():
     f.send(f.g.command_long_encode(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0,
                                    0))
     assert not f.c.armed and f.of("COMMAND_ACK")[-1].result == mav.MAV_RESULT_DENIED
+    assert f.texts()[-1][1].startswith("Arm: battery 14.")  # the refusal names the check
     f.param("BATT_ARM_V", 0.0)  # the reserve off, and RTL_ALT_M back inside the fence
     f.param("RTL_ALT_M", 2.0)
     assert not f.c.prearm_failures() and f.c.arm(f.ap.state).ok

@@ -5,7 +5,6 @@ heartbeat. Each prints the time to detect."""
 from __future__ import annotations
 
 import contextlib
-import math
 import select
 import socket
 import subprocess
@@ -112,6 +111,9 @@ def test_sim_link_cut_stops_the_rotors_within_half_a_second_and_flying_resumes()
         hb = next(m for m in gcs.all["HEARTBEAT"][n0:]
                   if m.system_status == mav.MAV_STATE_EMERGENCY)
         assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED  # FS_SIM_ACTION 0: stays armed
+        gyro = mav.MAV_SYS_STATUS_SENSOR_3D_GYRO  # sent on the wall clock while no frames come
+        gcs.wait(lambda: not gcs.last["SYS_STATUS"].onboard_control_sensors_health & gyro, 2.0,
+                 "SYS_STATUS with the IMU unhealthy")
         detect_s, stop_s = lost[0] - t_cut, stop - t_cut
         print(f"sim link cut: stop command after {stop_s:.3f} s, STATUSTEXT after "
               f"{detect_s:.3f} s (FS_SIM_TIMEOUT_S 0.3)")
@@ -161,9 +163,8 @@ def test_ground_station_silence_returns_home_after_the_timeout():
         detect_s = t_rtl - quiet
         print(f"ground station silent: RTL {detect_s:.2f} s after the last heartbeat "
               "(FS_GCS_TIMEOUT_S 5)")
-        assert 5.0 <= detect_s < 5.6
-        gcs.wait(lambda: not gcs.armed(), 40.0, "the landing")
-        assert math.hypot(gcs.last["LOCAL_POSITION_NED"].x, gcs.last["LOCAL_POSITION_NED"].y) < 1
+        assert 5.0 <= detect_s < 5.6  # the RTL itself is flown to the pad in
+        # tests/test_failsafe_sitl.py (lockstep, in process)
     finally:
         for p in (sim, ap):
             end(p)
