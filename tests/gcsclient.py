@@ -10,8 +10,9 @@ from pymavlink.dialects.v20 import development as mav
 from autopilot.link.gcs_link import GcsLink
 
 
-def replies(gcs: socket.socket, wait_s: float = 0.05) -> list:
-    """Every message waiting on the ground station's socket."""
+def replies(gcs: socket.socket, wait_s: float = 0.005) -> list:
+    """Every message waiting on the ground station's socket (the link answers within its
+    handler, so on loopback the answers are queued by the time this is called)."""
     out, parser = [], mav.MAVLink(None, 255, 190)
     gcs.settimeout(wait_s)
     while True:

@@ -63,7 +63,7 @@ def station(key: bytes | None) -> mav.MAVLink:
     return g
 
 
-def send(lk: GcsLink, gcs: socket.socket, data: bytes, wait_s: float = 0.05) -> list[bytes]:
+def send(lk: GcsLink, gcs: socket.socket, data: bytes, wait_s: float = 0.005) -> list[bytes]:
     """One datagram to the link, handled; the datagrams it answered (loopback delivers at
     once: wait_s only bounds the wait for the end)."""
     gcs.sendto(data, lk.address)
