@@ -41,6 +41,7 @@ class Watch:
     gcs_silent_s: float | None  # wall s since the last GCS heartbeat; None: never heard
     gps_refused_s: float  # how long the estimator has refused GPS (0: it has not)
     estimate_finite: bool
+    baro_unfused_s: float = 0.0  # how long the pressure has been implausible, not fused
 
 
 @dataclass(frozen=True, slots=True)
@@ -193,15 +194,20 @@ class Failsafes:
 
     def _estimator(self, w: Watch) -> Trip | None:
         v = self.v
-        bad = not w.estimate_finite or w.gps_refused_s >= v["FS_EKF_S"]
+        bad = (not w.estimate_finite or w.gps_refused_s >= v["FS_EKF_S"]
+               or w.baro_unfused_s >= v["FS_EKF_S"])
         if not bad:
             return self._clear(EKF, "estimator takes GPS again (reset to it if it had "
                                     "refused it EST_GPS_RESET_S)")
         if EKF in self.active:
             return None
-        what = ("an estimate is not finite" if not w.estimate_finite
-                else f"GPS refused for {w.gps_refused_s:.1f} s (over {v['EST_GPS_GATE_M']:g} m "
-                     "from the estimate)")
+        if not w.estimate_finite:
+            what = "an estimate is not finite"
+        elif w.baro_unfused_s >= v["FS_EKF_S"]:
+            what = f"barometer implausible for {w.baro_unfused_s:.1f} s (height on the IMU alone)"
+        else:
+            what = (f"GPS refused for {w.gps_refused_s:.1f} s (over {v['EST_GPS_GATE_M']:g} m "
+                    "from the estimate)")
         mode = None
         if v["FS_EKF_ACTION"] == 1 and w.flying:
             mode = "SURFACE" if w.in_water else "LAND"

@@ -114,5 +114,5 @@ failsafe:
   FS_CROSS_ACTION:  {value: 1,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "crossing timeout: 0 report, 1 back to the medium it came from (BREACH to BREACH_ALT_M, or DIVE to DIVE_DEPTH_M)"}
   EST_GPS_GATE_M:   {value: 3.0,   unit: m,     min: 0.0, max: 100.0, source: assumption, doc: "a GPS fix this far from the estimate while GPS is continuous is refused (a glitch, or a diverged estimate); 0: none refused"}
   EST_GPS_RESET_S:  {value: 5.0,   unit: s,     min: 0.5, max: 120.0, source: assumption, doc: "after refusing GPS this long the estimator resets its position to GPS"}
-  FS_EKF_S:         {value: 1.0,   unit: s,     min: 0.1, max: 30.0,  source: assumption, doc: "GPS refused this long (or any estimate not finite) is estimator divergence"}
+  FS_EKF_S:         {value: 1.0,   unit: s,     min: 0.1, max: 30.0,  source: assumption, doc: "GPS refused this long, or the barometer implausible (not fused) this long, or any estimate not finite, is estimator divergence"}
   FS_EKF_ACTION:    {value: 1,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "estimator divergence: 0 report, 1 LAND where it is, level, without the horizontal position (SURFACE under water)"}

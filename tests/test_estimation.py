@@ -170,3 +170,6 @@ def test_an_absurd_pressure_reading_is_not_fused():
     for bad in (3.4e38, -1e30, 1e12, 0.0):
         est = h.update(0.0025, level, rest, bad)
         assert abs(est.height_m - before) < 0.01 and math.isfinite(est.climb_m_s)
+    assert h.unfused_s == 0.01  # the failsafes are told (FS_EKF_S)
+    h.update(0.0025, level, rest, 1010.0)
+    assert h.unfused_s == 0.0

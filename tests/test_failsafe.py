@@ -147,6 +147,8 @@ def test_estimator_divergence_lands_or_surfaces():
     assert back.cleared
     (nan,) = fs.Failsafes(V).update(replace(WATER, estimate_finite=False))
     assert nan.mode == "SURFACE" and "not finite" in nan.text
+    (baro,) = run(fs.Failsafes(V), AIR, 2.0, baro_unfused_s=lambda t: t)
+    assert baro.mode == "LAND" and "barometer implausible for 1." in baro.text
 
 
 def test_sim_link_loss_and_return():

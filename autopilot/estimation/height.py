@@ -50,6 +50,7 @@ class HeightFilter:
         self._cal_sum = 0.0
         self._cal_n = 0
         self._cal_t = 0.0
+        self.unfused_s = 0.0  # how long the pressure has been implausible (not fused)
 
     @property
     def ready(self) -> bool:
@@ -72,6 +73,7 @@ class HeightFilter:
         sensor_below_cg = r20 * bx + r21 * by + r22 * bz  # m, + when the sensor is lower
         low, high = p.plausible_hpa  # outside: not fused, the accelerometer carries it
         plausible = low < pressure_hpa < high
+        self.unfused_s = 0.0 if plausible else self.unfused_s + dt
         if self.p_surface_hpa is None and not plausible:
             return HeightEstimate(self.height_m, 0.0, False)
         if self.p_surface_hpa is None:  # boot: average the pressure at the known boot height
