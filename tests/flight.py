@@ -10,12 +10,30 @@ import math
 from pymavlink.dialects.v20 import development as mav
 
 from autopilot.link.gcs_link import GcsLink
-from autopilot.loop import Autopilot, load_values
+from autopilot.loop import Autopilot, TickOutput, load_values
 from autopilot.messages import EscTelemetry, GpsFix, ImuFrame
 from sim.model import load_config
 from sim.simulator import Simulator
 
 GCS_ADDR = ("127.0.0.1", 9)
+
+
+def frame(sim: Simulator, ap: Autopilot) -> TickOutput:
+    """One lockstep frame: the sim's GPS (when due), ESC telemetry (100 Hz) and sensor frame
+    to the autopilot, its commands back to the sim for one physics step."""
+    fix = sim.gps()
+    if fix is not None:
+        ap.gps(GpsFix(sim.time_s, fix.fix_type >= 3, tuple(c / 100 for c in fix.vel_ned_cm_s),
+                      fix.lat_e7 * 1e-7, fix.lon_e7 * 1e-7))
+    if sim.frame % 4 == 0:
+        r = sim.rotors()
+        ap.esc(EscTelemetry(sim.time_s, r.omega_rad_s, r.current_a, sim.battery.voltage_v,
+                            sim.battery.current_a))
+    imu = sim.imu()
+    out = ap.tick(ImuFrame(sim.time_s, imu.accel_frd_m_s2, imu.gyro_frd_rad_s,
+                           imu.mag_frd_gauss, imu.abs_pressure_hpa))
+    sim.step(out.commands, out.armed)
+    return out
 
 
 class Flight:
@@ -53,20 +71,8 @@ class Flight:
         assert self.ap.v[name] == value, name
 
     def step(self) -> None:
-        sim, ap = self.sim, self.ap
-        fix = sim.gps()
-        if fix is not None:
-            ap.gps(GpsFix(sim.time_s, fix.fix_type >= 3,
-                          tuple(c / 100 for c in fix.vel_ned_cm_s),
-                          fix.lat_e7 * 1e-7, fix.lon_e7 * 1e-7))
-        if sim.frame % 4 == 0:
-            r = sim.rotors()
-            ap.esc(EscTelemetry(sim.time_s, r.omega_rad_s, r.current_a, sim.battery.voltage_v,
-                                sim.battery.current_a))
-        imu = sim.imu()
-        out = ap.tick(ImuFrame(sim.time_s, imu.accel_frd_m_s2, imu.gyro_frd_rad_s,
-                               imu.mag_frd_gauss, imu.abs_pressure_hpa))
-        sim.step(out.commands, out.armed)
+        sim = self.sim
+        out = frame(sim, self.ap)
         if self.gcs_heartbeat and sim.time_s >= self._next_hb:
             self._next_hb = sim.time_s + 1.0
             self.last_hb_s = sim.time_s

@@ -3,28 +3,16 @@
 import math
 
 from autopilot.loop import Autopilot, load_values
-from autopilot.messages import EscTelemetry, GpsFix, ImuFrame
 from hauv.frames import euler_321
 from sim.model import load_config
 from sim.simulator import Simulator
+from tests.flight import frame
 
 
 def run(sim: Simulator, ap: Autopilot, seconds: float, each=None):
     out = None
     for _ in range(round(seconds * 400)):
-        fix = sim.gps()
-        if fix is not None:
-            ap.gps(GpsFix(sim.time_s, fix.fix_type >= 3,
-                          tuple(c / 100 for c in fix.vel_ned_cm_s),
-                          fix.lat_e7 * 1e-7, fix.lon_e7 * 1e-7))
-        if sim.frame % 4 == 0:  # the ESC array comes at 100 Hz
-            r = sim.rotors()
-            ap.esc(EscTelemetry(sim.time_s, r.omega_rad_s, r.current_a, sim.battery.voltage_v,
-                                sim.battery.current_a))
-        imu = sim.imu()
-        out = ap.tick(ImuFrame(sim.time_s, imu.accel_frd_m_s2, imu.gyro_frd_rad_s,
-                               imu.mag_frd_gauss, imu.abs_pressure_hpa))
-        sim.step(out.commands, out.armed)
+        out = frame(sim, ap)
         if each:
             each(out)
     return out

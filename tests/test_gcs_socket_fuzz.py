@@ -61,6 +61,7 @@ from tests.test_gcs_fuzz import TYPES
 from tests.test_kill_during_writes import MissionGcs, mission_of
 from tests.test_sim_fuzz import (
     F32_MAX,
+    Garbage,
     draw_burst,
     end,
     field_value,
@@ -336,7 +337,7 @@ class Legit:
 
 # ---------------------------------------------------------------- the hostile socket
 
-class Hostile:
+class Hostile(Garbage):
     """Makers of hostile datagrams for the autopilot's GCS port, by kind, and what came back."""
 
     def __init__(self, rng: random.Random, port: int) -> None:
@@ -594,16 +595,8 @@ class Hostile:
         return self.pack(self.danger())
 
     # kinds
-    def random_bytes(self) -> bytes:
-        return self.rng.randbytes(self.rng.randint(0, 512))
-
-    def magic_random(self) -> bytes:
-        return bytes([self.rng.choice([0xFD, 0xFE])]) + self.rng.randbytes(
-            self.rng.randint(0, 300))
-
     def truncated(self) -> bytes:
-        data = self.danger_frame() if self.rng.random() < 0.7 else self.mavlink2()
-        return data[:self.rng.randint(0, len(data) - 1)]
+        return self.cut(self.danger_frame() if self.rng.random() < 0.7 else self.mavlink2())
 
     def bad_crc(self) -> bytes:
         data = bytearray(self.danger_frame())
@@ -613,9 +606,7 @@ class Hostile:
         return bytes(data)
 
     def flipped(self) -> bytes:
-        data = bytearray(self.danger_frame())
-        data[self.rng.randrange(len(data))] ^= self.rng.randint(1, 255)
-        return bytes(data)
+        return self.flip(self.danger_frame())
 
     def sanitized(self, msg):
         """A message of a type the link handles goes to another system (those for this one

@@ -4,66 +4,40 @@ heartbeat. Each prints the time to detect."""
 
 from __future__ import annotations
 
-import contextlib
-import select
 import socket
 import subprocess
 import sys
-import threading
 import time
 
 from pymavlink.dialects.v20 import development as mav
 
 from gcs.launcher import free_udp_port
+from tests.lossyproxy import LossyProxy
 from tests.sitlproc import end
 from tests.udpgcs import Gcs
 
 
-class Cut:
-    """A loopback relay between the sim and the autopilot's sim port that can stop passing
-    the sim's frames; it keeps the autopilot's replies (wall time, message) as it passes them."""
+class Cut(LossyProxy):
+    """A loopback relay between the sim (which sends to `port`) and the autopilot's sim port
+    that can stop passing the sim's frames (`cut`); it keeps the autopilot's replies (wall
+    time, message) as it passes them. Nothing is lost or repeated otherwise."""
 
     def __init__(self, target: tuple[str, int]) -> None:
-        self.target = target
-        self.front = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.front.bind(("127.0.0.1", 0))
-        self.back = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.back.bind(("127.0.0.1", 0))
-        self.port = self.front.getsockname()[1]
         self.cut = False
-        self.sim: tuple[str, int] | None = None
         self.replies: list[tuple[float, object]] = []
         self._parser = mav.MAVLink(None)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
+        super().__init__(target, drop=0.0, dup=0.0)
 
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            ready, _, _ = select.select([self.front, self.back], [], [], 0.02)
-            for sock in ready:
-                try:
-                    data, addr = sock.recvfrom(65535)
-                except OSError:
-                    continue
-                if sock is self.front:
-                    self.sim = addr
-                    if not self.cut:
-                        with contextlib.suppress(OSError):
-                            self.back.sendto(data, self.target)
-                elif self.sim is not None:
-                    now = time.monotonic()
-                    for m in self._parser.parse_buffer(data) or []:
-                        if m.get_type() == "HIL_ACTUATOR_CONTROLS":
-                            self.replies.append((now, m))
-                    with contextlib.suppress(OSError):
-                        self.front.sendto(data, self.sim)
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5)
-        self.front.close()
-        self.back.close()
+    def _pass(self, sock: socket.socket, data: bytes, to: tuple[str, int]) -> None:
+        if sock is self.back:  # the sim's frames, on their way to the autopilot
+            if self.cut:
+                return
+        else:
+            now = time.monotonic()
+            for m in self._parser.parse_buffer(data) or []:
+                if m.get_type() == "HIL_ACTUATOR_CONTROLS":
+                    self.replies.append((now, m))
+        super()._pass(sock, data, to)
 
 
 def start(gcs_port: int, *ap_args: str) -> tuple[subprocess.Popen, int]:

@@ -235,7 +235,29 @@ class SimPort:
         return None
 
 
-class Hostile:
+class Garbage:
+    """What every maker of hostile datagrams shares: bytes that are not MAVLink, and a frame
+    of the link cut short or with a byte flipped (drawn from self.rng)."""
+
+    rng: random.Random
+
+    def random_bytes(self) -> bytes:
+        return self.rng.randbytes(self.rng.randint(0, 512))
+
+    def magic_random(self) -> bytes:
+        return bytes([self.rng.choice([0xFD, 0xFE])]) + self.rng.randbytes(
+            self.rng.randint(0, 300))
+
+    def cut(self, data: bytes) -> bytes:
+        return data[:self.rng.randint(0, len(data) - 1)]
+
+    def flip(self, data: bytes) -> bytes:
+        out = bytearray(data)
+        out[self.rng.randrange(len(out))] ^= self.rng.randint(1, 255)
+        return bytes(out)
+
+
+class Hostile(Garbage):
     """Makers of hostile datagrams for the autopilot's sim port, by kind."""
 
     def __init__(self, rng: random.Random, port: SimPort, feeder: Feeder) -> None:
@@ -282,21 +304,11 @@ class Hostile:
         return self.sensor(self.feeder.now_us).pack(self.m2)
 
     # kinds
-    def random_bytes(self) -> bytes:
-        return self.rng.randbytes(self.rng.randint(0, 512))
-
-    def magic_random(self) -> bytes:
-        return bytes([self.rng.choice([0xFD, 0xFE])]) + self.rng.randbytes(
-            self.rng.randint(0, 300))
-
     def truncated(self) -> bytes:
-        data = self.valid() if self.rng.random() < 0.6 else self.mavlink2()
-        return data[:self.rng.randint(0, len(data) - 1)]
+        return self.cut(self.valid() if self.rng.random() < 0.6 else self.mavlink2())
 
     def flipped(self) -> bytes:
-        data = bytearray(self.valid() if self.rng.random() < 0.6 else self.gps())
-        data[self.rng.randrange(len(data))] ^= self.rng.randint(1, 255)
-        return bytes(data)
+        return self.flip(self.valid() if self.rng.random() < 0.6 else self.gps())
 
     def mavlink1(self) -> bytes:
         self.m1.srcSystem = self.rng.randint(0, 255)
@@ -537,7 +549,7 @@ def finite_frame(frame: Frame) -> None:
                     assert not isinstance(x, float) or math.isfinite(x), (name, m)
 
 
-class SimHostile:
+class SimHostile(Garbage):
     """Makers of hostile datagrams for hauv-sim's socket, by kind. None of them may step the
     sim: garbage, replies it cannot decode, non-finite controls (dropped and counted) and
     replies stamped with an older frame's time (stale: ignored and counted)."""
@@ -577,17 +589,11 @@ class SimHostile:
     def an_old_time(self) -> int:
         return self.rng.choice(self.recent[-15:])
 
-    def random_bytes(self) -> bytes:
-        return self.rng.randbytes(self.rng.randint(0, 512))
-
     def truncated(self) -> bytes:
-        data = self.reply([self.rng.random() for _ in range(16)])
-        return data[:self.rng.randint(0, len(data) - 1)]
+        return self.cut(self.reply([self.rng.random() for _ in range(16)]))
 
     def flipped(self) -> bytes:
-        data = bytearray(self.reply([self.rng.random() for _ in range(16)]))
-        data[self.rng.randrange(len(data))] ^= self.rng.randint(1, 255)
-        return bytes(data)
+        return self.flip(self.reply([self.rng.random() for _ in range(16)]))
 
     def controls_nonfinite(self) -> bytes:
         r = self.rng
