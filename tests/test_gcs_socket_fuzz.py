@@ -385,9 +385,7 @@ class Hostile(Garbage):
     def pick(self) -> tuple[str, bytes]:
         if self.queue:
             return self.queue.pop(0)
-        names = list(self.kinds)
-        name = self.rng.choices(names, [self.kinds[n][0] for n in names])[0]
-        data = self.kinds[name][1]()
+        name, data = super().pick()
         if isinstance(data, list):  # a sequence: one datagram now, the rest next
             self.queue += [(name, d) for d in data[1:]]
             data = data[0]

@@ -240,6 +240,13 @@ class Garbage:
     of the link cut short or with a byte flipped (drawn from self.rng)."""
 
     rng: random.Random
+    kinds: dict[str, tuple[int, Callable[[], bytes]]]  # name -> (weight, maker)
+
+    def pick(self) -> tuple[str, bytes]:
+        """A kind drawn by weight, and its datagram."""
+        names = list(self.kinds)
+        name = self.rng.choices(names, [self.kinds[n][0] for n in names])[0]
+        return name, self.kinds[name][1]()
 
     def random_bytes(self) -> bytes:
         return self.rng.randbytes(self.rng.randint(0, 512))
@@ -281,11 +288,6 @@ class Hostile(Garbage):
             "commands, other systems": (6, self.commands),
             "oversize": (2, self.oversize),
         }
-
-    def pick(self) -> tuple[str, bytes]:
-        names = list(self.kinds)
-        name = self.rng.choices(names, [self.kinds[n][0] for n in names])[0]
-        return name, self.kinds[name][1]()
 
     # pieces
     def sensor(self, t_us: int, fields=REST, pressure: float = 1013.25):
@@ -574,11 +576,6 @@ class SimHostile(Garbage):
             "other messages": (8, self.other),
             "oversize": (2, self.oversize),
         }
-
-    def pick(self) -> tuple[str, bytes]:
-        names = list(self.kinds)
-        name = self.rng.choices(names, [self.kinds[n][0] for n in names])[0]
-        return name, self.kinds[name][1]()
 
     def reply(self, controls, t_us: int | None = None, mode: int | None = None) -> bytes:
         r = self.rng
