@@ -29,11 +29,17 @@ def _free(port: int, kind: int = socket.SOCK_DGRAM) -> bool:
     return True
 
 
+_HANDED_OUT: set[int] = set()
+
+
 def free_instance() -> int:
-    """An instance number whose sim, GCS and API ports are all free now."""
+    """An instance number whose sim, GCS and API ports are all free now, and which this
+    process has not handed out before: a running SITL sends to its GCS and API ports without
+    binding them, so a free port alone does not mean that nothing sends there."""
     for n in random.Random(os.getpid() ^ time.monotonic_ns()).sample(range(20, 100), 80):
         p = Ports(n)
-        if all(_free(x) for x in (p.sim, p.gcs, p.api)):
+        if n not in _HANDED_OUT and all(_free(x) for x in (p.sim, p.gcs, p.api)):
+            _HANDED_OUT.add(n)
             return n
     raise RuntimeError("no free SITL instance between 20 and 99")
 

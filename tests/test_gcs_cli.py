@@ -9,10 +9,10 @@ import sys
 import pytest
 
 import params
-from gcs.launcher import Ports
+from gcs.launcher import free_udp_port
 from hauv import mission as msn
 from hauv import missionfile as mf
-from tests.sitlproc import Sitl, free_instance
+from tests.sitlproc import Sitl
 
 MISSION = """mission:
   - takeoff: {alt: 1.2}
@@ -169,7 +169,7 @@ def test_params_set_get_save_load(sitl, tmp_path):
 @pytest.mark.parametrize("args", [["status"], ["watch"], ["mission", "show"],
                                   ["mission", "clear"], ["param", "list"]])
 def test_no_vehicle_times_out_with_a_reason(args):
-    port = Ports(free_instance()).gcs  # nothing sends there
+    port = free_udp_port()  # an ephemeral port: no SITL instance sends there
     r = subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
                         f"udpin:127.0.0.1:{port}", "--timeout", "1", *args],
                        capture_output=True, text=True, timeout=30)

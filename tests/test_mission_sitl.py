@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 import missions
+from gcs.launcher import free_udp_port
 from sim.truthlog import crossing_peaks, crossings, read
-from tests.test_sitl import free_udp_port
 
 OMEGA_AIR, OMEGA_WATER, BAND_M = 773.1, 23.25, 0.06
 

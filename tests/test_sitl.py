@@ -8,11 +8,7 @@ import sys
 
 import pytest
 
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from gcs.launcher import free_udp_port
 
 
 def final_up_m(sim_stderr: str) -> float:
