@@ -1,14 +1,14 @@
 """The ground-station link: identity and heartbeat, commands and modes (by number and by
 standard mode, with AVAILABLE_MODES for names), pilot input, GUIDED targets, parameters
-(autopilot.paramtable), missions (autopilot.link.missions), telemetry streams (autopilot.link.
-telemetry) and message requests. Over UDP to 127.0.0.1:14550 and 14540 (and --out URLs), and to
-whoever talks to it.
+(autopilot.link.param_service), missions (autopilot.link.missions), telemetry streams
+(autopilot.link.telemetry) and message requests. Over UDP to 127.0.0.1:14550 and 14540 (and
+--out URLs), and to whoever talks to it.
 
-MAVLink FTP is answered with a NAK, so MAVProxy asks for parameters with the parameter protocol
-at once. The heartbeat runs on the wall clock (ground stations time out on it); the streams run
-on the sim clock, so in lockstep they come as fast as the sim runs. Garbage and messages for
-other systems are dropped, never fatal. Dialect: development (common plus the standard modes).
-With a key, messages are signed and only read-only ones taken unsigned (autopilot.link.signing).
+MAVLink FTP is answered with a NAK (autopilot.link.ftp). The heartbeat runs on the wall clock
+(ground stations time out on it); the streams run on the sim clock, so in lockstep they come as
+fast as the sim runs. Garbage and messages for other systems are dropped, never fatal. Dialect:
+development (common plus the standard modes). With a key, messages are signed and only
+read-only ones taken unsigned (autopilot.link.signing).
 """
 
 from __future__ import annotations
@@ -23,8 +23,9 @@ from pymavlink.dialects.v20 import development as mavlink
 
 import params
 from autopilot import failsafe as fs
-from autopilot.link import commands, signing, telemetry
+from autopilot.link import commands, ftp, signing, telemetry
 from autopilot.link.missions import MissionService
+from autopilot.link.param_service import ParamService
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.paramtable import ParamTable
 from autopilot.statedir import StateDir
@@ -48,8 +49,6 @@ MISSION_IDS = frozenset({
     mavlink.MAVLINK_MSG_ID_MISSION_ITEM, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
     mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST,
     mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT})
-FTP_NAK, FTP_ERR_UNKNOWN_COMMAND, FTP_ERR_FILE_NOT_FOUND = 129, 9, 10
-FTP_OPEN_FILE_RO = 4
 
 
 def parse_udp(url: str) -> tuple[str, int]:
@@ -82,6 +81,7 @@ class GcsLink:
         self.streams = telemetry.Streams()
         self.missions = MissionService(ap.commander, lambda msg, to: self._send(msg, to=to),
                                        self._statustext, self._keep_mission)
+        self.params = ParamService(ap, self.table, state, self._send, self._statustext)
         self._reached_sent = 0
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int, int] = (False, -1, 0)
@@ -258,21 +258,13 @@ class GcsLink:
             else:
                 self._mission(mid, m, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST and self._for_us(m):
-            for i in range(len(self.table)):
-                self._send(self._param_value(i), to=addr)
+            self.params.on_request_list(addr)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ and self._for_us(m):
-            name = _param_name(m.param_id)
-            i = m.param_index if m.param_index >= 0 else (
-                self.table.index(name) if name in self.table.decls else -1)
-            if 0 <= i < len(self.table):
-                self._send(self._param_value(i), to=addr)
-            else:
-                self._statustext(f"Param: no {name or m.param_index}",
-                                 mavlink.MAV_SEVERITY_WARNING)
+            self.params.on_request_read(m, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_SET and self._for_us(m):
-            self._param_set(_param_name(m.param_id), m.param_value, addr)
+            self.params.on_set(m, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL and self._for_us(m):
-            self._ftp_nak(m, addr)
+            self._send(ftp.nak(m), to=addr)
         elif mid == mavlink.MAVLINK_MSG_ID_REQUEST_DATA_STREAM and self._for_us(m):
             if m.req_stream_id == mavlink.MAV_DATA_STREAM_ALL:
                 self.streams.set_all(m.req_message_rate, bool(m.start_stop))
@@ -385,32 +377,6 @@ class GcsLink:
             if why:
                 self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
 
-    def _param_value(self, i: int):
-        name = self.table.names[i]
-        return mavlink.MAVLink_param_value_message(
-            name.encode(), self.table.value(name), mavlink.MAV_PARAM_TYPE_REAL32,
-            len(self.table), i)
-
-    def _param_set(self, name: str, value: float, addr) -> None:
-        """PARAM_SET: taken at once and kept in the state dir, or refused with the reason; the
-        echoed PARAM_VALUE carries the value in force either way (a new value to every ground
-        station, a refusal to the sender)."""
-        if math.isfinite(value):
-            value = float(f"{value:.7g}")  # REAL32 on the wire: 0.12 arrives as 0.1199999973
-        ok, why = self.table.set(name, value)
-        if ok:
-            self.ap.set_param(name, self.table.decls[name].value)
-            if self.state is not None:
-                try:
-                    self.state.save_params(self.table.changed())
-                except OSError as exc:
-                    self._statustext(f"Param: {name} set, not saved: {exc.strerror}",
-                                     mavlink.MAV_SEVERITY_ERROR)
-        else:
-            self._statustext(f"Param refused: {why}", mavlink.MAV_SEVERITY_WARNING)
-        if name in self.table.decls:
-            self._send(self._param_value(self.table.index(name)), to=None if ok else addr)
-
     def _keep_mission(self, mission) -> None:
         """An accepted mission goes to the state dir (atomically), if there is one."""
         if self.state is None:
@@ -421,29 +387,8 @@ class GcsLink:
             self._statustext(f"Mission: accepted, not saved: {exc.strerror}",
                              mavlink.MAV_SEVERITY_ERROR)
 
-    def _ftp_nak(self, m, addr) -> None:
-        """MAVLink FTP: no file system here; NAK at once (MAVProxy then asks for parameters
-        with the parameter protocol instead of waiting 11 s)."""
-        req = bytes(m.payload)
-        seq = int.from_bytes(req[0:2], "little") if len(req) >= 2 else 0
-        session = req[2] if len(req) > 2 else 0
-        opcode = req[3] if len(req) > 3 else 0
-        err = FTP_ERR_FILE_NOT_FOUND if opcode == FTP_OPEN_FILE_RO else FTP_ERR_UNKNOWN_COMMAND
-        payload = bytearray(251)
-        payload[0:2] = ((seq + 1) & 0xFFFF).to_bytes(2, "little")
-        payload[2], payload[3], payload[4], payload[5] = session, FTP_NAK, 1, opcode
-        payload[12] = err
-        self._send(mavlink.MAVLink_file_transfer_protocol_message(
-            0, m.get_srcSystem(), m.get_srcComponent(), list(payload)), to=addr)
-
     def after_command(self) -> None:
         c = self.ap.commander
         if self._seen_state != (c.armed, c.mode.number, self._status()):
             self.heartbeat()
 
-
-def _param_name(raw: str | bytes) -> str:
-    """A param_id (16 chars, NUL-padded when shorter) as text."""
-    if isinstance(raw, bytes):
-        raw = raw.decode("ascii", "replace")
-    return raw.split("\0", 1)[0]

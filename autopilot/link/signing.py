@@ -174,11 +174,7 @@ class Guard:
             lk._send(mavlink.MAVLink_command_ack_message(cmd, mavlink.MAV_RESULT_DENIED, 0, 0,
                                                          *src), to=addr)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_SET:
-            raw = m.param_id
-            name = (raw.decode("ascii", "replace") if isinstance(raw, bytes) else raw)
-            name = name.split("\0", 1)[0]
-            if name in lk.table.decls:  # the value in force, as for any refused set
-                lk._send(lk._param_value(lk.table.index(name)), to=addr)
+            lk.params.in_force(m.param_id, addr)  # as for any refused set
         elif mid in MISSION_WRITES:
             lk._send(mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_DENIED,
                                                          m.mission_type), to=addr)

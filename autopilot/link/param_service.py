@@ -1,0 +1,78 @@
+"""The MAVLink parameter protocol on the GCS link: list, read by name or index, and set.
+
+Every value goes out as REAL32. A set is taken at once and kept in the state dir, or refused
+with the reason; the echoed PARAM_VALUE carries the value in force either way (a new value to
+every ground station, a refusal to its sender only), as PX4 and ArduPilot answer.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import development as mavlink
+
+from autopilot.loop import Autopilot
+from autopilot.paramtable import ParamTable
+from autopilot.statedir import StateDir
+
+Send = Callable[..., None]  # (message, to=address or None for every ground station)
+Say = Callable[[str, int], None]  # (text, severity): a STATUSTEXT
+
+
+def param_name(raw: str | bytes) -> str:
+    """A param_id (16 chars, NUL-padded when shorter) as text."""
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return raw.split("\0", 1)[0]
+
+
+class ParamService:
+    def __init__(self, ap: Autopilot, table: ParamTable, state: StateDir | None,
+                 send: Send, say: Say) -> None:
+        self.ap, self.table, self.state = ap, table, state
+        self._send, self._say = send, say
+
+    def value_message(self, i: int):
+        """PARAM_VALUE of the parameter at index i."""
+        name = self.table.names[i]
+        return mavlink.MAVLink_param_value_message(
+            name.encode(), self.table.value(name), mavlink.MAV_PARAM_TYPE_REAL32,
+            len(self.table), i)
+
+    def in_force(self, raw_name: str | bytes, addr) -> None:
+        """The value in force to the sender of a refused set, if the name is ours."""
+        name = param_name(raw_name)
+        if name in self.table.decls:
+            self._send(self.value_message(self.table.index(name)), to=addr)
+
+    def on_request_list(self, addr) -> None:
+        for i in range(len(self.table)):
+            self._send(self.value_message(i), to=addr)
+
+    def on_request_read(self, m, addr) -> None:
+        name = param_name(m.param_id)
+        i = m.param_index if m.param_index >= 0 else (
+            self.table.index(name) if name in self.table.decls else -1)
+        if 0 <= i < len(self.table):
+            self._send(self.value_message(i), to=addr)
+        else:
+            self._say(f"Param: no {name or m.param_index}", mavlink.MAV_SEVERITY_WARNING)
+
+    def on_set(self, m, addr) -> None:
+        name, value = param_name(m.param_id), m.param_value
+        if math.isfinite(value):
+            value = float(f"{value:.7g}")  # REAL32 on the wire: 0.12 arrives as 0.1199999973
+        ok, why = self.table.set(name, value)
+        if ok:
+            self.ap.set_param(name, self.table.decls[name].value)
+            if self.state is not None:
+                try:
+                    self.state.save_params(self.table.changed())
+                except OSError as exc:
+                    self._say(f"Param: {name} set, not saved: {exc.strerror}",
+                              mavlink.MAV_SEVERITY_ERROR)
+        else:
+            self._say(f"Param refused: {why}", mavlink.MAV_SEVERITY_WARNING)
+        if name in self.table.decls:
+            self._send(self.value_message(self.table.index(name)), to=None if ok else addr)
