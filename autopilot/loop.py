@@ -82,7 +82,8 @@ class Autopilot:
             v["EST_POS_TAU_S"], v["EST_DR_TAU_S"],
             0.5 * v["rho_water_kg_m3"] * v["drag_coefficient"] * v["area_m2"],
             v["mass_kg"] + v["added_mass_x"] * displaced,
-            (v["home_lat_deg"], v["home_lon_deg"]), v["EST_GPS_GATE_M"], v["EST_GPS_RESET_S"])
+            (v["home_lat_deg"], v["home_lon_deg"]), v["EST_GPS_GATE_M"], v["EST_GPS_RESET_S"],
+            v["EST_VEL_GATE_M_S"])
         self._thrust_ne_n = (0.0, 0.0)  # last tick's horizontal thrust, for dead reckoning
         self._pos_due = self._att_due = -math.inf  # when the outer loops run next (sim s)
         self._pos_last: float | None = None
@@ -105,6 +106,7 @@ class Autopilot:
         self.attitude: AttitudeEstimate | None = None
         self.wet: list[bool] = [False] * len(self.geom)  # each rotor's medium as estimated
         self.last_fix: GpsFix | None = None
+        self.gps_dropped = 0  # fixes stamped off the frames' clock
         self.battery = (math.nan, math.nan)  # bus voltage (V) and current (A) from the ESCs
         self.yaw_sp_rad: float | None = None
         self._cruise_pitch_rad = 0.0  # the horizontal mode's pitch, slewed to its target
@@ -146,6 +148,7 @@ class Autopilot:
         self.hgt_est.p = HeightParams.from_values(v)
         self.hor_est.tau_s, self.hor_est.model_tau_s = v["EST_POS_TAU_S"], v["EST_DR_TAU_S"]
         self.hor_est.gate_m, self.hor_est.reset_s = v["EST_GPS_GATE_M"], v["EST_GPS_RESET_S"]
+        self.hor_est.vgate_m_s = v["EST_VEL_GATE_M_S"]
         self.load_medium.omega_min = v["EST_WET_OMEGA"]
         self.load_medium.rho_split = v["EST_WET_RHO"]
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * len(self.geom)
@@ -163,7 +166,12 @@ class Autopilot:
         self.battery = (telemetry.bus_v, telemetry.bus_a)
 
     def gps(self, fix: GpsFix) -> None:
-        """Take a GPS report (it arrives between ticks, at 10 Hz)."""
+        """Take a GPS report (it arrives between ticks, at 10 Hz); one stamped off the sensor
+        frames' clock (over a second behind, or half a second ahead) is dropped."""
+        last = self._last_t
+        if last is not None and not last - 1.0 <= fix.time_s <= last + 0.5:
+            self.gps_dropped += 1
+            return
         self.last_fix = fix
         self.gps_accel.gps(fix)
         self.hor_est.gps(fix)

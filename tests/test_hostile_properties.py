@@ -11,7 +11,7 @@ from pymavlink.dialects.v20 import common
 from pymavlink.dialects.v20 import development as mav
 
 from autopilot.link.gcs_link import GcsLink
-from autopilot.link.sim_link import SimLink
+from autopilot.link.sim_link import PLAUSIBLE, SimLink
 from autopilot.loop import Autopilot, load_values
 from sim.model import load_config
 from sim.simulator import Simulator
@@ -133,12 +133,13 @@ def test_sim_link_any_bytes(data):
 
 @SETTINGS
 @given(hs.lists(ANY_FLOAT, min_size=9, max_size=9))
-def test_sim_link_non_finite_sensor_frames_are_dropped(fields):
+def test_sim_link_sensor_frames_not_finite_or_beyond_full_scale_are_dropped(fields):
     frames = SIM_LINK.stats.frames
     t = int(((SIM_LINK.ap.last_time_s or 0.0) + 0.0025) * 1e6)
     SIM_LINK.handle(sensor(t, fields).pack(S), ("127.0.0.1", 9))
-    finite = all(math.isfinite(x) for x in fields)
-    assert SIM_LINK.stats.frames == frames + (1 if finite else 0)
+    reading = all(math.isfinite(x) and abs(x) <= bound
+                  for x, bound in zip(fields, PLAUSIBLE, strict=True))
+    assert SIM_LINK.stats.frames == frames + (1 if reading else 0)
     for data in SINK.sent[-1:]:
         reply = common.MAVLink(None, 255, 1).parse_buffer(data)[0]
         assert all(math.isfinite(x) and 0.0 <= x <= 1.0 for x in reply.controls)

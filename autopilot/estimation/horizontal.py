@@ -8,9 +8,10 @@ A), which bounds the velocity error an accelerometer bias would grow; the positi
 as it honestly must. North and east are measured from `origin` (the site's home, the pad's
 surveyed centre, so that mission targets and the pad share the frame wherever the vehicle
 boots); without one, from the first 3D fix. While GPS is continuous, a fix more than gate_m
-from the estimate is refused (a glitch, or a diverged estimate: the failsafes decide); after
-reset_s of refusals the position is reset to GPS. After a gap (surfacing) GPS is taken as it
-comes. Pure: times are arguments.
+from the estimate is refused (a glitch, or a diverged estimate: the failsafes decide); so is,
+at any time, a velocity more than vgate_m_s from the estimate's. After reset_s of refusals the
+estimate is reset to GPS. After a gap (surfacing) the position is taken as it comes. A fix not
+newer than the last is ignored. Pure: times are arguments.
 """
 
 from __future__ import annotations
@@ -25,12 +26,13 @@ class HorizontalFilter:
     def __init__(self, tau_s: float, model_tau_s: float = 1.0, drag_n_s2_m2: float = 0.0,
                  mass_water_kg: float = 1.0,
                  origin_deg: tuple[float, float] | None = None, gate_m: float = 0.0,
-                 reset_s: float = 5.0) -> None:
+                 reset_s: float = 5.0, vgate_m_s: float = 0.0) -> None:
         self.tau_s = tau_s
-        self.gate_m, self.reset_s = gate_m, reset_s
+        self.gate_m, self.reset_s, self.vgate_m_s = gate_m, reset_s, vgate_m_s
         self.refused_since: float | None = None  # sim s of the first refused fix in a row
         self.resets = 0
         self._seen_s: float | None = None  # the last 3D fix, fused or refused
+        self._vel_s: float | None = None  # the last fix whose velocity was taken
         self.model_tau_s = model_tau_s
         self.drag = drag_n_s2_m2  # F = drag |v| v under water
         self.mass_water_kg = mass_water_kg  # with added mass
@@ -73,19 +75,30 @@ class HorizontalFilter:
         lat0, lon0 = self.home
         meas = (math.radians(fix.lat_deg - lat0) * EARTH_RADIUS_M,
                 math.radians(fix.lon_deg - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0)))
-        seen, self._seen_s = self._seen_s, fix.time_s
-        if self._fixed and seen is not None and fix.time_s - seen < 1.0 and self.gate_m > 0.0:
+        seen = self._seen_s
+        if seen is not None and fix.time_s <= seen:
+            return  # not newer than the last: a repeat, or out of order
+        self._seen_s = fix.time_s
+        if self._fixed:
+            continuous = seen is not None and fix.time_s - seen < 1.0
             off = math.hypot(meas[0] - self.pos_ne_m[0], meas[1] - self.pos_ne_m[1])
-            if off > self.gate_m:
+            voff = math.hypot(fix.vel_ned_m_s[0] - self.vel_ne_m_s[0],
+                              fix.vel_ned_m_s[1] - self.vel_ne_m_s[1])
+            pos_bad = continuous and 0.0 < self.gate_m < off
+            vel_bad = 0.0 < self.vgate_m_s < voff
+            if pos_bad or vel_bad:
                 if self.refused_since is None:
                     self.refused_since = fix.time_s
                 if fix.time_s - self.refused_since < self.reset_s:
-                    k2 = min(1.0, (fix.time_s - seen) / self.tau_s)  # velocity still taken
-                    for i in range(2):
-                        self.vel_ne_m_s[i] += k2 * (fix.vel_ned_m_s[i] - self.vel_ne_m_s[i])
+                    if not vel_bad and continuous:  # a position glitch: velocity still taken
+                        k2 = min(1.0, (fix.time_s - seen) / self.tau_s)
+                        for i in range(2):
+                            self.vel_ne_m_s[i] += k2 * (fix.vel_ned_m_s[i] - self.vel_ne_m_s[i])
+                        self._vel_s = fix.time_s
                     return
                 self._fixed, self.resets = False, self.resets + 1  # give in: reset to GPS
         self.refused_since = None
+        self._vel_s = fix.time_s
         if not self._fixed:
             self._fixed = True
             self.pos_ne_m = list(meas)
@@ -102,7 +115,7 @@ class HorizontalFilter:
 
     def velocity_fresh(self, now_s: float) -> bool:
         """GPS velocity has been taken within the last second (the position may not)."""
-        return self._seen_s is not None and now_s - self._seen_s < 1.0
+        return self._vel_s is not None and now_s - self._vel_s < 1.0
 
     def refused_s(self, now_s: float) -> float:
         """How long GPS fixes have been refused in a row (0: the last one was taken, or GPS

@@ -4,6 +4,12 @@ Listens where the sim sends (`udpin:HOST:PORT`), turns HIL_SENSOR into an ImuFra
 HIL_GPS into a GpsFix, runs the tick on the frame's time_usec and answers the sender with
 HIL_ACTUATOR_CONTROLS stamped with that time. In lockstep the sim waits for the answer, so the
 autopilot's clock is the sim's. Garbage is counted and dropped, never fatal.
+
+One simulator at a time: once frames come from an address, another sender is heard only
+after that one has been silent FS_SIM_TIMEOUT_S (a restarted sim on a new port). A frame with
+a value beyond any sensor's full scale (PLAUSIBLE), or not finite, is not a reading: dropped.
+While armed and the link is alive the clock cannot leap: a frame off it is dropped, however
+many follow; after a loss, or disarmed, frames going on from one off the clock start a new one.
 """
 
 from __future__ import annotations
@@ -28,6 +34,9 @@ ESC_ARRAY_ID = 1  # the sim's DEBUG_FLOAT_ARRAY "ESC": speed [0:8] rad/s, curren
 # bus voltage [16] V and current [17] A
 
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+# beyond any IMU's full scale (200 g, 100 rad/s, 100 gauss), each axis: not a reading. The
+# sim's IMU does not saturate; a rigid touchdown peaks near 60 g.
+PLAUSIBLE = (2000.0,) * 3 + (100.0,) * 3 + (100.0,) * 3
 
 
 def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
@@ -95,6 +104,7 @@ class SimLinkStats:
     gps: int = 0
     bad_datagrams: int = 0
     losses: int = 0  # times the link was lost (FS_SIM_TIMEOUT_S without a frame)
+    foreign: int = 0  # messages from a second sender while the first is alive
 
 
 class SimLink:
@@ -114,6 +124,8 @@ class SimLink:
         self.last_frame_wall: float | None = None  # monotonic s of the last frame flown on
         self._sim_addr: tuple[str, int] | None = None
         self._off_s: float | None = None  # a frame off the clock: a new clock if more follow
+        self._prev_usec = 0  # the frame before the last one flown on
+        self._last_usec = 0
         self._stop_due = 0.0  # while the link is lost, the stop command is sent again then
         v = autopilot.v  # the site, to turn ground-truth lat/lon/alt into NED (debugging only)
         self._site = (v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"])
@@ -172,18 +184,22 @@ class SimLink:
     def _send_stop(self, now: float) -> None:
         """Rotors stopped and the armed flag clear, to wherever the frames came from (a
         free-running sim flies the latest commands; a lockstep one, whose physics waits for
-        the autopilot, drops it as the answer to a frame it has had)."""
+        the autopilot, drops it as stale: it carries the time of the frame before the last,
+        so it is never taken as the answer to a frame whose answer was lost)."""
         self._stop_due = now + 0.5
-        if self._sim_addr is None:
+        if self._sim_addr is None or not self._prev_usec:
             return
-        r = mavlink.MAVLink_hil_actuator_controls_message(
-            round((self.ap.last_time_s or 0.0) * 1e6), [0.0] * 16, 0, 0)
+        r = mavlink.MAVLink_hil_actuator_controls_message(self._prev_usec, [0.0] * 16, 0, 0)
         with contextlib.suppress(OSError):
             self.sock.sendto(r.pack(self.mav), self._sim_addr)
 
     def handle(self, data: bytes, addr: tuple) -> None:
         """One datagram from the simulator (or anyone: garbage is counted and dropped)."""
-        for m in self._messages(data):  # a datagram may hold several messages
+        msgs = self._messages(data)
+        if msgs and not self._from_sim(addr):
+            self.stats.foreign += 1
+            return
+        for m in msgs:  # a datagram may hold several messages
             mid = m.get_msgId()
             if mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
                 self.stats.gps += 1
@@ -202,6 +218,12 @@ class SimLink:
             elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
                 self._frame(m, addr)
 
+    def _from_sim(self, addr: tuple) -> bool:
+        """The simulator's address, or any once it has been silent FS_SIM_TIMEOUT_S."""
+        if self._sim_addr is None or addr == self._sim_addr or self.last_frame_wall is None:
+            return True
+        return time.monotonic() - self.last_frame_wall >= self.ap.v["FS_SIM_TIMEOUT_S"]
+
     def _truth(self, m) -> TruthState:
         lat0, lon0, alt0 = self._site
         n = math.radians(m.lat * 1e-7 - lat0) * EARTH_RADIUS_M
@@ -213,7 +235,8 @@ class SimLink:
     def _frame(self, m, addr: tuple[str, int]) -> None:
         fields = (m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.xmag, m.ymag, m.zmag,
                   m.abs_pressure)
-        if not all(map(math.isfinite, fields)):
+        if not all(map(math.isfinite, fields)) or any(
+                abs(x) > bound for x, bound in zip(fields, PLAUSIBLE, strict=False)):
             self.stats.bad_datagrams += 1  # not a sensor frame to fly on
             return
         last = self.ap.last_time_s
@@ -222,14 +245,12 @@ class SimLink:
             # off this clock: one such frame is garbage (or spoofed), but frames going on
             # from it (a resend included) are a new clock: a restarted sim, or a leap
             prev, self._off_s = self._off_s, t
-            if prev is None or not 0.0 <= t - prev < 0.1:
+            c, f = self.ap.commander, self.ap.failsafes
+            if (prev is None or not 0.0 <= t - prev < 0.1
+                    or c.armed and fs.SIM not in f.active):  # a real one leaves a gap first
                 self.stats.bad_datagrams += 1
                 return
             if t < last:
-                c, f = self.ap.commander, self.ap.failsafes
-                if c.armed and fs.SIM not in f.active:  # a real restart leaves a gap first
-                    self.stats.bad_datagrams += 1
-                    return
                 self.ap.restart()  # a new simulation: booting again, disarmed
         self._off_s = None
         self.last_frame_wall = time.monotonic()
@@ -239,6 +260,8 @@ class SimLink:
         imu = ImuFrame(t, (m.xacc, m.yacc, m.zacc), (m.xgyro, m.ygyro, m.zgyro),
                        (m.xmag, m.ymag, m.zmag), m.abs_pressure)
         out = self.ap.tick(imu)
+        if m.time_usec != self._last_usec:
+            self._prev_usec, self._last_usec = self._last_usec, m.time_usec
         self.stats.frames += 1
         self.last_height_m = out.height_m
         r = self._reply
