@@ -237,6 +237,18 @@ class Commander:
 
     def goto(self, north_m: float, east_m: float, height_m: float, st: VehicleState) -> Reply:
         """A GUIDED target (height < 0: a depth), NaN north/east: where the vehicle is."""
+        r = self.goto_check(north_m, east_m, height_m, st)
+        if not r.ok:
+            return r
+        if self.mode.name != "GUIDED":
+            return Reply(False, "Goto: switch to GUIDED first")
+        self.guided_target = (north_m, east_m, height_m)
+        return OK
+
+    def goto_check(self, north_m: float, east_m: float, height_m: float,
+                   st: VehicleState) -> Reply:
+        """Whether goto() would take the target once in GUIDED (armed, in range, inside the
+        fences); nothing changes."""
         if not math.isfinite(height_m) or not all(math.isfinite(x) or math.isnan(x)
                                                   for x in (north_m, east_m)):
             return Reply(False, "Goto: target not finite")
@@ -254,11 +266,8 @@ class Commander:
                                 f"{m.MAX_RANGE_M:.0f} m")
         if height_m < 0.0 and not st.in_water and self.site.over_pad(n, e):
             return Reply(False, "Goto: a dive there would land on the pad")
-        if self.mode.name != "GUIDED":
-            return Reply(False, "Goto: switch to GUIDED first")
         if not self.armed:
             return Reply(False, "Goto: not armed")
-        self.guided_target = (north_m, east_m, height_m)
         return OK
 
     def dive(self, depth_m: float, st: VehicleState) -> Reply:
@@ -312,6 +321,10 @@ class Commander:
                 return r
             self._event("Mode AUTO")
             return OK
+        before = (self.mode, self.behaviour, self.mission_seq, self.runner)
         self.mission_seq, self.runner = 0, None
         self.mode = mode("GUIDED")  # so that set_mode makes a fresh AUTO
-        return self.set_mode("AUTO", st)
+        r = self.set_mode("AUTO", st)
+        if not r.ok:  # refused: flying on as before, in the mode it was
+            self.mode, self.behaviour, self.mission_seq, self.runner = before
+        return r

@@ -93,9 +93,12 @@ def reposition(c: Commander, st: VehicleState, p: list[float], frame: int) -> tu
     flagged = _whole(p[1]) and int(p[1]) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
     if c.mode.name != "GUIDED" and not flagged:
         return DENIED, "Reposition: switch to GUIDED first (or set the change-mode flag)"
+    speed = p[0] if math.isfinite(p[0]) and p[0] > 0.0 else -1.0  # -1: no change
+    if not 0.1 <= speed <= 50.0 and speed != -1.0:
+        return _result(c.change_speed(speed))  # refused, before anything changes
     r, why = global_target(c, st, frame, p[4], p[5], p[6], switch=True)
-    if r == ACCEPTED and math.isfinite(p[0]) and p[0] > 0.0:
-        return _result(c.change_speed(p[0]))
+    if r == ACCEPTED:
+        return _result(c.change_speed(speed))
     return r, why
 
 
@@ -125,7 +128,9 @@ def global_target(c: Commander, st: VehicleState, frame: int, lat_deg: float, lo
     else:
         return DENIED, "Target: latitude/longitude out of range"
     if switch and c.mode.name != "GUIDED":
-        r = c.set_mode("GUIDED", st)
+        r = c.goto_check(n, e, height, st)  # a refused target leaves the mode as it was
+        if r.ok:
+            r = c.set_mode("GUIDED", st)
         if not r.ok:
             return _result(r)
     return _result(c.goto(n, e, height, st))

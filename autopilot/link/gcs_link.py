@@ -32,6 +32,7 @@ from autopilot.statedir import StateDir
 
 SYSID, COMPID = 1, 1
 PEER_TIMEOUT_S = 10.0  # forget a ground station silent this long (wall clock)
+MAX_PEERS = 16  # ground stations answered at once besides --out (a flood of senders is capped)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
@@ -207,6 +208,8 @@ class GcsLink:
             self.bad_datagrams += 1
         msgs = good if self.signing is None else self.signing.admit(good, addr)
         if msgs:  # a ground station: answer it from now on
+            if addr not in self.peers and len(self.peers) >= MAX_PEERS:
+                del self.peers[min(self.peers, key=self.peers.__getitem__)]  # the stalest
             self.peers[addr] = time.monotonic()
         for m in msgs:
             try:

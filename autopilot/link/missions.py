@@ -1,8 +1,9 @@
 """The MAVLink mission protocol on the GCS link: upload, download, clear, set current.
 
-Upload: MISSION_COUNT starts it (a repeated COUNT restarts it). Each item is asked for with
-MISSION_REQUEST_INT, addressed to the sender; a silent sender is asked again every
-ITEM_TIMEOUT_S, up to RETRIES times, then the upload is dropped with the old mission intact.
+Upload: MISSION_COUNT starts it (a repeated COUNT restarts it; another sender's is denied
+until this upload ends or times out). Each item is asked for with MISSION_REQUEST_INT,
+addressed to the sender; a silent sender is asked again every ITEM_TIMEOUT_S, up to RETRIES
+times, then the upload is dropped with the old mission intact.
 An unknown command ends it at once with MAV_MISSION_UNSUPPORTED, naming the item. The whole
 mission is validated (hauv.mission) before it replaces the old one, and handed to `accepted`
 (the state dir writes it) before its MISSION_ACK goes out: an acknowledged mission survives a
@@ -84,6 +85,11 @@ class MissionService:
             result = mavlink.MAV_MISSION_ACCEPTED if m.count == 0 else \
                 mavlink.MAV_MISSION_UNSUPPORTED
             self._ack(addr, m, result, m.mission_type)
+            return
+        if self.upload is not None and self.upload.addr != addr:  # one upload at a time
+            self._ack(addr, m, mavlink.MAV_MISSION_DENIED)
+            self.say("Mission: refused: another ground station is uploading one",
+                     mavlink.MAV_SEVERITY_WARNING)
             return
         if m.count == 0:
             self._finish(addr, m.get_srcSystem(), m.get_srcComponent(), [])
@@ -206,7 +212,7 @@ class MissionService:
         self.send(mavlink.MAVLink_mission_item_int_message(
             m.get_srcSystem(), m.get_srcComponent(), m.seq, it.frame, it.command,
             int(m.seq == current), int(it.autocontinue), it.param1, it.param2,
-            it.param3, it.param4, round(it.lat_deg * 1e7), round(it.lon_deg * 1e7), it.alt_m,
+            it.param3, it.param4, _deg_e7(it.lat_deg), _deg_e7(it.lon_deg), it.alt_m,
             MISSION), addr)
 
     def on_clear_all(self, m, addr) -> None:
@@ -251,3 +257,11 @@ def _jump_shift(item: msn.MissionItem, by: int, seq: int) -> msn.MissionItem:
         raise msn.MissionError(seq, "DO_JUMP to the home slot (seq 0), which is not flown",
                                "param1")
     return dataclasses.replace(item, param1=item.param1 + by)
+
+
+def _deg_e7(deg: float) -> int:
+    """Degrees as MISSION_ITEM_INT's degE7; a coordinate no position can have (NaN, or
+    beyond int32: only in an item that flies to none, which validation let through) is 0, as
+    the protocol has unused x and y."""
+    x = deg * 1e7 if math.isfinite(deg) else 0.0
+    return round(x) if -2 ** 31 <= x < 2 ** 31 else 0

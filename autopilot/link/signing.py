@@ -183,6 +183,8 @@ class Guard:
             return
         if len(self._warned) >= WARNED_MAX:
             self._warned = {k: t for k, t in self._warned.items() if now - t < WARN_EVERY_S}
+            if len(self._warned) >= WARNED_MAX // 2:  # many senders at once: a flood; the
+                return  # protocol's refusals went out, the texts wait until it thins
         self._warned[(addr, mid)] = now
         kind = "badly signed" if m._header.incompat_flags & mavlink.MAVLINK_IFLAG_SIGNED \
             else "unsigned"

@@ -37,13 +37,15 @@ ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 # beyond any IMU's full scale (200 g, 100 rad/s, 100 gauss), each axis: not a reading. The
 # sim's IMU does not saturate; a rigid touchdown peaks near 60 g.
 PLAUSIBLE = (2000.0,) * 3 + (100.0,) * 3 + (100.0,) * 3
+BATCH = 64  # datagrams read from one socket before the others get a turn
 
 
 def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
           should_stop: Callable[[], bool], idle: Callable[[], None] | None = None) -> None:
     """Read datagrams from every socket as they come and hand each to its handler, and call
     idle() after each batch and at least every 0.05 s; a socket error other than a refused
-    port (ICMP) ends the loop."""
+    port (ICMP) ends the loop. At most BATCH datagrams from one socket per round: a flood on
+    one (the GCS port) cannot starve another (the sim's frames) or the heartbeat."""
     sel = selectors.DefaultSelector()
     for sock, handler in socks:
         sock.setblocking(False)
@@ -52,7 +54,7 @@ def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
         while not should_stop():
             for key, _ in sel.select(0.05):
                 sock = key.fileobj
-                while True:  # drain: lockstep keeps one in flight, a GCS may send bursts
+                for _ in range(BATCH):  # lockstep keeps one in flight, a GCS may burst
                     try:
                         data, addr = sock.recvfrom(65535)  # type: ignore[union-attr]
                     except (BlockingIOError, InterruptedError):
