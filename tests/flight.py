@@ -36,7 +36,21 @@ def frame(sim: Simulator, ap: Autopilot) -> TickOutput:
     return out
 
 
-class Flight:
+class SimTruth:
+    """The simulator's truth, for the checks (the autopilot flies on its estimate)."""
+
+    sim: Simulator
+
+    @property
+    def height(self) -> float:
+        return -self.sim.body.state[2]
+
+    @property
+    def pos(self) -> tuple[float, float]:
+        return self.sim.body.state[0], self.sim.body.state[1]
+
+
+class Flight(SimTruth):
     def __init__(self, params: dict | None = None, sim: dict | None = None,
                  seed: int = 3) -> None:
         self.ap = Autopilot(load_values(params))
@@ -106,15 +120,6 @@ class Flight:
         assert self.c.goto(n, e, h, self.ap.state).ok
         assert self.run(within_s, lambda: abs(self.height - h) < 0.15
                         and math.hypot(self.pos[0] - n, self.pos[1] - e) < 1.0)
-
-    # truth, for the checks (the autopilot flies on its estimate)
-    @property
-    def height(self) -> float:
-        return -self.sim.body.state[2]
-
-    @property
-    def pos(self) -> tuple[float, float]:
-        return self.sim.body.state[0], self.sim.body.state[1]
 
     # what the ground station got
     def of(self, kind: str) -> list:

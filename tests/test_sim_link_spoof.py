@@ -16,6 +16,7 @@ from autopilot.loop import Autopilot, load_values
 from sim.hil import HilCodec
 from sim.model import load_config
 from sim.simulator import Simulator
+from tests.flight import SimTruth
 
 SIM = ("127.0.0.1", 4560)
 ROGUE = ("127.0.0.1", 4999)
@@ -35,7 +36,7 @@ class Sink:
         pass
 
 
-class LinkFlight:
+class LinkFlight(SimTruth):
     def __init__(self, seed: int = 4) -> None:
         self.ap = Autopilot(load_values())
         self.link = SimLink(self.ap, ("127.0.0.1", 0))
@@ -69,14 +70,6 @@ class LinkFlight:
         assert c.arm(st).ok and c.takeoff(height_m, st).ok
         self.run(8.0)
         assert abs(self.height - height_m) < 0.1
-
-    @property
-    def height(self) -> float:
-        return -self.sim.body.state[2]
-
-    @property
-    def pos(self) -> tuple[float, float]:
-        return self.sim.body.state[0], self.sim.body.state[1]
 
     def sensor(self, t_s: float, acc=(0.0, 0.0, -9.81)) -> bytes:
         return mav.MAVLink_hil_sensor_message(round(t_s * 1e6), *acc, 0, 0, 0, 0.2, 0, 0.4,
