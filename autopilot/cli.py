@@ -104,12 +104,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(sys.argv[1:] if argv is None else argv)
     import params
     from autopilot.link.gcs_link import GcsLink, parse_udp
-    from autopilot.link.signing import load_key
     from autopilot.link.sim_link import SimLink, parse_udpin
     from autopilot.loop import Autopilot, load_values
     from autopilot.paramtable import ParamTable
     from autopilot.statedir import StateDir
     from hauv import missionfile
+    from hauv.signing import load_key
 
     try:
         if args.height is not None and not math.isfinite(args.height):

@@ -2,7 +2,7 @@
 
 Pure: each request takes the vehicle state (time on the sim clock) and returns a Reply; the
 MAVLink link turns Replies into COMMAND_ACKs and STATUSTEXTs. Mode identity comes from the one
-registry (autopilot.modes.registry), behaviour from autopilot.modes.behaviours.
+registry (hauv.modes), behaviour from autopilot.modes.behaviours.
 """
 
 from __future__ import annotations
@@ -15,11 +15,11 @@ from typing import Any
 
 from autopilot import failsafe as fs
 from autopilot import prearm
-from autopilot.modes.behaviours import BEHAVIOURS, Behaviour
+from autopilot.modes.behaviours import BEHAVIOURS, DEADBAND, Behaviour
 from autopilot.modes.leg import LegParams
 from autopilot.modes.nav import Nav, PilotInput, VehicleState
-from autopilot.modes.registry import AIR, WATER, ModeInfo, mode
 from hauv import mission as m
+from hauv.modes import AIR, ARMABLE, WATER, ModeInfo, mode
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,10 +29,7 @@ class Reply:
 
 
 OK = Reply(True)
-ARMABLE = frozenset({"GUIDED", "POSHOLD", "ALT_HOLD", "STABILIZE", "DEPTH_HOLD", "AUTO"})
 IDLE = Nav()  # disarmed, or armed on the ground before a takeoff: rotors stopped
-RANK = {"RTL": 1, "BREACH": 1, "DIVE": 1, "LAND": 2, "SURFACE": 2}  # a failsafe's mode is
-# not replaced by a weaker one's
 
 
 class Commander:
@@ -85,7 +82,7 @@ class Commander:
             self.fs_mode = mode_
             return
         stronger = self.fs_mode if here == self.fs_mode else ("LAND" if here == "LAND" else None)
-        if stronger is not None and RANK[mode_] < RANK.get(stronger, 0):
+        if stronger is not None and mode(mode_).failsafe_rank < mode(stronger).failsafe_rank:
             return
         self.fs_mode = mode_
         self.switch(mode_, st, reason=f"failsafe: {trip.kind}",
@@ -106,12 +103,12 @@ class Commander:
         return self.behaviour.update(st)
 
     def _wants_to_fly(self, st: VehicleState) -> bool:
-        name = self.mode.name
-        if name in ("STABILIZE", "ALT_HOLD", "POSHOLD", "DEPTH_HOLD"):
-            return self.sticks(st.time_s).throttle > 0.5 + 0.5 * 0.1
-        if name == "GUIDED":
+        info = self.mode
+        if info.manual_throttle:
+            return self.sticks(st.time_s).throttle > 0.5 + 0.5 * DEADBAND
+        if info.name == "GUIDED":
             return self.guided_target is not None
-        return name in ("AUTO", "DIVE", "BREACH", "CRUISE", "SURFACE")
+        return info.takes_off
 
     def touchdown(self, st: VehicleState) -> None:
         """The loop saw a touchdown while landing: disarm, and finish a landing mission."""
@@ -160,9 +157,9 @@ class Commander:
         if failed:
             return Reply(False, f"Arm: {failed[0]}")
         name = self.mode.name
-        if name not in ARMABLE or self._medium(st) not in self.mode.media:
-            return Reply(False, f"Arm: not in {name}; use GUIDED, POSHOLD, ALT_HOLD, "
-                                "STABILIZE, DEPTH_HOLD or AUTO")
+        if not self.mode.armable or self._medium(st) not in self.mode.media:
+            return Reply(False, f"Arm: not in {name}; use {', '.join(ARMABLE[:-1])} or "
+                                f"{ARMABLE[-1]}")
         if name == "AUTO":
             self.mission_seq, self.runner = 0, None  # arming in AUTO starts the mission
         self.armed, self.landed = True, True

@@ -16,14 +16,14 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from hauv import media
+
 EMERGENCY, ALERT, CRITICAL, ERROR, WARNING, NOTICE, INFO = range(7)
 
 GCS, SIM, BATT_LOW, BATT_CRT = "gcs", "sim", "battery low", "battery critical"
 FENCE_ALT, FENCE_DEPTH, CROSSING, EKF = "altitude fence", "depth fence", "crossing", "estimator"
-KINDS = (GCS, SIM, BATT_LOW, BATT_CRT, FENCE_ALT, FENCE_DEPTH, CROSSING, EKF)
 GRAVE = frozenset({SIM, BATT_CRT})  # HEARTBEAT system_status EMERGENCY, the rest CRITICAL
 
-AIR, CROSS, WATER = "air", "crossing", "water"  # the rotors' medium: none, some or all wet
 CROSS_SETTLE_S = 1.0
 
 
@@ -35,7 +35,7 @@ class Watch:
     flying: bool  # armed and off the ground
     in_water: bool  # the CG below the surface (estimated)
     height_m: float  # above the surface; negative: a depth
-    medium: str  # AIR, CROSS or WATER, from the rotors' wet states
+    medium: str  # hauv.media AIR, CROSSING or WATER, from the rotors' wet states
     across: str | None  # the mode asks for the other side of the surface: WATER or AIR
     battery_v: float  # bus voltage; NaN before the first ESC telemetry
     gcs_silent_s: float | None  # wall s since the last GCS heartbeat; None: never heard
@@ -170,8 +170,9 @@ class Failsafes:
         it is over once that has not been so for CROSS_SETTLE_S (a bounce off the surface
         is still the same crossing)."""
         v = self.v
-        at = w.across is not None and (w.medium == CROSS or (
-            w.across == WATER and w.medium == AIR and 0.0 <= w.height_m < v["FS_CROSS_BAND_M"]))
+        at = w.across is not None and (w.medium == media.CROSSING or (
+            w.across == media.WATER and w.medium == media.AIR
+            and 0.0 <= w.height_m < v["FS_CROSS_BAND_M"]))
         if not (at and w.flying):
             if self._cross is not None and w.time_s - self._cross_seen < CROSS_SETTLE_S:
                 return None
@@ -179,7 +180,7 @@ class Failsafes:
             return self._clear(CROSSING, "the crossing is over")
         self._cross_seen = w.time_s
         if self._cross is None:
-            self._cross = (w.time_s, AIR if w.across == WATER else WATER)
+            self._cross = (w.time_s, media.AIR if w.across == media.WATER else media.WATER)
         since, origin = self._cross
         limit = v["FS_CROSS_S"]
         if self._cross_done or limit <= 0.0 or w.time_s - since < limit:
@@ -187,7 +188,7 @@ class Failsafes:
         self._cross_done = True
         mode = None
         if self.v["FS_CROSS_ACTION"] == 1:
-            mode = "BREACH" if origin == AIR else "DIVE"
+            mode = "BREACH" if origin == media.AIR else "DIVE"
         back = {"BREACH": "back up into the air", "DIVE": "back down into the water"}
         return self._trip(CROSSING, w.time_s, f"surface crossing not done in {limit:g} s: "
                           + back.get(mode or "", "report only"), CRITICAL, mode)

@@ -39,6 +39,7 @@ from autopilot.mixing.geometry import x8_geometry
 from autopilot.modes.leg import LegParams
 from autopilot.modes.nav import Nav, VehicleState
 from autopilot.transition import CutParams, InterfaceCut
+from hauv import media
 from hauv.frames import euler_321, quat_from_euler, rotation
 
 
@@ -289,7 +290,7 @@ class Autopilot:
         # the failsafes, on this tick's estimate and the last tick's rotor media
         c = self.commander
         wet = self.wet
-        medium = fs.WATER if all(wet) else (fs.CROSS if any(wet) else fs.AIR)
+        medium = media.of_rotors(wet)
         finite = math.isfinite(att.quat[0] + hgt.height_m + pos_ne[0] + pos_ne[1])
         for trip in self.failsafes.update(fs.Watch(
                 imu.time_s, c.armed and not c.landed, st.in_water, hgt.height_m, medium,
@@ -299,7 +300,7 @@ class Autopilot:
 
         # the mode's demand
         nav = c.update(st, ready)
-        side = None if nav.height_m is None else fs.WATER if nav.height_m < 0.0 else fs.AIR
+        side = None if nav.height_m is None else media.WATER if nav.height_m < 0.0 else media.AIR
         self._across = None if side == medium else side  # rotors not all where it is going
         if not c.armed or nav is IDLE:
             return self._idle(hgt.height_m, c.armed)

@@ -16,11 +16,11 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import development as mav
 
-from autopilot.link.signing import load_key
 from gcs.client import INT32_MAX, GcsError, Vehicle
 from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
+from hauv.signing import load_key
 
 DEFAULT_URL = "udpin:127.0.0.1:14550"
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import development as mav
 
-from autopilot.link import signing
 from hauv import mission as msn
+from hauv import signing
 
 TARGET = (1, 1)
 RESEND_S = 0.5  # a command or request unanswered this long is sent again
@@ -49,7 +49,7 @@ class Param:
 
 class Vehicle:
     """The vehicle at `url` (pymavlink form: udpin:HOST:PORT, udpout:HOST:PORT); with a
-    signing key (autopilot.link.signing) every message is signed and only signed ones taken."""
+    signing key (hauv.signing) every message is signed and only signed ones taken."""
 
     def __init__(self, url: str, timeout_s: float = 10.0, key: bytes | None = None) -> None:
         self.url, self.timeout_s = url, timeout_s

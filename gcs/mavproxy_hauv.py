@@ -13,7 +13,7 @@ from __future__ import annotations
 from MAVProxy.modules.lib import mp_module
 from pymavlink import mavutil
 
-from autopilot.modes.registry import MODES
+from hauv.modes import MODES
 
 
 class HauvModule(mp_module.MPModule):

@@ -12,8 +12,8 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
-from autopilot.modes.registry import BY_NUMBER
-from sim.plot import spans as _runs  # (start, end) of each run of true flags
+from hauv.modes import BY_NUMBER
+from hauv.series import spans as _runs  # (start, end) of each run of true flags
 
 ROTORS = 8
 

@@ -1,7 +1,7 @@
 """The mission model: MAVLink mission items as plain data, and the rules a mission must pass.
 
 One model for every consumer: the autopilot's AUTO mode flies it, the MAVLink mission service
-(issue 4) fills it from MISSION_ITEM_INT, the ground-station CLI reads and writes it as files.
+fills it from MISSION_ITEM_INT, the ground-station CLI reads and writes it as files.
 No pymavlink here: the MAV_CMD and MAV_FRAME numbers below are the protocol's own.
 
 Altitudes are metres relative to home, which sits on the water surface: a negative relative

@@ -1,5 +1,5 @@
 # The autopilot's parameters. Names are at most 16 characters: the MAVLink parameter service
-# (a later issue) serves these declarations as they are. Vehicle constants (K_T, arm length,
+# serves these declarations as they are. Vehicle constants (K_T, arm length,
 # rotor table, omega limits) are read from vehicle.yaml, declared there once.
 
 allocation:

@@ -92,9 +92,6 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if argv[:1] == ["bench"]:
-        from sim.bench import main as bench_main
-        return bench_main(argv[1:])
     if argv[:1] == ["plot"]:
         from sim.plot import main as plot_main
         return plot_main(argv[1:])

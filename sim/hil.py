@@ -24,12 +24,19 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mavlink
 
 from hauv.frames import EARTH_RADIUS_M, rotation
+from hauv.hil import (
+    ESC_ARRAY_ID,
+    ESC_ARRAY_NAME,
+    SIM_SYSTEM_ID,
+    TRUTH_ARRAY_ID,
+    TRUTH_ARRAY_NAME,
+    esc_data,
+    truth_data,
+)
 from sim.simulator import Simulator
 
-SYSTEM_ID = 1
+SYSTEM_ID = SIM_SYSTEM_ID
 COMPONENT_ID = mavlink.MAV_COMP_ID_USER1  # the sim is not the autopilot (compid 1)
-ESC_ARRAY_ID = 1
-TRUTH_ARRAY_ID = 2
 ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 # accel, gyro, mag (bits 0-8), abs pressure (9), pressure alt (11), temperature (12); no
 # differential pressure (bit 10): there is no airspeed sensor
@@ -62,8 +69,9 @@ class HilCodec:
         self.bad_messages = 0
         self.invalid_controls = 0
         self._sensor = mavlink.MAVLink_hil_sensor_message(0, *([0.0] * 13), SENSOR_FIELDS)
-        self._esc = mavlink.MAVLink_debug_float_array_message(0, b"ESC", ESC_ARRAY_ID)
-        self._truth = mavlink.MAVLink_debug_float_array_message(0, b"ROTOR_TRU", TRUTH_ARRAY_ID)
+        self._esc = mavlink.MAVLink_debug_float_array_message(0, ESC_ARRAY_NAME, ESC_ARRAY_ID)
+        self._truth = mavlink.MAVLink_debug_float_array_message(0, TRUTH_ARRAY_NAME,
+                                                                  TRUTH_ARRAY_ID)
         self._every: tuple[int, int, int] | None = None  # frames between ESC, battery, truth
 
     def _pack(self, msg: mavlink.MAVLink_message) -> bytes:
@@ -106,8 +114,8 @@ class HilCodec:
             mb = sim.motors
             e = self._esc
             e.time_usec = usec
-            e.data = [*mb.omega_rad_s, *mb.current_a, sim.battery.voltage_v, mb.bus_current_a,
-                      *([0.0] * 40)]
+            e.data = esc_data(mb.omega_rad_s, mb.current_a, sim.battery.voltage_v,
+                              mb.bus_current_a)
             out.append(self._pack(e))
         if bat_n and k % bat_n == 0:
             out.append(self._pack(self._battery(sim)))
@@ -116,7 +124,7 @@ class HilCodec:
             rep = sim.rotors()
             tr = self._truth
             tr.time_usec = usec
-            tr.data = [*rep.thrust_n, *rep.wet, *sim.body.rotor_depths_m(), *([0.0] * 34)]
+            tr.data = truth_data(rep.thrust_n, rep.wet, sim.body.rotor_depths_m())
             out.append(self._pack(tr))
         return b"".join(out)
 

@@ -8,7 +8,7 @@ hot path reads attributes, never dicts.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -240,8 +240,3 @@ def load_config(world_file: Path | str | None = None,
     if len(ocv) < 2 or any(b <= a for a, b in zip(ocv, ocv[1:])):
         raise params.ParamError("battery_ocv_cell_v: needs >= 2 rising voltages")
     return Config(values, build_model(values, params.load_table("vehicle", "rotors")), ocv)
-
-
-def with_model(cfg: Config, **changes: Any) -> Config:
-    """A copy of cfg whose model has some fields replaced (for tests and experiments)."""
-    return Config(cfg.values, replace(cfg.model, **changes), cfg.battery_ocv_cell_v)

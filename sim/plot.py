@@ -12,21 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from hauv.series import spans
 from sim.truthlog import read
-
-
-def spans(t: list[float], flags: list[bool]) -> list[tuple[float, float]]:
-    """The (start, end) times of the runs where flags is true."""
-    out, start = [], None
-    for ti, f in zip(t, flags, strict=True):
-        if f and start is None:
-            start = ti
-        elif not f and start is not None:
-            out.append((start, ti))
-            start = None
-    if start is not None:
-        out.append((start, t[-1]))
-    return out
 
 
 def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:

@@ -6,16 +6,7 @@ from autopilot.loop import Autopilot, load_values
 from hauv.frames import euler_321
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.flight import frame
-
-
-def run(sim: Simulator, ap: Autopilot, seconds: float, each=None):
-    out = None
-    for _ in range(round(seconds * 400)):
-        out = frame(sim, ap)
-        if each:
-            each(out)
-    return out
+from tests.helpers.flight import run
 
 
 def test_takes_off_from_the_pad_and_holds_height_level():
@@ -87,7 +78,7 @@ def test_dive_through_the_surface_and_breach_back_out_with_the_cut():
     on = dive_and_breach(1)
     assert on["lowest"] < -0.8  # went under (sinking is slow: rotors only push up)
     assert on["final"] > 1.2  # and came back out into the air
-    assert on["tilt"] < 10.0  # 8.8 deg breaking the surface: issue 7 asks within 10
+    assert on["tilt"] < 10.0  # 8.8 deg breaking the surface; the bench's target is 10
     assert on["over_limit"] == 0
     # one crossing down, one up, each within the paper's two seconds
     print(f"crossings: {', '.join(f'{c:.2f} s' for c in on['crossings'])}")

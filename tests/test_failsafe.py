@@ -12,13 +12,14 @@ from autopilot.estimation.horizontal import HorizontalFilter
 from autopilot.loop import load_values
 from autopilot.messages import GpsFix
 from autopilot.modes.nav import VehicleState
+from hauv import media
 from hauv import mission as m
 
 V = load_values()
-AIR = fs.Watch(time_s=0.0, flying=True, in_water=False, height_m=1.5, medium=fs.AIR,
+AIR = fs.Watch(time_s=0.0, flying=True, in_water=False, height_m=1.5, medium=media.AIR,
                across=None, battery_v=16.0, gcs_silent_s=None, gps_refused_s=0.0,
                estimate_finite=True)
-WATER = replace(AIR, in_water=True, height_m=-1.2, medium=fs.WATER)
+WATER = replace(AIR, in_water=True, height_m=-1.2, medium=media.WATER)
 
 
 def run(f: fs.Failsafes, w: fs.Watch, seconds: float, dt: float = 0.1, **change) -> list:
@@ -119,11 +120,11 @@ def test_fences_trip_once_and_clear_inside_the_margin():
     assert run(fs.Failsafes(values(FENCE_ENABLE=0)), WATER, 1.0, height_m=-9.0) == []
 
 
-@pytest.mark.parametrize("across, back", [(fs.WATER, "BREACH"), (fs.AIR, "DIVE")])
+@pytest.mark.parametrize("across, back", [(media.WATER, "BREACH"), (media.AIR, "DIVE")])
 def test_a_stuck_crossing_goes_back_where_it_came_from(across, back):
     f = fs.Failsafes(V)
     at_surface = replace(AIR, height_m=0.1, across=across,
-                         medium=fs.AIR if across == fs.WATER else fs.CROSS)
+                         medium=media.AIR if across == media.WATER else media.CROSSING)
     # bouncing off the surface (out of the band for less than a second) is one crossing
     trips = run(f, at_surface, 5.0, height_m=lambda t: 0.1 if t % 1.5 < 1.0 else 0.8)
     assert [(t.kind, t.mode) for t in trips] == [(fs.CROSSING, back)]
@@ -133,10 +134,10 @@ def test_a_stuck_crossing_goes_back_where_it_came_from(across, back):
 
 def test_a_quick_crossing_and_a_pause_at_the_surface_are_fine():
     f = fs.Failsafes(V)
-    assert run(f, replace(AIR, height_m=0.1, across=fs.WATER), 0.7) == []
+    assert run(f, replace(AIR, height_m=0.1, across=media.WATER), 0.7) == []
     assert run(f, replace(WATER, height_m=-0.3, time_s=0.7), 30.0) == []  # SURFACE holds
     assert run(fs.Failsafes(values(FS_CROSS_S=0.0)), replace(AIR, height_m=0.1,
-                                                             across=fs.WATER), 20.0) == []
+                                                             across=media.WATER), 20.0) == []
 
 
 def test_estimator_divergence_lands_or_surfaces():

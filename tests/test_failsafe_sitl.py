@@ -8,7 +8,7 @@ from pymavlink.dialects.v20 import development as mav
 
 from autopilot import failsafe as fs
 from autopilot.modes.nav import PilotInput
-from tests.flight import Flight
+from tests.helpers.flight import Flight
 
 BATTERY = mav.MAV_SYS_STATUS_SENSOR_BATTERY
 FENCE = mav.MAV_SYS_STATUS_GEOFENCE

@@ -9,10 +9,12 @@ import sys
 import pytest
 
 import params
-from gcs.launcher import free_udp_port
 from hauv import mission as msn
 from hauv import missionfile as mf
-from tests.sitlproc import Sitl
+from sitl.launcher import free_udp_port
+from tests.helpers.sitlproc import Sitl
+
+pytestmark = pytest.mark.sitl
 
 MISSION = """mission:
   - takeoff: {alt: 1.2}
@@ -38,7 +40,7 @@ def ready(s: Sitl) -> None:
     """Wait, as a user would, until SYS_STATUS says the vehicle would arm."""
     from pymavlink.dialects.v20 import development as mav
 
-    from tests.udpgcs import Gcs
+    from tests.helpers.udpgcs import Gcs
     g = Gcs(s.ports.gcs)
     try:
         g.wait(lambda: g.last["SYS_STATUS"].onboard_control_sensors_health

@@ -13,8 +13,8 @@ from autopilot.loop import Autopilot, load_values
 from hauv import mission as msn
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.gcsclient import exchange
-from tests.test_closed_loop import run
+from tests.helpers.flight import run
+from tests.helpers.gcsclient import exchange
 
 
 @pytest.fixture

@@ -12,13 +12,9 @@ from autopilot.link.gcs_link import GcsLink
 from autopilot.loop import Autopilot, load_values
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.test_closed_loop import run
+from tests.helpers.flight import run
+from tests.helpers.garbage import GCS_TYPES as TYPES
 
-TYPES = ["COMMAND_LONG", "COMMAND_INT", "SET_MODE", "MANUAL_CONTROL",
-         "SET_POSITION_TARGET_LOCAL_NED", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ",
-         "PARAM_SET", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM",
-         "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_CLEAR_ALL",
-         "MISSION_SET_CURRENT", "REQUEST_DATA_STREAM", "FILE_TRANSFER_PROTOCOL"]
 COMMANDS = [400, 176, 22, 21, 20, 300, 512, 511, 262, 224, 520, 31999]
 
 

@@ -11,8 +11,8 @@ from autopilot.link.gcs_link import GcsLink
 from autopilot.loop import Autopilot, load_values
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.gcsclient import exchange
-from tests.test_closed_loop import run
+from tests.helpers.flight import run
+from tests.helpers.gcsclient import exchange
 
 
 @pytest.fixture

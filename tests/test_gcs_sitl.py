@@ -10,11 +10,13 @@ from pymavlink.dialects.v20 import development as mav
 
 import params
 from autopilot.loop import load_values
-from autopilot.modes.registry import MODES
 from hauv import mission as msn
+from hauv.modes import MODES
 from sim.truthlog import read
-from tests.sitlproc import Sitl
-from tests.udpgcs import Gcs
+from tests.helpers.sitlproc import Sitl
+from tests.helpers.udpgcs import Gcs, upload
+
+pytestmark = pytest.mark.sitl
 
 ACK_LIMIT_S = 0.5
 
@@ -96,26 +98,6 @@ def test_qgc_connect_sequence_is_answered_step_by_step(sitl):
     assert "COMMAND_ACK" not in gcs.last  # the ack went to the one that asked
     gcs.command(mav.MAV_CMD_RUN_PREARM_CHECKS)
     assert max(api.ack_s + gcs.ack_s) < ACK_LIMIT_S
-
-
-def upload(gcs: Gcs, items: list[msn.MissionItem]) -> int:
-    """The MAVLink mission upload as a GCS makes it; the MISSION_ACK's type."""
-    gcs.last.pop("MISSION_ACK", None)
-    gcs.conn.mav.mission_count_send(1, 1, len(items), 0)
-    answered: set[int] = set()
-    for _ in range(10 * len(items)):
-        gcs.wait(lambda: "MISSION_ACK" in gcs.last or (
-            "MISSION_REQUEST_INT" in gcs.last
-            and gcs.last["MISSION_REQUEST_INT"].seq not in answered), 3, "a request")
-        if "MISSION_ACK" in gcs.last:
-            return gcs.last["MISSION_ACK"].type
-        seq = gcs.last["MISSION_REQUEST_INT"].seq
-        it = items[seq]
-        gcs.conn.mav.mission_item_int_send(
-            1, 1, seq, it.frame, it.command, 0, 1, it.param1, it.param2, it.param3, it.param4,
-            round(it.lat_deg * 1e7), round(it.lon_deg * 1e7), it.alt_m, 0)
-        answered.add(seq)
-    raise AssertionError("the upload never ended")
 
 
 def test_a_mission_uploaded_over_mavlink_is_what_auto_flies(sitl):

@@ -29,7 +29,7 @@ the hostile socket: no command that changes state acked ACCEPTED, no mission wri
 no message for another system answered at all. On a failure the last bursts are kept, hex, in
 a file named in the message: the reproducer.
 
-Bursts fit a receive buffer (tests.test_sim_fuzz.draw_burst), so that every datagram is taken.
+Bursts fit a receive buffer (tests.helpers.garbage.draw_burst), so that every datagram is taken.
 """
 
 from __future__ import annotations
@@ -47,28 +47,31 @@ from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
+import pytest
 from pymavlink.dialects.v10 import development as mav1
 from pymavlink.dialects.v20 import development as mav2
 
 import params
 from autopilot.link import telemetry
 from autopilot.loop import load_values
-from autopilot.modes.registry import BY_NAME, BY_NUMBER
-from gcs.launcher import free_udp_port
 from hauv import mission as msn
 from hauv.frames import EARTH_RADIUS_M
-from tests.test_gcs_fuzz import TYPES
-from tests.test_kill_during_writes import MissionGcs, mission_of
-from tests.test_sim_fuzz import (
+from hauv.modes import BY_NAME, BY_NUMBER
+from sitl.launcher import free_udp_port
+from tests.helpers.garbage import (
     F32_MAX,
     Garbage,
     draw_burst,
-    end,
     field_value,
     odd_float,
     packed,
     random_message,
 )
+from tests.helpers.garbage import GCS_TYPES as TYPES
+from tests.helpers.missiongcs import MissionGcs, mission_of
+from tests.helpers.sitlproc import end, exit_code
+
+pytestmark = pytest.mark.sitl
 
 NAN, INF = math.nan, math.inf
 INT32_MAX = 2**31 - 1  # COMMAND_INT x, y: not given (NaN)
@@ -169,7 +172,7 @@ class Flight:
 
     def close(self) -> int:
         """SIGTERM to the autopilot (its exit code), then to the sim; both by PID."""
-        code = end(self.ap)
+        code = exit_code(self.ap)
         if self.sim is not None:
             end(self.sim)
         return code
@@ -178,7 +181,7 @@ class Flight:
 # ---------------------------------------------------------------- the legit ground station
 
 class Legit:
-    """The operator's ground station on its own socket (tests.test_kill_during_writes'
+    """The operator's ground station on its own socket (tests.helpers.missiongcs'
     MissionGcs for the mission protocol); a hook sees every message it receives."""
 
     def __init__(self, port: int) -> None:

@@ -15,8 +15,8 @@ from autopilot.link.sim_link import PLAUSIBLE, SimLink
 from autopilot.loop import Autopilot, load_values
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.gcsclient import exchange
-from tests.test_closed_loop import run
+from tests.helpers.flight import run
+from tests.helpers.gcsclient import exchange
 
 SETTINGS = settings(max_examples=150, derandomize=True, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture,

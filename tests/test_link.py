@@ -11,10 +11,12 @@ import sys
 import time
 
 import pytest
-from hilpeer import HilPeer, latest_array
 from pymavlink.dialects.v20 import common as mavlink
 
-from sim.hil import ESC_ARRAY_ID, TRUTH_ARRAY_ID
+from hauv.hil import ESC_ARRAY_ID, TRUTH_ARRAY_ID
+from tests.helpers.hilpeer import HilPeer, latest_array
+
+pytestmark = pytest.mark.sitl
 
 HOVER = 0.49994  # Table I: 386.5 rad/s = omega_max_air / 2 hovers 2 kg on 8 rotors
 MASS_KG, G = 2.0, 9.81

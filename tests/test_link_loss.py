@@ -9,12 +9,15 @@ import subprocess
 import sys
 import time
 
+import pytest
 from pymavlink.dialects.v20 import development as mav
 
-from gcs.launcher import free_udp_port
-from tests.lossyproxy import LossyProxy
-from tests.sitlproc import end
-from tests.udpgcs import Gcs
+from sitl.launcher import free_udp_port
+from tests.helpers.lossyproxy import LossyProxy
+from tests.helpers.sitlproc import end
+from tests.helpers.udpgcs import Gcs
+
+pytestmark = pytest.mark.sitl
 
 
 class Cut(LossyProxy):

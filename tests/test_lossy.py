@@ -5,11 +5,15 @@ parameter list comes down; both ends re-request as the protocols say."""
 import re
 import struct
 
+import pytest
+
 import params
 from gcs.client import Vehicle
 from hauv import mission as msn
-from tests.lossyproxy import LossyProxy
-from tests.sitlproc import Sitl
+from tests.helpers.lossyproxy import LossyProxy
+from tests.helpers.sitlproc import Sitl
+
+pytestmark = pytest.mark.sitl
 
 
 def f32(x: float) -> float:

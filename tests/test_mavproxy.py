@@ -16,7 +16,9 @@ import params
 from autopilot.loop import load_values
 from hauv import mission as msn
 from hauv import missionfile as mf
-from tests.sitlproc import Child, Sitl
+from tests.helpers.sitlproc import Child, Sitl
+
+pytestmark = [pytest.mark.sitl, pytest.mark.client]
 
 pytestmark = pytest.mark.skipif(
     importlib.util.find_spec("MAVProxy") is None,

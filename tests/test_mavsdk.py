@@ -14,7 +14,9 @@ import pytest
 
 from autopilot.loop import load_values
 from hauv import mission as msn
-from tests.sitlproc import Sitl, end, free_tcp_port
+from tests.helpers.sitlproc import Sitl, end, free_tcp_port
+
+pytestmark = [pytest.mark.sitl, pytest.mark.client]
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk_grpc") is None,
                                 reason="mavsdk-grpc is not installed: pip install mavsdk-grpc")

@@ -14,7 +14,7 @@ from autopilot.link.missions import RETRIES
 from autopilot.loop import Autopilot, load_values
 from hauv import mission as msn
 from hauv import missionfile as mf
-from tests.gcsclient import replies
+from tests.helpers.gcsclient import replies
 
 
 class Client:
@@ -230,7 +230,7 @@ def test_each_refusal_has_its_precise_result_and_keeps_the_old_mission(link, ite
 
 
 def test_no_space_other_lists_and_a_flying_auto_are_refused(link):
-    from autopilot.modes.registry import mode
+    from hauv.modes import mode
     ap, lk, cl = link
     cl.upload(DEMO)
     got = cl.send(cl.g.mission_count_encode(1, 1, msn.MAX_ITEMS + 1, 0))

@@ -11,8 +11,10 @@ from pathlib import Path
 import pytest
 
 import missions
-from gcs.launcher import free_udp_port
 from sim.truthlog import crossing_peaks, crossings, read
+from sitl.launcher import free_udp_port
+
+pytestmark = pytest.mark.sitl
 
 OMEGA_AIR, OMEGA_WATER, BAND_M = 773.1, 23.25, 0.06
 

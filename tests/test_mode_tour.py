@@ -6,11 +6,11 @@ import math
 
 from autopilot.loop import Autopilot, load_values
 from autopilot.modes.nav import PilotInput
-from autopilot.modes.registry import MODES
 from hauv import mission as m
+from hauv.modes import MODES
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.test_closed_loop import run
+from tests.helpers.flight import run
 
 
 def until(sim, ap, cond, limit_s):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from autopilot.modes.registry import AIR, BY_NAME, MODES, WATER, mode
+from hauv.modes import AIR, BY_NAME, MODES, WATER, mode
 
 
 def test_names_and_numbers_are_unique_and_short():

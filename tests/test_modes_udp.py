@@ -8,12 +8,15 @@ import signal
 import subprocess
 import sys
 
+import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from autopilot.modes.registry import MODES, mode
+from hauv.modes import MODES, mode
 from sim.truthlog import read
-from tests.test_sitl import free_udp_port
-from tests.udpgcs import Gcs
+from sitl.launcher import free_udp_port
+from tests.helpers.udpgcs import Gcs
+
+pytestmark = pytest.mark.sitl
 
 
 def test_every_mode_entered_and_left_over_udp(tmp_path):

@@ -4,6 +4,7 @@
 import math
 import socket
 
+import pytest
 from pymavlink.dialects.v20 import development as mav
 
 import params
@@ -11,9 +12,9 @@ from autopilot.link.gcs_link import GcsLink
 from autopilot.loop import Autopilot, load_values
 from autopilot.paramtable import ParamTable
 from autopilot.statedir import StateDir
-from tests.gcsclient import exchange
-from tests.sitlproc import Sitl
-from tests.udpgcs import Gcs
+from tests.helpers.gcsclient import exchange
+from tests.helpers.sitlproc import Sitl
+from tests.helpers.udpgcs import Gcs
 
 
 def make(tmp_path):
@@ -67,12 +68,13 @@ def param(gcs: Gcs, name: str) -> float:
     return gcs.last["PARAM_VALUE"].param_value
 
 
+@pytest.mark.sitl
 def test_a_restart_finds_the_set_values(tmp_path):
     """Set a parameter and upload a mission over MAVLink on the running SITL, stop both
     processes, start again on the same --state-dir: the accepted set and mission are there,
     the refused ones never were."""
     from hauv import mission as msn
-    from tests.test_gcs_sitl import upload
+    from tests.helpers.udpgcs import upload
     state = tmp_path / "state"
     site = msn.site_from_values(load_values())
     lat, lon = msn.from_local(4.0, 0.0, site)

@@ -11,7 +11,13 @@ import math
 
 import numpy as np
 import pytest
-from simhelpers import (
+
+import params
+from hauv.frames import euler_321, rotation
+from sim.dynamics import Effects
+from sim.model import load_config
+from sim.simulator import Simulator
+from tests.helpers.simhelpers import (
     CFG,
     HOVER_CMD,
     INERTIA,
@@ -27,12 +33,6 @@ from simhelpers import (
     specific_force_frd,
     world_depth,
 )
-
-import params
-from hauv.frames import euler_321, rotation
-from sim.dynamics import Effects
-from sim.model import load_config
-from sim.simulator import Simulator
 
 # --- 1. Table I: hover at half speed, thrust-to-weight 4 -----------------------------------------
 

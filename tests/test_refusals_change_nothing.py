@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import development as mav
 
 from autopilot.link import gcs_link
 from autopilot.link.sim_link import BATCH, serve
-from tests.flight import GCS_ADDR, Flight
+from tests.helpers.flight import GCS_ADDR, Flight
 
 OTHER = ("127.0.0.1", 10)
 HOME = (40.5215, -74.4613)  # world.yaml's home

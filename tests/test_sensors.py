@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from simhelpers import CFG, HOVER_CMD, OFF, RATE, G, M, run, sim_at
 
 import params
 from sim.dynamics import Effects
 from sim.model import load_config
 from sim.sensors import GPS_FIX_3D, GPS_FIX_NONE, isa_pressure_hpa
 from sim.simulator import Simulator
+from tests.helpers.simhelpers import CFG, HOVER_CMD, OFF, RATE, G, M, run, sim_at
 
 # --- 11. pressure --------------------------------------------------------------------------------
 

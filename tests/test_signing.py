@@ -15,14 +15,15 @@ import sys
 import pytest
 from pymavlink.dialects.v20 import development as mav
 
-from autopilot.link import signing, telemetry
+from autopilot.link import telemetry
 from autopilot.link.gcs_link import GcsLink
 from autopilot.loop import Autopilot, load_values
 from hauv import mission as msn
+from hauv import signing
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.sitlproc import Sitl
-from tests.test_closed_loop import run
+from tests.helpers.flight import run
+from tests.helpers.sitlproc import Sitl
 
 PASSPHRASE = "hauv-test-passphrase"
 KEY = signing.passphrase_key(PASSPHRASE)
@@ -259,11 +260,12 @@ def test_the_key_file(tmp_path):
         assert str(path) in str(exc.value)
 
 
+@pytest.mark.sitl
 def test_a_bad_key_file_exits_2_with_one_line(tmp_path):
     (tmp_path / "empty").write_text("")
     missing = tmp_path / "missing"
     cmds = {"hauv-autopilot": ["autopilot.cli", "--signing-key", str(tmp_path / "empty")],
-            "hauv-sitl": ["gcs.sitl", "--signing-key", str(missing), "--log-dir",
+            "hauv-sitl": ["sitl.cli", "--signing-key", str(missing), "--log-dir",
                           str(tmp_path / "logs")],
             "hauv-gcs": ["gcs.cli", "--signing-key", str(missing), "param", "get", "X"]}
     procs = {name: subprocess.Popen([sys.executable, "-m", *cmd], stdout=subprocess.PIPE,
@@ -287,6 +289,7 @@ MISSION = "mission:\n  - takeoff: {alt: 1.2}\n  - waypoint: {north: 3, east: 0, 
           "  - rtl: {}\n"
 
 
+@pytest.mark.sitl
 def test_sitl_and_hauv_gcs_with_and_without_the_key(tmp_path):
     keyfile, wrong = tmp_path / "key", tmp_path / "wrong"
     keyfile.write_text(PASSPHRASE + "\n")

@@ -24,10 +24,8 @@ only on frames it waits on, so that each run processes the same datagrams the sa
 from __future__ import annotations
 
 import math
-import os
 import random
 import re
-import signal
 import socket
 import subprocess
 import sys
@@ -36,89 +34,34 @@ from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 
+import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v10 import common as mav1
 from pymavlink.dialects.v20 import common as mav2
 
-from gcs.launcher import free_udp_port
 from sim.hil import HilCodec
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.hilpeer import Frame, HilPeer
+from sitl.launcher import free_udp_port
+from tests.helpers.garbage import (
+    F32_MAX,
+    INF,
+    NAN,
+    Garbage,
+    draw_burst,
+    odd_float,
+    packed,
+    random_message,
+)
+from tests.helpers.hilpeer import Frame, HilPeer
+from tests.helpers.sitlproc import end, exit_code
+
+pytestmark = pytest.mark.sitl
 
 ARMED = mav2.MAV_MODE_FLAG_SAFETY_ARMED
-NAN, INF = math.nan, math.inf
-F32_MAX = 3.4028234e38
-ODD_FLOATS = [NAN, INF, -INF, F32_MAX, -F32_MAX, 1e30, -1e30, 1e9, -1e9, 0.0, -0.0, 1e-45]
 U64_MAX = 2**64 - 1
 STEP_US = 2500  # one 400 Hz frame
 REST = (0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.2, 0.0, 0.4)  # a level vehicle at rest: accel, gyro, mag
-
-
-def odd_float(rng: random.Random) -> float:
-    return rng.choice(ODD_FLOATS)
-
-
-def field_value(rng: random.Random, kind: str, n: int):
-    """A random value of a MAVLink field type (n > 1: an array), extremes often."""
-    if kind == "char":
-        return rng.randbytes(max(n, 1))
-    if n > 1:
-        return [field_value(rng, kind, 1) for _ in range(n)]
-    if kind in ("float", "double"):
-        return odd_float(rng) if rng.random() < 0.5 else rng.uniform(-1e4, 1e4)
-    bits = int(re.sub(r"\D", "", kind))
-    if kind.startswith("u"):
-        return rng.choice([0, 1, 2**bits - 1, rng.getrandbits(bits)])
-    return rng.choice([0, 1, -1, -(2 ** (bits - 1)), 2 ** (bits - 1) - 1,
-                       rng.getrandbits(bits - 1)])
-
-
-def random_message(rng: random.Random, dialect, cls=None):
-    """A message of a random type of `dialect` (or of `cls`) with random fields."""
-    cls = cls or dialect.mavlink_map[rng.choice(sorted(dialect.mavlink_map))]
-    lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
-    return cls(*(field_value(rng, t, lengths[f]) for f, t in zip(cls.fieldnames, cls.fieldtypes)))
-
-
-def packed(rng: random.Random, make: Callable[[], object], mav) -> bytes:
-    """make() packed by `mav`; another try when pymavlink refuses a value."""
-    for _ in range(20):
-        try:
-            return make().pack(mav)  # type: ignore[attr-defined]
-        except Exception:  # noqa: BLE001 - a value pymavlink cannot pack: draw again
-            continue
-    return rng.randbytes(32)
-
-
-def end(proc: subprocess.Popen) -> int:
-    """SIGTERM by PID, SIGKILL after 10 s; the exit code."""
-    if proc.poll() is None:
-        os.kill(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.kill(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=10)
-    return proc.returncode
-
-
-BURST_BYTES = 120_000  # of a receive buffer (212992 by default) per burst, with overhead
-
-
-def draw_burst(rng: random.Random, pick: Callable[[], tuple[str, bytes]]
-               ) -> list[tuple[str, bytes]]:
-    """1 to 40 hostile datagrams (kind, bytes) that fit a receive buffer together: none is
-    dropped by the kernel, so that what the peer takes does not depend on timing."""
-    out: list[tuple[str, bytes]] = []
-    used = 0
-    for _ in range(rng.randint(1, 40)):
-        if used > BURST_BYTES:
-            break
-        kind, data = pick()
-        out.append((kind, data))
-        used += len(data) + 1024
-    return out
 
 
 # ---------------------------------------------------------------- the autopilot's sim port
@@ -233,35 +176,6 @@ class SimPort:
                 self.resends += 1
                 sent_at = time.monotonic()
         return None
-
-
-class Garbage:
-    """What every maker of hostile datagrams shares: bytes that are not MAVLink, and a frame
-    of the link cut short or with a byte flipped (drawn from self.rng)."""
-
-    rng: random.Random
-    kinds: dict[str, tuple[int, Callable[[], bytes]]]  # name -> (weight, maker)
-
-    def pick(self) -> tuple[str, bytes]:
-        """A kind drawn by weight, and its datagram."""
-        names = list(self.kinds)
-        name = self.rng.choices(names, [self.kinds[n][0] for n in names])[0]
-        return name, self.kinds[name][1]()
-
-    def random_bytes(self) -> bytes:
-        return self.rng.randbytes(self.rng.randint(0, 512))
-
-    def magic_random(self) -> bytes:
-        return bytes([self.rng.choice([0xFD, 0xFE])]) + self.rng.randbytes(
-            self.rng.randint(0, 300))
-
-    def cut(self, data: bytes) -> bytes:
-        return data[:self.rng.randint(0, len(data) - 1)]
-
-    def flip(self, data: bytes) -> bytes:
-        out = bytearray(data)
-        out[self.rng.randrange(len(out))] ^= self.rng.randint(1, 255)
-        return bytes(out)
 
 
 class Hostile(Garbage):
@@ -510,7 +424,7 @@ def test_the_autopilot_sim_port_survives_a_seeded_fuzz(tmp_path):
     finally:
         gcs.close()
         port.sock.close()
-        code = end(ap.proc)
+        code = exit_code(ap.proc)
     err = ap.stderr()
     failed = re.findall(r"a datagram's handler failed \((.*?)\); dropped", err)
     summary = re.search(r"frames=\d+ gps=\d+ bad_datagrams=\d+", err)

@@ -16,7 +16,7 @@ from autopilot.loop import Autopilot, load_values
 from sim.hil import HilCodec
 from sim.model import load_config
 from sim.simulator import Simulator
-from tests.flight import SimTruth
+from tests.helpers.flight import SimTruth
 
 SIM = ("127.0.0.1", 4560)
 ROGUE = ("127.0.0.1", 4999)

@@ -8,7 +8,9 @@ import sys
 
 import pytest
 
-from gcs.launcher import free_udp_port
+from sitl.launcher import free_udp_port
+
+pytestmark = pytest.mark.sitl
 
 
 def final_up_m(sim_stderr: str) -> float:

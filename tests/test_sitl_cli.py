@@ -8,12 +8,16 @@ import subprocess
 import sys
 import time
 
-from gcs.launcher import Ports
-from tests.sitlproc import Sitl, free_instance
+import pytest
+
+from hauv.ports import Ports
+from tests.helpers.sitlproc import Sitl, free_instance
+
+pytestmark = pytest.mark.sitl
 
 
 def sitl(*args: str, timeout_s: float = 300.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gcs.sitl", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "sitl.cli", *args], capture_output=True,
                           text=True, timeout=timeout_s)
 
 

@@ -1,4 +1,4 @@
-"""Air and water gain sets, blended by immersion (the issue's "gain set per medium").
+"""Air and water gain sets, blended by immersion (a gain set per medium).
 
 A gains dataclass is read twice from the parameters: once as declared (air) and once with the
 "_W" variant of every name that has one (water). `blend` mixes them field by field.

@@ -1,33 +1,29 @@
-"""MAVLink 2 message signing for the ground-station link (`--signing-key FILE`).
+"""MAVLink 2 message signing for the ground-station link (`--signing-key FILE`; the key and its
+set-up: hauv.signing).
 
-The key is sha256 of a passphrase, the first line of FILE, exactly as MAVProxy's `signing setup
-PASSPHRASE` derives it. pymavlink signs every message out and checks every one in (the
-signature, and a timestamp that must grow per sender stream: a replay fails). A message that
-fails, or carries no signature, is acted on only if it reads and changes nothing (READ_ONLY,
-and COMMAND_LONG/INT asking for a message), so a ground station without the key can still
-watch. Anything else is dropped and counted; a refused command, mode, parameter set or mission
-write is answered as a refusal (COMMAND_ACK DENIED, the PARAM_VALUE in force, MISSION_ACK
-DENIED) to its sender, with a WARNING STATUSTEXT naming it at most every WARN_EVERY_S per
-sender and message. A ground station with another key cannot read those answers: it drops
-our signatures as we drop its.
+pymavlink signs every message out and checks every one in (the signature, and a timestamp that
+must grow per sender stream: a replay fails). A message that fails, or carries no signature, is
+acted on only if it reads and changes nothing (READ_ONLY, and COMMAND_LONG/INT asking for a
+message), so a ground station without the key can still watch. Anything else is dropped and
+counted; a refused command, mode, parameter set or mission write is answered as a refusal
+(COMMAND_ACK DENIED, the PARAM_VALUE in force, MISSION_ACK DENIED) to its sender, with a
+WARNING STATUSTEXT naming it at most every WARN_EVERY_S per sender and message. A ground
+station with another key cannot read those answers: it drops our signatures as we drop its.
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
 import time
-from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import development as mavlink
 
+from hauv.signing import setup
+
 if TYPE_CHECKING:
     from autopilot.link.gcs_link import GcsLink
 
-EPOCH_2015_S = 1420070400  # signing timestamps count 10 us units from 2015-01-01 00:00 UTC
 WARN_EVERY_S = 2.0
 WARNED_MAX = 256  # remembered (sender, message) pairs before the stale ones are forgotten
 
@@ -52,85 +48,6 @@ WRITES = COMMANDS | MISSION_WRITES | {  # what a refusal is said for: the link w
     mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED,
     mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT,
     mavlink.MAVLINK_MSG_ID_REQUEST_DATA_STREAM, mavlink.MAVLINK_MSG_ID_SETUP_SIGNING}
-
-
-def passphrase_key(passphrase: str) -> bytes:
-    """The 32-byte secret key of a passphrase: sha256 of its ASCII bytes (MAVProxy's)."""
-    return hashlib.sha256(passphrase.encode("ascii")).digest()
-
-
-def load_key(path: str | Path) -> bytes:
-    """The secret key from a passphrase file (its first line, without the line end);
-    ValueError naming the file if it is missing, unreadable or empty, or if the passphrase is
-    not one word of printable ASCII (MAVProxy's `signing setup` takes one word)."""
-    where = f"--signing-key {path}"
-    try:
-        text = Path(path).read_text(encoding="ascii")
-    except OSError as exc:
-        raise ValueError(f"{where}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{where}: the passphrase must be printable ASCII") from None
-    lines = text.splitlines()
-    phrase = lines[0] if lines else ""
-    if not phrase:
-        raise ValueError(f"{where}: empty; its first line is the passphrase")
-    if not all(33 <= ord(ch) <= 126 for ch in phrase):
-        raise ValueError(f"{where}: the passphrase must be one word of printable ASCII, "
-                         "no spaces (as MAVProxy's `signing setup PASSPHRASE` takes it)")
-    return passphrase_key(phrase)
-
-
-def now_10us() -> int:
-    """The wall clock as a signing timestamp (10 us units since 2015)."""
-    return int((time.time() - EPOCH_2015_S) * 1e5)
-
-
-class WallClockSigning(mavlink.MAVLinkSigning):
-    """pymavlink's signing state with a timestamp never behind the wall clock. pymavlink only
-    counts up by one per message from its start, so a link up for long falls minutes behind,
-    and a peer that joins later rejects its stream as stale (more than a minute old)."""
-
-    @property
-    def timestamp(self) -> int:
-        return max(self._stamp, now_10us())
-
-    @timestamp.setter
-    def timestamp(self, value: int) -> None:
-        self._stamp = value
-
-
-def setup(mav: mavlink.MAVLink, key: bytes,
-          allow_unsigned: Callable[[mavlink.MAVLink, int], bool] | None,
-          link_id: int = 0) -> None:
-    """Sign every message `mav` packs with `key` and check every one it parses. A frame that
-    fails the check (or is unsigned) is parsed only if allow_unsigned(mav, msg_id) says so,
-    with get_signed() False; else it comes out as BAD_DATA."""
-    signing = WallClockSigning()
-    signing.secret_key, signing.sign_outgoing = key, True
-    signing.allow_unsigned_callback, signing.link_id = allow_unsigned, link_id
-    mav.signing = signing
-    check = mav.check_signature
-
-    def check_keeping_streams(msgbuf: bytearray, src_system: int, src_component: int) -> bool:
-        # pymavlink records a stream's new timestamp before it compares the signature: a forged
-        # frame stamped far ahead would make the real sender's frames look like replays
-        stream = (msgbuf[-13], src_system, src_component)
-        before = signing.stream_timestamps.get(stream)
-        if check(msgbuf, src_system, src_component):
-            return True
-        if before is None:
-            signing.stream_timestamps.pop(stream, None)
-        else:
-            signing.stream_timestamps[stream] = before
-        return False
-
-    mav.check_signature = check_keeping_streams
-
-
-def client_link_id() -> int:
-    """A signing link id per ground-station process (1-255), so that two of them with the same
-    sysid and compid keep separate timestamp streams."""
-    return os.getpid() % 255 + 1
 
 
 def read_only(m) -> bool:

@@ -29,9 +29,7 @@ from autopilot import failsafe as fs
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.messages import EscTelemetry, GpsFix, ImuFrame, TruthState
 from hauv.frames import EARTH_RADIUS_M
-
-ESC_ARRAY_ID = 1  # the sim's DEBUG_FLOAT_ARRAY "ESC": speed [0:8] rad/s, current [8:16] A,
-# bus voltage [16] V and current [17] A
+from hauv.hil import ESC_ARRAY_ID, esc_layout
 
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 # beyond any IMU's full scale (200 g, 100 rad/s, 100 gauss), each axis: not a reading. The
@@ -211,10 +209,10 @@ class SimLink:
                                    m.satellites_visible))
             elif (mid == mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
                   and m.array_id == ESC_ARRAY_ID):
-                n = len(self.ap.geom)
-                self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(m.data[:n]),
-                                         tuple(m.data[n:2 * n]), m.data[2 * n],
-                                         m.data[2 * n + 1]))
+                speed, current, bus_v, bus_a = esc_layout(len(self.ap.geom))
+                d = m.data
+                self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(d[speed]), tuple(d[current]),
+                                         d[bus_v], d[bus_a]))
             elif mid == mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION and self.ap.ground_truth:
                 self.ap.truth(self._truth(m))
             elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:

@@ -16,8 +16,11 @@ from typing import TYPE_CHECKING
 from pymavlink.dialects.v20 import development as mavlink
 
 from autopilot import failsafe as fs
+from hauv import media
 from hauv import mission as msn
 from hauv.frames import euler_321
+from hauv.media import AIR, MEDIUM_NUMBER, WATER
+from hauv.modes import MODES
 
 if TYPE_CHECKING:
     from autopilot.loop import Autopilot
@@ -90,7 +93,7 @@ def position(ap: Autopilot) -> list:
 def medium(ap: Autopilot) -> list:
     wet = ap.wet
     bits = sum(1 << i for i, w in enumerate(wet) if w)
-    med = 2 if all(wet) else (1 if any(wet) else 0)
+    med = MEDIUM_NUMBER[media.of_rotors(wet)]
     return [mavlink.MAVLink_named_value_int_message(_ms(ap), b"WET", bits),
             mavlink.MAVLink_named_value_int_message(_ms(ap), b"MEDIUM", med)]
 
@@ -215,7 +218,6 @@ def standard_number(name: str | None) -> int:
 
 def available_modes(index: int = 0) -> list:
     """AVAILABLE_MODES for mode `index` (1-based), or all of them for 0."""
-    from autopilot.modes.registry import MODES
     out = []
     for i, info in enumerate(MODES, start=1):
         if index not in (0, i):
@@ -228,8 +230,7 @@ def available_modes(index: int = 0) -> list:
 
 def mode_by_standard(number: int, in_water: bool):
     """The registry mode for a MAV_STANDARD_MODE in the current medium, or None."""
-    from autopilot.modes.registry import MODES, WATER
-    want = WATER if in_water else "air"
+    want = WATER if in_water else AIR
     matches = [m for m in MODES if standard_number(m.standard) == number
                and m.standard is not None]
     for m in matches:

@@ -1,1 +1,2 @@
-"""Flight and dive modes; their identity lives in one table (registry.py)."""
+"""What each flight and dive mode does (behaviours, legs, AUTO); their identity and properties
+live in one table, hauv.modes."""

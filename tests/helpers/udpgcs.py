@@ -7,7 +7,8 @@ import time
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import development as mav
 
-from autopilot.modes.registry import mode
+from hauv import mission as msn
+from hauv.modes import mode
 
 
 class Gcs:
@@ -83,3 +84,23 @@ class Gcs:
 
     def armed(self) -> bool:
         return bool(self.last["HEARTBEAT"].base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
+
+
+def upload(gcs: Gcs, items: list[msn.MissionItem]) -> int:
+    """The MAVLink mission upload as a GCS makes it; the MISSION_ACK's type."""
+    gcs.last.pop("MISSION_ACK", None)
+    gcs.conn.mav.mission_count_send(1, 1, len(items), 0)
+    answered: set[int] = set()
+    for _ in range(10 * len(items)):
+        gcs.wait(lambda: "MISSION_ACK" in gcs.last or (
+            "MISSION_REQUEST_INT" in gcs.last
+            and gcs.last["MISSION_REQUEST_INT"].seq not in answered), 3, "a request")
+        if "MISSION_ACK" in gcs.last:
+            return gcs.last["MISSION_ACK"].type
+        seq = gcs.last["MISSION_REQUEST_INT"].seq
+        it = items[seq]
+        gcs.conn.mav.mission_item_int_send(
+            1, 1, seq, it.frame, it.command, 0, 1, it.param1, it.param2, it.param3, it.param4,
+            round(it.lat_deg * 1e7), round(it.lon_deg * 1e7), it.alt_m, 0)
+        answered.add(seq)
+    raise AssertionError("the upload never ended")

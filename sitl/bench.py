@@ -3,7 +3,7 @@ in one run, with the per-tick budget, a paced real-time run, the transitions' qu
 100-item upload. Medians over repeats; the machine is described in the output.
 
   1. The floor: a bare pymavlink HIL_SENSOR / HIL_ACTUATOR_CONTROLS ping-pong between two
-     processes (sim.bench), no physics, no control.
+     processes (sitl.simbench), no physics, no control.
   2. The full stack: hauv-sim and hauv-autopilot in lockstep at 400 Hz, the estimator, the
      whole cascade, the allocation and the default streams to a GCS socket, over a fixed
      mission (takeoff, a dive, a breach, RTL): real-time factor and its ratio to (1).
@@ -27,7 +27,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from gcs.launcher import Options, Sitl, free_udp_port
+from sitl.launcher import Options, Sitl, free_udp_port
 
 BENCH_MISSION = """mission:
   - takeoff: {alt: 1.2}
@@ -43,13 +43,13 @@ TARGETS = {"rtf": 15.0, "ratio": 0.5, "rate_err": 0.01, "late": 0.01, "cross_s":
 def machine() -> str:
     import pymavlink
 
-    from sim.bench import _cpu_name
+    from sitl.simbench import cpu_name
     try:
         import fastcrc  # noqa: F401
         crc = "native CRC (fastcrc)"
     except ImportError:
         crc = "pure-Python CRC"
-    return (f"{_cpu_name()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
+    return (f"{cpu_name()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
             f"pymavlink {pymavlink.__version__}, {crc}")
 
 
@@ -60,7 +60,7 @@ def _opts(tmp: Path, name: str, cpu: int | None, speedup: float = 0.0) -> Option
 def full_stack(tmp: Path, cpu: int | None, k: int) -> tuple[float, float]:
     """(real-time factor, frames per second) of one lockstep flight of BENCH_MISSION, from
     the MISSION_START to the sim's end."""
-    from gcs.sitl import fly
+    from sitl.cli import fly
     mission = tmp / "bench.yaml"
     mission.write_text(BENCH_MISSION)
     opt = _opts(tmp, f"stack{k}", cpu)
@@ -211,8 +211,8 @@ def transitions(tmp: Path, cut: int, cpu: int | None) -> dict:
     """The demo mission, cut on or off: per crossing (duration s, height reversal m, largest
     tilt deg), and the first crossing's peaks (wetting rotor A, vertical accel m/s^2)."""
     import missions
-    from gcs.sitl import fly
     from sim.truthlog import crossing_peaks, crossings, read
+    from sitl.cli import fly
     opt = _opts(tmp, f"cut{cut}", cpu)
     opt.params = str(tmp / f"cut{cut}.yaml")
     Path(opt.params).write_text(f"CUT_ENABLE: {cut}\n")
@@ -302,7 +302,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"machine: {machine()}")
     pin = f"pinned to CPU {cpu}" if cpu is not None else "unpinned"
     print(f"lockstep processes: {pin}; repeats {args.repeats}, medians shown\n", flush=True)
-    from sim.bench import echo_floor
+    from sitl.simbench import echo_floor
     T = TARGETS
     with tempfile.TemporaryDirectory(prefix="hauv-bench-") as d:
         tmp = Path(args.keep or d)

@@ -17,7 +17,7 @@ import threading
 import time
 from pathlib import Path
 
-from gcs.launcher import Ports
+from hauv.ports import Ports
 
 
 def _free(port: int, kind: int = socket.SOCK_DGRAM) -> bool:
@@ -50,8 +50,8 @@ def free_tcp_port() -> int:
         return s.getsockname()[1]
 
 
-def end(p: subprocess.Popen, grace_s: float = 15.0) -> bool:
-    """SIGTERM, then SIGKILL after grace_s, by PID; False if it had to be killed."""
+def stop(p: subprocess.Popen, grace_s: float = 15.0) -> tuple[int, bool]:
+    """SIGTERM, then SIGKILL after grace_s, by PID: (exit code, whether it ended by itself)."""
     if p.poll() is None:
         os.kill(p.pid, signal.SIGTERM)
         try:
@@ -59,8 +59,18 @@ def end(p: subprocess.Popen, grace_s: float = 15.0) -> bool:
         except subprocess.TimeoutExpired:
             os.kill(p.pid, signal.SIGKILL)
             p.wait(timeout=grace_s)
-            return False
-    return True
+            return p.returncode, False
+    return p.returncode, True
+
+
+def end(p: subprocess.Popen, grace_s: float = 15.0) -> bool:
+    """SIGTERM, then SIGKILL after grace_s, by PID; False if it had to be killed."""
+    return stop(p, grace_s)[1]
+
+
+def exit_code(p: subprocess.Popen, grace_s: float = 10.0) -> int:
+    """SIGTERM, then SIGKILL after grace_s, by PID; the exit code."""
+    return stop(p, grace_s)[0]
 
 
 class Sitl:
@@ -72,7 +82,7 @@ class Sitl:
         self.ports = Ports(self.instance)
         self.log_dir = log_dir
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "gcs.sitl", "--instance", str(self.instance), "--speedup",
+            [sys.executable, "-m", "sitl.cli", "--instance", str(self.instance), "--speedup",
              f"{speedup:g}", "--log-dir", str(log_dir), *extra],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines = Lines(self.proc)

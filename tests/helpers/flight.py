@@ -150,3 +150,13 @@ class Flight(SimTruth):
         self.send(self.g.command_long_encode(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0,
                                              mav.MAVLINK_MSG_ID_SYS_STATUS, 0, 0, 0, 0, 0, 0))
         return bool(self.of("SYS_STATUS")[-1].onboard_control_sensors_health & bit)
+
+
+def run(sim: Simulator, ap: Autopilot, seconds: float, each=None) -> TickOutput | None:
+    """Fly `seconds` of 400 Hz frames in process; each(out) after every tick; the last output."""
+    out = None
+    for _ in range(round(seconds * 400)):
+        out = frame(sim, ap)
+        if each:
+            each(out)
+    return out

@@ -26,7 +26,7 @@ from pymavlink.dialects.v20 import common as mavlink
 HOVER = 0.49994
 
 
-def _cpu_name() -> str:
+def cpu_name() -> str:
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as f:
             for line in f:
@@ -134,7 +134,7 @@ def _free_port() -> int:
 
 def _start_responder(cpu: int | None, idle_s: float) -> tuple[subprocess.Popen, int]:
     port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "sim.bench", "--role", "responder",
+    proc = subprocess.Popen([sys.executable, "-m", "sitl.simbench", "--role", "responder",
                              "--port", str(port), "--idle", str(idle_s)],
                             stdout=subprocess.PIPE, text=True)
     _pin(proc.pid, cpu)
@@ -172,7 +172,7 @@ def pinger(port: int, round_trips: int) -> None:
 def echo_floor(round_trips: int, cpu: int | None) -> float:
     """Round trips per second of the bare pymavlink HIL ping-pong (two fresh processes)."""
     proc, port = _start_responder(cpu, idle_s=0.5)
-    ping = subprocess.Popen([sys.executable, "-m", "sim.bench", "--role", "pinger",
+    ping = subprocess.Popen([sys.executable, "-m", "sitl.simbench", "--role", "pinger",
                              "--port", str(port), "--count", str(round_trips)],
                             stdout=subprocess.PIPE, text=True)
     _pin(ping.pid, cpu)
@@ -223,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_pin and hasattr(os, "sched_getaffinity"):
         cpu = min(os.sched_getaffinity(0))
     pin = f"both processes pinned to CPU {cpu}" if cpu is not None else "unpinned"
-    print(f"machine: {_cpu_name()}, {os.cpu_count()} logical CPUs, Python "
+    print(f"machine: {cpu_name()}, {os.cpu_count()} logical CPUs, Python "
           f"{platform.python_version()}, {pin}")
     print(f"repeats: {args.repeats} (medians shown)\n")
     core = time_core(args.steps, args.repeats)

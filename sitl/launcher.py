@@ -1,8 +1,7 @@
 """The two SITL processes, started and ended together: hauv-autopilot, then hauv-sim, on
 matching loopback ports, each writing its own log, plus a tlog of the ground-station traffic.
 
-Ports for instance N (as PX4 and ArduPilot SITL number them): the autopilot listens for the sim
-on 4560 + 10N and sends to ground stations on 14550 + 10N and to APIs on 14540 + 10N. The tlog
+Ports for instance N are hauv.ports' plan (as PX4 and ArduPilot SITL number them). The tlog
 recorder is one more output on a free port. Children are ended by PID: SIGTERM, then SIGKILL
 after a grace period.
 """
@@ -20,29 +19,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hauv.ports import Ports
+
 READY_TIMEOUT_S = 15.0  # the autopilot says it is listening within this (imports included)
 GRACE_S = 10.0
 
 
 class LaunchError(RuntimeError):
     """A child that could not start or died; the message names it and its log."""
-
-
-@dataclass(frozen=True)
-class Ports:
-    instance: int = 0
-
-    @property
-    def sim(self) -> int:
-        return 4560 + 10 * self.instance
-
-    @property
-    def gcs(self) -> int:
-        return 14550 + 10 * self.instance
-
-    @property
-    def api(self) -> int:
-        return 14540 + 10 * self.instance
 
 
 class TlogRecorder:

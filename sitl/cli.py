@@ -1,6 +1,6 @@
 """hauv-sitl: the whole SITL in one command, as ArduPilot's sim_vehicle.py.
 
-`hauv-sitl` starts hauv-autopilot and hauv-sim as separate processes (gcs.launcher) and runs
+`hauv-sitl` starts hauv-autopilot and hauv-sim as separate processes (sitl.launcher) and runs
 until Ctrl-C or SIGTERM, which end both: connect QGroundControl or MAVProxy to udp 14550 and
 MAVSDK to 14540 (plus 10 per --instance). `--mission FILE --auto` uploads the mission over
 MAVLink as a ground station does, starts it, waits for the landing, prints a summary and exits
@@ -20,9 +20,10 @@ import time
 from pathlib import Path
 
 import missions
-from autopilot.link.signing import load_key
 from gcs.client import GcsError, Vehicle
-from gcs.launcher import LaunchError, Options, Ports, Sitl, free_udp_port
+from hauv.ports import Ports
+from hauv.signing import load_key
+from sitl.launcher import LaunchError, Options, Sitl, free_udp_port
 
 
 def summary(truth_csv: Path) -> str:
@@ -94,7 +95,7 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["bench"]:
-        from gcs.bench import main as bench
+        from sitl.bench import main as bench
         return bench(argv[1:])
     args = parser().parse_args(argv)
     auto = args.auto or args.demo
@@ -251,6 +252,17 @@ def report(sitl: Sitl, done: bool, mission: str, plot: bool) -> int:
     print(f"tlog:  {sitl.tlog}\ntruth: {sitl.truth}\nlogs:  {sitl.ap_log}, {sitl.sim_log}"
           + (f"\nplot:  {png}" if png else ""))
     return 0 if done else 1
+
+
+def sim_main(argv: list[str] | None = None) -> int:
+    """The hauv-sim command: `hauv-sim bench` times the simulator (sitl.simbench, which needs
+    the whole stack's tools); anything else is the physics process itself (sim.cli)."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["bench"]:
+        from sitl.simbench import main as bench
+        return bench(argv[1:])
+    from sim.cli import main as sim_cli
+    return sim_cli(argv)
 
 
 if __name__ == "__main__":

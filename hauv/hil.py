@@ -1,0 +1,35 @@
+"""The HIL link's own vocabulary beside PX4's simulator messages: the DEBUG_FLOAT_ARRAY ids
+and layouts the sim sends and the autopilot (or a test) reads, and the sim's identity.
+
+ESC (array id 1): data[0:8] rotor speed (rad/s), data[8:16] motor current (A), data[16] bus
+voltage (V), data[17] bus current (A), motor order of params/vehicle.yaml.
+ROTOR_TRU (array id 2, ground truth): data[0:8] thrust (N), data[8:16] wet fraction (0 air ..
+1 water), data[16:24] hub depth (m).
+"""
+
+from __future__ import annotations
+
+ESC_ARRAY_ID = 1
+ESC_ARRAY_NAME = b"ESC"
+TRUTH_ARRAY_ID = 2
+TRUTH_ARRAY_NAME = b"ROTOR_TRU"
+DEBUG_ARRAY_LEN = 58  # DEBUG_FLOAT_ARRAY's data field
+SIM_SYSTEM_ID = 1
+
+
+def esc_layout(n: int) -> tuple[slice, slice, int, int]:
+    """Where an ESC array holds (speeds, currents, bus voltage index, bus current index) for
+    n rotors."""
+    return slice(0, n), slice(n, 2 * n), 2 * n, 2 * n + 1
+
+
+def esc_data(omega_rad_s, current_a, bus_v: float, bus_a: float) -> list[float]:
+    """An ESC array's data, padded to the field's length."""
+    data = [*omega_rad_s, *current_a, bus_v, bus_a]
+    return data + [0.0] * (DEBUG_ARRAY_LEN - len(data))
+
+
+def truth_data(thrust_n, wet, depth_m) -> list[float]:
+    """A ROTOR_TRU array's data, padded to the field's length."""
+    data = [*thrust_n, *wet, *depth_m]
+    return data + [0.0] * (DEBUG_ARRAY_LEN - len(data))
