@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import signal
 import sys
+from pathlib import Path
 
+from hauv.ports import HOST, SIM_BASE
 from params import ParamError
 
 
@@ -47,8 +50,9 @@ def parser() -> argparse.ArgumentParser:
                     "speed and current) and BATTERY_STATUS to the autopilot; takes "
                     "HIL_ACTUATOR_CONTROLS (controls[0..7] = rotor speed / 773.1 rad/s, applied "
                     "while mode has the armed flag). 'hauv-sim bench' runs the benchmark.")
-    ap.add_argument("--autopilot", type=_hostport, default=("127.0.0.1", 4560), metavar="HOST:PORT",
-                    help="where the autopilot listens for HIL messages (default 127.0.0.1:4560)")
+    ap.add_argument("--autopilot", type=_hostport, default=(HOST, SIM_BASE), metavar="HOST:PORT",
+                    help="where the autopilot listens for HIL messages (default "
+                         f"{HOST}:{SIM_BASE})")
     ap.add_argument("--bind", type=_hostport, default=("127.0.0.1", 0), metavar="HOST:PORT",
                     help="the sim's own UDP address (default 127.0.0.1, any free port)")
     ap.add_argument("--speedup", type=_finite(0.0, 1e6, "speedup"), default=1.0, metavar="S",
@@ -85,6 +89,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--stop-on-disarm", type=_finite(0.0, 1e6, "stop-on-disarm"), default=None,
                     metavar="S", help="end the run once the autopilot, having armed, has been "
                                       "disarmed for S seconds of sim time (a finished mission)")
+    ap.add_argument("--stats", default=None, metavar="FILE",
+                    help="at exit, write the run's counters (frames, resends, stale replies, "
+                         "late frames, bad datagrams, wall seconds, final position) to FILE "
+                         "as JSON")
     ap.add_argument("--no-lockstep", action="store_true",
                     help="free-run on the wall clock with the latest commands (needs speedup > 0)")
     return ap
@@ -104,10 +112,10 @@ def main(argv: list[str] | None = None) -> int:
         cfg = load_config(args.world, args.vehicle)
         start = None if args.start is None else (args.start[0], args.start[1], -args.start[2])
         sim = Simulator(cfg, start_ned_m=start, seed=args.seed, rate_hz=args.rate,
-                        substeps=args.substeps, yaw_rad=math.radians(args.yaw))
+                        substeps=args.substeps, yaw_rad=math.radians(args.yaw),
+                        truth_rate_hz=args.truth_rate)
         server = SimServer(sim, args.autopilot, bind=args.bind, speedup=args.speedup,
-                           lockstep=not args.no_lockstep, resend_s=args.resend,
-                           truth_rate_hz=args.truth_rate)
+                           lockstep=not args.no_lockstep, resend_s=args.resend)
         server.stop_on_disarm_s = args.stop_on_disarm
         truth = None
         if args.log:
@@ -135,6 +143,8 @@ def main(argv: list[str] | None = None) -> int:
         server.run(duration_s=args.duration)
     finally:
         log(server.summary())
+        if args.stats:
+            Path(args.stats).write_text(json.dumps(server.counters()) + "\n")
         server.close()
         if truth is not None:
             truth.close()

@@ -5,7 +5,8 @@ Out, one datagram per frame, MAVLink 2, common dialect:
                         pressure (hPa: ISA in air, hydrostatic at the sensor under water),
                         pressure altitude (m AMSL), temperature (degC of the medium).
   HIL_GPS               at gps_rate_hz; under water fix_type 1 (NO_FIX) with zero position.
-  HIL_STATE_QUATERNION  ground truth at the truth rate, default 50 Hz (tests and debugging only).
+  HIL_STATE_QUATERNION  ground truth at the sim's truth rate, default 50 Hz (tests and debugging
+                        only).
   DEBUG_FLOAT_ARRAY "ESC" (array_id 1) at esc_telemetry_hz: data[0:8] rotor speed (rad/s),
                         data[8:16] motor current (A), data[16] bus voltage (V), data[17] bus
                         current (A), motor order as params/vehicle.yaml.
@@ -19,11 +20,12 @@ omega_max_air, applied only while `mode` has MAV_MODE_FLAG_SAFETY_ARMED.
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from hauv.frames import EARTH_RADIUS_M, rotation
 from hauv.hil import (
     ESC_ARRAY_ID,
     ESC_ARRAY_NAME,
@@ -33,7 +35,7 @@ from hauv.hil import (
     esc_data,
     truth_data,
 )
-from sim.simulator import Simulator
+from sim.output import BatteryReport, FrameOutput, GroundTruth
 
 SYSTEM_ID = SIM_SYSTEM_ID
 COMPONENT_ID = mavlink.MAV_COMP_ID_USER1  # the sim is not the autopilot (compid 1)
@@ -58,40 +60,42 @@ class ActuatorReply:
 
 
 class HilCodec:
-    """Packs a Simulator's frame into one datagram; decodes replies. Counts what it rejects."""
+    """Packs a sim frame's output into one datagram; decodes replies. Counts what it rejects.
 
-    def __init__(self, truth_rate_hz: float = 50.0) -> None:
-        """truth_rate_hz: ground-truth rate, rounded to a whole number of frames; 0 sends none."""
+    Packing is a function of the frame alone (and the MAVLink sequence number it advances).
+    stage_timer, when set, is called with ("sim encode" | "sim decode", wall seconds).
+    """
+
+    def __init__(self) -> None:
         self.mav = mavlink.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=COMPONENT_ID)
         self.mav.robust_parsing = True
-        self.truth_rate_hz = truth_rate_hz
         self.bad_datagrams = 0
         self.bad_messages = 0
         self.invalid_controls = 0
+        self.stage_timer: Callable[[str, float], None] | None = None
         self._sensor = mavlink.MAVLink_hil_sensor_message(0, *([0.0] * 13), SENSOR_FIELDS)
         self._esc = mavlink.MAVLink_debug_float_array_message(0, ESC_ARRAY_NAME, ESC_ARRAY_ID)
         self._truth = mavlink.MAVLink_debug_float_array_message(0, TRUTH_ARRAY_NAME,
                                                                   TRUTH_ARRAY_ID)
-        self._every: tuple[int, int, int] | None = None  # frames between ESC, battery, truth
 
     def _pack(self, msg: mavlink.MAVLink_message) -> bytes:
         buf = msg.pack(self.mav)
         self.mav.seq = (self.mav.seq + 1) & 0xFF
         return buf
 
-    def _decimation(self, sim: Simulator) -> tuple[int, int, int]:
-        vals = sim.cfg.values
-        rates = (vals["esc_telemetry_hz"], vals["battery_telemetry_hz"], self.truth_rate_hz)
-        return tuple(max(1, round(sim.rate_hz / r)) if r > 0 else 0 for r in rates)
+    def frame(self, out: FrameOutput) -> bytes:
+        """The datagram of one frame's output."""
+        timer = self.stage_timer
+        if timer is None:
+            return self._frame(out)
+        t0 = time.perf_counter()
+        data = self._frame(out)
+        timer("sim encode", time.perf_counter() - t0)
+        return data
 
-    def frame(self, sim: Simulator) -> bytes:
-        """The datagram for the sim's current frame."""
-        if self._every is None:
-            self._every = self._decimation(sim)
-        esc_n, bat_n, truth_n = self._every
-        k = sim.frame
-        usec = sim.time_usec
-        imu = sim.imu()
+    def _frame(self, out: FrameOutput) -> bytes:
+        usec = out.time_usec
+        imu = out.imu
         m = self._sensor
         m.time_usec = usec
         m.xacc, m.yacc, m.zacc = imu.accel_frd_m_s2
@@ -100,68 +104,45 @@ class HilCodec:
         m.abs_pressure = imu.abs_pressure_hpa
         m.pressure_alt = imu.pressure_alt_m
         m.temperature = imu.temperature_degc
-        out = [self._pack(m)]
-        gps = sim.gps()
+        parts = [self._pack(m)]
+        gps = out.gps
         if gps is not None:
             v = gps.vel_ned_cm_s
             fix = gps.fix_type >= 3
             speed = round(math.hypot(v[0], v[1])) if fix else 65535
             cog = round(math.degrees(math.atan2(v[1], v[0])) * 100) % 36000 if fix else 65535
-            out.append(self._pack(mavlink.MAVLink_hil_gps_message(
+            parts.append(self._pack(mavlink.MAVLink_hil_gps_message(
                 usec, gps.fix_type, gps.lat_e7, gps.lon_e7, gps.alt_amsl_mm, gps.eph_cm,
                 gps.epv_cm, min(speed, 65535), v[0], v[1], v[2], cog, gps.satellites)))
-        if esc_n and k % esc_n == 0:
-            mb = sim.motors
+        esc = out.esc
+        if esc is not None:
             e = self._esc
             e.time_usec = usec
-            e.data = esc_data(mb.omega_rad_s, mb.current_a, sim.battery.voltage_v,
-                              mb.bus_current_a)
-            out.append(self._pack(e))
-        if bat_n and k % bat_n == 0:
-            out.append(self._pack(self._battery(sim)))
-        if truth_n and k % truth_n == 0:
-            out.append(self._pack(self._state(sim)))
-            rep = sim.rotors()
+            e.data = esc_data(esc.omega_rad_s, esc.current_a, esc.bus_voltage_v,
+                              esc.bus_current_a)
+            parts.append(self._pack(e))
+        if out.battery is not None:
+            parts.append(self._pack(_battery(out.battery)))
+        truth = out.truth
+        if truth is not None:
+            parts.append(self._pack(_state(usec, truth)))
             tr = self._truth
             tr.time_usec = usec
-            tr.data = truth_data(rep.thrust_n, rep.wet, sim.body.rotor_depths_m())
-            out.append(self._pack(tr))
-        return b"".join(out)
-
-    def _battery(self, sim: Simulator) -> mavlink.MAVLink_message:
-        b = sim.battery
-        cell_mv = min(65534, round(1000 * b.voltage_v / b.cells))
-        first, ext = min(b.cells, 10), min(max(b.cells - 10, 0), 4)
-        cells = [cell_mv] * first + [65535] * (10 - first)
-        cells_ext = [cell_mv] * ext + [0] * (4 - ext)  # cells 11-14; 0 means not present
-        return mavlink.MAVLink_battery_status_message(
-            0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, _INT16, cells,
-            _i16(100 * b.current_a), round(b.consumed_mah), round(b.energy_j / 100),
-            max(0, min(100, round(100 * b.soc))), voltages_ext=cells_ext)  # 0 % once empty
-
-    def _state(self, sim: Simulator) -> mavlink.MAVLink_message:
-        s = sim.state
-        vals = sim.cfg.values
-        lat0 = math.radians(vals["home_lat_deg"])
-        lat = vals["home_lat_deg"] + math.degrees(s[0] / EARTH_RADIUS_M)
-        lon = vals["home_lon_deg"] + math.degrees(s[1] / (EARTH_RADIUS_M * math.cos(lat0)))
-        qw, qx, qy, qz = s[6:10]
-        # true specific force in body axes (mG)
-        an, ae, ad = sim.accel_ned_m_s2
-        ad -= sim.model.g_m_s2
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
-        mg = 1000.0 / 9.80665
-        speed = round(100 * math.sqrt(s[3] ** 2 + s[4] ** 2 + s[5] ** 2))
-        return mavlink.MAVLink_hil_state_quaternion_message(
-            sim.time_usec, [qw, qx, qy, qz], s[10], s[11], s[12],
-            round(lat * 1e7), round(lon * 1e7), round(1000 * (vals["surface_alt_amsl_m"] - s[2])),
-            _i16(100 * s[3]), _i16(100 * s[4]), _i16(100 * s[5]), min(speed, 65535),
-            min(speed, 65535), _i16(mg * (r00 * an + r10 * ae + r20 * ad)),
-            _i16(mg * (r01 * an + r11 * ae + r21 * ad)),
-            _i16(mg * (r02 * an + r12 * ae + r22 * ad)))
+            tr.data = truth_data(truth.rotors.thrust_n, truth.rotors.wet, truth.rotor_depths_m)
+            parts.append(self._pack(tr))
+        return b"".join(parts)
 
     def decode(self, data: bytes) -> list[ActuatorReply]:
         """Actuator replies in one datagram. Garbage is counted, never raised."""
+        timer = self.stage_timer
+        if timer is None:
+            return self._decode(data)
+        t0 = time.perf_counter()
+        replies = self._decode(data)
+        timer("sim decode", time.perf_counter() - t0)
+        return replies
+
+    def _decode(self, data: bytes) -> list[ActuatorReply]:
         mav = self.mav
         try:
             msgs = mav.parse_buffer(data) or []
@@ -189,3 +170,25 @@ class HilCodec:
                 continue
             out.append(ActuatorReply(msg.time_usec, tuple(ctl), bool(msg.mode & ARMED_FLAG)))
         return out
+
+
+def _battery(b: BatteryReport) -> mavlink.MAVLink_message:
+    cell_mv = min(65534, round(1000 * b.voltage_v / b.cells))
+    first, ext = min(b.cells, 10), min(max(b.cells - 10, 0), 4)
+    cells = [cell_mv] * first + [65535] * (10 - first)
+    cells_ext = [cell_mv] * ext + [0] * (4 - ext)  # cells 11-14; 0 means not present
+    return mavlink.MAVLink_battery_status_message(
+        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, _INT16, cells,
+        _i16(100 * b.current_a), round(b.consumed_mah), round(b.energy_j / 100),
+        max(0, min(100, round(100 * b.soc))), voltages_ext=cells_ext)  # 0 % once empty
+
+
+def _state(time_usec: int, t: GroundTruth) -> mavlink.MAVLink_message:
+    vn, ve, vd = t.vel_ned_m_s
+    fx, fy, fz = t.specific_force_frd_m_s2
+    mg = 1000.0 / 9.80665
+    speed = min(round(100 * math.sqrt(vn ** 2 + ve ** 2 + vd ** 2)), 65535)
+    return mavlink.MAVLink_hil_state_quaternion_message(
+        time_usec, list(t.quat), *t.rate_frd_rad_s, round(t.lat_deg * 1e7),
+        round(t.lon_deg * 1e7), round(1000 * t.alt_amsl_m), _i16(100 * vn), _i16(100 * ve),
+        _i16(100 * vd), speed, speed, _i16(mg * fx), _i16(mg * fy), _i16(mg * fz))

@@ -20,7 +20,7 @@ import sys
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 from sim.hil import HilCodec
 from sim.simulator import Simulator
@@ -44,8 +44,7 @@ class SimServer:
 
     def __init__(self, sim: Simulator, autopilot: tuple[str, int],
                  bind: tuple[str, int] = ("127.0.0.1", 0), speedup: float = 1.0,
-                 lockstep: bool = True, resend_s: float = 0.1,
-                 truth_rate_hz: float = 50.0) -> None:
+                 lockstep: bool = True, resend_s: float = 0.1) -> None:
         if not math.isfinite(speedup) or speedup < 0:
             raise ValueError(f"speedup must be a finite number >= 0, got {speedup}")
         if not lockstep and speedup <= 0:
@@ -57,7 +56,7 @@ class SimServer:
         self.speedup = speedup
         self.lockstep = lockstep
         self.resend_s = resend_s
-        self.codec = HilCodec(truth_rate_hz)
+        self.codec = HilCodec()
         self.stats = LinkStats()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(_resolve_ipv4(bind))
@@ -142,7 +141,7 @@ class SimServer:
         wall0 = time.monotonic()
         sim_t0 = sim.time_s
         self._last_reply = wall0
-        frame = self.codec.frame(sim)
+        frame = self.codec.frame(sim.output)
         self._send(frame)
         sent_at = time.monotonic()
         while not self._stop and not (should_stop and should_stop()):
@@ -179,7 +178,7 @@ class SimServer:
                     stats.late_frames += 1
                     if lag < -0.5:  # far behind (suspended?): re-anchor instead of bursting
                         wall0 -= lag
-            frame = self.codec.frame(sim)
+            frame = self.codec.frame(sim.output)
             self._send(frame)
             sent_at = time.monotonic()
         return stats
@@ -193,6 +192,14 @@ class SimServer:
         if self._disarmed_at is None:
             self._disarmed_at = self.sim.time_s
         return self.sim.time_s - self._disarmed_at >= self.stop_on_disarm_s  # type: ignore
+
+    def counters(self) -> dict[str, float]:
+        """The run's counters (the link's and the codec's) and where the sim ended, by name."""
+        c = self.codec
+        n, e, d = self.sim.state[:3]
+        return {**asdict(self.stats), "bad_datagrams": c.bad_datagrams,
+                "bad_messages": c.bad_messages, "invalid_controls": c.invalid_controls,
+                "t_s": self.sim.time_s, "n_m": n, "e_m": e, "up_m": -d}
 
     def summary(self) -> str:
         s, c = self.stats, self.codec

@@ -1,33 +1,30 @@
 """The simulator core: rigid body, motors, battery and sensors advanced one frame at a time.
 
 Pure: no sockets, no clocks. `step(controls, armed)` applies one frame of actuator commands
-(fractions of omega_max_air, motor order of params/vehicle.yaml) and advances the sim time by
-1/rate_hz, in `substeps` physics steps. The server wraps this in the MAVLink HIL link.
+(fractions of omega_max_air, motor order of params/vehicle.yaml), advances the sim time by
+1/rate_hz in `substeps` physics steps, then samples the sensors once: `output` holds that
+frame's FrameOutput until the next step. The server only packs it into the MAVLink HIL link.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+import time
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from hauv.frames import EARTH_RADIUS_M, rotation
 from sim.battery import Battery
 from sim.dynamics import Effects, RigidBody, initial_state
 from sim.model import Config
 from sim.motors import MotorBank, MotorParams
+from sim.output import BatteryReport, EscReport, FrameOutput, GroundTruth, RotorReport
 from sim.sensors import GpsSample, ImuSample, Sensors
 
-
-@dataclass(frozen=True, slots=True)
-class RotorReport:
-    """Per-rotor truth at the end of a frame (motor order)."""
-
-    omega_rad_s: tuple[float, ...]
-    current_a: tuple[float, ...]
-    thrust_n: tuple[float, ...]
-    wet: tuple[float, ...]  # 0 in air, 1 in water, between inside the surface band
+__all__ = [
+    "FrameOutput", "RotorReport", "Simulator", "decimation", "pad_start_ned_m", "place_start",
+]
 
 
 def pad_start_ned_m(cfg: Config) -> tuple[float, float, float]:
@@ -62,13 +59,24 @@ def place_start(cfg: Config, start_ned_m: tuple[float, float, float]
     return (n, e, d)
 
 
+def decimation(rate_hz: float, report_hz: float) -> int:
+    """Frames between two reports at report_hz (a whole number, at least 1); 0: never."""
+    return max(1, round(rate_hz / report_hz)) if report_hz > 0 else 0
+
+
 class Simulator:
-    """One vehicle in the world. Time starts at 0 and advances only through step()."""
+    """One vehicle in the world. Time starts at 0 and advances only through step().
+
+    truth_rate_hz: ground-truth rate, rounded to a whole number of frames; 0 reports none.
+    stage_timer, when set, is called with ("physics" | "sensors", wall seconds) every step.
+    held: a hand holds the vehicle still where it is (the rigid body is not integrated; the
+    motors, battery and sensors run: the IMU reads rest).
+    """
 
     def __init__(self, cfg: Config, start_ned_m: tuple[float, float, float] | None = None,
                  seed: int = 0, rate_hz: float = 400.0, substeps: int = 1,
                  effects: Effects | None = None, yaw_rad: float = 0.0,
-                 pitch_rad: float = 0.0) -> None:
+                 pitch_rad: float = 0.0, truth_rate_hz: float = 50.0) -> None:
         if not (math.isfinite(rate_hz) and rate_hz > 0) or substeps < 1:
             raise ValueError("rate_hz must be finite and > 0, substeps >= 1")
         self.cfg = cfg
@@ -96,6 +104,14 @@ class Simulator:
         self._stopped = [0.0] * self._n
         self._load = [0.0] * self._n
         self._wet = [0.0] * len(self.model.rotors)
+        vals = cfg.values
+        self.esc_every = decimation(rate_hz, vals["esc_telemetry_hz"])
+        self.battery_every = decimation(rate_hz, vals["battery_telemetry_hz"])
+        self.truth_every = decimation(rate_hz, truth_rate_hz)
+        self._lat0_rad = math.radians(vals["home_lat_deg"])
+        self._output: FrameOutput | None = None
+        self.held = False
+        self.stage_timer: Callable[[str, float], None] | None = None
 
     @property
     def time_usec(self) -> int:
@@ -105,25 +121,61 @@ class Simulator:
     def state(self) -> list[float]:
         return self.body.state
 
-    def step(self, controls: Sequence[float], armed: bool) -> None:
-        """Apply one frame of commands (fractions of omega_max_air) and advance 1/rate_hz."""
-        wmax = self.model.omega_max_air_rad_s
+    @property
+    def output(self) -> FrameOutput:
+        """This frame's sensor output, sampled by the last step(); none before the first."""
+        out = self._output
+        if out is None:
+            raise RuntimeError("no frame yet: step() samples the sensors")
+        return out
+
+    def step(self, controls: Sequence[float], armed: bool) -> FrameOutput:
+        """Apply one frame of commands (fractions of omega_max_air), advance 1/rate_hz and
+        sample the sensors; the new frame's output."""
+        timer = self.stage_timer
+        if timer is not None:
+            return self._timed_step(controls, armed, timer)
+        self._advance(self._commands(controls, armed))
+        out = self._output = self._sample()
+        return out
+
+    def _timed_step(self, controls: Sequence[float], armed: bool,
+                    timer: Callable[[str, float], None]) -> FrameOutput:
+        t0 = time.perf_counter()
+        self._advance(self._commands(controls, armed))
+        t1 = time.perf_counter()
+        out = self._output = self._sample()
+        t2 = time.perf_counter()
+        timer("physics", t1 - t0)
+        timer("sensors", t2 - t1)
+        return out
+
+    def _commands(self, controls: Sequence[float], armed: bool) -> list[float]:
+        """Rotor speed commands (rad/s): the controls clipped to [0, 1] of omega_max_air."""
         if len(controls) < self._n:
             raise ValueError(f"need {self._n} rotor commands, got {len(controls)}")
-        if armed:
-            cmd = [0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax)
-                   for c in controls[:self._n]]
-        else:
-            cmd = self._stopped
+        if not armed:
+            return self._stopped
+        wmax = self.model.omega_max_air_rad_s
+        return [0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax)
+                for c in controls[:self._n]]
+
+    def _advance(self, cmd: list[float]) -> None:
+        """Rigid body, motors and battery over one frame."""
         h = self.dt_s / self.substeps
         body, motors, battery = self.body, self.motors, self.battery
+        free = not self.held
+        if not free:
+            s = body.state
+            s[3] = s[4] = s[5] = s[10] = s[11] = s[12] = 0.0
         v0n, v0e, v0d = body.state[3:6]
         for _ in range(self.substeps):
             t = self.time_s
             self._wet, self._load = body.rotor_loads(t)
             battery.step(motors.step(cmd, self._load, battery.voltage_v, h), h)
             body.set_rotors(motors.omega_rad_s, motors.torque_nm)
-            body.step(t, h)
+            if free:
+                body.step(t, h)
             self.time_s = t + h
         self.frame += 1
         self.time_s = self.frame * self.dt_s  # no drift from summing h
@@ -131,13 +183,46 @@ class Simulator:
         inv = self.rate_hz
         self.accel_ned_m_s2 = ((v1n - v0n) * inv, (v1e - v0e) * inv, (v1d - v0d) * inv)
 
+    def _sample(self) -> FrameOutput:
+        """The sensors (IMU, then GPS: they share one noise stream) and the reports due now."""
+        k, usec, s = self.frame, self.time_usec, self.body.state
+        imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s)
+        gps = self.sensors.gps(self.time_s, usec, s)
+        esc_n, bat_n, truth_n = self.esc_every, self.battery_every, self.truth_every
+        esc = bat = truth = None
+        if esc_n and k % esc_n == 0:
+            mb = self.motors
+            esc = EscReport(tuple(mb.omega_rad_s), tuple(mb.current_a), self.battery.voltage_v,
+                            mb.bus_current_a)
+        if bat_n and k % bat_n == 0:
+            b = self.battery
+            bat = BatteryReport(b.cells, b.voltage_v, b.current_a, b.consumed_mah, b.energy_j,
+                                b.soc)
+        if truth_n and k % truth_n == 0:
+            truth = self._truth()
+        return FrameOutput(k, usec, self.time_s, imu, gps, esc, bat, truth)
+
+    def _truth(self) -> GroundTruth:
+        s, vals = self.body.state, self.cfg.values
+        n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s[:13]
+        an, ae, ad = self.accel_ned_m_s2
+        ad -= self.model.g_m_s2
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
+        force = (r00 * an + r10 * ae + r20 * ad, r01 * an + r11 * ae + r21 * ad,
+                 r02 * an + r12 * ae + r22 * ad)
+        lat = vals["home_lat_deg"] + math.degrees(n / EARTH_RADIUS_M)
+        lon = vals["home_lon_deg"] + math.degrees(e / (EARTH_RADIUS_M * math.cos(self._lat0_rad)))
+        return GroundTruth((n, e, d), (vn, ve, vd), (qw, qx, qy, qz), (p, q, r), force, lat, lon,
+                           vals["surface_alt_amsl_m"] - d, self.rotors(),
+                           tuple(self.body.rotor_depths_m()))
+
     def imu(self) -> ImuSample:
-        """The HIL_SENSOR sample for the current time."""
-        return self.sensors.imu(self.time_usec, self.body.state, self.accel_ned_m_s2, self.dt_s)
+        """This frame's HIL_SENSOR sample (taken by step(); reading it draws no noise)."""
+        return self.output.imu
 
     def gps(self) -> GpsSample | None:
-        """The HIL_GPS sample if one is due now (gps_rate_hz), else None."""
-        return self.sensors.gps(self.time_s, self.time_usec, self.body.state)
+        """This frame's HIL_GPS sample if one was due (gps_rate_hz), else None."""
+        return self.output.gps
 
     def rotors(self) -> RotorReport:
         """Per-rotor truth at the last step: speed, motor current, thrust, wet fraction."""

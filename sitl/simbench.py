@@ -50,7 +50,8 @@ def _regimes() -> dict[str, dict]:
 
 
 def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
-    """Median microseconds per frame: physics, sensors (IMU + GPS), codec (pack + decode)."""
+    """Median microseconds per frame: physics, sensors (sampled in the step: IMU, GPS and the
+    reports due), codec (pack + decode), each from the stages' own timers."""
     from sim.hil import HilCodec
     from sim.model import load_config
     from sim.simulator import Simulator
@@ -60,34 +61,29 @@ def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
         0, [HOVER] * 16, 128, 0).pack(mavlink.MAVLink(None, 1, 1))
     out: dict[str, dict[str, float]] = {}
     for name, r in _regimes().items():
-        phys, sens, codec = [], [], []
+        runs: dict[str, list[float]] = {"physics": [], "sensors": [], "codec": []}
         for _ in range(repeats):
             sim = Simulator(cfg, start_ned_m=r["start"], seed=1)
             hil = HilCodec()
             for _ in range(50):
                 sim.step(r["cmd"], r["armed"])
-            t_phys = t_sens = t_codec = 0.0
+            spent = {"physics": 0.0, "sensors": 0.0, "sim encode": 0.0, "sim decode": 0.0}
+
+            def timer(stage: str, seconds: float, spent: dict[str, float] = spent) -> None:
+                spent[stage] += seconds
+
+            sim.stage_timer = hil.stage_timer = timer
             for _ in range(steps):
                 if r.get("pin_depth"):  # hold the CG at its depth: the regime is what is timed
                     sim.body.state[2] = r["start"][2]
                     sim.body.state[5] = 0.0
-                t0 = time.perf_counter()
                 sim.step(r["cmd"], r["armed"])
-                t1 = time.perf_counter()
-                sim.imu()
-                sim.gps()
-                t2 = time.perf_counter()
-                hil.frame(sim)
+                hil.frame(sim.output)
                 hil.decode(reply)
-                t3 = time.perf_counter()
-                t_phys += t1 - t0
-                t_sens += t2 - t1
-                t_codec += (t3 - t2) - (t2 - t1)  # frame() samples the sensors again
-            phys.append(t_phys / steps * 1e6)
-            sens.append(t_sens / steps * 1e6)
-            codec.append(max(0.0, t_codec / steps * 1e6))
-        out[name] = {"physics": statistics.median(phys), "sensors": statistics.median(sens),
-                     "codec": statistics.median(codec)}
+            runs["physics"].append(spent["physics"] / steps * 1e6)
+            runs["sensors"].append(spent["sensors"] / steps * 1e6)
+            runs["codec"].append((spent["sim encode"] + spent["sim decode"]) / steps * 1e6)
+        out[name] = {k: statistics.median(v) for k, v in runs.items()}
     return out
 
 

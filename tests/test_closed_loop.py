@@ -37,10 +37,9 @@ def dive_and_breach(cut_enable: int) -> dict:
     # failsafe would send it back up before the spike is measured
     ap = Autopilot(load_values({"EST_BOOT_DH_M": 1.0 - 0.23, "CUT_ENABLE": cut_enable,
                                 "FS_CROSS_S": 0.0}))
-    held = list(sim.state)
-    for _ in range(480):  # booted in the hand: held still while it calibrates
-        sim.body.state = list(held)
-        run(sim, ap, 1 / 400)
+    sim.held = True  # booted in the hand: held still while it calibrates
+    run(sim, ap, 1.2)
+    sim.held = False
     c = ap.commander
     assert c.arm(ap.state).ok and c.takeoff(1.0, ap.state).ok
     run(sim, ap, 2.0)

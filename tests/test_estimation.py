@@ -52,7 +52,10 @@ def test_attitude_aligns_at_rest_and_tracks_the_gyro_bias(yaw_deg):
     fly(sim, att, None, lambda k: ([0.0] * 8, False), 400 * 20)
     roll, pitch, yaw = euler_321(*att.q)
     t_roll, t_pitch, t_yaw = euler_321(*sim.state[6:10])
-    assert angle_err_deg(roll, t_roll) < 0.3 and angle_err_deg(pitch, t_pitch) < 0.3
+    # at rest an accelerometer bias cannot be told from tilt: level to within the bias's tilt
+    ab_x, ab_y, _ = sim.sensors.accel_bias
+    assert angle_err_deg(roll, t_roll) < math.degrees(abs(ab_y) / cfg.model.g_m_s2) + 0.1
+    assert angle_err_deg(pitch, t_pitch) < math.degrees(abs(ab_x) / cfg.model.g_m_s2) + 0.1
     assert angle_err_deg(yaw, t_yaw) < 1.0
     true_bias = sim.sensors.gyro_bias
     # roll and pitch: within 0.2 mrad/s or 30 % of the true bias, whichever is larger; yaw is

@@ -1,4 +1,5 @@
-"""Sensors of the simulator core (pressure, GPS, IMU noise) and the parameter declarations."""
+"""Sensors of the simulator core (pressure, GPS, IMU noise, the frame output) and the parameter
+declarations."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pytest
 
 import params
 from sim.dynamics import Effects
+from sim.hil import HilCodec
 from sim.model import load_config
 from sim.sensors import GPS_FIX_3D, GPS_FIX_NONE, isa_pressure_hpa
 from sim.simulator import Simulator
@@ -229,3 +231,69 @@ def test_battery_collapses_past_empty():
     sim.battery.soc = -0.1  # 300 mAh past empty
     run(sim, [HOVER_CMD] * 8, 40)
     assert sim.battery.voltage_v < v_early - 3.0  # about 1 V per cell lower
+
+
+# --- 16. one frame's output ----------------------------------------------------------------------
+
+def test_step_samples_the_frame_once_and_packing_draws_nothing():
+    sim = sim_at(-10.0, Effects())
+    with pytest.raises(RuntimeError):
+        sim.output  # noqa: B018 - nothing is sampled before the first step
+    out = sim.step(OFF, False)
+    assert sim.output is out and sim.imu() is out.imu and sim.gps() is out.gps
+    assert out.frame == 1 and out.time_usec == out.imu.time_usec == 2500
+    bias = list(sim.sensors.gyro_bias)
+    datagram = HilCodec().frame(out)
+    assert HilCodec().frame(out) == datagram  # a function of the frame alone
+    assert sim.sensors.gyro_bias == bias and sim.output is out and sim.imu() is out.imu
+
+
+def test_the_noise_stream_does_not_depend_on_what_is_read():
+    """A sim whose every frame is packed and one never read give the same frames."""
+    read, unread = sim_at(-10.0, Effects(), seed=9), sim_at(-10.0, Effects(), seed=9)
+    codec = HilCodec()
+    for k in range(100):
+        codec.frame(read.step(OFF, False))
+        if k % 7 == 6:
+            run(unread, OFF, 7)
+            assert unread.output == read.output
+
+
+def test_reports_come_at_their_decimated_rates():
+    sim = Simulator(CFG, seed=1, truth_rate_hz=50.0)
+    outs = [sim.step(OFF, False) for _ in range(400)]
+
+    def due(kind: str) -> list[int]:
+        return [o.frame for o in outs if getattr(o, kind) is not None]
+
+    assert due("esc") == list(range(4, 401, 4))  # 100 Hz
+    assert due("battery") == list(range(40, 401, 40))  # 10 Hz
+    assert due("truth") == list(range(8, 401, 8))  # 50 Hz
+    assert due("gps") == [1, *range(40, 401, 40)]  # 10 Hz from the first frame
+    last = outs[-1]
+    assert last.truth is not None and last.truth.pos_ned_m == tuple(sim.state[:3])
+    assert last.truth.rotors == sim.rotors()
+    assert last.battery is not None and last.battery.voltage_v == sim.battery.voltage_v
+    none = Simulator(CFG, seed=1, truth_rate_hz=0.0)
+    assert all(none.step(OFF, False).truth is None for _ in range(40))
+
+
+def test_stage_timers_report_each_stage_by_name():
+    sim, codec = sim_at(-10.0, Effects()), HilCodec()
+    calls: list[tuple[str, float]] = []
+    sim.stage_timer = codec.stage_timer = lambda stage, s: calls.append((stage, s))
+    codec.decode(codec.frame(sim.step(OFF, False)))
+    assert [c[0] for c in calls] == ["physics", "sensors", "sim encode", "sim decode"]
+    assert all(0.0 <= s < 1.0 for _, s in calls)
+
+
+def test_a_held_vehicle_stays_put_and_reads_rest_until_let_go():
+    sim = sim_at(-10.0, Effects())
+    sim.held = True
+    start = list(sim.state)
+    run(sim, OFF, 40)
+    assert sim.state == start and sim.accel_ned_m_s2 == (0.0, 0.0, 0.0)
+    assert sim.imu().accel_frd_m_s2[2] == pytest.approx(-G, abs=0.2)
+    sim.held = False
+    run(sim, OFF, 40)
+    assert sim.state[2] > start[2] + 0.01  # let go, it falls

@@ -71,10 +71,10 @@ class Feeder:
     battery, truth) from an in-process Simulator standing still, disarmed."""
 
     def __init__(self, seed: int) -> None:
-        self.sim = Simulator(load_config(), seed=seed)
+        self.sim = Simulator(load_config(), seed=seed, truth_rate_hz=50.0)
         self.off = [0.0] * len(self.sim.model.rotors)
         self.sim.step(self.off, False)  # no frame is stamped 0
-        self.codec = HilCodec(50.0)
+        self.codec = HilCodec()
 
     @property
     def now_us(self) -> int:
@@ -83,7 +83,7 @@ class Feeder:
 
     def frame(self) -> tuple[int, bytes]:
         """The next frame: its time and its datagram."""
-        t, data = self.sim.time_usec, self.codec.frame(self.sim)
+        t, data = self.sim.time_usec, self.codec.frame(self.sim.output)
         self.sim.step(self.off, False)
         return t, data
 

@@ -17,23 +17,10 @@ from sim.hil import HilCodec
 from sim.model import load_config
 from sim.simulator import Simulator
 from tests.helpers.flight import SimTruth
+from tests.helpers.transport import Recorder
 
 SIM = ("127.0.0.1", 4560)
 ROGUE = ("127.0.0.1", 4999)
-
-
-class Sink:
-    """A socket stand-in: what the link sent, and to whom."""
-
-    def __init__(self) -> None:
-        self.sent: list[tuple[bytes, tuple]] = []
-
-    def sendto(self, data: bytes, addr) -> int:
-        self.sent.append((data, addr))
-        return len(data)
-
-    def close(self) -> None:
-        pass
 
 
 class LinkFlight(SimTruth):
@@ -41,16 +28,17 @@ class LinkFlight(SimTruth):
         self.ap = Autopilot(load_values())
         self.link = SimLink(self.ap, ("127.0.0.1", 0))
         self.link.sock.close()
-        self.sink = Sink()
+        self.sink = Recorder()
         self.link.sock = self.sink  # type: ignore[assignment]
-        self.sim = Simulator(load_config(), seed=seed)
-        self.codec = HilCodec(truth_rate_hz=0)
+        self.sim = Simulator(load_config(), seed=seed, truth_rate_hz=0)
+        self.sim.step([0.0] * len(self.sim.model.rotors), False)  # no frame is stamped 0
+        self.codec = HilCodec()
         self.g = mav.MAVLink(None, 1, 51)
 
     def step(self) -> None:
         """One lockstep frame: the sim's datagram in, the reply for that frame applied."""
         self.sink.sent.clear()
-        self.link.handle(self.codec.frame(self.sim), SIM)
+        self.link.handle(self.codec.frame(self.sim.output), SIM)
         replies = [r for data, to in self.sink.sent if to == SIM
                    for r in self.codec.decode(data) if r.time_usec == self.sim.time_usec]
         assert replies, "no answer to the simulator's frame"
@@ -154,7 +142,7 @@ def test_the_stop_after_a_lost_answer_is_stale_to_a_lockstep_sim(flight):
     f = flight
     f.step()
     prev_us = f.sim.time_usec - 2500
-    f.link.handle(f.codec.frame(f.sim), SIM)  # answered, but say the answer was lost
+    f.link.handle(f.codec.frame(f.sim.output), SIM)  # answered, but say the answer was lost
     f.sink.sent.clear()
     f.link.watch(time.monotonic() + 0.5)  # no frame for FS_SIM_TIMEOUT_S
     stops = [r for data, to in f.sink.sent if to == SIM for r in f.codec.decode(data)]

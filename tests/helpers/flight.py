@@ -19,18 +19,22 @@ GCS_ADDR = ("127.0.0.1", 9)
 
 
 def frame(sim: Simulator, ap: Autopilot) -> TickOutput:
-    """One lockstep frame: the sim's GPS (when due), ESC telemetry (100 Hz) and sensor frame
-    to the autopilot, its commands back to the sim for one physics step."""
-    fix = sim.gps()
+    """One lockstep frame: the sim's output for this frame (GPS when due, ESC telemetry at its
+    rate, the sensor frame) to the autopilot, its commands back to the sim for one step. A sim
+    at time 0 first takes one step with the motors stopped, as hauv-sim does."""
+    if sim.frame == 0:
+        sim.step([0.0] * len(sim.model.rotors), False)
+    o = sim.output
+    fix = o.gps
     if fix is not None:
-        ap.gps(GpsFix(sim.time_s, fix.fix_type >= 3, tuple(c / 100 for c in fix.vel_ned_cm_s),
+        ap.gps(GpsFix(o.time_s, fix.fix_type >= 3, tuple(c / 100 for c in fix.vel_ned_cm_s),
                       fix.lat_e7 * 1e-7, fix.lon_e7 * 1e-7))
-    if sim.frame % 4 == 0:
-        r = sim.rotors()
-        ap.esc(EscTelemetry(sim.time_s, r.omega_rad_s, r.current_a, sim.battery.voltage_v,
-                            sim.battery.current_a))
-    imu = sim.imu()
-    out = ap.tick(ImuFrame(sim.time_s, imu.accel_frd_m_s2, imu.gyro_frd_rad_s,
+    esc = o.esc
+    if esc is not None:
+        ap.esc(EscTelemetry(o.time_s, esc.omega_rad_s, esc.current_a, esc.bus_voltage_v,
+                            esc.bus_current_a))
+    imu = o.imu
+    out = ap.tick(ImuFrame(o.time_s, imu.accel_frd_m_s2, imu.gyro_frd_rad_s,
                            imu.mag_frd_gauss, imu.abs_pressure_hpa))
     sim.step(out.commands, out.armed)
     return out
