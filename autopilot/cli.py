@@ -7,6 +7,7 @@ import math
 import signal
 import sys
 
+from hauv.ports import API_BASE, GCS_BASE, HOST, SIM_BASE, STRIDE
 from params import ParamError
 
 
@@ -17,15 +18,16 @@ def parser() -> argparse.ArgumentParser:
                     "dives and breaches through the surface with the interface throttle cut, "
                     "missions above and below the surface.")
     ap.add_argument("--sim", default=None, metavar="URL",
-                    help="where to listen for the simulator (default udpin:127.0.0.1:4560, "
-                         "plus 10 per instance)")
+                    help=f"where to listen for the simulator (default udpin:{HOST}:{SIM_BASE}, "
+                         f"plus {STRIDE} per instance)")
     ap.add_argument("--out", action="append", default=[], metavar="URL",
                     help="also send to this ground station or API, udp:HOST:PORT "
-                         "(repeatable). Always sent to: udp:127.0.0.1:14550 (GCS) and "
-                         "udp:127.0.0.1:14540 (API, as PX4), plus 10 per instance; whoever "
-                         "talks to the GCS port is answered too")
+                         f"(repeatable). Always sent to: udp:{HOST}:{GCS_BASE} (GCS) and "
+                         f"udp:{HOST}:{API_BASE} (API, as PX4), plus {STRIDE} per instance; "
+                         "whoever talks to the GCS port is answered too")
     ap.add_argument("--instance", type=int, default=0, metavar="N",
-                    help="vehicle N of several: every default port plus 10*N (ArduPilot's -I)")
+                    help=f"vehicle N of several: every default port plus {STRIDE}*N "
+                         "(ArduPilot's -I)")
     ap.add_argument("--gcs-bind", default="udpin:127.0.0.1:0", metavar="URL",
                     help="the GCS port to listen on (default: any free loopback port; it is "
                          "printed)")
@@ -103,21 +105,22 @@ class StartUp:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(sys.argv[1:] if argv is None else argv)
     import params
+    from autopilot import paramtable
     from autopilot.link.gcs_link import GcsLink, parse_udp
     from autopilot.link.sim_link import SimLink, parse_udpin
-    from autopilot.loop import Autopilot, load_values
-    from autopilot.paramtable import ParamTable
+    from autopilot.loop import Autopilot
     from autopilot.statedir import StateDir
     from hauv import missionfile
+    from hauv.ports import MAX_INSTANCE, Ports
     from hauv.signing import load_key
 
     try:
         if args.height is not None and not math.isfinite(args.height):
             raise ValueError("--height must be finite")
-        if not 0 <= args.instance <= 99:
-            raise ValueError("--instance must be 0 to 99")
-        add = 10 * args.instance
-        sim_url = args.sim or f"udpin:127.0.0.1:{4560 + add}"
+        if not 0 <= args.instance <= MAX_INSTANCE:
+            raise ValueError(f"--instance must be 0 to {MAX_INSTANCE}")
+        ports = Ports(args.instance)
+        sim_url = args.sim or f"udpin:{HOST}:{ports.sim}"
         if args.auto and not args.mission:
             raise ValueError("--auto needs --mission FILE")
         key = load_key(args.signing_key) if args.signing_key else None
@@ -125,11 +128,7 @@ def main(argv: list[str] | None = None) -> int:
         overrides.update(params.load_file(args.params) if args.params else {})
         state = StateDir(args.state_dir) if args.state_dir else None
         saved = state.load_params() if state else {}
-        mine = params.load("autopilot")
-        decls = params.apply_overrides(mine, {k: x for k, x in overrides.items() if k in mine},
-                                       origin="file")
-        table = ParamTable(params.apply_overrides(decls, saved, origin="set"))
-        ap = Autopilot(load_values({**overrides, **saved}), ground_truth=args.ground_truth)
+        ap = Autopilot(paramtable.load(overrides, saved), ground_truth=args.ground_truth)
         if args.mission:
             ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
         elif state is not None:
@@ -149,11 +148,11 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"cannot listen for the simulator on {sim_url}: "
                              f"{exc.strerror}") from None
         link.after_tick.append(StartUp(ap, args.height, args.auto))
-        outs = [("127.0.0.1", 14550 + add), ("127.0.0.1", 14540 + add),
+        outs = [(HOST, ports.gcs), (HOST, ports.api),
                 *(parse_udp(u) for u in args.out)]
         try:
-            gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), table, state,
-                          key)
+            gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), state=state,
+                          key=key)
         except OSError as exc:
             link.close()
             raise ValueError(f"cannot listen for ground stations on {args.gcs_bind}: "

@@ -2,22 +2,27 @@
 
 Pure: each request takes the vehicle state (time on the sim clock) and returns a Reply; the
 MAVLink link turns Replies into COMMAND_ACKs and STATUSTEXTs. Mode identity comes from the one
-registry (hauv.modes), behaviour from autopilot.modes.behaviours.
+registry (hauv.modes), behaviour from autopilot.modes.behaviours: the commander is the
+behaviours' ModeContext and carries out the Handovers they return. Parameter values are read
+from the one table (autopilot.paramtable), in force as soon as they are set.
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from autopilot import failsafe as fs
 from autopilot import prearm
+from autopilot.modes.auto import MissionRunner
 from autopilot.modes.behaviours import BEHAVIOURS, DEADBAND, Behaviour
+from autopilot.modes.context import Handover
 from autopilot.modes.leg import LegParams
 from autopilot.modes.nav import Nav, PilotInput, VehicleState
+from autopilot.paramtable import ParamTable, as_table
 from hauv import mission as m
 from hauv.modes import AIR, ARMABLE, WATER, ModeInfo, mode
 
@@ -30,31 +35,60 @@ class Reply:
 
 OK = Reply(True)
 IDLE = Nav()  # disarmed, or armed on the ground before a takeoff: rotors stopped
+# the modes with requests of their own: the mission, the target, the depth
+AUTO, GUIDED, DIVE = mode("AUTO"), mode("GUIDED"), mode("DIVE")
 
 
 class Commander:
-    def __init__(self, v: dict[str, Any]) -> None:
-        self.v = v
-        self.site = m.site_from_values(v)
-        self.leg_params = LegParams.from_values(v)
+    """One boot's arming, mode and mission state; what outlives a boot is handed in: the
+    parameter table, the sensor checks, the mission and the listeners."""
+
+    def __init__(self, params: ParamTable | Mapping[str, Any],
+                 checks: Callable[[], list[str]] | None = None,
+                 mission: m.Mission | None = None,
+                 listeners: list[Callable[[str, int], None]] | None = None) -> None:
+        self.params = as_table(params)
+        self.v = self.params.values
+        self.site = m.site_from_values(self.v)
+        self.leg_params = self.params.derived(LegParams.from_values)
         self.armed = False
         self.landed = True  # on the pad (or held) and not yet asked to fly
-        self.mode: ModeInfo = mode("GUIDED")
+        self.mode: ModeInfo = GUIDED  # at boot: holds, once flying, until told
         self.behaviour: Behaviour | None = None
-        self.mission = m.Mission()
+        self.mission = mission if mission is not None else m.Mission()
         self.mission_seq = 0
-        self.runner: Any = None  # AUTO's MissionRunner, kept so that AUTO resumes where it was
+        self.runner: MissionRunner | None = None  # AUTO's, kept: AUTO resumes where it was
         self.guided_target: tuple[float, float, float] | None = None
         self.speed_max_m_s: float | None = None
-        self.dive_depth_m = v["DIVE_DEPTH_M"]
-        self.breach_alt_m = v["BREACH_ALT_M"]
+        self._dive: tuple[float, int] | None = None  # a dive command's depth, table version
         self.events: deque[str] = deque(maxlen=64)  # the last messages, newest last
         # told each message and its MAV_SEVERITY (STATUSTEXT, the log)
-        self.listeners: list[Callable[[str, int], None]] = []
+        self.listeners = listeners if listeners is not None else []
         self.ready = False  # the estimator has converged (the loop says so each tick)
-        self.checks: Callable[[], list[str]] | None = None  # the autopilot's sensor checks
+        self.checks = checks  # the autopilot's sensor checks (None: only the estimator's)
         self.fs_mode: str | None = None  # the mode the last failsafe switched to
         self._pilot: PilotInput | None = None
+
+    @property
+    def dive_depth_m(self) -> float:
+        """DIVE's depth: a dive command's until a parameter is set, else DIVE_DEPTH_M."""
+        d = self._dive
+        if d is not None and d[1] == self.params.version:
+            return d[0]
+        return self.v["DIVE_DEPTH_M"]
+
+    @property
+    def breach_alt_m(self) -> float:
+        return self.v["BREACH_ALT_M"]
+
+    def mission_runner(self) -> MissionRunner:
+        """AUTO's runner: the one AUTO left (speed, jump counts, last target as they were),
+        unless the mission is another or it finished."""
+        r = self.runner
+        if r is None or r.mission is not self.mission or r.finished:
+            r = self.runner = MissionRunner(self.mission, self.site, self.v, self.leg_params,
+                                            self.mission_seq, say=self.say)
+        return r
 
     def say(self, text: str, severity: int = fs.INFO) -> None:
         """Tell the ground station and the log (STATUSTEXT)."""
@@ -66,27 +100,23 @@ class Commander:
             fn(text, severity)
 
     def failsafe(self, trip: fs.Trip, st: VehicleState) -> None:
-        """Say a failsafe's trip (or clearing) and switch to its mode if it has one, unless
-        the vehicle is already in a stronger one (LAND over RTL: a landing is not climbed
-        out of). A stuck breach while a failsafe flies it home ends at the surface
-        (SURFACE), not back down where it came from."""
+        """Say a failsafe's trip (or clearing) and switch to the mode it asks for
+        (failsafe.response), unless the vehicle is already in a stronger one: a failsafe's
+        of a higher rank, or a landing (LAND over RTL: a landing is not climbed out of)."""
         self._event(trip.text, trip.severity)
         if trip.mode is None or not self.armed or self.landed:
             return
-        mode_ = trip.mode
-        if trip.kind == fs.CROSSING and mode_ == "DIVE" and self.fs_mode in ("RTL", "LAND"):
-            mode_ = "SURFACE"
-        level = trip.kind == fs.EKF and mode_ == "LAND"  # no position to hold
-        here = self.mode.name
-        if here == mode_ and not (level and not getattr(self.behaviour, "level", True)):
-            self.fs_mode = mode_
+        to, level = fs.response(trip, self.fs_mode)
+        here = self.mode
+        if here.name == to and not (level and not getattr(self.behaviour, "level", True)):
+            self.fs_mode = to
             return
-        stronger = self.fs_mode if here == self.fs_mode else ("LAND" if here == "LAND" else None)
-        if stronger is not None and mode(mode_).failsafe_rank < mode(stronger).failsafe_rank:
+        held = here.name == self.fs_mode or here.lands  # a failsafe's mode, or a landing
+        if held and mode(to).failsafe_rank < here.failsafe_rank:
             return
-        self.fs_mode = mode_
-        self.switch(mode_, st, reason=f"failsafe: {trip.kind}",
-                    **({"level": True} if level else {}))
+        self.fs_mode = to
+        self._switch(to, st, reason=f"failsafe: {trip.kind}",
+                     **({"level": True} if level else {}))
 
     # what the loop calls
     def update(self, st: VehicleState, ready: bool) -> Nav:
@@ -100,19 +130,28 @@ class Commander:
             if not self._wants_to_fly(st):
                 return IDLE
             self.landed = False
-        return self.behaviour.update(st)
+        out = self.behaviour.update(st)
+        if self.runner is not None:
+            self.mission_seq = self.runner.seq
+        if isinstance(out, Handover):
+            if out.failsafe:
+                self.fs_mode = out.mode
+            kw = {} if out.hold_height_m is None else {"hold_height_m": out.hold_height_m}
+            self._switch(out.mode, st, reason=out.reason, **kw)
+            return out.nav
+        return out
 
     def _wants_to_fly(self, st: VehicleState) -> bool:
         info = self.mode
         if info.manual_throttle:
             return self.sticks(st.time_s).throttle > 0.5 + 0.5 * DEADBAND
-        if info.name == "GUIDED":
+        if info is GUIDED:
             return self.guided_target is not None
         return info.takes_off
 
     def touchdown(self, st: VehicleState) -> None:
         """The loop saw a touchdown while landing: disarm, and finish a landing mission."""
-        if self.mode.name == "AUTO" and self.runner is not None:
+        if self.mode is AUTO and self.runner is not None:
             self.runner.touchdown()
             self.mission_seq = self.runner.seq
         self.armed, self.landed = False, True
@@ -127,9 +166,9 @@ class Commander:
             return PilotInput(now_s)
         return p
 
-    def switch(self, name: str, st: VehicleState, reason: str = "", **kw: Any) -> None:
-        """Hand over to another mode without checks (a behaviour finishing its job); kw go
-        to the new behaviour (hold_height_m: the height to hold)."""
+    def _switch(self, name: str, st: VehicleState, reason: str = "", **kw: Any) -> None:
+        """Hand over to another mode without checks (a failsafe, or a behaviour finishing its
+        job); kw go to the new behaviour (hold_height_m: the height to hold)."""
         self.mode = mode(name)
         self.behaviour = BEHAVIOURS[name](self, st, **kw)  # type: ignore[call-arg]
         self._event(f"Mode {name}" + (f" ({reason})" if reason else ""))
@@ -146,7 +185,7 @@ class Commander:
             failed = [] if self.ready else ["estimator not ready (attitude and pressure "
                                             "reference)"]
         failed += prearm.param_failures(self.v)
-        if self.mode.name == "AUTO":
+        if self.mode is AUTO:
             failed += prearm.mission_failures(self.mission, self.site, self.v)
         return failed
 
@@ -160,7 +199,7 @@ class Commander:
         if not self.mode.armable or self._medium(st) not in self.mode.media:
             return Reply(False, f"Arm: not in {name}; use {', '.join(ARMABLE[:-1])} or "
                                 f"{ARMABLE[-1]}")
-        if name == "AUTO":
+        if self.mode is AUTO:
             self.mission_seq, self.runner = 0, None  # arming in AUTO starts the mission
         self.armed, self.landed = True, True
         self.behaviour, self.guided_target = None, None
@@ -189,35 +228,41 @@ class Commander:
             info = mode(name_or_number)
         except KeyError as exc:
             return Reply(False, str(exc.args[0]))
+        r = self._mode_check(info, st)
+        if not r.ok:
+            return r
+        if info.name == self.mode.name and self.behaviour is not None:
+            return OK
+        self._enter(info, st)
+        return OK
+
+    def _mode_check(self, info: ModeInfo, st: VehicleState,
+                    dive_depth_m: float | None = None) -> Reply:
+        """Whether the mode may be entered here and now (nothing changes)."""
         medium = self._medium(st)
         if medium not in info.media:
             where = "under water" if medium == WATER else "in the air"
             return Reply(False, f"{info.name}: not available {where}")
-        if info.name == "AUTO" and not self.mission.items:
+        if info is AUTO and not self.mission.items:
             return Reply(False, "AUTO: no mission loaded")
-        if info.name == "AUTO" and (why := prearm.mission_failures(self.mission, self.site,
-                                                                    self.v)):
+        if info is AUTO and (why := prearm.mission_failures(self.mission, self.site, self.v)):
             return Reply(False, f"AUTO: {why[0]}")
-        if info.name == "DIVE":
-            r = self._dive_check(st)
-            if not r.ok:
-                return r
-        if info.name == self.mode.name and self.behaviour is not None:
-            return OK
-        if info.name == "GUIDED":
+        if info is DIVE:
+            depth = self.dive_depth_m if dive_depth_m is None else dive_depth_m
+            if not st.in_water and self.site.over_pad(*st.pos_ne_m):
+                return Reply(False, "DIVE: over the pad; move over open water")
+            if depth > self.site.max_depth_m:
+                return Reply(False, f"DIVE: {depth:.2f} m is too near the "
+                                    f"{self.v['water_depth_m']:.1f} m floor")
+        return OK
+
+    def _enter(self, info: ModeInfo, st: VehicleState) -> None:
+        """Into a mode that passed its checks: its behaviour now, or on leaving the ground."""
+        if info is GUIDED:
             self.guided_target = None  # a new GUIDED holds where it is until told
         self.mode = info
         self.behaviour = None if self.landed else BEHAVIOURS[info.name](self, st)
         self._event(f"Mode {info.name}")
-        return OK
-
-    def _dive_check(self, st: VehicleState) -> Reply:
-        if not st.in_water and self.site.over_pad(*st.pos_ne_m):
-            return Reply(False, "DIVE: over the pad; move over open water")
-        if self.dive_depth_m > self.site.max_depth_m:
-            return Reply(False, f"DIVE: {self.dive_depth_m:.2f} m is too near the "
-                                f"{self.v['water_depth_m']:.1f} m floor")
-        return OK
 
     def takeoff(self, height_m: float, st: VehicleState) -> Reply:
         """Climb to height_m in GUIDED (NaN: TKOFF_ALT_M)."""
@@ -227,7 +272,7 @@ class Commander:
             return Reply(False, "Takeoff: altitude must be 0.3 to 100 m above the surface")
         if not self.armed:
             return Reply(False, "Takeoff: not armed")
-        if self.mode.name != "GUIDED":
+        if self.mode is not GUIDED:
             return Reply(False, "Takeoff: switch to GUIDED first")
         self.guided_target = (math.nan, math.nan, height_m)
         return OK
@@ -237,7 +282,7 @@ class Commander:
         r = self.goto_check(north_m, east_m, height_m, st)
         if not r.ok:
             return r
-        if self.mode.name != "GUIDED":
+        if self.mode is not GUIDED:
             return Reply(False, "Goto: switch to GUIDED first")
         self.guided_target = (north_m, east_m, height_m)
         return OK
@@ -268,14 +313,16 @@ class Commander:
         return OK
 
     def dive(self, depth_m: float, st: VehicleState) -> Reply:
+        """DIVE to depth_m (m below the surface), and later DIVEs too until a parameter set."""
         if not (math.isfinite(depth_m) and depth_m >= 0.2):
             return Reply(False, "Dive: depth must be at least 0.2 m")
-        old = self.dive_depth_m
-        self.dive_depth_m = depth_m
-        r = self.set_mode("DIVE", st)
+        r = self._mode_check(DIVE, st, depth_m)
         if not r.ok:
-            self.dive_depth_m = old
-        return r
+            return r
+        self._dive = (depth_m, self.params.version)
+        if not (self.mode is DIVE and self.behaviour is not None):
+            self._enter(DIVE, st)
+        return OK
 
     def change_speed(self, speed_m_s: float) -> Reply:
         """The horizontal speed limit (m/s) for GUIDED and AUTO legs, from now on: -1 keeps
@@ -298,7 +345,7 @@ class Commander:
 
     def set_mission(self, mission: m.Mission) -> Reply:
         """Replace the mission (already validated); refused while AUTO flies it."""
-        if self.mode.name == "AUTO" and self.armed and not self.landed:
+        if self.mode is AUTO and self.armed and not self.landed:
             return Reply(False, "Mission: AUTO is flying the current one; change mode first")
         self.mission, self.mission_seq, self.runner = mission, 0, None
         return OK
@@ -307,21 +354,20 @@ class Commander:
         """Arm if needed and fly the mission from its first item (MISSION_START)."""
         if not self.mission.items:
             return Reply(False, "Mission: none loaded")
-        if "AUTO" not in self.mode.name and self._medium(st) not in mode("AUTO").media:
+        if self.mode is not AUTO and self._medium(st) not in AUTO.media:
             return Reply(False, "Mission: AUTO is not available here")
         if not self.armed:
             before = self.mode
-            self.mode = mode("AUTO")
+            self.mode = AUTO
             r = self.arm(st)
             if not r.ok:
                 self.mode = before
                 return r
             self._event("Mode AUTO")
             return OK
-        before = (self.mode, self.behaviour, self.mission_seq, self.runner)
-        self.mission_seq, self.runner = 0, None
-        self.mode = mode("GUIDED")  # so that set_mode makes a fresh AUTO
-        r = self.set_mode("AUTO", st)
+        r = self._mode_check(AUTO, st)
         if not r.ok:  # refused: flying on as before, in the mode it was
-            self.mode, self.behaviour, self.mission_seq, self.runner = before
-        return r
+            return r
+        self.mission_seq, self.runner = 0, None
+        self._enter(AUTO, st)  # a fresh AUTO, even in AUTO
+        return OK

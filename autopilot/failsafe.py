@@ -13,6 +13,7 @@ Severities are MAVLink's (MAV_SEVERITY), which are syslog's: this module imports
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -64,10 +65,20 @@ def action_mode(code: int, in_water: bool) -> str | None:
     return None
 
 
+def response(trip: Trip, fs_mode: str | None) -> tuple[str | None, bool]:
+    """The mode a trip switches to while fs_mode (a failsafe's) is in force, and whether it
+    flies level (no position to hold: the estimate is not trusted). A stuck breach while a
+    failsafe flies home ends at the surface (SURFACE), not back down where it came from."""
+    to = trip.mode
+    if trip.kind == CROSSING and to == "DIVE" and fs_mode in ("RTL", "LAND"):
+        to = "SURFACE"
+    return to, trip.kind == EKF and to == "LAND"
+
+
 class Failsafes:
     """Which failsafes are active (kind -> sim time it tripped) and what each waits on."""
 
-    def __init__(self, v: dict[str, Any]) -> None:
+    def __init__(self, v: Mapping[str, Any]) -> None:
         self.v = v
         self.active: dict[str, float] = {}
         self._below: dict[str, float] = {}  # battery thresholds: since when below

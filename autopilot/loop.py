@@ -3,28 +3,31 @@ control -> per-rotor medium -> interface cut -> allocation -> rotor commands.
 
 Pure: the tick takes the sensor frame (its time is the sim clock) and returns the commands.
 The commander (arming, modes, missions) turns the estimate into a Nav demand; requests reach
-it through `ap.commander`, between ticks.
+it through `ap.commander`, between ticks. Every value comes from one parameter table
+(`ap.params`); a set there is in force from the next tick on, the derived gains and limits
+made again at once. A benchmark sets `ap.stage_timer` to be told each stage's wall seconds.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from time import perf_counter
 from typing import Any
 
-import params
 from autopilot import failsafe as fs
-from autopilot import prearm
+from autopilot import paramtable, prearm
 from autopilot.commander import IDLE, Commander
 from autopilot.control.attitude import AttitudeController, AttitudeGains, tilt_quat
-from autopilot.control.gains import blend, water_values
+from autopilot.control.gains import GainSchedule
 from autopilot.control.horizontal import HorizontalGains, PositionController
 from autopilot.control.vertical import HeightController, VerticalGains
 from autopilot.estimation.attitude import AttitudeFilter, AttitudeParams
 from autopilot.estimation.gps_accel import GpsAccel
 from autopilot.estimation.height import HeightFilter, HeightParams
-from autopilot.estimation.horizontal import HorizontalFilter
-from autopilot.estimation.medium import RotorLoadMedium
+from autopilot.estimation.horizontal import HorizontalFilter, HorizontalParams
+from autopilot.estimation.medium import MediumParams, RotorLoadMedium
 from autopilot.messages import (
     AttitudeEstimate,
     EscTelemetry,
@@ -33,24 +36,24 @@ from autopilot.messages import (
     ImuFrame,
     TruthState,
 )
-from autopilot.mixing.allocation import Saturation, Wrench, allocate
+from autopilot.mixing.allocation import Allocation, Saturation, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
-from autopilot.modes.leg import LegParams
-from autopilot.modes.nav import Nav, VehicleState
+from autopilot.modes.nav import VehicleState
+from autopilot.outer import outer_loops
+from autopilot.paramtable import ParamTable
 from autopilot.transition import CutParams, InterfaceCut
 from hauv import media
 from hauv.frames import euler_321, quat_from_euler, rotation
 
+StageTimer = Callable[[str, float], None]  # (stage, wall seconds spent in it this tick)
+Allocator = Callable[[Wrench, list[float], list[float]], Allocation]
+
 
 def load_values(overrides: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The autopilot's view of the declarations: vehicle, site (declination) and its own."""
-    decls: dict[str, params.Declaration] = {}
-    for name in ("vehicle", "world", "autopilot"):
-        decls.update(params.load(name))
-    if overrides:
-        decls = params.apply_overrides(decls, overrides)
-    return {name: d.value for name, d in decls.items()}
+    """The declared values as a plain dict: vehicle, site (declination) and the autopilot's
+    (autopilot.paramtable.load makes the table itself)."""
+    return dict(paramtable.load(overrides).values)
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,93 +72,81 @@ class TickOutput:
 class Autopilot:
     """The tick and the state it carries between ticks."""
 
-    def __init__(self, values: dict[str, Any], ground_truth: bool = False) -> None:
-        v = values
-        self.v = v
+    def __init__(self, params: ParamTable | Mapping[str, Any],
+                 ground_truth: bool = False) -> None:
+        self.params = paramtable.as_table(params)
+        self.v = self.params.values
         self.ground_truth = ground_truth  # fly on the sim's truth: for debugging only
+        # told after each tick the wall s of "estimator", "allocation", "modes and control"
+        self.stage_timer: StageTimer | None = None
+        self.geom = x8_geometry(self.v)
+        self._boot(Commander(self.params, self.sensor_failures))
+        self.params.subscribe(self._take_params)
+
+    def _boot(self, commander: Commander) -> None:
+        """Everything a boot starts afresh: estimators, controllers, the cut, failsafes."""
+        v, n = self.v, len(self.geom)
+        self.commander = commander
         self._truth: TruthState | None = None
-        self.geom = x8_geometry(v)
         self.att_est = AttitudeFilter(AttitudeParams.from_values(v))
         self.gps_accel = GpsAccel()
         self.hgt_est = HeightFilter(HeightParams.from_values(v))
-        displaced = v["mass_kg"] * (1.0 - v["g_water_m_s2"] / v["g_air_m_s2"])  # kg of water
-        self.hor_est = HorizontalFilter(
-            v["EST_POS_TAU_S"], v["EST_DR_TAU_S"],
-            0.5 * v["rho_water_kg_m3"] * v["drag_coefficient"] * v["area_m2"],
-            v["mass_kg"] + v["added_mass_x"] * displaced,
-            (v["home_lat_deg"], v["home_lon_deg"]), v["EST_GPS_GATE_M"], v["EST_GPS_RESET_S"],
-            v["EST_VEL_GATE_M_S"])
-        self._thrust_ne_n = (0.0, 0.0)  # last tick's horizontal thrust, for dead reckoning
-        self._pos_due = self._att_due = -math.inf  # when the outer loops run next (sim s)
-        self._pos_last: float | None = None
-        self._acc = (0.0, 0.0, 0.0)  # the outer loops' last demand: N, E, up (m/s^2)
-        self._rate_sp = (0.0, 0.0, 0.0)  # the attitude loop's last demand (rad/s, FRD)
-        self.load_medium = RotorLoadMedium(v)
-        self._gains = self._gain_sets()  # (air, water) per controller
-        self.att_ctl = AttitudeController(self._gains[0][0])
-        self.pos_ctl = PositionController(self._gains[1][0])
-        self.hgt_ctl = HeightController(self._gains[2][0])
-        self._immersion = 0.0  # of the hull column: 0 in air, 1 under water; blends the gains
-        self.cut = InterfaceCut(CutParams.from_values(v), len(self.geom))
-        self.commander = Commander(v)
-        self.commander.checks = lambda: prearm.sensor_failures(self)
+        self.hor_est = HorizontalFilter(HorizontalParams.from_values(v),
+                                        (v["home_lat_deg"], v["home_lon_deg"]))
+        self.load_medium = RotorLoadMedium(MediumParams.from_values(v))
+        self.cut = InterfaceCut(CutParams.from_values(v), n)
+        self._tuned = ((self.att_est, AttitudeParams), (self.hgt_est, HeightParams),
+                       (self.hor_est, HorizontalParams), (self.load_medium, MediumParams),
+                       (self.cut, CutParams))  # each takes .p = cls.from_values(v) on a set
+        self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
+        self.pos_ctl = PositionController(HorizontalGains.from_values(v))
+        self.hgt_ctl = HeightController(VerticalGains.from_values(v))
+        self.gains = GainSchedule(v, ((self.att_ctl, AttitudeGains), (self.pos_ctl,
+                                  HorizontalGains), (self.hgt_ctl, VerticalGains)))
+        self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
         self.failsafes = fs.Failsafes(v)
         self.gcs_silent_s: float | None = None  # wall s since a GCS heartbeat (the GCS link)
+        self._rest()
+        self._acc = (0.0, 0.0, 0.0)  # the outer loops' last demand: N, E, up (m/s^2)
+        self._rate_sp = (0.0, 0.0, 0.0)  # the attitude loop's last demand (rad/s, FRD)
         self.last_imu: ImuFrame | None = None
         self._across: str | None = None  # the last demand was across the surface, to ...
         self.state: VehicleState | None = None  # the last tick's, for telemetry
         self.attitude: AttitudeEstimate | None = None
-        self.wet: list[bool] = [False] * len(self.geom)  # each rotor's medium as estimated
+        self.wet: list[bool] = [False] * n  # each rotor's medium as estimated
         self.last_fix: GpsFix | None = None
         self.gps_dropped = 0  # fixes stamped off the frames' clock
         self.battery = (math.nan, math.nan)  # bus voltage (V) and current (A) from the ESCs
-        self.yaw_sp_rad: float | None = None
-        self._cruise_pitch_rad = 0.0  # the horizontal mode's pitch, slewed to its target
         self._touch_s = 0.0
         self._gps_since: float | None = None
         self._last_t: float | None = None
-        self._sat = Saturation()
         self._thrust_clipped = False
-        n = len(self.geom)
-        self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
         self._last_out: TickOutput | None = None
 
     def restart(self) -> None:
-        """A new simulation (its clock went back): start over from boot, disarmed, keeping the
-        commander's mission, its listeners and every parameter value."""
-        c, v = self.commander, self.v
-        self.__init__(v, self.ground_truth)  # type: ignore[misc]
-        c.checks = self.commander.checks
-        c.armed, c.landed, c.behaviour, c.guided_target, c.runner = False, True, None, None, None
-        c.mission_seq, c.ready, c.fs_mode = 0, False, None
-        self.commander = c
-        c.say("Sim restarted: booting again, disarmed")
+        """A new simulation (its clock went back): start over from boot, disarmed, with a new
+        commander that keeps only the mission, the listeners and the parameter table."""
+        old = self.commander
+        self._boot(Commander(self.params, self.sensor_failures, old.mission, old.listeners))
+        self.commander.say("Sim restarted: booting again, disarmed")
 
-    def _gain_sets(self) -> list:
-        """(air, water) gains for the attitude, position and height controllers."""
-        w = water_values(self.v)
-        return [(cls.from_values(self.v), cls.from_values(w))
-                for cls in (AttitudeGains, HorizontalGains, VerticalGains)]
-
-    def set_param(self, name: str, value: float | int) -> None:
-        """Take a new value for an autopilot parameter (already checked) at once: the gains,
-        the limits, the cut, the estimators and navigation read it from the next tick on."""
+    def _take_params(self, _name: str) -> None:
+        """A value was set: the gains (blended again on the next tick), the estimators' and
+        the cut's parameters and the rotor speed floor are made again from the table."""
         v = self.v
-        v[name] = value
-        self._gains = self._gain_sets()
-        self._immersion = -1.0  # re-blend on the next tick
-        self.cut.p = CutParams.from_values(v)
-        self.att_est.p = AttitudeParams.from_values(v)
-        self.hgt_est.p = HeightParams.from_values(v)
-        self.hor_est.tau_s, self.hor_est.model_tau_s = v["EST_POS_TAU_S"], v["EST_DR_TAU_S"]
-        self.hor_est.gate_m, self.hor_est.reset_s = v["EST_GPS_GATE_M"], v["EST_GPS_RESET_S"]
-        self.hor_est.vgate_m_s = v["EST_VEL_GATE_M_S"]
-        self.load_medium.omega_min = v["EST_WET_OMEGA"]
-        self.load_medium.rho_split = v["EST_WET_RHO"]
+        self.gains.retune(v)
+        for part, cls in self._tuned:
+            part.p = cls.from_values(v)
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * len(self.geom)
-        c = self.commander
-        c.leg_params = LegParams.from_values(v)
-        c.dive_depth_m, c.breach_alt_m = v["DIVE_DEPTH_M"], v["BREACH_ALT_M"]
+
+    def sensor_failures(self) -> list[str]:
+        """The pre-arm sensor checks on the last tick's frame, fix, estimate and battery."""
+        st = self.state
+        return prearm.sensor_failures(prearm.SensorSnapshot(
+            self.last_imu, self.last_fix, self.att_est.initialised and self.hgt_est.ready,
+            st is not None and st.in_water, st is not None and st.pos_valid,
+            frozenset(self.failsafes.active), self.battery[0], self.hgt_est.p.plausible_hpa,
+            self.v["BATT_ARM_V"]))
 
     def truth(self, state: TruthState) -> None:
         """Take the simulator's ground truth (used only when built with ground_truth=True)."""
@@ -194,60 +185,38 @@ class Autopilot:
         dt = 1.0 / 400.0 if self._last_t is None else min(0.1, imu.time_s - self._last_t)
         self._last_t = imu.time_s
         self.last_imu = imu
-        out = self._tick(imu, dt)
+        timer = self.stage_timer
+        if timer is None:
+            estimate = self._estimate(imu, dt)
+            out = self._control(imu, dt, *estimate, self._allocate)
+        else:
+            out = self._timed_tick(imu, dt, timer)
         self._last_out = out
         return out
 
-    def _idle(self, height_m: float, armed: bool) -> TickOutput:
-        n = len(self.geom)
-        self.att_ctl.reset()
-        self.pos_ctl.reset()
-        self.hgt_ctl.reset()
-        self.yaw_sp_rad = None
-        self._cruise_pitch_rad = 0.0
-        self._sat = Saturation()
-        self._thrust_ne_n = (0.0, 0.0)
-        self._pos_due = self._att_due = -math.inf
-        self._pos_last = None
-        return TickOutput((0.0,) * n, armed, height_m, (0.0,) * n, (1.0,) * n, Saturation(),
-                          self.commander.mode.name)
+    def _timed_tick(self, imu: ImuFrame, dt: float, timer: StageTimer) -> TickOutput:
+        """The tick, telling timer the wall seconds of its three stages."""
+        spent = [0.0]
 
-    def _outer(self, dt: float, nav: Nav, pos_valid: bool, pos_ne: tuple[float, float],
-               vel_ne: tuple[float, float], hgt: HeightEstimate,
-               vel_valid: bool = False) -> tuple[float, float, float]:
-        """Position/velocity and height/climb loops: (north, east, up) acceleration (m/s^2)."""
-        # horizontal: pilot tilt, or velocity (while the velocity is known), or position
-        a_n = a_e = 0.0
-        if nav.tilt_rp_rad is None and (pos_valid or vel_valid) and nav.vel_ne_m_s is not None:
-            a_n, a_e = self.pos_ctl.update_velocity(dt, nav.vel_ne_m_s, vel_ne,
-                                                    hold=self._sat.roll_pitch)
-        elif nav.tilt_rp_rad is None and pos_valid and nav.pos_ne_m is not None:
-            a_n, a_e = self.pos_ctl.update(dt, nav.pos_ne_m, pos_ne, vel_ne,
-                                           hold=self._sat.roll_pitch,
-                                           speed_max_m_s=nav.speed_max_m_s)
-        else:
-            self.pos_ctl.reset()
+        def timed(wrench: Wrench, rho: list[float], w_max: list[float]) -> Allocation:
+            t = perf_counter()
+            out = self._allocate(wrench, rho, w_max)
+            spent[0] += perf_counter() - t
+            return out
+        t0 = perf_counter()
+        est = self._estimate(imu, dt)
+        t1 = perf_counter()
+        out = self._control(imu, dt, *est, timed)
+        t2 = perf_counter()
+        timer("estimator", t1 - t0)
+        timer("allocation", spent[0])
+        timer("modes and control", t2 - t1 - spent[0])
+        return out
 
-        # vertical: collective from the pilot, or a climb rate, or a height
-        hold_up = self._sat.thrust_upper
-        hold_down = self._sat.thrust_lower or self._thrust_clipped
-        a_up = 0.0
-        if nav.climb_m_s is not None:
-            a_up = self.hgt_ctl.update_climb(dt, nav.climb_m_s, hgt.climb_m_s, hold_up,
-                                             hold_down)
-        elif nav.height_m is not None and nav.thrust_frac is None:
-            a_up = self.hgt_ctl.update(dt, nav.height_m, hgt.height_m, hgt.climb_m_s,
-                                       hold_up=hold_up, hold_down=hold_down,
-                                       sink_max_m_s=nav.sink_max_m_s)
-        else:
-            self.hgt_ctl.reset()
-
-        return a_n, a_e, a_up
-
-    def _tick(self, imu: ImuFrame, dt: float) -> TickOutput:
-        v = self.v
-
-        # estimation
+    def _estimate(self, imu: ImuFrame, dt: float
+                  ) -> tuple[AttitudeEstimate, HeightEstimate, VehicleState, bool]:
+        """The attitude, height and horizontal filters: this tick's estimate, and whether the
+        estimator is ready."""
         att = self.att_est.update(dt, imu.gyro_frd_rad_s, imu.accel_frd_m_s2, imu.mag_frd_gauss,
                                   self.gps_accel.at(imu.time_s))
         hgt = self.hgt_est.update(dt, att.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa)
@@ -257,7 +226,7 @@ class Autopilot:
         # under water and without GPS: dead reckoning leans on the vehicle model
         self.hor_est.model(dt, self._thrust_ne_n, hgt.height_m < 0.0 and age >= 1.0)
         pos_ne, vel_ne = tuple(self.hor_est.pos_ne_m), tuple(self.hor_est.vel_ne_m_s)
-        pos_valid = age < 1.0 or (hgt.height_m < 0.0 and age < v["DR_MAX_S"])
+        pos_valid = age < 1.0 or (hgt.height_m < 0.0 and age < self.v["DR_MAX_S"])
         if age >= 1.0:
             self._gps_since = None
         elif self._gps_since is None:
@@ -276,22 +245,51 @@ class Autopilot:
         st = VehicleState(imu.time_s, pos_ne, vel_ne, hgt.height_m, hgt.climb_m_s, yaw, pitch,
                           pos_valid, gps_s)
         self.state, self.attitude = st, att
+        return att, hgt, st, ready
+
+    def _rest(self) -> None:
+        """The controllers and what the loops keep between ticks, as on the ground."""
+        self.att_ctl.reset()
+        self.pos_ctl.reset()
+        self.hgt_ctl.reset()
+        self.yaw_sp_rad: float | None = None
+        self._cruise_pitch_rad = 0.0  # the horizontal mode's pitch, slewed to its target
+        self._sat = Saturation()
+        self._thrust_ne_n = (0.0, 0.0)  # last tick's horizontal thrust, for dead reckoning
+        self._pos_due = self._att_due = -math.inf  # when the outer loops run next (sim s)
+        self._pos_last: float | None = None
+
+    def _idle(self, height_m: float, armed: bool) -> TickOutput:
+        """Rotors stopped (disarmed, or armed on the ground), the loops at rest."""
+        self._rest()
+        n = len(self.geom)
+        return TickOutput((0.0,) * n, armed, height_m, (0.0,) * n, (1.0,) * n, Saturation(),
+                          self.commander.mode.name)
+
+    def _allocate(self, wrench: Wrench, rho: list[float], w_max: list[float]) -> Allocation:
+        """Rotor speeds for the wrench: each rotor's effectiveness in its medium (rho, kg/m^3),
+        then the allocation within the speed bounds (w_max, rad/s)."""
+        v = self.v
+        eff = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"], rho)
+        return allocate(eff, wrench, self._w_min_sq, [w * w for w in w_max], v["ALLOC_ITER"])
+
+    def _control(self, imu: ImuFrame, dt: float, att: AttitudeEstimate, hgt: HeightEstimate,
+                 st: VehicleState, ready: bool, allocator: Allocator) -> TickOutput:
+        """Modes and control on the estimate: failsafes, the mode's demand, the outer, attitude
+        and rate loops, each rotor's medium and cut, and the collective; allocator turns the
+        wrench into rotor speeds."""
+        v = self.v
 
         # gains for the medium: air and water sets blended by the hull column's immersion
         top, bottom = v["hull_column_top_m"], v["hull_column_bottom_m"]
         immersed = min(1.0, max(0.0, (bottom - hgt.height_m) / (bottom - top)))
-        if abs(immersed - self._immersion) > 0.02 or (immersed in (0.0, 1.0)
-                                                      and immersed != self._immersion):
-            self._immersion = immersed
-            for ctl, (air, water) in zip((self.att_ctl, self.pos_ctl, self.hgt_ctl),
-                                         self._gains, strict=True):
-                ctl.set_gains(blend(air, water, immersed))
+        self.gains.update(immersed)
 
         # the failsafes, on this tick's estimate and the last tick's rotor media
         c = self.commander
         wet = self.wet
         medium = media.of_rotors(wet)
-        finite = math.isfinite(att.quat[0] + hgt.height_m + pos_ne[0] + pos_ne[1])
+        finite = math.isfinite(att.quat[0] + hgt.height_m + st.pos_ne_m[0] + st.pos_ne_m[1])
         for trip in self.failsafes.update(fs.Watch(
                 imu.time_s, c.armed and not c.landed, st.in_water, hgt.height_m, medium,
                 self._across, self.battery[0], self.gcs_silent_s,
@@ -305,7 +303,7 @@ class Autopilot:
         if not c.armed or nav is IDLE:
             return self._idle(hgt.height_m, c.armed)
         if self.yaw_sp_rad is None:
-            self.yaw_sp_rad = yaw
+            self.yaw_sp_rad = st.yaw_rad
         if nav.yaw_rad is not None:
             self.yaw_sp_rad = nav.yaw_rad
         else:
@@ -316,8 +314,9 @@ class Autopilot:
             pdt = dt if self._pos_last is None else imu.time_s - self._pos_last
             self._pos_last = imu.time_s
             self._pos_due = imu.time_s + 1.0 / v["POS_LOOP_HZ"] - 1e-6
-            self._acc = self._outer(pdt, nav, pos_valid, pos_ne, vel_ne, hgt,
-                                    self.hor_est.velocity_fresh(imu.time_s))
+            self._acc = outer_loops(self.pos_ctl, self.hgt_ctl, pdt, nav, st,
+                                    self.hor_est.velocity_fresh(imu.time_s), self._sat,
+                                    self._thrust_clipped)
         a_n, a_e, a_up = self._acc
 
         # attitude: the horizontal mode's pitch (slewed), the pilot's tilt, or the tilt that
@@ -376,9 +375,9 @@ class Autopilot:
                 return self._idle(hgt.height_m, False)
         else:
             self._touch_s = 0.0
-        eff = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"], rho)
-        out = allocate(eff, Wrench(thrust, *torque), self._w_min_sq, [w * w for w in w_max],
-                       v["ALLOC_ITER"])
+
+        # the rotor speeds, and the horizontal thrust they make (for dead reckoning)
+        out = allocator(Wrench(thrust, *torque), rho, w_max)
         self._sat = out.saturation
         total = sum(v["k_t_m4"] * r * w * w for r, w in zip(rho, out.omega_rad_s, strict=True))
         r00, r01, r02, r10, r11, r12, _, _, _ = rotation(*att.quat)

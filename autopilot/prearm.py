@@ -1,36 +1,50 @@
 """Pre-arm checks: each returns what it found wrong, in words a pilot acts on. Pure.
 
-sensor_failures looks at the autopilot's last sensor frame, GPS fix, estimate, battery and
-failsafes; param_failures at parameter values that contradict each other; mission_failures
-at a mission AUTO would fly beyond the fences. RUN_PREARM_CHECKS reports them all; an arming
-is refused with the first.
+sensor_failures looks at a SensorSnapshot (the loop's last sensor frame, GPS fix, estimate,
+battery and failsafes); param_failures at parameter values that contradict each other;
+mission_failures at a mission AUTO would fly beyond the fences. RUN_PREARM_CHECKS reports them
+all; an arming is refused with the first.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
 
 from autopilot import failsafe as fs
+from autopilot.messages import GpsFix, ImuFrame
 from hauv import mission as m
-
-if TYPE_CHECKING:
-    from autopilot.loop import Autopilot
 
 GYRO_RANGE_RAD_S = 34.9  # 2000 deg/s: a reading there is a saturated or broken gyro
 ACCEL_RANGE_M_S2 = 156.9  # 16 g
 MAG_GAUSS = (0.15, 1.0)
 
 
-def sensor_failures(ap: Autopilot) -> list[str]:
+@dataclass(frozen=True, slots=True)
+class SensorSnapshot:
+    """What the sensor checks look at, as of the last tick."""
+
+    imu: ImuFrame | None  # the last sensor frame; None before the first
+    fix: GpsFix | None  # the last GPS report taken
+    estimator_ready: bool  # attitude aligned and pressure reference taken
+    in_water: bool  # the estimate's hull below the surface
+    pos_valid: bool  # the estimate has a horizontal position
+    failsafes: frozenset[str]  # the active failsafes' kinds (autopilot.failsafe)
+    battery_v: float  # bus voltage; NaN before the first ESC telemetry
+    plausible_hpa: tuple[float, float]  # the barometer's believable range (low, high)
+    batt_arm_v: float  # BATT_ARM_V: the least voltage to arm on (0: no check)
+
+
+def sensor_failures(s: SensorSnapshot) -> list[str]:
     """The simulator link, the sensors, the estimate and the battery, as of the last frame."""
-    v, f = ap.v, ap.failsafes
-    if ap.last_imu is None:
+    imu, f = s.imu, s.failsafes
+    if imu is None:
         return ["no sensor data yet (is the simulator running?)"]
     out = []
-    if fs.SIM in f.active:
+    if fs.SIM in f:
         out.append("simulator link lost")
-    imu = ap.last_imu
     gyro = math.sqrt(sum(x * x for x in imu.gyro_frd_rad_s))
     acc = math.sqrt(sum(x * x for x in imu.accel_frd_m_s2))
     mag = math.sqrt(sum(x * x for x in imu.mag_frd_gauss))
@@ -40,30 +54,28 @@ def sensor_failures(ap: Autopilot) -> list[str]:
         out.append(f"accelerometer: {acc:.0f} m/s^2, at the end of its range")
     if not MAG_GAUSS[0] < mag < MAG_GAUSS[1]:
         out.append(f"compass: field {mag:.2f} gauss (interference?)")
-    low, high = ap.hgt_est.p.plausible_hpa
+    low, high = s.plausible_hpa
     if not low < imu.abs_pressure_hpa < high:
         out.append(f"barometer: {imu.abs_pressure_hpa:.0f} hPa")
-    st = ap.state
-    in_water = st is not None and st.in_water
-    if not (ap.att_est.initialised and ap.hgt_est.ready):
+    if not s.estimator_ready:
         out.append("estimator not ready (attitude and pressure reference)")
-    elif not in_water and (st is None or not st.pos_valid):
-        fix = ap.last_fix
+    elif not s.in_water and not s.pos_valid:
+        fix = s.fix
         out.append("GPS: no 3D fix" if fix is None or not fix.fix_3d
                    else "estimator: no horizontal position yet")
-    if fs.EKF in f.active:
+    if fs.EKF in f:
         out.append("estimator diverged from GPS")
-    volt = ap.battery[0]
+    volt, arm = s.battery_v, s.batt_arm_v
     if math.isnan(volt):
         out.append("battery: no telemetry")
-    elif fs.BATT_CRT in f.active or fs.BATT_LOW in f.active:
-        out.append(f"battery {'critical' if fs.BATT_CRT in f.active else 'low'}: {volt:.2f} V")
-    elif v["BATT_ARM_V"] > 0.0 and volt < v["BATT_ARM_V"]:
-        out.append(f"battery {volt:.2f} V, below the reserve BATT_ARM_V {v['BATT_ARM_V']:g} V")
+    elif fs.BATT_CRT in f or fs.BATT_LOW in f:
+        out.append(f"battery {'critical' if fs.BATT_CRT in f else 'low'}: {volt:.2f} V")
+    elif arm > 0.0 and volt < arm:
+        out.append(f"battery {volt:.2f} V, below the reserve BATT_ARM_V {arm:g} V")
     return out
 
 
-def param_failures(v: dict[str, Any]) -> list[str]:
+def param_failures(v: Mapping[str, Any]) -> list[str]:
     """Parameters that contradict each other."""
     out = []
     crt, low, arm = v["BATT_CRT_V"], v["BATT_LOW_V"], v["BATT_ARM_V"]
@@ -85,7 +97,7 @@ def param_failures(v: dict[str, Any]) -> list[str]:
     return out
 
 
-def mission_failures(mission: m.Mission, site: m.Site, v: dict[str, Any]) -> list[str]:
+def mission_failures(mission: m.Mission, site: m.Site, v: Mapping[str, Any]) -> list[str]:
     """What stops AUTO flying this mission: none loaded, or an item beyond a fence."""
     if not mission.items:
         return ["AUTO has no mission"]

@@ -10,7 +10,7 @@ torque the cut ones lose. The same logic serves a dive and a breach.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,7 +26,7 @@ class CutParams:
     ramp_s: float
 
     @classmethod
-    def from_values(cls, p: dict[str, Any]) -> CutParams:
+    def from_values(cls, p: Mapping[str, Any]) -> CutParams:
         return cls(bool(p["CUT_ENABLE"]), p["CUT_BAND_M"], p["CUT_LEAD_S"], p["CUT_FLOOR"],
                    p["CUT_RAMP_S"])
 

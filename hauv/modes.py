@@ -31,6 +31,8 @@ class ModeInfo:
     needs_position: bool = False  # it holds or flies to a horizontal position
     takes_off: bool = False  # armed on the ground, it flies at once (no stick, no target)
     failsafe_rank: int = 0  # a failsafe's switch to it is not undone by a weaker one's
+    lands: bool = False  # it descends to touch down: chosen by the pilot too, a weaker
+    # failsafe does not climb out of it
 
 
 _A, _W, _AW = frozenset({AIR}), frozenset({WATER}), frozenset({AIR, WATER})
@@ -46,7 +48,7 @@ MODES: tuple[ModeInfo, ...] = (
              needs_position=True),
     ModeInfo("RTL", 6, _AW, "SAFE_RECOVERY", "return home (surfacing first) and land on the pad",
              needs_position=True, failsafe_rank=1),
-    ModeInfo("LAND", 9, _A, "LAND", "descend and land", failsafe_rank=2),
+    ModeInfo("LAND", 9, _A, "LAND", "descend and land", failsafe_rank=2, lands=True),
     ModeInfo("POSHOLD", 16, _A, "POSITION_HOLD", "hold position and height", armable=True,
              manual_throttle=True, needs_position=True),
     ModeInfo("DEPTH_HOLD", 30, _W, "ALTITUDE_HOLD", "pilot attitude, depth held", armable=True,

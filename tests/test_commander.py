@@ -9,6 +9,7 @@ from pymavlink.dialects.v20 import common as mav
 
 from autopilot.commander import Commander
 from autopilot.link import commands
+from autopilot.link.gcs_link import GcsLink
 from autopilot.link.sim_link import SimLink, serve
 from autopilot.loop import Autopilot, load_values
 from autopilot.modes.nav import VehicleState
@@ -130,6 +131,7 @@ def test_px4_style_mode_changes_from_mavsdk():
 def test_a_new_simulation_restarts_the_autopilot_disarmed():
     ap = Autopilot(load_values())
     link = SimLink(ap, ("127.0.0.1", 0))
+    gcs = GcsLink(ap, [])
     g = mav.MAVLink(None, 1, 1)
 
     def frame(t_us):
@@ -137,9 +139,13 @@ def test_a_new_simulation_restarts_the_autopilot_disarmed():
                                               0, 20, 20, 0x1BFF).pack(g)
     for k in range(1, 2000):  # 5 s of a first simulation
         link.handle(frame(2500 * k), ("127.0.0.1", 9))
-    ap.commander.armed = True
+    from hauv import mission as m
+    before = ap.commander
+    mission = m.validate([m.MissionItem(m.NAV_LOITER_TIME, m.FRAME_MISSION, 1.0)], before.site)
+    assert before.set_mission(mission).ok and before.set_mode("POSHOLD", ap.state).ok
+    before.armed = True
     said = []
-    ap.commander.listeners.append(lambda text, _severity: said.append(text))
+    before.listeners.append(lambda text, _severity: said.append(text))
     link.handle(frame(2500), ("127.0.0.1", 9))  # from zero, with no gap before it
     link.handle(frame(2500), ("127.0.0.1", 9))
     assert ap.commander.armed and ap.last_time_s == 4.9975  # in flight: a spoof, refused
@@ -148,3 +154,10 @@ def test_a_new_simulation_restarts_the_autopilot_disarmed():
     link.close()
     assert ap.last_time_s == 0.0025 and not ap.commander.armed
     assert "Sim restarted" in said[-1]
+    c = ap.commander  # a new one, as at boot, with the mission, listeners and parameters kept
+    assert c is not before and c.mission is mission and c.listeners is before.listeners
+    assert c.mode.name == "GUIDED" and c.landed and c.runner is None and c.fs_mode is None
+    assert c.params is ap.params and c.checks is not None and c.prearm_failures()
+    assert ap.params.set("CUT_BAND_M", 0.11)[0] and ap.cut.p.band_m == 0.11  # the new cut
+    assert gcs.missions.c is c  # the ground stations' requests reach the new one
+    gcs.close()

@@ -8,7 +8,7 @@ import pytest
 from autopilot import failsafe as fs
 from autopilot import prearm
 from autopilot.commander import Commander
-from autopilot.estimation.horizontal import HorizontalFilter
+from autopilot.estimation.horizontal import HorizontalFilter, HorizontalParams
 from autopilot.loop import load_values
 from autopilot.messages import GpsFix
 from autopilot.modes.nav import VehicleState
@@ -163,7 +163,8 @@ def test_sim_link_loss_and_return():
 
 
 def test_gps_gate_refuses_a_jump_resets_after_a_while_and_takes_gps_after_a_gap():
-    h = HorizontalFilter(1.0, origin_deg=(40.0, -74.0), gate_m=3.0, reset_s=5.0)
+    h = HorizontalFilter(HorizontalParams(1.0, gate_m=3.0, reset_s=5.0),
+                         origin_deg=(40.0, -74.0))
     deg_per_m = 1.0 / 111_195.0
 
     def fix(t: float, north_m: float) -> None:

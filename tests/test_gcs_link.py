@@ -1,18 +1,23 @@
 """The ground-station link in process, over real loopback sockets: acks, refusals, garbage,
-messages for other systems, long STATUSTEXTs in chunks."""
+messages for other systems, long STATUSTEXTs in chunks. Then both links as a benchmark runs
+them: on transports that are not sockets, each stage's wall time told to a callable."""
 
 import math
 import socket
+import types
 
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
+from autopilot.link import gcs_link, sim_link
 from autopilot.link.gcs_link import GcsLink
+from autopilot.link.sim_link import SimLink
 from autopilot.loop import Autopilot, load_values
 from sim.model import load_config
 from sim.simulator import Simulator
 from tests.helpers.flight import run
 from tests.helpers.gcsclient import exchange
+from tests.helpers.transport import Recorder
 
 
 @pytest.fixture
@@ -63,7 +68,7 @@ def test_commands_are_acked_refused_with_reasons_and_garbage_is_dropped(link):
 
 def test_long_statustext_goes_in_chunks(link):
     _, lk, gcs = link
-    lk._statustext("x" * 120)
+    lk.statustext("x" * 120)
     parser, got = mav.MAVLink(None, 255, 190), []
     while len(got) < 3:
         got += [m for m in parser.parse_buffer(gcs.recv(65535)) or []
@@ -120,3 +125,38 @@ def test_identity_modes_by_name_intervals_and_ftp_nak(link):
     got = send(g.file_transfer_protocol_encode(0, 1, 1, [7, 0, 0, 4] + [0] * 247))
     nak = next(m for m in got if m.get_type() == "FILE_TRANSFER_PROTOCOL")
     assert nak.payload[3] == 129 and nak.payload[5] == 4 and nak.payload[12] == 10
+
+
+def test_both_links_run_on_transports_and_time_their_stages(monkeypatch):
+    sim_out, gcs_out = Recorder(), Recorder()
+    ap = Autopilot(load_values())
+    sl = SimLink(ap, sock=sim_out)
+    lk = GcsLink(ap, [("127.0.0.1", 9)], sock=gcs_out)
+    sl.after_tick.append(lk.after_tick)
+    g, sim = mav.MAVLink(None, 1, 51), ("127.0.0.1", 4560)
+
+    def frame(k: int) -> bytes:
+        return g.hil_sensor_encode(k * 2500, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, 0.2, 0.0, 0.4,
+                                   1013.25, 0.0, 0.0, 20.0, 0x1FFF).pack(g)
+
+    class Timed(BaseException):
+        """Not an Exception: no handler in the links catches it."""
+
+    def no_clock():
+        raise Timed("the clock read without a stage timer")
+    for module in (sim_link, gcs_link):  # untimed: not one clock read
+        monkeypatch.setattr(module, "time", types.SimpleNamespace(
+            monotonic=module.time.monotonic, perf_counter=no_clock))
+    sl.handle(frame(1), sim)
+    monkeypatch.undo()
+    assert len(sim_out.sent) == 1 and gcs_out.sent
+    spent: dict[str, list[float]] = {}
+    sl.stage_timer = lk.stage_timer = lambda stage, s: spent.setdefault(stage, []).append(s)
+    for k in range(2, 12):
+        sl.handle(frame(k), sim)
+    assert sorted(spent) == ["autopilot decode", "autopilot encode", "telemetry"]
+    assert all(len(v) == 10 and all(0.0 <= s < 1.0 for s in v) for v in spent.values())
+    assert [to for _, to in sim_out.sent] == [sim] * 11
+    reply = mav.MAVLink(None, 255, 1).parse_buffer(sim_out.sent[-1][0])[0]
+    assert reply.get_type() == "HIL_ACTUATOR_CONTROLS" and reply.time_usec == 11 * 2500
+    assert {to for _, to in gcs_out.sent} == {("127.0.0.1", 9)}

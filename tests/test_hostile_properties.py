@@ -101,11 +101,8 @@ def test_gcs_link_any_param_set_keeps_every_value_valid(name, value):
 
 
 def sim_link() -> tuple[SimLink, Sink]:
-    link = SimLink(Autopilot(load_values()), ("127.0.0.1", 0))
-    link.sock.close()
     sink = Sink()
-    link.sock = sink  # type: ignore[assignment]
-    return link, sink
+    return SimLink(Autopilot(load_values()), sock=sink), sink
 
 
 SIM_LINK, SINK = sim_link()

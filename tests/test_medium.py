@@ -2,7 +2,7 @@
 
 import pytest
 
-from autopilot.estimation.medium import RotorLoadMedium
+from autopilot.estimation.medium import MediumParams, RotorLoadMedium
 from autopilot.loop import load_values
 from autopilot.messages import EscTelemetry
 from sim.model import load_config
@@ -26,27 +26,27 @@ def run(sim, est, cmd, frames, every=4, hold=None):
 
 
 def test_load_tells_air_from_water():
-    est = RotorLoadMedium(load_values())
+    est = RotorLoadMedium(MediumParams.from_values(load_values()))
     air = Simulator(load_config(), start_ned_m=(5.0, 5.0, -20.0), seed=1)
     res = run(air, est, [0.49994] * 8, 400)
     assert all(w is False for w in res[-1].wet)
     assert res[-1].rho_kg_m3 == pytest.approx([1.225] * 8, rel=0.02)
     water = Simulator(load_config(), start_ned_m=(5.0, 5.0, 1.5), seed=1)
-    est = RotorLoadMedium(load_values())
+    est = RotorLoadMedium(MediumParams.from_values(load_values()))
     res = run(water, est, [0.03] * 8, 400, hold=list(water.state))
     assert all(w is True for w in res[-1].wet)
     assert res[-1].rho_kg_m3 == pytest.approx([999.97] * 8, rel=0.05)
 
 
 def test_spin_up_transients_do_not_look_wet():
-    est = RotorLoadMedium(load_values())
+    est = RotorLoadMedium(MediumParams.from_values(load_values()))
     sim = Simulator(load_config(), start_ned_m=(5.0, 5.0, -20.0), seed=1)
     res = run(sim, est, [0.8] * 8, 200, every=1)  # current-limited spin-up from rest
     assert all(w is not True for r in res for w in r.wet)
 
 
 def test_lower_rotors_read_wet_as_they_enter_the_water():
-    est = RotorLoadMedium(load_values())
+    est = RotorLoadMedium(MediumParams.from_values(load_values()))
     sim = Simulator(load_config(), start_ned_m=(5.0, 5.0, -0.2), seed=1)
     # held with the lower hubs 0.11 m under water and the upper ones 0.07 m above it
     hold = list(sim.state)

@@ -108,10 +108,11 @@ def test_a_mission_can_not_be_replaced_while_auto_flies_it():
 
 def test_mission_runner_jumps_and_finishes():
     from autopilot.modes.auto import MissionRunner
+    from autopilot.modes.leg import LegParams
     items = [m.MissionItem(m.NAV_DELAY, m.FRAME_MISSION, 1.0, -1.0),
              m.MissionItem(m.DO_JUMP, m.FRAME_MISSION, 0.0, 2.0),
              m.MissionItem(m.DO_CHANGE_SPEED, m.FRAME_MISSION, 1.0, 0.5)]
-    run = MissionRunner(m.validate(items, SITE), SITE, V)
+    run = MissionRunner(m.validate(items, SITE), SITE, V, lambda: LegParams.from_values(V))
     t = 0.0
     while not run.finished and t < 20.0:
         run.update(state(t=t))

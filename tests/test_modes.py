@@ -25,3 +25,33 @@ def test_lookup_by_name_or_number():
     assert mode(16).name == "POSHOLD"
     with pytest.raises(KeyError, match="CRUISE"):
         mode("FLY_AWAY")
+
+
+def test_a_behaviour_needs_only_its_context_and_asks_for_the_next_mode():
+    """BREACH made on a stand-in for the commander: at altitude it hands over to POSHOLD in
+    its result, holding that height; the context is read, never written."""
+    from types import SimpleNamespace
+
+    from autopilot.loop import load_values
+    from autopilot.modes.behaviours import BEHAVIOURS, Behaviour
+    from autopilot.modes.context import Handover
+    from autopilot.modes.leg import LegParams
+    from autopilot.modes.nav import PilotInput, VehicleState
+    from hauv import mission as m
+
+    v = load_values()
+    ctx = SimpleNamespace(v=v, site=m.site_from_values(v),
+                          leg_params=lambda: LegParams.from_values(v), guided_target=None,
+                          speed_max_m_s=None, fs_mode=None, dive_depth_m=1.0,
+                          breach_alt_m=1.5, sticks=PilotInput, say=lambda *_: None,
+                          mission_runner=lambda: None)
+    before = dict(vars(ctx))
+
+    def st(t: float, h: float) -> VehicleState:
+        return VehicleState(t, (5.0, 5.0), (0.0, 0.0), h, 0.0, 0.0, 0.0, True, 5.0)
+    b: Behaviour = BEHAVIOURS["BREACH"](ctx, st(0.0, -1.0))
+    assert not isinstance(b.update(st(0.0, -1.0)), Handover)  # rising
+    out = b.update(st(1.0, 1.5))
+    assert isinstance(out, Handover) and (out.mode, out.hold_height_m) == ("POSHOLD", 1.5)
+    assert out.reason == "BREACH: at altitude" and out.nav.height_m == 1.5
+    assert vars(ctx) == before

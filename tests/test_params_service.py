@@ -7,10 +7,8 @@ import socket
 import pytest
 from pymavlink.dialects.v20 import development as mav
 
-import params
 from autopilot.link.gcs_link import GcsLink
 from autopilot.loop import Autopilot, load_values
-from autopilot.paramtable import ParamTable
 from autopilot.statedir import StateDir
 from tests.helpers.gcsclient import exchange
 from tests.helpers.sitlproc import Sitl
@@ -18,11 +16,10 @@ from tests.helpers.udpgcs import Gcs
 
 
 def make(tmp_path):
-    table = ParamTable(params.load("autopilot"))
     ap = Autopilot(load_values())
     gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     gcs.bind(("127.0.0.1", 0))
-    lk = GcsLink(ap, [], table=table, state=StateDir(tmp_path / "state"))
+    lk = GcsLink(ap, [], state=StateDir(tmp_path / "state"))
     return ap, lk, gcs
 
 
@@ -55,7 +52,7 @@ def test_list_read_set_refuse_and_persist(tmp_path):
     assert ap.cut.p.band_m == 0.12 and ap.att_ctl.g.rate_kp == 12.0
     # gains take effect at once too (blended again on the next tick)
     talk(lk, gcs, g.param_set_encode(1, 1, b"RATE_KP", 9.0, 9), g)
-    assert ap._gains[0][0].rate_kp == 9.0
+    assert ap.gains.sets[0][0].rate_kp == 9.0
     lk.close()
     gcs.close()
 

@@ -154,12 +154,12 @@ def test_unsigned_writes_from_a_crowd_are_refused_without_an_unbounded_record():
     from autopilot.link import signing
     f = Flight()
     f.boot()
-    f.link.signing = signing.Guard(f.link, hashlib.sha256(b"secret").digest())
+    f.link.signing = signing.Guard(f.link.mav, hashlib.sha256(b"secret").digest())
     value = f.ap.v["HGT_KP"]
     for port in range(2000, 3000):
         f.link.handle(f.g.param_set_encode(1, 1, b"HGT_KP", 2.0, 9).pack(f.g),
                       ("127.0.0.1", port))
     assert f.link.signing.refused == 1000 and f.ap.v["HGT_KP"] == value
-    assert len(f.link.signing._warned) <= signing.WARNED_MAX
+    assert f.link.signing.warned <= signing.WARNED_MAX
     texts = [t for _, t in f.texts() if "Signing: unsigned PARAM_SET refused" in t]
     assert signing.WARNED_MAX // 2 <= len(texts) <= signing.WARNED_MAX  # then they wait

@@ -15,6 +15,7 @@ import sys
 import pytest
 from pymavlink.dialects.v20 import development as mav
 
+from autopilot.link import signing as guard
 from autopilot.link import telemetry
 from autopilot.link.gcs_link import GcsLink
 from autopilot.loop import Autopilot, load_values
@@ -147,6 +148,27 @@ def test_unsigned_and_badly_signed_writes_are_refused_and_answered(link, key, ki
     assert of(again, "PARAM_VALUE") and not texts(again)
     assert lk.signing.refused == 11 and lk.bad_datagrams == 0
     assert not lk.peers  # refused messages alone do not make a ground station
+
+
+def test_the_guard_decides_and_names_the_answer_owed():
+    g = station(None)
+    gd = guard.Guard(mav.MAVLink(None, 1, 1), KEY)
+    param_set, arm, mode = writes(g)[0], writes(g)[1], writes(g)[3]
+    read = g.param_request_list_encode(1, 1)
+    msgs = parse([m.pack(g) for m in (read, param_set, arm, mode)])
+    taken, refused = gd.admit(msgs)
+    assert [m.get_type() for m in taken] == ["PARAM_REQUEST_LIST"] and gd.refused == 3
+    sender = ("127.0.0.1", 5)
+    answers = [gd.refuse(m, sender) for m in refused]
+    assert answers[0] == guard.Refusal(param_id="CUT_BAND_M",
+                                       warning="Signing: unsigned PARAM_SET refused")
+    assert [(a.ack.command, a.ack.result) for a in answers[1:]] == [
+        (mav.MAV_CMD_COMPONENT_ARM_DISARM, DENIED), (mav.MAVLINK_MSG_ID_SET_MODE, DENIED)]
+    assert answers[1].ack.target_system == 255 and answers[1].ack.target_component == 190
+    assert gd.refuse(refused[0], sender).warning is None  # within WARN_EVERY_S: no text
+    assert gd.refuse(refused[0], ("127.0.0.1", 6)).warning  # another sender: its own
+    assert gd.refuse(g.radio_status_encode(0, 0, 0, 0, 0, 0, 0), sender) is None
+    assert gd.warned == 4
 
 
 def test_a_station_with_another_key_cannot_read_the_answers(link):

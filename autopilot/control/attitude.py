@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,7 +21,7 @@ class AttitudeGains:
     inertia_kg_m2: tuple[float, float, float]
 
     @classmethod
-    def from_values(cls, p: dict[str, Any]) -> AttitudeGains:
+    def from_values(cls, p: Mapping[str, Any]) -> AttitudeGains:
         return cls(p["RATE_KP"], p["RATE_KI"], p["RATE_IMAX"], p["ATT_KP"], p["ATT_RATE_MAX"],
                    (p["ixx_kg_m2"], p["iyy_kg_m2"], p["izz_kg_m2"]))
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,7 +19,7 @@ class HorizontalGains:
     acc_max_m_s2: float
 
     @classmethod
-    def from_values(cls, p: dict[str, Any]) -> HorizontalGains:
+    def from_values(cls, p: Mapping[str, Any]) -> HorizontalGains:
         return cls(p["POS_KP"], p["VEL_KP"], p["VEL_KI"], p["VEL_MAX_M_S"],
                    p["g_air_m_s2"] * math.tan(math.radians(p["TILT_MAX_DEG"])))
 

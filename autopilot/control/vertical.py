@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,7 +18,7 @@ class VerticalGains:
     climb_imax: float
 
     @classmethod
-    def from_values(cls, p: dict[str, Any]) -> VerticalGains:
+    def from_values(cls, p: Mapping[str, Any]) -> VerticalGains:
         return cls(p["HGT_KP"], p["CLIMB_KP"], p["CLIMB_KI"], p["CLIMB_MAX_M_S"],
                    p["CLIMB_IMAX"])
 

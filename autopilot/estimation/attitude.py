@@ -9,6 +9,7 @@ tracks the gyro bias. Pure: dt is an argument.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,7 +27,7 @@ class AttitudeParams:
     g_m_s2: float
 
     @classmethod
-    def from_values(cls, p: dict[str, Any]) -> AttitudeParams:
+    def from_values(cls, p: Mapping[str, Any]) -> AttitudeParams:
         return cls(p["EST_ATT_KP"], p["EST_ATT_KI"], p["EST_ACC_GATE"], p["EST_MAG_KP"],
                    math.radians(p["mag_declination_deg"]), p["g_air_m_s2"])
 

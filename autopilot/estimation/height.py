@@ -10,6 +10,7 @@ vertical acceleration (specific force rotated to NED, plus g). Pure: dt is an ar
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,7 +30,7 @@ class HeightParams:
     plausible_hpa: tuple[float, float] = (300.0, 2000.0)  # outside: a broken reading
 
     @classmethod
-    def from_values(cls, p: dict[str, Any]) -> HeightParams:
+    def from_values(cls, p: Mapping[str, Any]) -> HeightParams:
         # a high mountain, to the pool floor (and 5 m more) at the highest sea-level pressure
         floor_hpa = 1085.0 + p["rho_water_kg_m3"] * p["g_air_m_s2"] * (
             p["water_depth_m"] + 5.0) / 100.0

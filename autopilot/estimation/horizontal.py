@@ -17,25 +17,43 @@ newer than the last is ignored. Pure: times are arguments.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
 
 from autopilot.messages import GpsFix
 from hauv.frames import EARTH_RADIUS_M, rotation
 
 
+@dataclass(frozen=True, slots=True)
+class HorizontalParams:
+    """The filter's tuning (EST_* of params/autopilot.yaml) and the vehicle model it leans on."""
+
+    tau_s: float  # the pull towards GPS
+    model_tau_s: float = 1.0  # the pull towards the model's velocity under water (0: none)
+    drag_n_s2_m2: float = 0.0  # F = drag |v| v under water
+    mass_water_kg: float = 1.0  # with added mass
+    gate_m: float = 0.0  # a fix this far off while GPS is continuous is refused (0: never)
+    reset_s: float = 5.0  # refusals this long in a row: reset to GPS
+    vgate_m_s: float = 0.0  # a velocity this far off is refused (0: never)
+
+    @classmethod
+    def from_values(cls, v: Mapping[str, Any]) -> HorizontalParams:
+        displaced = v["mass_kg"] * (1.0 - v["g_water_m_s2"] / v["g_air_m_s2"])  # kg of water
+        return cls(v["EST_POS_TAU_S"], v["EST_DR_TAU_S"],
+                   0.5 * v["rho_water_kg_m3"] * v["drag_coefficient"] * v["area_m2"],
+                   v["mass_kg"] + v["added_mass_x"] * displaced, v["EST_GPS_GATE_M"],
+                   v["EST_GPS_RESET_S"], v["EST_VEL_GATE_M_S"])
+
+
 class HorizontalFilter:
-    def __init__(self, tau_s: float, model_tau_s: float = 1.0, drag_n_s2_m2: float = 0.0,
-                 mass_water_kg: float = 1.0,
-                 origin_deg: tuple[float, float] | None = None, gate_m: float = 0.0,
-                 reset_s: float = 5.0, vgate_m_s: float = 0.0) -> None:
-        self.tau_s = tau_s
-        self.gate_m, self.reset_s, self.vgate_m_s = gate_m, reset_s, vgate_m_s
+    def __init__(self, p: HorizontalParams,
+                 origin_deg: tuple[float, float] | None = None) -> None:
+        self.p = p
         self.refused_since: float | None = None  # sim s of the first refused fix in a row
         self.resets = 0
         self._seen_s: float | None = None  # the last 3D fix, fused or refused
         self._vel_s: float | None = None  # the last fix whose velocity was taken
-        self.model_tau_s = model_tau_s
-        self.drag = drag_n_s2_m2  # F = drag |v| v under water
-        self.mass_water_kg = mass_water_kg  # with added mass
         self.pos_ne_m = [0.0, 0.0]
         self.vel_ne_m_s = [0.0, 0.0]
         self.vel_model_ne_m_s: list[float] | None = None  # under water only
@@ -55,16 +73,17 @@ class HorizontalFilter:
     def model(self, dt: float, force_ne_n: tuple[float, float], in_water: bool) -> None:
         """Under water, pull the velocity towards the vehicle model's for the horizontal
         thrust force_ne_n (N); in air, do nothing (GPS aids there)."""
-        if not in_water or self.model_tau_s <= 0.0:
+        p = self.p
+        if not in_water or p.model_tau_s <= 0.0:
             self.vel_model_ne_m_s = None
             return
         vm = self.vel_model_ne_m_s
         if vm is None:
             vm = self.vel_model_ne_m_s = list(self.vel_ne_m_s)
-        k = min(1.0, dt / self.model_tau_s)
+        k = min(1.0, dt / p.model_tau_s)
         speed = math.hypot(vm[0], vm[1])
         for i in range(2):
-            vm[i] += dt * (force_ne_n[i] - self.drag * speed * vm[i]) / self.mass_water_kg
+            vm[i] += dt * (force_ne_n[i] - p.drag_n_s2_m2 * speed * vm[i]) / p.mass_water_kg
             self.vel_ne_m_s[i] += k * (vm[i] - self.vel_ne_m_s[i])
 
     def gps(self, fix: GpsFix) -> None:
@@ -84,14 +103,14 @@ class HorizontalFilter:
             off = math.hypot(meas[0] - self.pos_ne_m[0], meas[1] - self.pos_ne_m[1])
             voff = math.hypot(fix.vel_ned_m_s[0] - self.vel_ne_m_s[0],
                               fix.vel_ned_m_s[1] - self.vel_ne_m_s[1])
-            pos_bad = continuous and 0.0 < self.gate_m < off
-            vel_bad = 0.0 < self.vgate_m_s < voff
+            pos_bad = continuous and 0.0 < self.p.gate_m < off
+            vel_bad = 0.0 < self.p.vgate_m_s < voff
             if pos_bad or vel_bad:
                 if self.refused_since is None:
                     self.refused_since = fix.time_s
-                if fix.time_s - self.refused_since < self.reset_s:
+                if fix.time_s - self.refused_since < self.p.reset_s:
                     if not vel_bad and continuous:  # a position glitch: velocity still taken
-                        k2 = min(1.0, (fix.time_s - seen) / self.tau_s)
+                        k2 = min(1.0, (fix.time_s - seen) / self.p.tau_s)
                         for i in range(2):
                             self.vel_ne_m_s[i] += k2 * (fix.vel_ned_m_s[i] - self.vel_ne_m_s[i])
                         self._vel_s = fix.time_s
@@ -107,8 +126,8 @@ class HorizontalFilter:
             return
         dt = fix.time_s - (self.last_fix_s or fix.time_s)
         self.last_fix_s = fix.time_s
-        k1 = min(1.0, 2.0 * dt / self.tau_s)
-        k2 = min(1.0, dt / self.tau_s)
+        k1 = min(1.0, 2.0 * dt / self.p.tau_s)
+        k2 = min(1.0, dt / self.p.tau_s)
         for i in range(2):
             self.pos_ne_m[i] += k1 * (meas[i] - self.pos_ne_m[i])
             self.vel_ne_m_s[i] += k2 * (fix.vel_ned_m_s[i] - self.vel_ne_m_s[i])

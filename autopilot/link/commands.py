@@ -136,6 +136,18 @@ def global_target(c: Commander, st: VehicleState, frame: int, lat_deg: float, lo
     return _result(c.goto(n, e, height, st))
 
 
+def guided_item(c: Commander, st: VehicleState | None, m) -> tuple[bool, str]:
+    """A MISSION_ITEM(_INT) with current = 2: ArduPilot's GUIDED target (MAVProxy's
+    `guided LAT LON ALT`); it needs GUIDED, as ArduPilot's does: (taken, reason)."""
+    if st is None:
+        return False, "No sensor data yet"
+    if c.mode.name != "GUIDED":
+        return False, "Guided target: switch to GUIDED first"
+    k = 1e-7 if m.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT else 1.0
+    result, why = global_target(c, st, m.frame, m.x * k, m.y * k, m.z)
+    return result == ACCEPTED, why
+
+
 def _whole(x: float) -> bool:
     return math.isfinite(x) and x == int(x) and 0 <= x < 2 ** 32
 

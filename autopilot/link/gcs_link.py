@@ -8,7 +8,10 @@ MAVLink FTP is answered with a NAK (autopilot.link.ftp). The heartbeat runs on t
 (ground stations time out on it); the streams run on the sim clock, so in lockstep they come as
 fast as the sim runs. Garbage and messages for other systems are dropped, never fatal. Dialect:
 development (common plus the standard modes). With a key, messages are signed and only
-read-only ones taken unsigned (autopilot.link.signing).
+read-only ones taken unsigned (autopilot.link.signing), the others answered as refused.
+
+For a benchmark: `sock` takes any transport in place of the UDP socket, and `stage_timer`
+is told the wall seconds of the telemetry sent after each tick.
 """
 
 from __future__ import annotations
@@ -18,16 +21,16 @@ import math
 import socket
 import struct
 import time
+from collections.abc import Callable
 
 from pymavlink.dialects.v20 import development as mavlink
 
-import params
 from autopilot import failsafe as fs
 from autopilot.link import commands, ftp, signing, telemetry
-from autopilot.link.missions import MissionService
+from autopilot.link.missions import MESSAGE_IDS, MissionService
 from autopilot.link.param_service import ParamService
+from autopilot.link.sim_link import Transport
 from autopilot.loop import Autopilot, TickOutput
-from autopilot.paramtable import ParamTable
 from autopilot.statedir import StateDir
 
 SYSID, COMPID = 1, 1
@@ -45,11 +48,6 @@ GLOBAL_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_RE
                            mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
 INT32_MAX = 2 ** 31 - 1  # COMMAND_INT x, y: not given
 GUIDED_ITEM = 2  # MISSION_ITEM current = 2: a GUIDED target, not part of an upload
-MISSION_IDS = frozenset({
-    mavlink.MAVLINK_MSG_ID_MISSION_COUNT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
-    mavlink.MAVLINK_MSG_ID_MISSION_ITEM, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
-    mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST,
-    mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT})
 
 
 def parse_udp(url: str) -> tuple[str, int]:
@@ -63,26 +61,31 @@ def parse_udp(url: str) -> tuple[str, int]:
 
 class GcsLink:
     def __init__(self, ap: Autopilot, outs: list[tuple[str, int]],
-                 bind: tuple[str, int] = ("127.0.0.1", 0), table: ParamTable | None = None,
-                 state: StateDir | None = None, key: bytes | None = None) -> None:
+                 bind: tuple[str, int] = ("127.0.0.1", 0),
+                 state: StateDir | None = None, key: bytes | None = None,
+                 sock: Transport | None = None) -> None:
+        """sock: where datagrams go instead of a UDP socket bound to bind (not opened then)."""
         self.ap = ap
-        self.table = table if table is not None else ParamTable(params.load("autopilot"))
+        self.table = ap.params  # the one parameter table: what a PARAM_SET sets
         self.state = state
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(bind)
-        self.sock.setblocking(False)
+        if sock is None:
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock.bind(bind)
+            sock.setblocking(False)
+        self.sock = sock
+        self.stage_timer: Callable[[str, float], None] | None = None  # ("telemetry", wall s)
         self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
         self.mav.robust_parsing = True
-        self.signing = signing.Guard(self, key) if key is not None else None
+        self.signing = signing.Guard(self.mav, key) if key is not None else None
         self.outs = list(outs)
         self.peers: dict[tuple[str, int], float] = {}  # address -> last heard (wall s)
         self.bad_datagrams = 0
         self.unsendable = 0  # messages dropped because a field did not fit its type
         self._next_hb = 0.0
         self.streams = telemetry.Streams()
-        self.missions = MissionService(ap.commander, lambda msg, to: self._send(msg, to=to),
-                                       self._statustext, self._keep_mission)
-        self.params = ParamService(ap, self.table, state, self._send, self._statustext)
+        self.missions = MissionService(lambda: ap.commander, lambda msg, to: self._send(msg, to=to),
+                                       self.statustext, self._keep_mission)
+        self.params = ParamService(self.table, state, self._send, self.statustext)
         self._reached_sent = 0
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int, int] = (False, -1, 0)
@@ -91,11 +94,12 @@ class GcsLink:
         self._seen_mission: tuple[int, int, int] | None = None
         self._text_id = 0
         self._last_refusal = ("", 0.0)
-        ap.commander.listeners.append(self._statustext)
+        ap.commander.listeners.append(self.statustext)
 
     @property
     def address(self) -> tuple[str, int]:
-        return self.sock.getsockname()
+        """The address ground stations reach (of a socket; a transport may have none)."""
+        return self.sock.getsockname()  # type: ignore[attr-defined]
 
     def close(self) -> None:
         self.sock.close()
@@ -130,8 +134,8 @@ class GcsLink:
             return mavlink.MAV_STATE_EMERGENCY if f.grave else mavlink.MAV_STATE_CRITICAL
         return mavlink.MAV_STATE_ACTIVE if self.ap.commander.armed else mavlink.MAV_STATE_STANDBY
 
-    def _statustext(self, text: str, severity: int = mavlink.MAV_SEVERITY_INFO,
-                    to: tuple[str, int] | None = None) -> None:
+    def statustext(self, text: str, severity: int = mavlink.MAV_SEVERITY_INFO,
+                   to: tuple[str, int] | None = None) -> None:
         """STATUSTEXT; a text over 50 bytes goes in chunks sharing an id (MAVLink 2)."""
         data = text.encode("utf-8", "replace")
         if len(data) <= 50:
@@ -162,6 +166,15 @@ class GcsLink:
 
     def after_tick(self, _out: TickOutput) -> None:
         """Call after each tick: the streams due on the sim clock, and a changed mode."""
+        timer = self.stage_timer
+        if timer is None:
+            self._telemetry()
+            return
+        t0 = time.perf_counter()
+        self._telemetry()
+        timer("telemetry", time.perf_counter() - t0)
+
+    def _telemetry(self) -> None:
         ap, c = self.ap, self.ap.commander
         if ap.state is None:
             return
@@ -206,7 +219,12 @@ class GcsLink:
         good = [m for m in msgs if m.get_type() != "BAD_DATA"]
         if len(good) < len(msgs) or leftover:
             self.bad_datagrams += 1
-        msgs = good if self.signing is None else self.signing.admit(good, addr)
+        msgs = good
+        if self.signing is not None:
+            msgs, refused = self.signing.admit(good)
+            for m in refused:
+                if self._for_us(m):
+                    self._answer(self.signing.refuse(m, addr), addr)
         if msgs:  # a ground station: answer it from now on
             if addr not in self.peers and len(self.peers) >= MAX_PEERS:
                 del self.peers[min(self.peers, key=self.peers.__getitem__)]  # the stalest
@@ -216,6 +234,17 @@ class GcsLink:
                 self._dispatch(m, addr)
             except (ValueError, TypeError, OverflowError):
                 self.bad_datagrams += 1  # a field the handler could not take: dropped
+
+    def _answer(self, r: signing.Refusal | None, addr) -> None:
+        """The refusal owed to the sender of a message the signing guard refused."""
+        if r is None:
+            return
+        if r.ack is not None:
+            self._send(r.ack, to=addr)
+        if r.param_id is not None:
+            self.params.in_force(r.param_id, addr)
+        if r.warning is not None:
+            self.statustext(r.warning, mavlink.MAV_SEVERITY_WARNING, to=addr)
 
     def _for_us(self, m, component: bool = True) -> bool:
         if getattr(m, "target_system", SYSID) not in (0, SYSID):
@@ -253,13 +282,19 @@ class GcsLink:
             severity = (mavlink.MAV_SEVERITY_INFO if why == "PreArm: checks passed"
                         else mavlink.MAV_SEVERITY_WARNING)
             for line in why.splitlines():
-                self._statustext(line, severity)
+                self.statustext(line, severity)
             self.after_command()
-        elif mid in MISSION_IDS and self._for_us(m):
+        elif mid in MESSAGE_IDS and self._for_us(m):
             if getattr(m, "current", 0) == GUIDED_ITEM and getattr(m, "mission_type", 0) == 0:
-                self._guided_item(m, addr, st)
+                ok, why = commands.guided_item(self.ap.commander, st, m)
+                self._send(mavlink.MAVLink_mission_ack_message(
+                    m.get_srcSystem(), m.get_srcComponent(),
+                    mavlink.MAV_MISSION_ACCEPTED if ok else mavlink.MAV_MISSION_ERROR, 0),
+                    to=addr)
+                if why:
+                    self.statustext(why, mavlink.MAV_SEVERITY_WARNING)
             else:
-                self._mission(mid, m, addr)
+                self.missions.on_message(m, addr, time.monotonic())
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST and self._for_us(m):
             self.params.on_request_list(addr)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ and self._for_us(m):
@@ -280,7 +315,7 @@ class GcsLink:
                                                            result, 0, 0, m.get_srcSystem(),
                                                            m.get_srcComponent()), to=addr)
             if why:
-                self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
+                self.statustext(why, mavlink.MAV_SEVERITY_WARNING)
             self.after_command()
         elif mid == mavlink.MAVLINK_MSG_ID_MANUAL_CONTROL and m.target in (0, SYSID):
             commands.manual_control(self.ap.commander, st, m)
@@ -294,7 +329,7 @@ class GcsLink:
             now = time.monotonic()
             if why and (why != self._last_refusal[0] or now - self._last_refusal[1] > 2.0):
                 self._last_refusal = (why, now)  # setpoints stream: say it once in a while
-                self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
+                self.statustext(why, mavlink.MAV_SEVERITY_WARNING)
 
     def _link_command(self, cmd: int, p: list[float], addr) -> tuple[int, str] | None:
         """Commands the link answers itself (messages, intervals, standard modes); None for
@@ -342,44 +377,6 @@ class GcsLink:
             return (ok, "") if r.ok else (no, r.reason)
         return None
 
-    def _guided_item(self, m, addr, st) -> None:
-        """A MISSION_ITEM(_INT) with current = 2: ArduPilot's GUIDED target (MAVProxy's
-        `guided LAT LON ALT`), answered with a MISSION_ACK; needs GUIDED, as ArduPilot does."""
-        k = 1e-7 if m.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT else 1.0
-        if st is None:
-            result, why = mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
-        elif self.ap.commander.mode.name != "GUIDED":
-            result, why = mavlink.MAV_RESULT_DENIED, "Guided target: switch to GUIDED first"
-        else:
-            result, why = commands.global_target(self.ap.commander, st, m.frame, m.x * k,
-                                                 m.y * k, m.z)
-        ok = result == mavlink.MAV_RESULT_ACCEPTED
-        self._send(mavlink.MAVLink_mission_ack_message(
-            m.get_srcSystem(), m.get_srcComponent(),
-            mavlink.MAV_MISSION_ACCEPTED if ok else mavlink.MAV_MISSION_ERROR, 0), to=addr)
-        if why:
-            self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
-
-    def _mission(self, mid: int, m, addr) -> None:
-        ms, now = self.missions, time.monotonic()
-        if mid == mavlink.MAVLINK_MSG_ID_MISSION_COUNT:
-            ms.on_count(m, addr, now)
-        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT:
-            ms.on_item(m, addr, now, is_int=True)
-        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_ITEM:
-            ms.on_item(m, addr, now, is_int=False)
-        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST:
-            ms.on_request_list(m, addr)
-        elif mid in (mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
-                     mavlink.MAVLINK_MSG_ID_MISSION_REQUEST):
-            ms.on_request(m, addr)
-        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL:
-            ms.on_clear_all(m, addr)
-        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT:
-            ok, why = ms.set_current(m.seq)
-            if why:
-                self._statustext(why, mavlink.MAV_SEVERITY_WARNING)
-
     def _keep_mission(self, mission) -> None:
         """An accepted mission goes to the state dir (atomically), if there is one."""
         if self.state is None:
@@ -387,8 +384,8 @@ class GcsLink:
         try:
             self.state.save_mission(mission)
         except OSError as exc:
-            self._statustext(f"Mission: accepted, not saved: {exc.strerror}",
-                             mavlink.MAV_SEVERITY_ERROR)
+            self.statustext(f"Mission: accepted, not saved: {exc.strerror}",
+                            mavlink.MAV_SEVERITY_ERROR)
 
     def after_command(self) -> None:
         c = self.ap.commander

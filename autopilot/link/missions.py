@@ -36,6 +36,11 @@ from hauv import mission as msn
 ITEM_TIMEOUT_S = 0.25  # between requests, as the spec's per-item timeout
 RETRIES = 5
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION
+MESSAGE_IDS = frozenset({  # what on_message takes
+    mavlink.MAVLINK_MSG_ID_MISSION_COUNT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT,
+    mavlink.MAVLINK_MSG_ID_MISSION_ITEM, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
+    mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST,
+    mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT})
 RESULT_OF_FIELD = {  # MissionError.field -> the precise MAV_MISSION_RESULT
     "command": mavlink.MAV_MISSION_UNSUPPORTED, "frame": mavlink.MAV_MISSION_UNSUPPORTED_FRAME,
     "param1": mavlink.MAV_MISSION_INVALID_PARAM1, "param2": mavlink.MAV_MISSION_INVALID_PARAM2,
@@ -69,15 +74,38 @@ def to_item(m, is_int: bool) -> msn.MissionItem:
 
 
 class MissionService:
-    def __init__(self, commander: Commander,
+    def __init__(self, commander: Callable[[], Commander],
                  send: Callable[[object, tuple | None], None],
                  say: Callable[[str, int], None],
                  accepted: Callable[[msn.Mission], None] | None = None) -> None:
-        self.c = commander
+        self._commander = commander  # the autopilot's current one (a restart makes another)
         self.send, self.say = send, say
         self.accepted = accepted  # told each mission that replaces the old one (to keep it)
         self.upload: Upload | None = None
         self._done: tuple | None = None  # the last finished upload: addr, count, ids, result
+
+    @property
+    def c(self) -> Commander:
+        return self._commander()
+
+    def on_message(self, m, addr, now: float) -> None:
+        """One message of MESSAGE_IDS, addressed to this vehicle, from addr (now: wall s)."""
+        mid = m.get_msgId()
+        if mid == mavlink.MAVLINK_MSG_ID_MISSION_COUNT:
+            self.on_count(m, addr, now)
+        elif mid in (mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM):
+            self.on_item(m, addr, now, is_int=mid == mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT)
+        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST:
+            self.on_request_list(m, addr)
+        elif mid in (mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
+                     mavlink.MAVLINK_MSG_ID_MISSION_REQUEST):
+            self.on_request(m, addr)
+        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL:
+            self.on_clear_all(m, addr)
+        elif mid == mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT:
+            _, why = self.set_current(m.seq)
+            if why:
+                self.say(why, mavlink.MAV_SEVERITY_WARNING)
 
     # upload
     def on_count(self, m, addr, now: float) -> None:
@@ -236,8 +264,7 @@ class MissionService:
         index = int(seq) - k
         self.c.mission_seq = index
         if self.c.runner is not None:
-            self.c.runner.seq = index
-            self.c.runner._leg = None  # fly the new current item from where the vehicle is
+            self.c.runner.go_to(index)
         return True, ""
 
     def _ack(self, addr, m, result: int, mission_type: int = MISSION) -> None:

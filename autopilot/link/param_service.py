@@ -1,8 +1,9 @@
 """The MAVLink parameter protocol on the GCS link: list, read by name or index, and set.
 
-Every value goes out as REAL32. A set is taken at once and kept in the state dir, or refused
-with the reason; the echoed PARAM_VALUE carries the value in force either way (a new value to
-every ground station, a refusal to its sender only), as PX4 and ArduPilot answer.
+Every value goes out as REAL32. A set goes to the autopilot's one parameter table, which puts it
+in force at once everywhere, and is kept in the state dir; or it is refused with the reason. The
+echoed PARAM_VALUE carries the value in force either way (a new value to every ground station, a
+refusal to its sender only), as PX4 and ArduPilot answer.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ from collections.abc import Callable
 
 from pymavlink.dialects.v20 import development as mavlink
 
-from autopilot.loop import Autopilot
 from autopilot.paramtable import ParamTable
 from autopilot.statedir import StateDir
 
@@ -28,9 +28,8 @@ def param_name(raw: str | bytes) -> str:
 
 
 class ParamService:
-    def __init__(self, ap: Autopilot, table: ParamTable, state: StateDir | None,
-                 send: Send, say: Say) -> None:
-        self.ap, self.table, self.state = ap, table, state
+    def __init__(self, table: ParamTable, state: StateDir | None, send: Send, say: Say) -> None:
+        self.table, self.state = table, state
         self._send, self._say = send, say
 
     def value_message(self, i: int):
@@ -65,7 +64,6 @@ class ParamService:
             value = float(f"{value:.7g}")  # REAL32 on the wire: 0.12 arrives as 0.1199999973
         ok, why = self.table.set(name, value)
         if ok:
-            self.ap.set_param(name, self.table.decls[name].value)
             if self.state is not None:
                 try:
                     self.state.save_params(self.table.changed())

@@ -15,14 +15,11 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import development as mavlink
 
 from hauv.signing import setup
-
-if TYPE_CHECKING:
-    from autopilot.link.gcs_link import GcsLink
 
 WARN_EVERY_S = 2.0
 WARNED_MAX = 256  # remembered (sender, message) pairs before the stale ones are forgotten
@@ -58,52 +55,69 @@ def read_only(m) -> bool:
     return mid in READ_ONLY
 
 
+@dataclass(frozen=True)
+class Refusal:
+    """The answer owed to the sender of a refused write, in this order: `ack` (COMMAND_ACK
+    or MISSION_ACK DENIED), or for a PARAM_SET the PARAM_VALUE in force of `param_id`; then
+    `warning`, the text of a WARNING STATUSTEXT, when one is due."""
+
+    ack: mavlink.MAVLink_message | None = None
+    param_id: str | bytes | None = None
+    warning: str | None = None
+
+
 class Guard:
     """The GCS link's signing: every message out signed, and in, only the signed ones (or
-    read-only ones) let through; `refused` counts the rest."""
+    read-only ones) let through; `refused` counts the rest. It decides; the link, which
+    owns the socket and the services, sends the answers."""
 
-    def __init__(self, link: GcsLink, key: bytes) -> None:
-        self.link = link
+    def __init__(self, mav: mavlink.MAVLink, key: bytes) -> None:
+        """mav: the link's packer and parser, set up here to sign with key."""
         self.refused = 0
         self._warned: dict[tuple[tuple, int], float] = {}  # (sender, msg id) -> wall s
-        setup(link.mav, key, lambda _mav, _msg_id: True)  # admit() decides, on whole messages
+        setup(mav, key, lambda _mav, _msg_id: True)  # admit() decides, on whole messages
 
-    def admit(self, msgs: list, addr: tuple) -> list:
-        """The messages the link may act on; each of the others refused."""
-        out = []
+    @property
+    def warned(self) -> int:
+        """How many (sender, message) pairs have their last warning remembered."""
+        return len(self._warned)
+
+    def admit(self, msgs: list) -> tuple[list, list]:
+        """(the messages the link may act on, the refused ones); each refused one counted."""
+        taken, refused = [], []
         for m in msgs:
-            if m.get_signed() or read_only(m):
-                out.append(m)
-            else:
-                self.refused += 1
-                self._refuse(m, addr)
-        return out
+            (taken if m.get_signed() or read_only(m) else refused).append(m)
+        self.refused += len(refused)
+        return taken, refused
 
-    def _refuse(self, m, addr: tuple) -> None:
-        """Answer a refused write to its sender as the protocol refuses one, and say why
-        (at most every WARN_EVERY_S per sender and message)."""
-        lk, mid = self.link, m.get_msgId()
-        if mid not in WRITES or not lk._for_us(m):
-            return
+    def refuse(self, m, addr: tuple) -> Refusal | None:
+        """The answer to the sender at addr of refused message m, addressed to this vehicle,
+        as the protocol refuses one, with the reason at most every WARN_EVERY_S per sender and
+        message; None for a message that is not a write."""
+        mid = m.get_msgId()
+        if mid not in WRITES:
+            return None
         src = (m.get_srcSystem(), m.get_srcComponent())
+        ack, param_id = None, None
         if mid in COMMANDS or mid == mavlink.MAVLINK_MSG_ID_SET_MODE:
             cmd = m.command if mid in COMMANDS else mavlink.MAVLINK_MSG_ID_SET_MODE
-            lk._send(mavlink.MAVLink_command_ack_message(cmd, mavlink.MAV_RESULT_DENIED, 0, 0,
-                                                         *src), to=addr)
+            ack = mavlink.MAVLink_command_ack_message(cmd, mavlink.MAV_RESULT_DENIED, 0, 0, *src)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_SET:
-            lk.params.in_force(m.param_id, addr)  # as for any refused set
+            param_id = m.param_id  # as for any refused set
         elif mid in MISSION_WRITES:
-            lk._send(mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_DENIED,
-                                                         m.mission_type), to=addr)
-        now = time.monotonic()
+            ack = mavlink.MAVLink_mission_ack_message(*src, mavlink.MAV_MISSION_DENIED,
+                                                      m.mission_type)
+        return Refusal(ack, param_id, self._warning(m, addr))
+
+    def _warning(self, m, addr: tuple) -> str | None:
+        """The text saying why m was refused, if one is due to addr."""
+        mid, now = m.get_msgId(), time.monotonic()
         if now - self._warned.get((addr, mid), -math.inf) < WARN_EVERY_S:
-            return
+            return None
         if len(self._warned) >= WARNED_MAX:
             self._warned = {k: t for k, t in self._warned.items() if now - t < WARN_EVERY_S}
             if len(self._warned) >= WARNED_MAX // 2:  # many senders at once: a flood; the
-                return  # protocol's refusals went out, the texts wait until it thins
+                return None  # protocol's refusals went out, the texts wait until it thins
         self._warned[(addr, mid)] = now
-        kind = "badly signed" if m._header.incompat_flags & mavlink.MAVLINK_IFLAG_SIGNED \
-            else "unsigned"
-        lk._statustext(f"Signing: {kind} {m.get_type()} refused", mavlink.MAV_SEVERITY_WARNING,
-                       to=addr)
+        signed = m.get_header().incompat_flags & mavlink.MAVLINK_IFLAG_SIGNED
+        return f"Signing: {'badly signed' if signed else 'unsigned'} {m.get_type()} refused"

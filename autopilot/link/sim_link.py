@@ -10,6 +10,10 @@ after that one has been silent FS_SIM_TIMEOUT_S (a restarted sim on a new port).
 a value beyond any sensor's full scale (PLAUSIBLE), or not finite, is not a reading: dropped.
 While armed and the link is alive the clock cannot leap: a frame off it is dropped, however
 many follow; after a loss, or disarmed, frames going on from one off the clock start a new one.
+
+For a benchmark: `sock` takes any Transport in place of the UDP socket (handle() is then fed
+the datagrams), and `stage_timer` is told the wall seconds of each frame's decoding and of
+its reply's encoding.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import socket
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -36,6 +41,15 @@ ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 # sim's IMU does not saturate; a rigid touchdown peaks near 60 g.
 PLAUSIBLE = (2000.0,) * 3 + (100.0,) * 3 + (100.0,) * 3
 BATCH = 64  # datagrams read from one socket before the others get a turn
+CONTROLS_LEN = 16  # HIL_ACTUATOR_CONTROLS' controls field
+
+
+class Transport(Protocol):
+    """Where a link's datagrams go: a UDP socket, or a stand-in (a benchmark's sink)."""
+
+    def sendto(self, data: bytes, address: tuple[str, int], /) -> int: ...
+
+    def close(self) -> None: ...
 
 
 def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
@@ -110,13 +124,19 @@ class SimLinkStats:
 class SimLink:
     """Serves one Autopilot to one simulator over UDP."""
 
-    def __init__(self, autopilot: Autopilot, listen: tuple[str, int]) -> None:
+    def __init__(self, autopilot: Autopilot, listen: tuple[str, int] = ("127.0.0.1", 0),
+                 sock: Transport | None = None) -> None:
+        """sock: where replies go instead of a UDP socket bound to listen (not opened then)."""
         self.ap = autopilot
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(listen)
+        if sock is None:
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock.bind(listen)
+        self.sock = sock
+        # told (stage, wall s) of "autopilot decode" and "autopilot encode" when set
+        self.stage_timer: Callable[[str, float], None] | None = None
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.mav.robust_parsing = True
-        self._reply = mavlink.MAVLink_hil_actuator_controls_message(0, [0.0] * 16, 0, 0)
+        self._reply = mavlink.MAVLink_hil_actuator_controls_message(0, [0.0] * CONTROLS_LEN, 0, 0)
         self.stats = SimLinkStats()
         self.last_height_m = float("nan")
         self._stop = False
@@ -149,13 +169,14 @@ class SimLink:
 
     def run(self, others: list[tuple[socket.socket, Callable[[bytes, tuple], None]]] = (),
             idle: Callable[[], None] | None = None) -> SimLinkStats:
-        """Serve until stop(): this link's socket and any others (socket, handler), one
-        datagram at a time as they come; idle() at least every 0.1 s."""
+        """Serve until stop(): this link's socket (a UDP one, not a transport) and any others
+        (socket, handler), one datagram at a time as they come; idle() at least every 0.1 s."""
         def _idle() -> None:
             self.watch()
             if idle is not None:
                 idle()
-        serve([(self.sock, self.handle), *others], lambda: self._stop, _idle)
+        serve([(self.sock, self.handle), *others],  # type: ignore[list-item]
+              lambda: self._stop, _idle)
         return self.stats
 
     def watch(self, now: float | None = None) -> None:
@@ -189,13 +210,20 @@ class SimLink:
         self._stop_due = now + 0.5
         if self._sim_addr is None or not self._prev_usec:
             return
-        r = mavlink.MAVLink_hil_actuator_controls_message(self._prev_usec, [0.0] * 16, 0, 0)
+        r = mavlink.MAVLink_hil_actuator_controls_message(self._prev_usec,
+                                                          [0.0] * CONTROLS_LEN, 0, 0)
         with contextlib.suppress(OSError):
             self.sock.sendto(r.pack(self.mav), self._sim_addr)
 
     def handle(self, data: bytes, addr: tuple) -> None:
         """One datagram from the simulator (or anyone: garbage is counted and dropped)."""
-        msgs = self._messages(data)
+        timer = self.stage_timer
+        if timer is None:
+            msgs = self._messages(data)
+        else:
+            t0 = time.perf_counter()
+            msgs = self._messages(data)
+            timer("autopilot decode", time.perf_counter() - t0)
         if msgs and not self._from_sim(addr):
             self.stats.foreign += 1
             return
@@ -264,12 +292,17 @@ class SimLink:
             self._prev_usec, self._last_usec = self._last_usec, m.time_usec
         self.stats.frames += 1
         self.last_height_m = out.height_m
+        timer = self.stage_timer
+        t0 = 0.0 if timer is None else time.perf_counter()
         r = self._reply
         r.time_usec = m.time_usec
-        r.controls = [*out.commands, *([0.0] * (16 - len(out.commands)))]
+        r.controls = [*out.commands, *([0.0] * (CONTROLS_LEN - len(out.commands)))]
         r.mode = ARMED if out.armed else 0
+        data = r.pack(self.mav)
+        if timer is not None:
+            timer("autopilot encode", time.perf_counter() - t0)
         with contextlib.suppress(OSError):  # the sim may be gone; it resends if it is not
-            self.sock.sendto(r.pack(self.mav), addr)
+            self.sock.sendto(data, addr)
         for fn in self.after_tick:  # the answer is out first: nothing here can hold it up
             try:
                 fn(out)

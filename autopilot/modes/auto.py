@@ -3,14 +3,15 @@
 Navigation items fly a Leg (so a waypoint below the surface dives, and a long leg under water
 cruises); NAV_LOITER_TIME and a waypoint's hold time wait at the target; NAV_DELAY waits where
 it is; DO_JUMP repeats; DO_CHANGE_SPEED sets the horizontal speed limit; NAV_LAND and
-NAV_RETURN_TO_LAUNCH end with a landing. After the last item it holds where it is.
+NAV_RETURN_TO_LAUNCH end with a landing. After the last item it holds where it is. The legs
+read their parameters in force each tick (leg_params), so a set takes effect mid-mission.
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -21,11 +22,12 @@ from hauv import mission as m
 
 
 class MissionRunner:
-    def __init__(self, mission: m.Mission, site: m.Site, v: dict[str, Any],
-                 start_seq: int = 0, say: Callable[[str], None] = lambda _text: None) -> None:
+    def __init__(self, mission: m.Mission, site: m.Site, v: Mapping[str, Any],
+                 leg_params: Callable[[], LegParams], start_seq: int = 0,
+                 say: Callable[[str], None] = lambda _text: None) -> None:
         self.say = say
         self.mission, self.site, self.v = mission, site, v
-        self.lp = LegParams.from_values(v)
+        self.leg_params = leg_params
         self.seq = start_seq
         self.reached: deque[int] = deque(maxlen=256)  # items reached, latest last
         self.reached_total = 0  # how many, ever (a link sends MISSION_ITEM_REACHED for each)
@@ -47,6 +49,11 @@ class MissionRunner:
         self.reached.append(seq)
         self.reached_total += 1
 
+    def go_to(self, seq: int) -> None:
+        """Fly item seq next (MISSION_SET_CURRENT), from where the vehicle is."""
+        self.seq = seq
+        self._leg = None
+
     def set_speed(self, speed_m_s: float | None) -> None:
         """A new horizontal speed limit (None: the tuned one), the current leg included."""
         self._speed = speed_m_s
@@ -60,7 +67,7 @@ class MissionRunner:
         if last is not None:
             target = tuple(t if not math.isnan(t) else lt  # type: ignore[assignment]
                            for t, lt in zip(target, last, strict=True))
-        leg = Leg(self.lp, *target, speed_max_m_s=self._speed)
+        leg = Leg(self.leg_params, *target, speed_max_m_s=self._speed)
         return leg
 
     def _next(self, st: VehicleState) -> None:
@@ -77,7 +84,7 @@ class MissionRunner:
             if item is None:
                 self.finished = True
                 if self._hold is None:
-                    self._hold = Leg(self.lp, math.nan, math.nan, st.height_m)
+                    self._hold = Leg(self.leg_params, math.nan, math.nan, st.height_m)
                 return self._hold.update(st)
             if item.command == m.DO_JUMP:
                 left = self._jumps_left.setdefault(self.seq, int(item.param2))

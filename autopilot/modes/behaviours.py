@@ -1,22 +1,19 @@
 """What each mode of the registry does: one class per mode, keyed by the registry's names.
 
 A behaviour is made when its mode is entered and asked each tick for a Nav. It reads the pilot's
-sticks, the GUIDED target or the mission through the Commander, and may hand over to another
-mode when its job is done (DIVE -> DEPTH_HOLD, BREACH -> POSHOLD). Pure.
+sticks, the GUIDED target or the mission through its ModeContext (the commander), and when its
+job is done asks for another mode with a Handover in place of the Nav (DIVE -> DEPTH_HOLD,
+BREACH -> POSHOLD). Pure.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
-from autopilot.modes.auto import MissionRunner
+from autopilot.modes.context import Handover, ModeContext
 from autopilot.modes.land import Lander
 from autopilot.modes.leg import GPS_SETTLE_S, Leg
 from autopilot.modes.nav import Nav, PilotInput, VehicleState, wrap_pi
-
-if TYPE_CHECKING:
-    from autopilot.commander import Commander
 
 DEADBAND = 0.1  # of the throttle stick's half travel
 
@@ -24,7 +21,7 @@ DEADBAND = 0.1  # of the throttle stick's half travel
 class Behaviour:
     """Base: made on entry with the state at that moment."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: ModeContext, st: VehicleState) -> None:
         self.c, self.v = c, c.v
         self._last_t = st.time_s
 
@@ -32,7 +29,7 @@ class Behaviour:
         dt, self._last_t = st.time_s - self._last_t, st.time_s
         return max(0.0, dt)
 
-    def update(self, st: VehicleState) -> Nav:
+    def update(self, st: VehicleState) -> Nav | Handover:
         raise NotImplementedError
 
     # pilot sticks
@@ -61,7 +58,7 @@ class AltHold(Behaviour):
     """Pilot attitude; the throttle stick climbs or sinks, and centred it holds the height
     (hold_height_m if given: the target of the mode handing over, else where it is)."""
 
-    def __init__(self, c: Commander, st: VehicleState,
+    def __init__(self, c: ModeContext, st: VehicleState,
                  hold_height_m: float | None = None) -> None:
         super().__init__(c, st)
         self.hold_h: float | None = st.height_m if hold_height_m is None else hold_height_m
@@ -85,7 +82,7 @@ class DepthHold(AltHold):
 class PosHold(AltHold):
     """The sticks fly a velocity in the heading frame; centred, the position is held."""
 
-    def __init__(self, c: Commander, st: VehicleState,
+    def __init__(self, c: ModeContext, st: VehicleState,
                  hold_height_m: float | None = None) -> None:
         super().__init__(c, st, hold_height_m)
         self.hold_ne: tuple[float, float] | None = None
@@ -117,34 +114,36 @@ class Land(Behaviour):
     """Descend at LAND_SPEED_M_S where it is (level: holding no position); the loop disarms
     on touchdown (a missed pad: autopilot.modes.land)."""
 
-    def __init__(self, c: Commander, st: VehicleState, level: bool = False) -> None:
+    def __init__(self, c: ModeContext, st: VehicleState, level: bool = False) -> None:
         super().__init__(c, st)
         self.level = level
         self.lander = Lander(self.v, *st.pos_ne_m, say=c.say, level=level)
 
-    def update(self, st: VehicleState) -> Nav:
+    def update(self, st: VehicleState) -> Nav | Handover:
         nav = self.lander.update(st)
         if self.lander.misses and self.c.fs_mode == "LAND":  # a failsafe's landing missed
             # the pad: into the water, where the vehicle holds at the surface, rather than
             # hover until the battery is gone
-            self.c.fs_mode = "SURFACE"
-            self.c.switch("SURFACE", st, reason="failsafe landing: the pad missed, into the "
-                                                "water")
+            return Handover(nav, "SURFACE", "failsafe landing: the pad missed, into the water",
+                            failsafe=True)
         return nav
 
 
 class Guided(Behaviour):
     """Fly to the target the GCS gave (c.guided_target), else hold where it is."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: ModeContext, st: VehicleState) -> None:
         super().__init__(c, st)
         self.leg: Leg | None = None
         self._target: tuple[float, float, float] | None = None
+        self._hold: tuple[float, float, float] | None = None
 
     def update(self, st: VehicleState) -> Nav:
         target = self.c.guided_target
         if target is None:  # hold where GUIDED began, until told
-            target = self.c.guided_target = (math.nan, math.nan, st.height_m)
+            if self._hold is None:
+                self._hold = (math.nan, math.nan, st.height_m)
+            target = self._hold
         if self.leg is None or target is not self._target:  # a new target (NaN != NaN)
             self._target = target
             self.leg = Leg(self.c.leg_params, *target, speed_max_m_s=self.c.speed_max_m_s)
@@ -155,23 +154,19 @@ class Guided(Behaviour):
 class Auto(Behaviour):
     """Fly the mission from its current item."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: ModeContext, st: VehicleState) -> None:
         super().__init__(c, st)
-        if c.runner is None or c.runner.mission is not c.mission or c.runner.finished:
-            c.runner = MissionRunner(c.mission, c.site, c.v, c.mission_seq, say=c.say)
-        self.runner = c.runner  # resumed as it was: speed, jump counts, last target
+        self.runner = c.mission_runner()  # resumed as it was: speed, jump counts, last target
 
     def update(self, st: VehicleState) -> Nav:
-        nav = self.runner.update(st)
-        self.c.mission_seq = self.runner.seq
-        return nav
+        return self.runner.update(st)
 
 
 class Rtl(Behaviour):
     """Home at RTL_ALT_M or higher if it is higher, but inside the altitude fence (breaching
     first if under water), then land on the pad."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: ModeContext, st: VehicleState) -> None:
         super().__init__(c, st)
         v = self.v
         h = max(v["RTL_ALT_M"], st.height_m)
@@ -195,7 +190,7 @@ class Cruise(Behaviour):
     depth. The attitude loop works on the quaternion, so its axes are re-mapped by itself:
     a heading change is a turn about the world vertical, mostly the body's roll axis."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: ModeContext, st: VehicleState) -> None:
         super().__init__(c, st)
         self.yaw, self.hold_h = st.yaw_rad, st.height_m
 
@@ -215,7 +210,7 @@ class Cruise(Behaviour):
 class Surface(Behaviour):
     """Rise to SURFACE_DEPTH_M, every rotor under water clear of the cut band, and stay."""
 
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: ModeContext, st: VehicleState) -> None:
         super().__init__(c, st)
         self.here = st.pos_ne_m
 
@@ -224,23 +219,20 @@ class Surface(Behaviour):
 
 
 class Crossing(Behaviour):
-    """Straight through the surface with the cut to a height, then hand over to `then`,
+    """Straight through the surface with the cut to height_m, then hand over to `then`,
     holding that height."""
 
     then = ""
     done = ""
 
-    def target_height_m(self, c: Commander) -> float:
-        raise NotImplementedError
-
-    def __init__(self, c: Commander, st: VehicleState) -> None:
+    def __init__(self, c: ModeContext, st: VehicleState, height_m: float) -> None:
         super().__init__(c, st)
-        self.leg = Leg(c.leg_params, math.nan, math.nan, self.target_height_m(c))
+        self.leg = Leg(c.leg_params, math.nan, math.nan, height_m)
 
-    def update(self, st: VehicleState) -> Nav:
+    def update(self, st: VehicleState) -> Nav | Handover:
         nav = self.leg.update(st)
         if self.leg.arrived:
-            self.c.switch(self.then, st, reason=self.done, hold_height_m=self.leg.target[2])
+            return Handover(nav, self.then, self.done, hold_height_m=self.leg.target[2])
         return nav
 
 
@@ -249,8 +241,8 @@ class Dive(Crossing):
 
     then, done = "DEPTH_HOLD", "DIVE: at depth"
 
-    def target_height_m(self, c: Commander) -> float:
-        return -c.dive_depth_m
+    def __init__(self, c: ModeContext, st: VehicleState) -> None:
+        super().__init__(c, st, -c.dive_depth_m)
 
 
 class Breach(Crossing):
@@ -258,8 +250,8 @@ class Breach(Crossing):
 
     then, done = "POSHOLD", "BREACH: at altitude"
 
-    def target_height_m(self, c: Commander) -> float:
-        return c.breach_alt_m
+    def __init__(self, c: ModeContext, st: VehicleState) -> None:
+        super().__init__(c, st, c.breach_alt_m)
 
 
 BEHAVIOURS: dict[str, type[Behaviour]] = {

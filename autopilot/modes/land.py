@@ -11,7 +11,7 @@ wander, and tries again; after LAND_RETRIES misses it holds there and says so.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from autopilot.modes.leg import GPS_SETTLE_S
@@ -21,7 +21,7 @@ DESCEND, RETRY, HOLD = "descend", "retry", "hold"
 
 
 class Lander:
-    def __init__(self, v: dict[str, Any], north_m: float, east_m: float,
+    def __init__(self, v: Mapping[str, Any], north_m: float, east_m: float,
                  say: Callable[[str], None], level: bool = False) -> None:
         """level: straight down holding no position (the estimate is not trusted), braked
         on GPS velocity while there is one, else level; once GPS is taken again for

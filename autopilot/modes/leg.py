@@ -11,6 +11,7 @@ is dead-reckoned.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,7 +34,7 @@ class LegParams:
     dive_speed_m_s: float
 
     @classmethod
-    def from_values(cls, v: dict[str, Any]) -> LegParams:
+    def from_values(cls, v: Mapping[str, Any]) -> LegParams:
         return cls(v["WP_RADIUS_M"], v["WP_RADIUS_W_M"], v["WP_HGT_TOL_M"],
                    math.radians(v["CRUISE_PITCH_DEG"]), v["CRUISE_MIN_M"], v["CRUISE_STOP_M"],
                    v["DIVE_SPEED_M_S"])
@@ -41,11 +42,11 @@ class LegParams:
 
 class Leg:
     """To (north_m, east_m, height_m); NaN north/east (height): where the vehicle is (the
-    height it is at) when the leg starts."""
+    height it is at) when the leg starts. params gives the parameters in force, each tick."""
 
-    def __init__(self, p: LegParams, north_m: float, east_m: float, height_m: float,
-                 speed_max_m_s: float | None = None) -> None:
-        self.p = p
+    def __init__(self, params: Callable[[], LegParams], north_m: float, east_m: float,
+                 height_m: float, speed_max_m_s: float | None = None) -> None:
+        self.params = params
         self.target = (north_m, east_m, height_m)
         self.speed_max_m_s = speed_max_m_s
         self.phase: str | None = None
@@ -74,7 +75,7 @@ class Leg:
         """This tick's demand; sets `arrived` once within the radius and height tolerance."""
         if self.phase is None:
             self._start(st)
-        p = self.p
+        p = self.params()
         n, e, h = self.target
         dist = self.distance_m(st)
         bearing = math.atan2(e - st.pos_ne_m[1], n - st.pos_ne_m[0])
