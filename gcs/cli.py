@@ -20,9 +20,11 @@ from gcs.client import INT32_MAX, GcsError, Vehicle
 from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
+from hauv.media import MEDIUM_NAME
+from hauv.ports import HOST, Ports
 from hauv.signing import load_key
 
-DEFAULT_URL = "udpin:127.0.0.1:14550"
+DEFAULT_URL = f"udpin:{HOST}:{Ports(0).gcs}"  # instance 0's ground-station port
 
 
 def _site(v: Vehicle) -> msn.Site:
@@ -140,7 +142,6 @@ def cmd_surface(v: Vehicle, a) -> None:
 
 
 # status
-MEDIA = {0: "air", 1: "crossing", 2: "water"}
 STATUS_MSGS = ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "VFR_HUD", "SYS_STATUS")
 
 
@@ -149,7 +150,7 @@ def status_text(v: Vehicle) -> str:
     hb = last["HEARTBEAT"]
     lines = [f"mode {v.mode_name(hb.custom_mode)}, {'ARMED' if v.armed else 'disarmed'}"]
     named = getattr(v, "named", {})
-    medium = MEDIA.get(named.get("MEDIUM", -1), "?")
+    medium = MEDIUM_NAME.get(named.get("MEDIUM", -1), "?")
     if "LOCAL_POSITION_NED" in last:
         p = last["LOCAL_POSITION_NED"]
         where = f"height {-p.z:.2f} m" if p.z <= 0 else f"depth {p.z:.2f} m"

@@ -12,10 +12,12 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
+from hauv.media import CROSSING, MEDIUM_NUMBER
 from hauv.modes import BY_NUMBER
 from hauv.series import spans as _runs  # (start, end) of each run of true flags
 
 ROTORS = 8
+CROSSING_NUMBER = MEDIUM_NUMBER[CROSSING]
 
 
 @dataclass
@@ -32,7 +34,7 @@ class Flight:
     wet_t_s: list[float] = field(default_factory=list)
     wet: list[int] = field(default_factory=list)  # bit i: rotor i in water
     medium_t_s: list[float] = field(default_factory=list)
-    medium: list[int] = field(default_factory=list)  # 0 air, 1 crossing, 2 water
+    medium: list[int] = field(default_factory=list)  # hauv.media.MEDIUM_NUMBER
     modes: list[tuple[float, str]] = field(default_factory=list)  # each change
     armed: list[tuple[float, bool]] = field(default_factory=list)
     texts: list[tuple[float, str]] = field(default_factory=list)
@@ -99,7 +101,7 @@ def summary(f: Flight) -> str:
         if under:
             lines.append(f"under water {sum(b - a for a, b in under):.1f} s in "
                          f"{len(under)} stretch(es)")
-    cross = _runs(f.medium_t_s, [v == 1 for v in f.medium]) if f.medium else []
+    cross = _runs(f.medium_t_s, [v == CROSSING_NUMBER for v in f.medium]) if f.medium else []
     lines.append("crossings: " + (", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in cross)
                                   or "none"))
     if f.modes:
@@ -122,7 +124,7 @@ def plot(f: Flight, png: str | Path, title: str = "") -> None:
     fig, axes = plt.subplots(5, 1, figsize=(11, 12), sharex=True,
                              gridspec_kw={"height_ratios": [1, 1.2, 1, 1.2, 0.9]})
     under = _runs(f.t_s, [u < 0.0 for u in f.up_m]) if f.t_s else []
-    cross = _runs(f.medium_t_s, [v == 1 for v in f.medium]) if f.medium else []
+    cross = _runs(f.medium_t_s, [v == CROSSING_NUMBER for v in f.medium]) if f.medium else []
     for ax in axes:
         for a, b in under:
             ax.axvspan(a, b, color="tab:blue", alpha=0.08, lw=0)

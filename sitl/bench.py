@@ -25,6 +25,7 @@ import platform
 import statistics
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from sitl.launcher import Options, Sitl, free_udp_port
@@ -53,17 +54,27 @@ def machine() -> str:
             f"pymavlink {pymavlink.__version__}, {crc}")
 
 
-def _opts(tmp: Path, name: str, cpu: int | None, speedup: float = 0.0) -> Options:
-    return Options(tmp / name, name, speedup=speedup, sim_port=free_udp_port(), cpu=cpu)
+@dataclass(frozen=True)
+class Where:
+    """Where the runs go: the log folder, the CPU both processes are pinned to (None: the
+    scheduler's choice) and the SITL instance whose ground-station ports they send to."""
+
+    tmp: Path
+    cpu: int | None
+    instance: int = 0
+
+    def options(self, name: str, speedup: float = 0.0) -> Options:
+        return Options(self.tmp / name, name, instance=self.instance, speedup=speedup,
+                       sim_port=free_udp_port(), cpu=self.cpu)
 
 
-def full_stack(tmp: Path, cpu: int | None, k: int) -> tuple[float, float]:
+def full_stack(w: Where, k: int) -> tuple[float, float]:
     """(real-time factor, frames per second) of one lockstep flight of BENCH_MISSION, from
     the MISSION_START to the sim's end."""
-    from sitl.cli import fly
-    mission = tmp / "bench.yaml"
+    from sitl.flight import fly
+    mission = w.tmp / "bench.yaml"
     mission.write_text(BENCH_MISSION)
-    opt = _opts(tmp, f"stack{k}", cpu)
+    opt = w.options(f"stack{k}")
     port = free_udp_port()
     opt.outs.append(f"udp:127.0.0.1:{port}")
     opt.stop_on_disarm_s, opt.duration_s = 0.5, 600.0
@@ -79,10 +90,29 @@ def full_stack(tmp: Path, cpu: int | None, k: int) -> tuple[float, float]:
     return (t[-1] - t[0]) / wall, (t[-1] - t[0]) * 400.0 / wall
 
 
+class Sink:
+    """A transport that keeps the last datagram and sends nothing (the cost of sendto is the
+    kernel's, measured by the full-stack run)."""
+
+    def __init__(self) -> None:
+        self.last = b""
+
+    def sendto(self, data: bytes, _addr: object) -> int:
+        self.last = data
+        return len(data)
+
+    def close(self) -> None:
+        pass
+
+
+STAGES = ("physics", "sensors", "sim encode", "autopilot decode", "estimator",
+          "modes and control", "allocation", "autopilot encode", "sim decode", "telemetry")
+
+
 def per_tick(seconds: float) -> dict[str, float]:
-    """Median-free mean microseconds per 400 Hz frame of each stage, timed in one process
-    over a scripted flight (takeoff, hover, a dive to 1 m): every stage wrapped in a timer."""
-    import autopilot.loop as loop
+    """Mean microseconds per 400 Hz frame of each stage, in one process over a scripted flight
+    (takeoff, hover, a dive to 1 m), as the stage timers of the sim, the codec, the links and
+    the autopilot report them."""
     from autopilot.link.gcs_link import GcsLink
     from autopilot.link.sim_link import SimLink
     from autopilot.loop import Autopilot, load_values
@@ -90,131 +120,77 @@ def per_tick(seconds: float) -> dict[str, float]:
     from sim.model import load_config
     from sim.simulator import Simulator
 
-    spent: dict[str, float] = {}
+    spent = dict.fromkeys(STAGES, 0.0)
 
-    def timed(fn, key):
-        def run(*a, **kw):
-            t = time.perf_counter()
-            try:
-                return fn(*a, **kw)
-            finally:
-                spent[key] = spent.get(key, 0.0) + time.perf_counter() - t
-        return run
-
-    class Sink:
-        """A socket stand-in that keeps nothing (the cost of sendto is the kernel's)."""
-
-        def __init__(self) -> None:
-            self.last = b""
-
-        def sendto(self, data: bytes, _addr) -> int:
-            self.last = data
-            return len(data)
-
-        def close(self) -> None:
-            pass
+    def timer(stage: str, seconds_: float) -> None:
+        spent[stage] += seconds_
 
     sim = Simulator(load_config(), seed=1)
     codec = HilCodec()
     ap = Autopilot(load_values())
-    sim_link = SimLink(ap, ("127.0.0.1", 0))
-    sim_link.sock.close()
-    sim_link.sock = Sink()  # type: ignore[assignment]
-    gcs = GcsLink(ap, [("127.0.0.1", 9)])
-    gcs.sock.close()
-    gcs.sock = Sink()  # type: ignore[assignment]
-    sim_link.after_tick.append(timed(gcs.after_tick, "telemetry"))
-    for obj, name, key in ((ap.att_est, "update", "estimator"), (ap.hgt_est, "update",
-                                                                  "estimator"),
-                           (ap.hor_est, "predict", "estimator"),
-                           (ap.hor_est, "model", "estimator")):
-        setattr(obj, name, timed(getattr(obj, name), key))
-    saved = loop.allocate, loop.effectiveness
-    loop.allocate = timed(loop.allocate, "allocation")
-    loop.effectiveness = timed(loop.effectiveness, "allocation")
-    tick = ap.tick
-    ap.tick = timed(tick, "tick")  # type: ignore[method-assign]
-    step, frame_fn, decode = (timed(sim.step, "physics"), timed(codec.frame, "sim encode"),
-                              timed(codec.decode, "sim decode"))
-    sim_imu, sim_gps = sim.imu, sim.gps
-    sim.imu = timed(sim_imu, "sensors")  # type: ignore[method-assign]
-    sim.gps = timed(sim_gps, "sensors")  # type: ignore[method-assign]
-    messages = timed(sim_link._messages, "autopilot decode")
-    sim_link._messages = messages  # type: ignore[method-assign]
-    try:
-        frames = int(seconds * 400)
-        controls, armed = [0.0] * 8, False
-        for k in range(frames):
-            data = frame_fn(sim)
-            st = ap.state
-            c = ap.commander
-            if st is not None and c.ready and not c.armed and k < 2000:
-                c.arm(st)
-                c.takeoff(1.2, st)
-            if k == int(frames * 0.5) and st is not None:
-                c.goto(3.0, 0.0, 1.2, st)
-            if k == int(frames * 0.7) and st is not None:
-                c.goto(3.0, 0.0, -1.0, st)
-            sim_link.handle(data, ("127.0.0.1", 9))
-            replies = decode(sim_link.sock.last)
-            if replies:
-                controls, armed = list(replies[-1].controls[:8]), replies[-1].armed
-            step(controls, armed)
-    finally:
-        loop.allocate, loop.effectiveness = saved
-    per = {k: v / frames * 1e6 for k, v in spent.items()}
-    per["sensors"] = per.get("sensors", 0.0)
-    per["sim encode"] -= per["sensors"]  # the frame's encoding samples the sensors
-    per["modes and control"] = per["tick"] - per["estimator"] - per["allocation"]
-    per["autopilot encode"] = _reply_pack_us()
-    return per
+    sim_sink, gcs_sink = Sink(), Sink()
+    sim_link = SimLink(ap, sock=sim_sink)
+    gcs = GcsLink(ap, [("127.0.0.1", 9)], sock=gcs_sink)
+    sim_link.after_tick.append(gcs.after_tick)
+    for part in (sim, codec, ap, sim_link, gcs):
+        part.stage_timer = timer
+    frames = int(seconds * 400)
+    controls, armed = [0.0] * 8, False
+    sim.step(controls, armed)  # as hauv-sim: the first frame after one stopped step
+    for k in range(frames):
+        data = codec.frame(sim.output)
+        st = ap.state
+        c = ap.commander
+        if st is not None and c.ready and not c.armed and k < 2000:
+            c.arm(st)
+            c.takeoff(1.2, st)
+        if k == int(frames * 0.5) and st is not None:
+            c.goto(3.0, 0.0, 1.2, st)
+        if k == int(frames * 0.7) and st is not None:
+            c.goto(3.0, 0.0, -1.0, st)
+        sim_link.handle(data, ("127.0.0.1", 9))
+        replies = codec.decode(sim_sink.last)
+        if replies:
+            controls, armed = list(replies[-1].controls[:8]), replies[-1].armed
+        sim.step(controls, armed)
+    if not ap.commander.armed:
+        raise RuntimeError("the per-tick flight never armed: the stages timed are not a flight")
+    return {k: v / frames * 1e6 for k, v in spent.items()}
 
 
-def _reply_pack_us() -> float:
-    from pymavlink.dialects.v20 import common as mavlink
-    mav = mavlink.MAVLink(None, 1, 1)
-    r = mavlink.MAVLink_hil_actuator_controls_message(0, [0.5] * 16, 128, 0)
-    n = 4000
-    t = time.perf_counter()
-    for k in range(n):
-        r.time_usec = k
-        r.pack(mav)
-    return (time.perf_counter() - t) / n * 1e6
-
-
-def paced(seconds: float) -> tuple[float, float]:
+def paced(seconds: float, w: Where) -> tuple[float, float]:
     """(mean frames per second, fraction of late frames) of a hover at speedup 1, from the
     sim's own counters."""
-    import re
+    import json
     import subprocess
     import sys
     port = free_udp_port()
+    stats = w.tmp / "paced-stats.json"
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
-                           f"udpin:127.0.0.1:{port}", "--height", "1.5"],
+                           f"udpin:127.0.0.1:{port}", "--height", "1.5", "--instance",
+                           str(w.instance)],
                           stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
     try:
         sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot",
                               f"127.0.0.1:{port}", "--speedup", "1", "--duration",
-                              str(seconds)], capture_output=True, text=True,
+                              str(seconds), "--stats", str(stats)], capture_output=True, text=True,
                              timeout=seconds * 3 + 60)
     finally:
         ap.terminate()
         ap.wait(timeout=30)
-    m = re.search(r"frames=(\d+) .*late=(\d+) .*wall=([\d.]+)", sim.stderr)
-    if m is None:
-        raise RuntimeError(f"hauv-sim printed no counters: {sim.stderr[-300:]}")
-    frames, late, wall = int(m.group(1)), int(m.group(2)), float(m.group(3))
-    return frames / wall, late / max(1, frames)
+    if not stats.exists():
+        raise RuntimeError(f"hauv-sim wrote no counters: {sim.stderr[-300:]}")
+    c = json.loads(stats.read_text())
+    return c["frames"] / c["wall_s"], c["late_frames"] / max(1, c["frames"])
 
 
-def transitions(tmp: Path, cut: int, cpu: int | None) -> dict:
-    """The demo mission, cut on or off: per crossing (duration s, height reversal m, largest
-    tilt deg), and the first crossing's peaks (wetting rotor A, vertical accel m/s^2)."""
+def transitions(w: Where, cut: int) -> dict:
+    """The demo mission, cut on or off: whether it completed, and its crossing_figures."""
     import missions
-    from sim.truthlog import crossing_peaks, crossings, read
-    from sitl.cli import fly
-    opt = _opts(tmp, f"cut{cut}", cpu)
-    opt.params = str(tmp / f"cut{cut}.yaml")
+    from sim.truthlog import read
+    from sitl.flight import fly
+    opt = w.options(f"cut{cut}")
+    opt.params = str(w.tmp / f"cut{cut}.yaml")
     Path(opt.params).write_text(f"CUT_ENABLE: {cut}\n")
     port = free_udp_port()
     opt.outs.append(f"udp:127.0.0.1:{port}")
@@ -223,7 +199,13 @@ def transitions(tmp: Path, cut: int, cpu: int | None) -> dict:
         done = fly(sitl, str(missions.path("naviator")), port, True, 400.0)
         while not sitl.sim_done:
             sitl.run_for(0.05)
-    log = read(sitl.truth)
+    return {"done": bool(done), **crossing_figures(read(sitl.truth))}
+
+
+def crossing_figures(log: dict[str, list[float]]) -> dict:
+    """Of a truth log: per crossing (duration s, height reversal m, largest tilt deg), and the
+    first crossing's peaks (wetting rotor A, vertical accel m/s^2)."""
+    from sim.truthlog import crossing_peaks, crossings
     spans = crossings(log)
     t, up = log["t_s"], log["up_m"]
     rows = []
@@ -236,14 +218,14 @@ def transitions(tmp: Path, cut: int, cpu: int | None) -> dict:
         tilt = max(max(abs(log["roll_deg"][k]), abs(log["pitch_deg"][k])) for k in ks)
         rows.append((b - a, reversal, tilt))
     cur, _bus, acc = crossing_peaks(log, spans[:1])
-    return {"done": done, "crossings": rows, "current_a": cur, "accel_m_s2": acc}
+    return {"crossings": rows, "current_a": cur, "accel_m_s2": acc}
 
 
-def upload_100(cpu: int | None, tmp: Path, repeats: int) -> list[float]:
+def upload_100(w: Where, repeats: int) -> list[float]:
     """Seconds to upload a 100-item mission (99 waypoints and an RTL) over loopback."""
     from gcs.client import Vehicle
     from hauv import mission as msn
-    opt = _opts(tmp, "upload", cpu, speedup=1.0)
+    opt = w.options("upload", speedup=1.0)
     port = free_udp_port()
     opt.outs.append(f"udp:127.0.0.1:{port}")
     with Sitl(opt) as sitl:
@@ -284,6 +266,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tick-seconds", type=float, default=20.0, metavar="S",
                     help="sim seconds of the in-process per-tick run (3)")
     ap.add_argument("--no-pin", action="store_true", help="do not pin both processes")
+    ap.add_argument("--instance", type=int, default=0, metavar="N",
+                    help="the SITL instance of the runs: their autopilots send to its ground "
+                         "station and API ports (default 0, as hauv-sitl)")
     ap.add_argument("--skip", default="", help="comma-separated parts to skip (1-6)")
     ap.add_argument("--keep", default=None, metavar="DIR",
                     help="keep every run's logs (tlog, truth log, process logs) in DIR")
@@ -307,6 +292,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="hauv-bench-") as d:
         tmp = Path(args.keep or d)
         tmp.mkdir(parents=True, exist_ok=True)
+        w = Where(tmp, cpu, args.instance)
         floor = rtf = None
         if "1" not in skip or "2" not in skip:
             floors, stacks = [], []
@@ -314,7 +300,7 @@ def main(argv: list[str] | None = None) -> int:
                 if "1" not in skip:
                     floors.append(echo_floor(4000, cpu))
                 if "2" not in skip:
-                    stacks.append(full_stack(tmp, cpu, k))
+                    stacks.append(full_stack(w, k))
             if floors:
                 floor = statistics.median(floors)
                 print(f"1. floor (bare pymavlink HIL echo): {floor:8.0f} round trips/s   runs: "
@@ -331,26 +317,23 @@ def main(argv: list[str] | None = None) -> int:
             print(flush=True)
         if "3" not in skip:
             per = per_tick(args.tick_seconds)
-            order = ["physics", "sensors", "sim encode", "autopilot decode", "estimator",
-                     "modes and control", "allocation", "autopilot encode", "sim decode",
-                     "telemetry"]
-            total = sum(per[k] for k in order)
+            total = sum(per.values())
             print(f"3. per tick, in one process ({args.tick_seconds:g} s of takeoff, hover "
                   "and a dive; us per frame):")
-            for k in order:
+            for k in STAGES:
                 print(f"   {k:<20} {per[k]:7.1f}")
             print(f"   {'total':<20} {total:7.1f}   (15x real time at 400 Hz leaves "
                   f"{1e6 / (15 * 400):.0f} us a frame for both processes and the link)\n",
                   flush=True)
         if "4" not in skip:
-            rate, late = paced(args.paced)
+            rate, late = paced(args.paced, w)
             print(f"4. paced at speedup 1 for {args.paced:g} s: {rate:.1f} frames/s "
                   f"({abs(rate / 400 - 1) * 100:.2f}% from 400), late frames {late * 100:.2f}%")
             print(f"   targets within 1% and under 1% late: "
                   f"{_verdict(abs(rate / 400 - 1) <= T['rate_err'] and late < T['late'])}\n",
                   flush=True)
         if "5" not in skip:
-            on, off = transitions(tmp, 1, cpu), transitions(tmp, 0, cpu)
+            on, off = transitions(w, 1), transitions(w, 0)
             print("5. the demo mission's crossings (seed 3):")
             for name, r in (("cut", on), ("no cut", off)):
                 print(f"   {name:<7} " + "; ".join(
@@ -372,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{T['cut_ratio']:.0f} {_verdict(min(rc, ra) >= T['cut_ratio'])}\n",
                   flush=True)
         if "6" not in skip:
-            times = upload_100(cpu, tmp, args.repeats)
+            times = upload_100(w, args.repeats)
             med = statistics.median(times)
             print(f"6. 100-item mission upload on loopback: {med * 1000:.0f} ms   runs: "
                   + " ".join(f"{x * 1000:.0f}" for x in times)

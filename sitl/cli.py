@@ -20,9 +20,10 @@ import time
 from pathlib import Path
 
 import missions
-from gcs.client import GcsError, Vehicle
+from gcs.client import GcsError
 from hauv.ports import Ports
 from hauv.signing import load_key
+from sitl.flight import Outcome, fly
 from sitl.launcher import LaunchError, Options, Sitl, free_udp_port
 
 
@@ -160,59 +161,6 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float,
-        key: bytes | None = None) -> bool:
-    """Upload the mission over MAVLink as a ground station (signed with key, if given);
-    with auto, start it and wait for the landing. True if it completed."""
-    from pymavlink.dialects.v20 import development as mav
-
-    from hauv import mission as msn
-    from hauv import missionfile as mf
-
-    def alive() -> None:
-        sitl.run_for(0.0)  # keep the tlog going
-        sitl.check()
-
-    v = Vehicle(f"udpin:127.0.0.1:{gcs_port}", timeout_s=15.0, key=key)
-    try:
-        v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
-               each=alive, every_s=0.1)
-        lat, lon, alt = v.home()
-        site = msn.Site(lat, lon, alt)
-        try:
-            items = mf.read_items(mission, site)
-            msn.validate(items, site)
-        except (mf.MissionFileError, msn.MissionError) as exc:
-            raise GcsError(f"{mission}: {exc}") from None
-        v.mission_upload(items)
-        print(f"hauv-sitl: uploaded {len(items)} items from {mission}", flush=True)
-        if not auto:
-            return False
-        end = time.monotonic() + 20.0
-        while True:  # the estimator needs its boot calibration before the arming
-            v.wait(lambda: "SYS_STATUS" in v.last, "SYS_STATUS", each=alive, every_s=0.1)
-            try:
-                v.command(mav.MAV_CMD_MISSION_START)
-                break
-            except GcsError:
-                if time.monotonic() > end:
-                    raise
-                v.pump(0.3)
-                alive()
-        print("hauv-sitl: mission started", flush=True)
-        v.wait(lambda: v.armed, "the armed heartbeat", each=alive, every_s=0.1)
-        v.wait(lambda: not v.armed or sitl.sim_done, "the landing", timeout_s=timeout_s,
-               each=alive, every_s=0.1)
-        if v.armed:  # the sim reached its --duration with the vehicle still flying
-            return False
-        v.last.pop("MISSION_CURRENT", None)  # disarmed: was the mission complete?
-        v.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_MISSION_CURRENT)
-        v.wait(lambda: "MISSION_CURRENT" in v.last, "MISSION_CURRENT", timeout_s=3.0)
-        return v.last["MISSION_CURRENT"].mission_state == mav.MISSION_STATE_COMPLETE
-    finally:
-        v.close()
-
-
 def banner(sitl: Sitl, speedup: float) -> str:
     p: Ports = sitl.ports
     pace = "as fast as lockstep allows" if speedup == 0 else f"at {speedup:g}x real time"
@@ -229,15 +177,12 @@ def banner(sitl: Sitl, speedup: float) -> str:
                if sitl.opt.signing_key else ""))
 
 
-def report(sitl: Sitl, done: bool, mission: str, plot: bool) -> int:
+def report(sitl: Sitl, done: Outcome, mission: str, plot: bool) -> int:
     """The summary (and the demo's plot) and the paths; 0 only if the mission completed."""
     sitl.stop()  # the truth log is complete once the sim has ended
-    text = sitl.ap_log.read_text()
-    last = [line for line in text.splitlines() if "mission=" in line]
-    progress = last[-1].split("mission=")[1] if last else "?"
     print(summary(sitl.truth))
-    print(f"mission: {progress} items, " + ("completed, landed and disarmed" if done
-                                             else "NOT completed"))
+    print(f"mission: {done.progress} items, " + ("completed, landed and disarmed" if done
+                                                 else "NOT completed"))
     png: Path | None = None
     if plot:
         png = sitl.tlog.with_suffix(".png")

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from hauv.ports import Ports
 
-READY_TIMEOUT_S = 15.0  # the autopilot says it is listening within this (imports included)
+READY_TIMEOUT_S = 15.0  # the autopilot's first heartbeat comes within this (imports included)
 GRACE_S = 10.0
 
 
@@ -40,9 +40,11 @@ class TlogRecorder:
         self.sock.bind(("127.0.0.1", 0))
         self.port = self.sock.getsockname()[1]
         self.mav = mav.MAVLink(None, 255, 190)
+        self.no_autopilot = mav.MAV_AUTOPILOT_INVALID
         self.mav.robust_parsing = True
         self.file = path.open("wb")
         self.messages = 0
+        self.autopilot_heard = False  # a HEARTBEAT from an autopilot's component has arrived
 
     def poll(self, timeout_s: float) -> None:
         """Record what arrives within timeout_s (0: what is waiting now)."""
@@ -57,6 +59,8 @@ class TlogRecorder:
                 if m.get_type() != "BAD_DATA":
                     self.file.write(struct.pack(">Q", usec) + m.get_msgbuf())
                     self.messages += 1
+                    if m.get_type() == "HEARTBEAT" and m.autopilot != self.no_autopilot:
+                        self.autopilot_heard = True
 
     def close(self) -> None:
         self.file.close()
@@ -128,7 +132,7 @@ class Sitl:
             cmd.append("--auto")
         self.autopilot = subprocess.Popen(cmd, stderr=self.ap_log.open("w"),
                                           stdout=subprocess.DEVNULL)
-        self._wait_listening()
+        self._wait_ready()
         cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{self.sim_port}",
                "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth)]
         for flag, value in (("--world", o.world), ("--stop-on-disarm", o.stop_on_disarm_s),
@@ -140,16 +144,18 @@ class Sitl:
             for p in (self.autopilot, self.sim):
                 os.sched_setaffinity(p.pid, {o.cpu})
 
-    def _wait_listening(self) -> None:
-        assert self.autopilot is not None
+    def _wait_ready(self) -> None:
+        """Until the autopilot's first heartbeat reaches the tlog recorder: it sends one as soon
+        as both its sockets are bound, so the sim may start. LaunchError if it exits first."""
+        assert self.autopilot is not None and self.recorder is not None
         end = time.monotonic() + READY_TIMEOUT_S
         while time.monotonic() < end:
-            text = self.ap_log.read_text()
-            if "listening for the simulator" in text:
+            self.recorder.poll(0.05)
+            if self.recorder.autopilot_heard:
                 return
             if self.autopilot.poll() is not None:
-                raise LaunchError(f"hauv-autopilot did not start: {last_line(text)}")
-            time.sleep(0.05)
+                raise LaunchError("hauv-autopilot did not start: "
+                                  f"{last_line(self.ap_log.read_text())}")
         raise LaunchError(f"hauv-autopilot did not start within {READY_TIMEOUT_S:.0f} s; "
                           f"see {self.ap_log}")
 

@@ -1,0 +1,81 @@
+"""A ground station's side of a SITL flight: upload a mission file over MAVLink as a user's
+ground station would, start it, wait for the landing and say how it ended."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from gcs.client import GcsError, Vehicle
+from sitl.launcher import Sitl
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a flown mission ended, as the vehicle's MISSION_CURRENT says it."""
+
+    completed: bool
+    current: int  # the wire's current item (the last one once complete)
+    total: int  # items on the wire
+
+    def __bool__(self) -> bool:
+        return self.completed
+
+    @property
+    def progress(self) -> str:
+        """Items done of the total: all of them once complete, else the current one's index."""
+        return f"{self.total if self.completed else self.current}/{self.total}"
+
+
+def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float,
+        key: bytes | None = None) -> Outcome:
+    """Upload the mission over MAVLink as a ground station (signed with key, if given);
+    with auto, start it and wait for the landing. Truthy if it completed."""
+    from pymavlink.dialects.v20 import development as mav
+
+    from hauv import mission as msn
+    from hauv import missionfile as mf
+
+    def alive() -> None:
+        sitl.run_for(0.0)  # keep the tlog going
+        sitl.check()
+
+    v = Vehicle(f"udpin:127.0.0.1:{gcs_port}", timeout_s=15.0, key=key)
+    try:
+        v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
+               each=alive, every_s=0.1)
+        lat, lon, alt = v.home()
+        site = msn.Site(lat, lon, alt)
+        try:
+            items = mf.read_items(mission, site)
+            msn.validate(items, site)
+        except (mf.MissionFileError, msn.MissionError) as exc:
+            raise GcsError(f"{mission}: {exc}") from None
+        v.mission_upload(items)
+        print(f"hauv-sitl: uploaded {len(items)} items from {mission}", flush=True)
+        if not auto:
+            return Outcome(False, 0, len(items))
+        end = time.monotonic() + 20.0
+        while True:  # the estimator needs its boot calibration before the arming
+            v.wait(lambda: "SYS_STATUS" in v.last, "SYS_STATUS", each=alive, every_s=0.1)
+            try:
+                v.command(mav.MAV_CMD_MISSION_START)
+                break
+            except GcsError:
+                if time.monotonic() > end:
+                    raise
+                v.pump(0.3)
+                alive()
+        print("hauv-sitl: mission started", flush=True)
+        v.wait(lambda: v.armed, "the armed heartbeat", each=alive, every_s=0.1)
+        v.wait(lambda: not v.armed or sitl.sim_done, "the landing", timeout_s=timeout_s,
+               each=alive, every_s=0.1)
+        flying = v.armed  # the sim reached its --duration with the vehicle still flying
+        v.last.pop("MISSION_CURRENT", None)  # was the mission complete?
+        v.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_MISSION_CURRENT)
+        v.wait(lambda: "MISSION_CURRENT" in v.last, "MISSION_CURRENT", timeout_s=3.0)
+        cur = v.last["MISSION_CURRENT"]
+        return Outcome(not flying and cur.mission_state == mav.MISSION_STATE_COMPLETE, cur.seq,
+                       cur.total)
+    finally:
+        v.close()

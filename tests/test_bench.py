@@ -1,0 +1,38 @@
+"""hauv-sitl bench runs end to end in a short form: every part but the two demo flights, whose
+crossing figures are computed here on the full-stack run's truth log (it dives and breaches).
+The targets are the bench's to judge; this only checks that it measures."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import pytest
+
+from sim.truthlog import read
+from sitl.bench import STAGES, crossing_figures
+from tests.helpers.sitlproc import free_instance
+
+pytestmark = pytest.mark.sitl
+
+
+def test_a_short_bench_run_measures_every_part(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", "bench", "--repeats", "1", "--paced",
+                        "2", "--tick-seconds", "6", "--skip", "5", "--no-pin", "--instance",
+                        str(free_instance()), "--keep", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    out = r.stdout
+    assert r.returncode == 0, out + r.stderr
+    assert re.search(r"^1\. floor .* (\d+) round trips/s", out, re.M), out
+    rtf = re.search(r"^2\. full stack, lockstep at 400 Hz: +(\d+) frames/s = ([\d.]+)x", out, re.M)
+    assert rtf and float(rtf.group(2)) > 0.5, out
+    for stage in STAGES:  # every stage timed, none left at zero
+        m = re.search(rf"^   {re.escape(stage)} +([\d.]+)$", out, re.M)
+        assert m and float(m.group(1)) > 0.0, (stage, out)
+    assert re.search(r"^4\. paced at speedup 1 for 2 s: ([\d.]+) frames/s", out, re.M), out
+    assert re.search(r"^6\. 100-item mission upload on loopback: (\d+) ms", out, re.M), out
+    fig = crossing_figures(read(tmp_path / "stack0" / "stack0-truth.csv"))
+    assert len(fig["crossings"]) == 2, fig  # down and back up
+    assert all(0.0 < dur < 5.0 and tilt < 90.0 for dur, _rev, tilt in fig["crossings"]), fig
+    assert fig["current_a"] > 0.0 and fig["accel_m_s2"] > 0.0, fig
