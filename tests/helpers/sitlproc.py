@@ -32,16 +32,27 @@ def _free(port: int, kind: int = socket.SOCK_DGRAM) -> bool:
 _HANDED_OUT: set[int] = set()
 
 
+def _mine() -> list[int]:
+    """The instances this test process may use: even ones from 20 to 98 (instance N's API
+    port is instance N-1's GCS port, so no two neighbours run at once), shared out between
+    pytest-xdist workers so that two workers never draw the same one."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    k = int(worker[2:]) if worker[2:].isdigit() else 0
+    count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    return [n for n in range(20, 100, 2) if (n // 2) % count == k % count]
+
+
 def free_instance() -> int:
     """An instance number whose sim, GCS and API ports are all free now, and which this
     process has not handed out before: a running SITL sends to its GCS and API ports without
     binding them, so a free port alone does not mean that nothing sends there."""
-    for n in random.Random(os.getpid() ^ time.monotonic_ns()).sample(range(20, 100), 80):
+    mine = _mine()
+    for n in random.Random(os.getpid() ^ time.monotonic_ns()).sample(mine, len(mine)):
         p = Ports(n)
         if n not in _HANDED_OUT and all(_free(x) for x in (p.sim, p.gcs, p.api)):
             _HANDED_OUT.add(n)
             return n
-    raise RuntimeError("no free SITL instance between 20 and 99")
+    raise RuntimeError(f"no free SITL instance among {mine}")
 
 
 def free_tcp_port() -> int:
