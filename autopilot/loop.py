@@ -36,7 +36,7 @@ from autopilot.messages import (
     ImuFrame,
     TruthState,
 )
-from autopilot.mixing.allocation import Allocation, Saturation, Wrench, allocate
+from autopilot.mixing.allocation import Allocation, Allocator, Saturation, Wrench
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
 from autopilot.modes.nav import VehicleState
@@ -47,7 +47,7 @@ from hauv import media
 from hauv.frames import euler_321, quat_from_euler, rotation
 
 StageTimer = Callable[[str, float], None]  # (stage, wall seconds spent in it this tick)
-Allocator = Callable[[Wrench, list[float], list[float]], Allocation]
+AllocateStage = Callable[[Wrench, list[float], list[float]], Allocation]
 
 
 def load_values(overrides: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -104,6 +104,7 @@ class Autopilot:
         self.gains = GainSchedule(v, ((self.att_ctl, AttitudeGains), (self.pos_ctl,
                                   HorizontalGains), (self.hgt_ctl, VerticalGains)))
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
+        self.allocator = Allocator()  # warm-started from its last frame's answer
         self.failsafes = fs.Failsafes(v)
         self.gcs_silent_s: float | None = None  # wall s since a GCS heartbeat (the GCS link)
         self._rest()
@@ -271,10 +272,11 @@ class Autopilot:
         then the allocation within the speed bounds (w_max, rad/s)."""
         v = self.v
         eff = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"], rho)
-        return allocate(eff, wrench, self._w_min_sq, [w * w for w in w_max], v["ALLOC_ITER"])
+        return self.allocator.allocate(eff, wrench, self._w_min_sq, [w * w for w in w_max],
+                                       v["ALLOC_ITER"])
 
     def _control(self, imu: ImuFrame, dt: float, att: AttitudeEstimate, hgt: HeightEstimate,
-                 st: VehicleState, ready: bool, allocator: Allocator) -> TickOutput:
+                 st: VehicleState, ready: bool, allocator: AllocateStage) -> TickOutput:
         """Modes and control on the estimate: failsafes, the mode's demand, the outer, attitude
         and rate loops, each rotor's medium and cut, and the collective; allocator turns the
         wrench into rotor speeds."""

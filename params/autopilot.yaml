@@ -4,7 +4,7 @@
 
 allocation:
   ALLOC_OMEGA_MIN:  {value: 0.0,   unit: rad/s, min: 0.0, max: 200.0, source: assumption, doc: "lowest speed the allocator asks of a running rotor (0: rotors may stop)"}
-  ALLOC_ITER:       {value: 6,     unit: "1",   min: 1,   max: 20,    source: assumption, doc: "bisection steps when the demand is out of reach (each halves the remaining error of the kept fraction)"}
+  ALLOC_ITER:       {value: 6,     unit: "1",   min: 1,   max: 20,    source: assumption, doc: "when thrust gives way for roll and pitch, it may move 2^-ALLOC_ITER further toward the middle of its range, as far as yaw needs"}
 
 interface_cut:
   CUT_ENABLE:       {value: 1,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "1: each rotor is cut while it crosses the surface (Section III); 0: never, to measure what the cut is worth"}

@@ -15,6 +15,8 @@ in one run, with the per-tick budget, a paced real-time run, the transitions' qu
      reversal and attitude excursion; the peak current of a wetting rotor and the peak
      vertical acceleration at the first crossing, and their ratios.
   6. Time to upload a 100-item mission on loopback.
+  7. The allocator alone over the recorded corpus of the demo mission's calls (sitl.allocbench):
+     median and p99 microseconds a call.
 Both lockstep processes are pinned to one CPU by default (--no-pin: the scheduler decides).
 """
 
@@ -269,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--instance", type=int, default=0, metavar="N",
                     help="the SITL instance of the runs: their autopilots send to its ground "
                          "station and API ports (default 0, as hauv-sitl)")
-    ap.add_argument("--skip", default="", help="comma-separated parts to skip (1-6)")
+    ap.add_argument("--skip", default="", help="comma-separated parts to skip (1-7)")
     ap.add_argument("--keep", default=None, metavar="DIR",
                     help="keep every run's logs (tlog, truth log, process logs) in DIR")
     args = ap.parse_args(argv)
@@ -359,5 +361,20 @@ def main(argv: list[str] | None = None) -> int:
             med = statistics.median(times)
             print(f"6. 100-item mission upload on loopback: {med * 1000:.0f} ms   runs: "
                   + " ".join(f"{x * 1000:.0f}" for x in times)
-                  + f"   (target < 1 s: {_verdict(med < T['upload_s'])})")
+                  + f"   (target < 1 s: {_verdict(med < T['upload_s'])})", flush=True)
+    if "7" not in skip:
+        from sitl import allocbench as ab
+        if not ab.CORPUS.exists():
+            print(f"7. allocation over the corpus: skipped, no {ab.CORPUS}")
+            return 0
+        n, runs = ab.corpus_timing(args.repeats)
+        med = statistics.median(r[0] for r in runs)
+        p99 = statistics.median(r[1] for r in runs)
+        print(("\n" if "6" not in skip else "")
+              + f"7. allocation over the corpus ({n} calls of the demo mission, cut on and off):"
+              f" median {med:.1f} us, p99 {p99:.1f} us a call   runs: "
+              + " ".join(f"{a:.1f}/{b:.1f}" for a, b in runs))
+        print(f"   targets median <= {ab.TARGET_MEDIAN_US:.0f} us "
+              f"{_verdict(med <= ab.TARGET_MEDIAN_US)}, p99 <= {ab.TARGET_P99_US:.0f} us "
+              f"{_verdict(p99 <= ab.TARGET_P99_US)}")
     return 0

@@ -1,13 +1,18 @@
-"""X8 effectiveness and allocation (autopilot/mixing): per-rotor density, bounds, priorities."""
+"""X8 effectiveness and allocation (autopilot/mixing): per-rotor density, bounds, priorities;
+and the allocator held to the bisecting allocator it replaced, on the corpus recorded from the
+demo mission (tests/data/allocation_corpus.npz, see tests/helpers/allocation_corpus.py)."""
 
 import math
+import random
 
+import numpy as np
 import pytest
 
 import params
-from autopilot.mixing.allocation import Wrench, allocate
+from autopilot.mixing.allocation import Allocator, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
+from tests.helpers.allocation_corpus import load as load_corpus
 
 V = {name: d.value for name, d in params.load("vehicle").items()}
 KT, KQ = V["k_t_m4"], V["k_q_m5"]
@@ -133,3 +138,133 @@ def test_under_water_roll_priority_keeps_the_yaw_that_fits():
     out = allocate(eff, Wrench(0.70, 0.5, 0.0, 0.01), lo, hi)
     assert out.achieved.roll_nm == pytest.approx(0.5, abs=1e-6)
     assert out.achieved.yaw_nm == pytest.approx(0.01, abs=1e-6)
+
+
+# --- the corpus ----------------------------------------------------------------------------
+# "Relative" for a row means relative to what that row can produce: scale_r = sum_i |B_ri| hi_i
+# (every rotor at its upper bound), in the row's own unit (N or N m). The entries of the torque
+# rows are ~1e-7 N m per rad^2/s^2, so relative to them, or to a demand that may be zero, says
+# nothing; relative to the row's reach, 1e-6 is 1e-6 of the largest thrust or torque the rotors
+# can make on that axis in that frame.
+MET_REL = 1e-6  # a demand met today is met within this of each row's scale
+RP_GIVE = 0.01  # roll and pitch may fall short by this fraction of their demand more than today
+EXCUSED_MAX = 0.002  # of the conceded cases, at most this fraction with an excused flag
+FLAGS = ("roll_pitch", "yaw", "thrust_upper", "thrust_lower")
+
+
+def replay(corpus, order) -> dict[str, np.ndarray]:
+    """Every case through one Allocator in the given order (the recorded order is the
+    Autopilot's: each case warm-started from the one before it)."""
+    alloc = Allocator()
+    effs: dict[int, object] = {}
+    n = len(corpus)
+    u, got, sat = np.zeros((n, 8)), np.zeros((n, 4)), np.zeros((n, 4), dtype=bool)
+    for k in order:
+        e = int(corpus.eff[k])
+        eff = effs.get(e) or effs.setdefault(e, corpus.effectiveness(k))
+        out = alloc.allocate(eff, Wrench(*(float(x) for x in corpus.demand[k])),
+                             [float(x) for x in corpus.lo[k]], [float(x) for x in corpus.hi[k]],
+                             int(corpus.iters[k]))
+        u[k] = out.omega_sq
+        a = out.achieved
+        got[k] = (a.thrust_n, a.roll_nm, a.pitch_nm, a.yaw_nm)
+        sat[k] = [getattr(out.saturation, f) for f in FLAGS]
+    return {"omega_sq": u, "achieved": got, "saturation": sat}
+
+
+@pytest.fixture(scope="module")
+def corpus():
+    return load_corpus()
+
+
+@pytest.fixture(scope="module")
+def new(corpus):
+    return replay(corpus, range(len(corpus)))
+
+
+@pytest.fixture(scope="module")
+def scale(corpus):
+    return np.einsum("nri,ni->nr", np.abs(corpus.rows[corpus.eff]), corpus.hi)
+
+
+def test_the_corpus_covers_both_flights_and_the_hard_cases(corpus):
+    assert len(corpus) >= 20000
+    assert set(np.unique(corpus.cut)) == {0, 1}
+    hard = corpus.bvls > 0
+    assert hard.sum() > 10000 and (~hard).sum() > 10000  # BVLS ran / the fast path met it
+    inputs = np.hstack([corpus.eff[:, None], corpus.demand, corpus.lo, corpus.hi])
+    assert len(np.unique(inputs, axis=0)) == len(corpus)  # deduplicated
+
+
+def test_every_rotor_stays_within_its_bounds(corpus, new):
+    u, lo, hi = new["omega_sq"], np.minimum(corpus.lo, corpus.hi), corpus.hi
+    assert ((u >= lo) & (u <= hi)).all()
+
+
+def test_every_demand_met_today_is_met_with_the_same_wrench(corpus, new, scale):
+    met = ~corpus.saturation.any(axis=1)
+    assert not new["saturation"][met].any(), np.flatnonzero(met & new["saturation"].any(1))
+    err = np.abs(new["achieved"] - corpus.achieved)[met]
+    assert (err <= MET_REL * scale[met]).all(), (err / np.maximum(scale[met], 1e-300)).max()
+
+
+def test_no_more_roll_and_pitch_given_up_than_today(corpus, new, scale):
+    rest = corpus.saturation.any(axis=1)
+    want = corpus.demand[rest, 1:3]
+    short_new = np.linalg.norm(new["achieved"][rest, 1:3] - want, axis=1)
+    short_today = np.linalg.norm(corpus.achieved[rest, 1:3] - want, axis=1)
+    allowed = short_today + RP_GIVE * np.linalg.norm(want, axis=1) + MET_REL * scale[rest, 1]
+    assert (short_new <= allowed).all(), np.flatnonzero(rest)[short_new > allowed]
+
+
+def excuses(corpus, new) -> dict[str, np.ndarray]:
+    """The conceded cases whose flags differ from today's, by why today's flag was an artefact
+    of the bisection (each a mask over the corpus); a difference none of them explains is left
+    out of all of them.
+
+    - roll_pitch: today scaled roll and pitch at mid-range thrust, where they did not fit;
+      the new answer meets them at another thrust (less given up, not more).
+    - thrust: today moved thrust to mid-range although roll and pitch fit no better there;
+      the new answer keeps the demanded thrust.
+    - yaw: today kept yaw with thrust moved further from the demand than roll and pitch need
+      plus the slack (2^-ALLOC_ITER of the way to mid-range): the bisection's last step fell
+      short of where roll and pitch first fit, by up to that slack again."""
+    old, sat = corpus.saturation, new["saturation"]
+    diff = old != sat
+    rows = corpus.rows[corpus.eff]
+    lo = np.minimum(corpus.lo, corpus.hi)
+    mid = np.einsum("ni,ni->n", rows[:, 0], 0.5 * (lo + corpus.hi))
+    want_t = corpus.demand[:, 0]
+    slack = np.abs(mid - want_t) * 2.0 ** -corpus.iters.astype(float)
+    moved_today = np.abs(corpus.achieved[:, 0] - want_t)
+    moved_new = np.abs(new["achieved"][:, 0] - want_t)
+    only = {f: diff[:, i] & ~np.delete(diff, i, axis=1).any(axis=1) for i, f in enumerate(FLAGS)}
+    thrust_only = (diff[:, 2] | diff[:, 3]) & ~diff[:, 0] & ~diff[:, 1]
+    return {
+        "roll_pitch": only["roll_pitch"] & old[:, 0] & ~sat[:, 0],
+        "thrust": thrust_only & ~sat[:, 2] & ~sat[:, 3] & old[:, 0],
+        "yaw": only["yaw"] & ~old[:, 1] & sat[:, 1]
+        & (moved_today > np.maximum(moved_new, slack) * (1 + 1e-9) + 1e-12),
+    }
+
+
+def test_conceded_cases_report_the_same_concessions(corpus, new):
+    rest = corpus.saturation.any(axis=1)
+    diff = (corpus.saturation != new["saturation"]).any(axis=1)
+    why = excuses(corpus, new)
+    excused = np.zeros(len(corpus), dtype=bool)
+    for mask in why.values():
+        excused |= mask
+    unexplained = np.flatnonzero(diff & ~excused)
+    assert not len(unexplained), [(int(k), corpus.saturation[k].tolist(),
+                                   new["saturation"][k].tolist()) for k in unexplained[:10]]
+    counts = {k: int(m.sum()) for k, m in why.items()}
+    assert excused.sum() <= EXCUSED_MAX * rest.sum(), counts
+
+
+def test_the_answer_does_not_depend_on_the_warm_start(corpus, new, scale):
+    order = list(range(len(corpus)))
+    random.Random(7).shuffle(order)
+    again = replay(corpus, order)
+    assert (again["saturation"] == new["saturation"]).all()
+    assert (np.abs(again["achieved"] - new["achieved"]) <= 1e-9 * scale).all()
