@@ -1,5 +1,6 @@
 """hauv-sitl bench runs end to end in a short form: every part but the two demo flights, whose
-crossing figures are computed here on the full-stack run's truth log (it dives and breaches).
+crossing figures are computed here on the full-stack run's truth log (it dives and breaches),
+with the allocator's corpus timing (part 7).
 The targets are the bench's to judge; this only checks that it measures."""
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ def test_a_short_bench_run_measures_every_part(tmp_path):
         assert m and float(m.group(1)) > 0.0, (stage, out)
     assert re.search(r"^4\. paced at speedup 1 for 2 s: ([\d.]+) frames/s", out, re.M), out
     assert re.search(r"^6\. 100-item mission upload on loopback: (\d+) ms", out, re.M), out
+    assert re.search(r"^7\. allocation over the corpus \((\d+) calls .* median ([\d.]+) us, "
+                     r"p99 ([\d.]+) us a call", out, re.M), out
     fig = crossing_figures(read(tmp_path / "stack0" / "stack0-truth.csv"))
     assert len(fig["crossings"]) == 2, fig  # down and back up
     assert all(0.0 < dur < 5.0 and tilt < 90.0 for dur, _rev, tilt in fig["crossings"]), fig
