@@ -40,6 +40,7 @@ from sim.output import BatteryReport, FrameOutput, GroundTruth
 SYSTEM_ID = SIM_SYSTEM_ID
 COMPONENT_ID = mavlink.MAV_COMP_ID_USER1  # the sim is not the autopilot (compid 1)
 ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+ACTUATOR_ID = mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 # accel, gyro, mag (bits 0-8), abs pressure (9), pressure alt (11), temperature (12); no
 # differential pressure (bit 10): there is no airspeed sensor
 SENSOR_FIELDS = 0x1BFF
@@ -104,8 +105,11 @@ class HilCodec:
         m.abs_pressure = imu.abs_pressure_hpa
         m.pressure_alt = imu.pressure_alt_m
         m.temperature = imu.temperature_degc
-        parts = [self._pack(m)]
-        gps = out.gps
+        data = self._pack(m)
+        gps, esc, battery, truth = out.gps, out.esc, out.battery, out.truth
+        if gps is None and esc is None and battery is None and truth is None:
+            return data  # most frames: HIL_SENSOR alone
+        parts = [data]
         if gps is not None:
             v = gps.vel_ned_cm_s
             fix = gps.fix_type >= 3
@@ -114,16 +118,14 @@ class HilCodec:
             parts.append(self._pack(mavlink.MAVLink_hil_gps_message(
                 usec, gps.fix_type, gps.lat_e7, gps.lon_e7, gps.alt_amsl_mm, gps.eph_cm,
                 gps.epv_cm, min(speed, 65535), v[0], v[1], v[2], cog, gps.satellites)))
-        esc = out.esc
         if esc is not None:
             e = self._esc
             e.time_usec = usec
             e.data = esc_data(esc.omega_rad_s, esc.current_a, esc.bus_voltage_v,
                               esc.bus_current_a)
             parts.append(self._pack(e))
-        if out.battery is not None:
-            parts.append(self._pack(_battery(out.battery)))
-        truth = out.truth
+        if battery is not None:
+            parts.append(self._pack(_battery(battery)))
         if truth is not None:
             parts.append(self._pack(_state(usec, truth)))
             tr = self._truth
@@ -136,13 +138,13 @@ class HilCodec:
         """Actuator replies in one datagram. Garbage is counted, never raised."""
         timer = self.stage_timer
         if timer is None:
-            return self._decode(data)
+            return self._parse(data)
         t0 = time.perf_counter()
-        replies = self._decode(data)
+        replies = self._parse(data)
         timer("sim decode", time.perf_counter() - t0)
         return replies
 
-    def _decode(self, data: bytes) -> list[ActuatorReply]:
+    def _parse(self, data: bytes) -> list[ActuatorReply]:
         mav = self.mav
         try:
             msgs = mav.parse_buffer(data) or []
@@ -156,20 +158,21 @@ class HilCodec:
             self.bad_datagrams += 1
             if msgs is None:
                 return []
-        out = []
+        out: list[ActuatorReply] = []
         for msg in msgs:
             mid = msg.get_msgId()
-            if mid < 0:  # MAVLink_bad_data
+            if mid < 0:  # MAVLink_bad_data, or MAVLink_unknown
                 self.bad_messages += 1
-                continue
-            if mid != mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS:
-                continue
-            ctl = msg.controls
-            if not math.isfinite(sum(ctl)):  # float32 fields: the sum cannot overflow
-                self.invalid_controls += 1
-                continue
-            out.append(ActuatorReply(msg.time_usec, tuple(ctl), bool(msg.mode & ARMED_FLAG)))
+            elif mid == ACTUATOR_ID:
+                self._take(msg, out)
         return out
+
+    def _take(self, msg: mavlink.MAVLink_message, out: list[ActuatorReply]) -> None:
+        ctl = msg.controls
+        if not math.isfinite(sum(ctl)):  # float32 fields: the sum cannot overflow
+            self.invalid_controls += 1
+            return
+        out.append(ActuatorReply(msg.time_usec, tuple(ctl), bool(msg.mode & ARMED_FLAG)))
 
 
 def _battery(b: BatteryReport) -> mavlink.MAVLink_message:

@@ -71,7 +71,9 @@ class SimServer:
         self._stop = False
         self._last_reply = time.monotonic()
         self._warned = False
-        self.on_step: Callable[[Simulator, bool], None] | None = None  # e.g. a truth log
+        # told of each frame after its datagram is sent (e.g. a truth log): while the
+        # autopilot works on it
+        self.on_step: Callable[[Simulator, bool], None] | None = None
         self.stop_on_disarm_s: float | None = None  # stop once disarmed this long after arming
         self._was_armed = False
         self._disarmed_at: float | None = None
@@ -165,9 +167,9 @@ class SimServer:
             self._recent.append(sim.time_usec)
             sim.step(self._controls, self._armed)
             stats.frames += 1
-            if self.on_step is not None:
-                self.on_step(sim, self._armed)
             if self.stop_on_disarm_s is not None and self._disarm_done():
+                if self.on_step is not None:
+                    self.on_step(sim, self._armed)
                 break
             if self.speedup > 0:
                 target = wall0 + (sim.time_s - sim_t0) / self.speedup
@@ -181,6 +183,8 @@ class SimServer:
             frame = self.codec.frame(sim.output)
             self._send(frame)
             sent_at = time.monotonic()
+            if self.on_step is not None:
+                self.on_step(sim, self._armed)
         return stats
 
     def _disarm_done(self) -> bool:

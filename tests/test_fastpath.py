@@ -1,10 +1,14 @@
-"""The fast paths are the same physics as the general one, only cheaper."""
+"""The fast paths are the same physics (or the same link) as the general one, only cheaper."""
 
 import math
 import random
 
+from autopilot.link import telemetry
+from autopilot.loop import Autopilot, load_values
 from sim.dynamics import Effects, RigidBody, initial_state
 from sim.model import load_config
+from sim.simulator import Simulator
+from tests.helpers.flight import run
 
 
 def test_free_flight_derivative_equals_the_general_one():
@@ -34,3 +38,39 @@ def test_rotor_loads_fast_paths_equal_the_band_formula():
         rho = model.rho_air_kg_m3 if depth < 0 else model.rho_water_kg_m3
         assert wet == wet2 == [0.0 if depth < 0 else 1.0] * 8
         assert load == [model.k_q_m5 * rho * f for f in factor]
+
+
+# ---------------------------------------------------------------- the link's fast paths
+
+def test_streams_due_at_once_give_what_each_streams_own_time_gives(monkeypatch):
+    """Streams.due skips a tick that no stream is due in: the streams built at each tick are
+    the ones a check of each stream's own due time finds, through interval changes."""
+    ap = Autopilot(load_values())
+    run(Simulator(load_config(), seed=2), ap, 1.0)
+    built: list[int] = []
+
+    def spy(mid: int):
+        def build(_ap) -> list:
+            built.append(mid)
+            return []
+        return build
+
+    for mid, (hz, _) in list(telemetry.STREAMS.items()):
+        monkeypatch.setitem(telemetry.STREAMS, mid, (hz, spy(mid)))
+    streams = telemetry.Streams()
+    due = dict.fromkeys(telemetry.STREAMS, 0.0)
+    rng = random.Random(3)
+    for k in range(4000):
+        now = k * 0.0025
+        if rng.random() < 0.003:
+            mid = rng.choice(list(due))
+            streams.set_interval(mid, rng.choice([-1, 0, 1e5, 2.5e3]))
+            due[mid] = 0.0
+        if rng.random() < 0.001:
+            streams.set_all(rng.choice([0.0, 20.0]), rng.random() < 0.8)
+        want = [mid for mid in due if now >= due[mid]]
+        for mid in want:
+            due[mid] = now + streams.interval_s[mid]
+        built.clear()
+        streams.due(ap, now)
+        assert built == want, (k, built, want)

@@ -186,11 +186,10 @@ class GcsLink:
                 self._send(msg)
         for msg in self.streams.due(ap, ap.state.time_s):
             self._send(msg)
-        progress = telemetry.mission_current(ap)
-        key = (progress.seq, progress.total, progress.mission_state)
-        if key != self._seen_mission:  # a new item, mission or state shows at once
-            self._seen_mission = key
-            self._send(progress)
+        progress = telemetry.mission_progress(ap)
+        if progress[:3] != self._seen_mission:  # a new item, mission or state shows at once
+            self._seen_mission = progress[:3]
+            self._send(telemetry.mission_current(ap, progress))
         runner = c.runner
         if runner is not None and runner.reached_total != self._reached_sent:
             new = min(runner.reached_total - self._reached_sent, len(runner.reached))

@@ -42,6 +42,7 @@ ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 PLAUSIBLE = (2000.0,) * 3 + (100.0,) * 3 + (100.0,) * 3
 BATCH = 64  # datagrams read from one socket before the others get a turn
 CONTROLS_LEN = 16  # HIL_ACTUATOR_CONTROLS' controls field
+TRUTH_ID = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
 
 
 class Transport(Protocol):
@@ -103,6 +104,15 @@ def _report(exc: Exception) -> None:
               "going on", file=sys.stderr, flush=True)
 
 
+def _reading(m) -> bool:
+    """A HIL_SENSOR whose IMU axes are within PLAUSIBLE and whose pressure is finite."""
+    for x, bound in zip((m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.xmag, m.ymag,
+                         m.zmag), PLAUSIBLE, strict=True):
+        if not -bound <= x <= bound:  # NaN too
+            return False
+    return math.isfinite(m.abs_pressure)
+
+
 def parse_udpin(url: str, any_port: bool = False) -> tuple[str, int]:
     """'udpin:HOST:PORT' -> (HOST, PORT); ValueError otherwise. any_port: 0 (a free one) too."""
     scheme, _, rest = url.partition(":")
@@ -156,7 +166,8 @@ class SimLink:
     def close(self) -> None:
         self.sock.close()
 
-    def _messages(self, data: bytes) -> list:
+    def _parsed(self, data: bytes) -> list:
+        """The messages of a datagram that is not whole MAVLink 2 frames, by the stream parser."""
         mav = self.mav
         try:
             msgs = mav.parse_buffer(data) or []
@@ -218,33 +229,36 @@ class SimLink:
     def handle(self, data: bytes, addr: tuple) -> None:
         """One datagram from the simulator (or anyone: garbage is counted and dropped)."""
         timer = self.stage_timer
-        if timer is None:
-            msgs = self._messages(data)
-        else:
-            t0 = time.perf_counter()
-            msgs = self._messages(data)
+        self._handle_parsed(data, addr, 0.0 if timer is None else time.perf_counter())
+
+    def _handle_parsed(self, data: bytes, addr: tuple, t0: float) -> None:
+        timer = self.stage_timer
+        msgs = self._parsed(data)
+        if timer is not None:
             timer("autopilot decode", time.perf_counter() - t0)
         if msgs and not self._from_sim(addr):
             self.stats.foreign += 1
             return
-        for m in msgs:  # a datagram may hold several messages
-            mid = m.get_msgId()
-            if mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
-                self.stats.gps += 1
-                self.ap.gps(GpsFix(m.time_usec * 1e-6, m.fix_type >= 3,
-                                   (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0),
-                                   m.lat * 1e-7, m.lon * 1e-7, m.alt / 1000.0,
-                                   m.satellites_visible))
-            elif (mid == mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
-                  and m.array_id == ESC_ARRAY_ID):
-                speed, current, bus_v, bus_a = esc_layout(len(self.ap.geom))
-                d = m.data
-                self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(d[speed]), tuple(d[current]),
-                                         d[bus_v], d[bus_a]))
-            elif mid == mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION and self.ap.ground_truth:
-                self.ap.truth(self._truth(m))
-            elif mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
-                self._frame(m, addr)
+        for m in msgs:
+            self._dispatch(m, addr)
+
+    def _dispatch(self, m, addr: tuple) -> None:
+        mid = m.get_msgId()
+        if mid == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
+            self._frame(m, addr)
+        elif mid == mavlink.MAVLINK_MSG_ID_HIL_GPS:
+            self.stats.gps += 1
+            self.ap.gps(GpsFix(m.time_usec * 1e-6, m.fix_type >= 3,
+                               (m.vn / 100.0, m.ve / 100.0, m.vd / 100.0),
+                               m.lat * 1e-7, m.lon * 1e-7, m.alt / 1000.0,
+                               m.satellites_visible))
+        elif mid == mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY and m.array_id == ESC_ARRAY_ID:
+            speed, current, bus_v, bus_a = esc_layout(len(self.ap.geom))
+            d = m.data
+            self.ap.esc(EscTelemetry(m.time_usec * 1e-6, tuple(d[speed]), tuple(d[current]),
+                                     d[bus_v], d[bus_a]))
+        elif mid == TRUTH_ID and self.ap.ground_truth:
+            self.ap.truth(self._truth(m))
 
     def _from_sim(self, addr: tuple) -> bool:
         """The simulator's address, or any once it has been silent FS_SIM_TIMEOUT_S."""
@@ -261,10 +275,7 @@ class SimLink:
                           (n, e, alt0 - m.alt / 1000.0), (m.vx / 100.0, m.vy / 100.0, m.vz / 100.0))
 
     def _frame(self, m, addr: tuple[str, int]) -> None:
-        fields = (m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.xmag, m.ymag, m.zmag,
-                  m.abs_pressure)
-        if not all(map(math.isfinite, fields)) or any(
-                abs(x) > bound for x, bound in zip(fields, PLAUSIBLE, strict=False)):
+        if not _reading(m):
             self.stats.bad_datagrams += 1  # not a sensor frame to fly on
             return
         last = self.ap.last_time_s

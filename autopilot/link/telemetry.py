@@ -175,8 +175,9 @@ def status(ap: Autopilot) -> list:
             mission_current(ap), *current_mode(ap)]
 
 
-def mission_current(ap: Autopilot):
-    """MISSION_CURRENT in the wire's numbering, with the total and the mission's state."""
+def mission_progress(ap: Autopilot) -> tuple[int, int, int, int]:
+    """MISSION_CURRENT's fields (seq, total, mission_state, mission_mode), in the wire's
+    numbering, without the message: what a tick compares to see whether it changed."""
     c = ap.commander
     k, n = c.mission.wire_offset, len(c.mission)
     runner = c.runner
@@ -191,8 +192,13 @@ def mission_current(ap: Autopilot):
     else:
         state = mavlink.MISSION_STATE_NOT_STARTED
     in_auto = 1 if c.mode.name == "AUTO" else 2
-    return mavlink.MAVLink_mission_current_message(min(c.mission_seq, max(n - 1, 0)) + k,
-                                                   n + k if n else 0, state, in_auto)
+    return min(c.mission_seq, max(n - 1, 0)) + k, n + k if n else 0, state, in_auto
+
+
+def mission_current(ap: Autopilot, progress: tuple[int, int, int, int] | None = None):
+    """MISSION_CURRENT in the wire's numbering, with the total and the mission's state
+    (progress: mission_progress(ap), if it is at hand)."""
+    return mavlink.MAVLink_mission_current_message(*(progress or mission_progress(ap)))
 
 
 def current_mode(ap: Autopilot) -> list:
@@ -276,6 +282,7 @@ class Streams:
     def __init__(self) -> None:
         self.interval_s = {mid: 1.0 / hz for mid, (hz, _) in STREAMS.items()}
         self._due = dict.fromkeys(STREAMS, 0.0)
+        self.next_due_s = 0.0  # the soonest of them: before it, no tick has any to build
 
     def set_interval(self, msg_id: int, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL: -1 off, 0 the default, else microseconds. False if unknown."""
@@ -288,7 +295,7 @@ class Streams:
             self.interval_s[mid] = math.inf
         else:
             self.interval_s[mid] = max(1e-3, interval_us * 1e-6)
-        self._due[mid] = 0.0
+        self._due[mid] = self.next_due_s = 0.0
         return True
 
     def set_all(self, rate_hz: float, on: bool) -> None:
@@ -303,9 +310,13 @@ class Streams:
 
     def due(self, ap: Autopilot, now_s: float) -> list:
         """The messages due at now_s (sim s)."""
+        if now_s < self.next_due_s:
+            return []
         out = []
+        due = self._due
         for mid, (_, build) in STREAMS.items():
-            if now_s >= self._due[mid]:
-                self._due[mid] = now_s + self.interval_s[mid]
+            if now_s >= due[mid]:
+                due[mid] = now_s + self.interval_s[mid]
                 out += build(ap)
+        self.next_due_s = min(due.values())
         return out
