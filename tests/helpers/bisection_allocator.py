@@ -1,6 +1,7 @@
 """The bisecting allocator as it was before the active-set allocator replaced it: the reference
 whose answers tests/data/allocation_corpus.npz holds (tests/helpers/allocation_corpus.py).
-Kept verbatim but for this docstring, so that the corpus can be recorded again.
+Kept verbatim but for this docstring and its result types, which are the allocator's own
+(autopilot.mixing.allocation), so that the corpus can be recorded again.
 
 Control allocation: a wrench demand -> per-rotor omega^2 within per-rotor bounds.
 
@@ -19,48 +20,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from autopilot.mixing.allocation import Allocation, Saturation, Wrench
 from autopilot.mixing.effectiveness import Effectiveness
 
 _TOL = 1e-6  # relative residual under which a demand counts as met
-
-
-@dataclass(frozen=True, slots=True)
-class Wrench:
-    """Collective thrust along -z body (N) and body FRD torques (N m)."""
-
-    thrust_n: float
-    roll_nm: float
-    pitch_nm: float
-    yaw_nm: float
-
-
-@dataclass(frozen=True, slots=True)
-class Saturation:
-    """Which parts of the demand the allocator could not meet."""
-
-    roll_pitch: bool = False
-    yaw: bool = False
-    thrust_upper: bool = False  # less thrust than asked
-    thrust_lower: bool = False  # more thrust than asked
-
-    @property
-    def any(self) -> bool:
-        return self.roll_pitch or self.yaw or self.thrust_upper or self.thrust_lower
-
-
-@dataclass(frozen=True, slots=True)
-class Allocation:
-    """Per-rotor result (motor order) and what it achieves."""
-
-    omega_sq: tuple[float, ...]
-    omega_rad_s: tuple[float, ...]
-    achieved: Wrench
-    saturation: Saturation
 
 
 def _solve(a: list[list[float]], b: list[float]) -> list[float]:
