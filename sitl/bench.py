@@ -39,8 +39,13 @@ BENCH_MISSION = """mission:
   - waypoint: {north: 4, east: 0, alt: 1.2}
   - rtl: {}
 """
-TARGETS = {"rtf": 15.0, "ratio": 0.5, "rate_err": 0.01, "late": 0.01, "cross_s": 1.5,
-           "reversal_m": 0.2, "tilt_deg": 10.0, "cut_ratio": 3.0, "upload_s": 1.0}
+AIR_MISSION = """mission:
+  - takeoff: {alt: 3.0}
+  - waypoint: {north: 10, east: 0, alt: 3.0}
+  - rtl: {}
+"""  # the landing is back on the pad: 10 m north is over the water
+TARGETS = {"rtf": 15.0, "air_rtf": 15.0, "ratio": 0.5, "rate_err": 0.01, "late": 0.01,
+           "cross_s": 1.5, "reversal_m": 0.2, "tilt_deg": 10.0, "cut_ratio": 3.0, "upload_s": 1.0}
 
 
 def machine() -> str:
@@ -70,13 +75,14 @@ class Where:
                        sim_port=free_udp_port(), cpu=self.cpu)
 
 
-def full_stack(w: Where, k: int) -> tuple[float, float]:
-    """(real-time factor, frames per second) of one lockstep flight of BENCH_MISSION, from
-    the MISSION_START to the sim's end."""
+def full_stack(w: Where, k: int, text: str = BENCH_MISSION, name: str = "stack"
+               ) -> tuple[float, float]:
+    """(real-time factor, frames per second) of one lockstep flight of a mission (YAML text;
+    BENCH_MISSION by default), from the upload to the sim's end."""
     from sitl.flight import fly
-    mission = w.tmp / "bench.yaml"
-    mission.write_text(BENCH_MISSION)
-    opt = w.options(f"stack{k}")
+    mission = w.tmp / f"{name}.yaml"
+    mission.write_text(text)
+    opt = w.options(f"{name}{k}")
     port = free_udp_port()
     opt.outs.append(f"udp:127.0.0.1:{port}")
     opt.stop_on_disarm_s, opt.duration_s = 0.5, 600.0
@@ -297,12 +303,13 @@ def main(argv: list[str] | None = None) -> int:
         w = Where(tmp, cpu, args.instance)
         floor = rtf = None
         if "1" not in skip or "2" not in skip:
-            floors, stacks = [], []
-            for k in range(args.repeats):  # side by side: floor, stack, floor, stack...
+            floors, stacks, airs = [], [], []
+            for k in range(args.repeats):  # side by side: floor, stacks, floor, stacks...
                 if "1" not in skip:
                     floors.append(echo_floor(4000, cpu))
                 if "2" not in skip:
                     stacks.append(full_stack(w, k))
+                    airs.append(full_stack(w, k, AIR_MISSION, "air"))
             if floors:
                 floor = statistics.median(floors)
                 print(f"1. floor (bare pymavlink HIL echo): {floor:8.0f} round trips/s   runs: "
@@ -316,6 +323,10 @@ def main(argv: list[str] | None = None) -> int:
                 if floor:
                     print(f"   ratio to the floor: {fps / floor:.2f} (target >= "
                           f"{T['ratio']}: {_verdict(fps / floor >= T['ratio'])})")
+                air = statistics.median(x[0] for x in airs)
+                print(f"   air only (takeoff to 3 m, 10 m north, home to land): {air:.1f}x real "
+                      "time   runs: " + " ".join(f"{x[0]:.1f}x" for x in airs)
+                      + f"   (target >= {T['air_rtf']:.0f}x: {_verdict(air >= T['air_rtf'])})")
             print(flush=True)
         if "3" not in skip:
             per = per_tick(args.tick_seconds)

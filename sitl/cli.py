@@ -27,7 +27,8 @@ from sitl.flight import Outcome, fly
 from sitl.launcher import LaunchError, Options, Sitl, free_udp_port
 
 
-def summary(truth_csv: Path) -> str:
+def summary(truth_csv: Path, wall_s: float | None = None) -> str:
+    """What the truth log says of a flight; with wall_s, also its real-time factor."""
     from sim.truthlog import crossings, read
     log = read(truth_csv)
     t, up = log["t_s"], log["up_m"]
@@ -48,6 +49,10 @@ def summary(truth_csv: Path) -> str:
                      f"{max(nose[k0:k1 + 1]):.1f} deg for {t[k1] - t[k0]:.1f} s, "
                      f"{speed:.2f} m/s")
     lines.append(f"end: N,E,U = {log['n_m'][-1]:.2f}, {log['e_m'][-1]:.2f}, {up[-1]:.3f} m")
+    if wall_s:
+        lines.append(f"speed: {t[-1]:.1f} s of sim time in {wall_s:.1f} s of wall time, "
+                     f"{t[-1] / wall_s:.1f}x real time (both processes started, booted, "
+                     "flown and ended)")
     return "\n".join(lines)
 
 
@@ -139,6 +144,7 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, terminate)
     sitl = Sitl(opt)
+    started = time.monotonic()
     try:
         with sitl:
             if not args.demo:
@@ -147,7 +153,8 @@ def main(argv: list[str] | None = None) -> int:
                 done = fly(sitl, args.mission, gcs_port, auto, args.timeout,  # type: ignore[arg-type]
                            key)
                 if auto:
-                    return report(sitl, done, args.mission, plot=args.demo)
+                    return report(sitl, done, args.mission, plot=args.demo,
+                                  wall_s=time.monotonic() - started)
             while not sitl.sim_done:
                 sitl.run_for(0.2)
                 sitl.check()
@@ -177,10 +184,11 @@ def banner(sitl: Sitl, speedup: float) -> str:
                if sitl.opt.signing_key else ""))
 
 
-def report(sitl: Sitl, done: Outcome, mission: str, plot: bool) -> int:
-    """The summary (and the demo's plot) and the paths; 0 only if the mission completed."""
+def report(sitl: Sitl, done: Outcome, mission: str, plot: bool, wall_s: float) -> int:
+    """The summary (and the demo's plot) and the paths; 0 only if the mission completed.
+    wall_s: from the start of both processes to the end of the flight."""
     sitl.stop()  # the truth log is complete once the sim has ended
-    print(summary(sitl.truth))
+    print(summary(sitl.truth, wall_s))
     print(f"mission: {done.progress} items, " + ("completed, landed and disarmed" if done
                                                  else "NOT completed"))
     png: Path | None = None

@@ -28,6 +28,9 @@ def test_a_short_bench_run_measures_every_part(tmp_path):
     assert re.search(r"^1\. floor .* (\d+) round trips/s", out, re.M), out
     rtf = re.search(r"^2\. full stack, lockstep at 400 Hz: +(\d+) frames/s = ([\d.]+)x", out, re.M)
     assert rtf and float(rtf.group(2)) > 0.5, out
+    air = re.search(r"^   air only \(takeoff to 3 m, 10 m north, home to land\): ([\d.]+)x", out,
+                    re.M)
+    assert air and float(air.group(1)) > 0.5, out
     for stage in STAGES:  # every stage timed, none left at zero
         m = re.search(rf"^   {re.escape(stage)} +([\d.]+)$", out, re.M)
         assert m and float(m.group(1)) > 0.0, (stage, out)

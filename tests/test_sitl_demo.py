@@ -2,6 +2,7 @@
 writes a tlog (readable by pymavlink), the truth log, a plot when matplotlib is there, and a
 summary; exit 0 only because the mission completed."""
 
+import re
 import subprocess
 import sys
 
@@ -16,6 +17,10 @@ def test_hauv_sitl_demo_flies_the_mission_and_writes_its_logs(tmp_path):
                        capture_output=True, text=True, timeout=400)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "mission: 7/7 items" in r.stdout and "crossings:" in r.stdout
+    speed = re.search(r"^speed: ([\d.]+) s of sim time in ([\d.]+) s of wall time, ([\d.]+)x "
+                      r"real time", r.stdout, re.M)
+    assert speed and abs(float(speed.group(1)) / float(speed.group(2))
+                         - float(speed.group(3))) < 0.1, r.stdout
     tlog = next(tmp_path.glob("*.tlog"))
     log = mavutil.mavlink_connection(str(tlog), dialect="development")
     types = set()
