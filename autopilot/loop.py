@@ -37,7 +37,7 @@ from autopilot.messages import (
     TruthState,
 )
 from autopilot.mixing.allocation import Allocation, Allocator, Saturation, Wrench
-from autopilot.mixing.effectiveness import effectiveness
+from autopilot.mixing.effectiveness import Effectiveness, effectiveness
 from autopilot.mixing.geometry import x8_geometry
 from autopilot.modes.nav import VehicleState
 from autopilot.outer import outer_loops
@@ -104,6 +104,7 @@ class Autopilot:
         self.gains = GainSchedule(v, ((self.att_ctl, AttitudeGains), (self.pos_ctl,
                                   HorizontalGains), (self.hgt_ctl, VerticalGains)))
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * n
+        self._effectiveness: dict[tuple[float, ...], Effectiveness] = {}  # by rotor densities
         self.allocator = Allocator()  # warm-started from its last frame's answer
         self.failsafes = fs.Failsafes(v)
         self.gcs_silent_s: float | None = None  # wall s since a GCS heartbeat (the GCS link)
@@ -139,6 +140,7 @@ class Autopilot:
         for part, cls in self._tuned:
             part.p = cls.from_values(v)
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * len(self.geom)
+        self._effectiveness.clear()
 
     def sensor_failures(self) -> list[str]:
         """The pre-arm sensor checks on the last tick's frame, fix, estimate and battery."""
@@ -271,7 +273,11 @@ class Autopilot:
         """Rotor speeds for the wrench: each rotor's effectiveness in its medium (rho, kg/m^3),
         then the allocation within the speed bounds (w_max, rad/s)."""
         v = self.v
-        eff = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"], rho)
+        key = tuple(rho)
+        eff = self._effectiveness.get(key)
+        if eff is None:  # one per set of media met (2^n at most), made again on a set
+            eff = self._effectiveness[key] = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"],
+                                                           rho)
         return self.allocator.allocate(eff, wrench, self._w_min_sq, [w * w for w in w_max],
                                        v["ALLOC_ITER"])
 

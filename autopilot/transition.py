@@ -46,12 +46,16 @@ class InterfaceCut:
         self.p = params
         self._left_at: list[float | None] = [None] * n_rotors  # when it last left the zone
         self._cut = [False] * n_rotors
+        self._clear = CutOutput((1.0,) * n_rotors, (False,) * n_rotors)
 
     def update(self, t_s: float, depth_m: Sequence[float], v_down_m_s: Sequence[float]
                ) -> CutOutput:
         """Advance to time t_s with each rotor hub's depth (m, + below the surface) and
         vertical speed (m/s, + down)."""
         p = self.p
+        if not any(self._cut) and min(map(abs, depth_m)) >= p.band_m + p.lead_s * max(
+                map(abs, v_down_m_s)):
+            return self._clear  # every rotor clear of its zone, none ramping: most frames
         scale, zone = [], []
         for i, (depth, vd) in enumerate(zip(depth_m, v_down_m_s, strict=True)):
             toward = vd if depth < 0.0 else -vd  # speed towards the surface

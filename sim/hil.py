@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from hauv.datagram import DatagramParser
 from hauv.hil import (
     ESC_ARRAY_ID,
     ESC_ARRAY_NAME,
@@ -70,6 +71,7 @@ class HilCodec:
     def __init__(self) -> None:
         self.mav = mavlink.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=COMPONENT_ID)
         self.mav.robust_parsing = True
+        self._parser = DatagramParser(self.mav)
         self.bad_datagrams = 0
         self.bad_messages = 0
         self.invalid_controls = 0
@@ -145,16 +147,8 @@ class HilCodec:
         return replies
 
     def _parse(self, data: bytes) -> list[ActuatorReply]:
-        mav = self.mav
-        try:
-            msgs = mav.parse_buffer(data) or []
-        except Exception:  # noqa: BLE001 - any malformed input: count it, drop it, go on
-            msgs = None
-        leftover = mav.buf_len() > 0
-        # a datagram carries whole messages: never let a partial one bleed into the next
-        mav.buf, mav.buf_index = bytearray(), 0
-        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
-        if msgs is None or leftover:
+        msgs = self._parser.messages(data)
+        if msgs is None or self._parser.leftover:
             self.bad_datagrams += 1
             if msgs is None:
                 return []

@@ -134,7 +134,8 @@ class Sitl:
                                           stdout=subprocess.DEVNULL)
         self._wait_ready()
         cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{self.sim_port}",
-               "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth)]
+               "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth),
+               "--truth-rate", "0"]  # the autopilot flies on its sensors: no truth to send it
         for flag, value in (("--world", o.world), ("--stop-on-disarm", o.stop_on_disarm_s),
                             ("--duration", o.duration_s)):
             if value is not None:

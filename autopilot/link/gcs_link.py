@@ -32,6 +32,7 @@ from autopilot.link.param_service import ParamService
 from autopilot.link.sim_link import Transport
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.statedir import StateDir
+from hauv.datagram import DatagramParser
 
 SYSID, COMPID = 1, 1
 PEER_TIMEOUT_S = 10.0  # forget a ground station silent this long (wall clock)
@@ -76,6 +77,7 @@ class GcsLink:
         self.stage_timer: Callable[[str, float], None] | None = None  # ("telemetry", wall s)
         self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
         self.mav.robust_parsing = True
+        self._parser = DatagramParser(self.mav)
         self.signing = signing.Guard(self.mav, key) if key is not None else None
         self.outs = list(outs)
         self.peers: dict[tuple[str, int], float] = {}  # address -> last heard (wall s)
@@ -206,15 +208,11 @@ class GcsLink:
     # receiving
     def handle(self, data: bytes, addr: tuple) -> None:
         """One datagram from a ground station."""
-        mav = self.mav
-        try:
-            msgs = mav.parse_buffer(data) or []
-        except Exception:  # noqa: BLE001 - malformed input is counted, never fatal
+        msgs = self._parser.messages(data)
+        if msgs is None:
             msgs = []
             self.bad_datagrams += 1
-        leftover = len(mav.buf) - mav.buf_index  # a frame cut short: a datagram holds whole ones
-        mav.buf, mav.buf_index = bytearray(), 0
-        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        leftover = self._parser.leftover  # a frame cut short: a datagram holds whole ones
         good = [m for m in msgs if m.get_type() != "BAD_DATA"]
         if len(good) < len(msgs) or leftover:
             self.bad_datagrams += 1

@@ -33,6 +33,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot import failsafe as fs
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.messages import EscTelemetry, GpsFix, ImuFrame, TruthState
+from hauv.datagram import DatagramParser
 from hauv.frames import EARTH_RADIUS_M
 from hauv.hil import ESC_ARRAY_ID, esc_layout
 
@@ -146,6 +147,7 @@ class SimLink:
         self.stage_timer: Callable[[str, float], None] | None = None
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.mav.robust_parsing = True
+        self._parser = DatagramParser(self.mav)
         self._reply = mavlink.MAVLink_hil_actuator_controls_message(0, [0.0] * CONTROLS_LEN, 0, 0)
         self.stats = SimLinkStats()
         self.last_height_m = float("nan")
@@ -167,15 +169,11 @@ class SimLink:
         self.sock.close()
 
     def _parsed(self, data: bytes) -> list:
-        """The messages of a datagram that is not whole MAVLink 2 frames, by the stream parser."""
-        mav = self.mav
-        try:
-            msgs = mav.parse_buffer(data) or []
-        except Exception:  # noqa: BLE001 - malformed input is counted, never fatal
-            msgs = []
+        """The messages of a datagram (garbage counted, never raised)."""
+        msgs = self._parser.messages(data)
+        if msgs is None:
             self.stats.bad_datagrams += 1
-        mav.buf, mav.buf_index = bytearray(), 0
-        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+            return []
         return msgs
 
     def run(self, others: list[tuple[socket.socket, Callable[[bytes, tuple], None]]] = (),
