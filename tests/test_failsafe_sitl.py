@@ -119,9 +119,10 @@ def test_a_stuck_dive_goes_back_up_into_the_air():
 
 
 def test_a_stuck_breach_goes_back_down_into_the_water():
-    f = Flight()
+    # a weak vehicle: its ESCs' 4 A hover it on eight rotors, but the upper four alone (the
+    # lower ones cut at the surface) cannot pull the hull out of the water
+    f = Flight(sim={"motor_current_max_a": 4.0})
     dive(f)
-    f.param("CUT_ENABLE", 0)  # without the cut the rotors cannot pull the vehicle out
     assert f.c.goto(4.0, 0.0, 1.5, f.ap.state).ok
     assert f.run(30.0, lambda: f.c.mode.name == "DIVE")
     f.said("back down into the water")

@@ -54,3 +54,29 @@ def test_lower_rotors_read_wet_as_they_enter_the_water():
     cmd = [0.3] * 4 + [0.03] * 4
     res = run(sim, est, cmd, 400, hold=hold)
     assert res[-1].wet[:4] == (False,) * 4 and res[-1].wet[4:] == (True,) * 4
+
+
+def test_a_dry_rotor_braking_and_spinning_up_never_reads_wet():
+    # the breach's pattern: upper rotors dry at full speed, cut at once (braking at the ESC's
+    # current limit), then commanded back up, the ESC array at 100 Hz as the sim sends it
+    est = RotorLoadMedium(MediumParams.from_values(load_values()))
+    sim = Simulator(load_config(), start_ned_m=(5.0, 5.0, -20.0), seed=1)
+    hold = list(sim.state)
+    res = run(sim, est, [0.9] * 8, 200, hold=hold)
+    for cmd in ([0.0] * 8, [0.05] * 8, [0.9] * 8, [0.02] * 8, [0.5] * 8):
+        res += run(sim, est, cmd, 60, hold=hold)
+    assert all(w is not True for r in res for w in r.wet)
+    told = [w for r in res for w in r.wet if w is not None]
+    assert len(told) > 0.3 * 8 * len(res)  # in steady state it still says dry
+
+
+def test_a_wet_rotor_reads_wet_through_its_own_transients():
+    # lower rotors held under water, commanded up and down within the water speed limit
+    est = RotorLoadMedium(MediumParams.from_values(load_values()))
+    sim = Simulator(load_config(), start_ned_m=(5.0, 5.0, 1.5), seed=1)
+    hold = list(sim.state)
+    res = []
+    for cmd in ([0.03] * 8, [0.0] * 8, [0.03] * 8, [0.027] * 8):
+        res += run(sim, est, cmd, 80, hold=hold)
+    assert all(w is not False for r in res for w in r.wet)
+    assert sum(w is True for r in res for w in r.wet) > 0.5 * 8 * len(res)
