@@ -2,6 +2,7 @@
 hauv-autopilot against the real hauv-sim over UDP in lockstep, on the estimator; measured from
 the sim's truth log. Then the same mission with the interface cut disabled."""
 
+import math
 import os
 import signal
 import subprocess
@@ -13,6 +14,7 @@ import pytest
 import missions
 from sim.truthlog import crossing_peaks, crossings, read
 from sitl.launcher import free_udp_port
+from tests.helpers.sitlproc import free_instance
 
 pytestmark = pytest.mark.sitl
 
@@ -24,7 +26,8 @@ def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float) -> tuple[
     overrides = tmp / f"cut{cut}.yaml"
     overrides.write_text(f"CUT_ENABLE: {cut}\n")
     log = tmp / f"truth_cut{cut}.csv"
-    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
+                           "--instance", str(free_instance()), "--sim",
                            f"udpin:127.0.0.1:{port}", "--mission", str(mission), "--auto",
                            "--params", str(overrides)], stderr=subprocess.PIPE, text=True)
     try:
@@ -49,10 +52,16 @@ def test_the_papers_five_stages_over_udp(with_cut):
     log, sim_err, ap_err = with_cut
     t, up, nose = log["t_s"], log["up_m"], [-p for p in log["pitch_deg"]]
     assert "mission=7/7" in ap_err and "Landed: disarmed" in ap_err, ap_err
-    # stages 1 and 5: one crossing down and one up, each within the paper's 2 s
+    # stages 1 and 5: one crossing down and one up, each within 1.5 s (the paper: under 2 s)
     spans = crossings(log)
     print("crossings:", ", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in spans))
-    assert len(spans) == 2 and all(b - a <= 2.0 for a, b in spans)
+    assert len(spans) == 2 and all(b - a <= 1.5 for a, b in spans)
+    # and level through each: tilt (the body axis from vertical) within 15 degrees
+    tilt = [math.degrees(math.acos(math.cos(math.radians(r)) * math.cos(math.radians(p))))
+            for r, p in zip(log["roll_deg"], log["pitch_deg"], strict=True)]
+    worst = [max(x for tk, x in zip(t, tilt, strict=True) if a <= tk <= b) for a, b in spans]
+    print("tilt through the crossings:", ", ".join(f"{x:.1f} deg" for x in worst))
+    assert all(x <= 15.0 for x in worst)
     # depth held at 1.35 m: from first reaching it after the dive (within 2 cm) until the
     # ascent to breach begins
     reached = next(k for k, u in enumerate(up) if u <= -1.35 + 0.02)

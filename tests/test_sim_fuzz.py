@@ -54,7 +54,7 @@ from tests.helpers.garbage import (
     random_message,
 )
 from tests.helpers.hilpeer import Frame, HilPeer
-from tests.helpers.sitlproc import end, exit_code
+from tests.helpers.sitlproc import end, exit_code, free_instance
 
 pytestmark = pytest.mark.sitl
 
@@ -96,7 +96,8 @@ class AutopilotProc:
         self.err_path, self.out_path = tmp / "ap.err", tmp / "ap.out"
         with open(self.err_path, "w") as err, open(self.out_path, "w") as out:
             self.proc = subprocess.Popen(
-                [sys.executable, "-m", "autopilot.cli", "--sim",
+                [sys.executable, "-m", "autopilot.cli",
+                 "--instance", str(free_instance()), "--sim",
                  f"udpin:127.0.0.1:{self.sim_port}", "--gcs-bind", "udpin:127.0.0.1:0"],
                 stdout=out, stderr=err)
         deadline = time.monotonic() + 15
