@@ -7,6 +7,7 @@ import math
 import signal
 import sys
 
+from hauv.lifetime import end_with_parent, orphaned
 from hauv.ports import API_BASE, GCS_BASE, HOST, SIM_BASE, STRIDE
 from params import ParamError
 
@@ -25,6 +26,13 @@ def parser() -> argparse.ArgumentParser:
                          f"(repeatable). Always sent to: udp:{HOST}:{GCS_BASE} (GCS) and "
                          f"udp:{HOST}:{API_BASE} (API, as PX4), plus {STRIDE} per instance; "
                          "whoever talks to the GCS port is answered too")
+    ap.add_argument("--no-default-outs", action="store_true",
+                    help="send only to the --out targets, not to the instance's GCS and API "
+                         "ports (a headless run: nothing lands on a ground station it did not "
+                         "ask for)")
+    ap.add_argument("--parent", type=int, default=None, metavar="PID",
+                    help="end when process PID (this one's parent) ends: hauv-sitl passes "
+                         "its own")
     ap.add_argument("--instance", type=int, default=0, metavar="N",
                     help=f"vehicle N of several: every default port plus {STRIDE}*N "
                          "(ArduPilot's -I)")
@@ -148,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"cannot listen for the simulator on {sim_url}: "
                              f"{exc.strerror}") from None
         link.after_tick.append(StartUp(ap, args.height, args.auto))
-        outs = [(HOST, ports.gcs), (HOST, ports.api),
+        outs = [*([] if args.no_default_outs else [(HOST, ports.gcs), (HOST, ports.api)]),
                 *(parse_udp(u) for u in args.out)]
         try:
             gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), state=state,
@@ -167,13 +175,21 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     signal.signal(signal.SIGTERM, lambda *_: link.stop())
     signal.signal(signal.SIGINT, lambda *_: link.stop())
+    if args.parent is not None:
+        end_with_parent(args.parent)
+
+    def idle() -> None:
+        gcs.wall()
+        if orphaned(args.parent):  # where the kernel does not tell (not Linux)
+            link.stop()
     host, port = gcs.address
     print(f"hauv-autopilot: listening for the simulator on {sim_url}; ground stations: "
-          f"udp {host}:{port}, sending to {', '.join(f'{h}:{p}' for h, p in outs)}"
+          f"udp {host}:{port}, sending to "
+          f"{', '.join(f'{h}:{p}' for h, p in outs) or 'no one (--no-default-outs)'}"
           + ("; signed (MAVLink 2 signing)" if gcs.signing else ""),
           file=sys.stderr, flush=True)
     try:
-        stats = link.run([(gcs.sock, gcs.handle)], idle=gcs.wall)
+        stats = link.run([(gcs.sock, gcs.handle)], idle=idle)
     finally:
         link.close()
         gcs.close()

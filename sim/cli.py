@@ -9,6 +9,7 @@ import signal
 import sys
 from pathlib import Path
 
+from hauv.lifetime import end_with_parent
 from hauv.ports import HOST, SIM_BASE
 from params import ParamError
 
@@ -93,6 +94,9 @@ def parser() -> argparse.ArgumentParser:
                     help="at exit, write the run's counters (frames, resends, stale replies, "
                          "late frames, bad datagrams, wall seconds, final position) to FILE "
                          "as JSON")
+    ap.add_argument("--parent", type=int, default=None, metavar="PID",
+                    help="end when process PID (this one's parent) ends: hauv-sitl passes "
+                         "its own")
     ap.add_argument("--no-lockstep", action="store_true",
                     help="free-run on the wall clock with the latest commands (needs speedup > 0)")
     return ap
@@ -135,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, _on_signal)
     signal.signal(signal.SIGINT, _on_signal)
+    if args.parent is not None:
+        end_with_parent(args.parent)
     host, port = server.address
     log(f"hauv-sim: {host}:{port} -> autopilot {args.autopilot[0]}:{args.autopilot[1]}, "
         f"{args.rate:g} Hz, speedup {args.speedup:g}, "

@@ -63,16 +63,16 @@ def machine() -> str:
 
 @dataclass(frozen=True)
 class Where:
-    """Where the runs go: the log folder, the CPU both processes are pinned to (None: the
-    scheduler's choice) and the SITL instance whose ground-station ports they send to."""
+    """Where the runs go: the log folder and the CPU both processes are pinned to (None: the
+    scheduler's choice). Every run picks its own ports and sends to no ground station but the
+    bench's own."""
 
     tmp: Path
     cpu: int | None
-    instance: int = 0
 
     def options(self, name: str, speedup: float = 0.0) -> Options:
-        return Options(self.tmp / name, name, instance=self.instance, speedup=speedup,
-                       sim_port=free_udp_port(), cpu=self.cpu)
+        return Options(self.tmp / name, name, speedup=speedup, sim_port=free_udp_port(),
+                       cpu=self.cpu, default_outs=False)
 
 
 def full_stack(w: Where, k: int, text: str = BENCH_MISSION, name: str = "stack"
@@ -175,8 +175,7 @@ def paced(seconds: float, w: Where) -> tuple[float, float]:
     port = free_udp_port()
     stats = w.tmp / "paced-stats.json"
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
-                           f"udpin:127.0.0.1:{port}", "--height", "1.5", "--instance",
-                           str(w.instance)],
+                           f"udpin:127.0.0.1:{port}", "--height", "1.5", "--no-default-outs"],
                           stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
     try:
         sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot",
@@ -274,9 +273,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tick-seconds", type=float, default=20.0, metavar="S",
                     help="sim seconds of the in-process per-tick run (3)")
     ap.add_argument("--no-pin", action="store_true", help="do not pin both processes")
-    ap.add_argument("--instance", type=int, default=0, metavar="N",
-                    help="the SITL instance of the runs: their autopilots send to its ground "
-                         "station and API ports (default 0, as hauv-sitl)")
     ap.add_argument("--skip", default="", help="comma-separated parts to skip (1-7)")
     ap.add_argument("--keep", default=None, metavar="DIR",
                     help="keep every run's logs (tlog, truth log, process logs) in DIR")
@@ -300,7 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="hauv-bench-") as d:
         tmp = Path(args.keep or d)
         tmp.mkdir(parents=True, exist_ok=True)
-        w = Where(tmp, cpu, args.instance)
+        w = Where(tmp, cpu)
         floor = rtf = None
         if "1" not in skip or "2" not in skip:
             floors, stacks, airs = [], [], []

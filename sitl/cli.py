@@ -126,10 +126,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     stamp = time.strftime("%Y%m%d-%H%M%S")
     name = "demo" if args.demo else (Path(args.mission).stem if auto else "sitl")
-    opt = Options(Path(args.log_dir), f"{name}-{stamp}", instance=args.instance,
+    name += f"-{stamp}" + (f"-i{args.instance}" if args.instance else "")
+    # a run that flies itself sends only where --out asks (and to its own ground station)
+    opt = Options(Path(args.log_dir), name, instance=args.instance,
                   speedup=speedup, seed=args.seed, outs=list(args.out),
                   state_dir=args.state_dir, params=args.params, world=args.world,
-                  duration_s=args.duration, signing_key=args.signing_key)
+                  duration_s=args.duration, signing_key=args.signing_key,
+                  default_outs=not auto)
     gcs_port = free_udp_port() if args.mission else None
     if gcs_port is not None:  # our own ground station, for the upload and the flight
         opt.outs.append(f"udp:127.0.0.1:{gcs_port}")
@@ -171,10 +174,15 @@ def main(argv: list[str] | None = None) -> int:
 def banner(sitl: Sitl, speedup: float) -> str:
     p: Ports = sitl.ports
     pace = "as fast as lockstep allows" if speedup == 0 else f"at {speedup:g}x real time"
+    if sitl.opt.default_outs:
+        ports = (f"  ground stations (QGroundControl, MAVProxy): udp 127.0.0.1:{p.gcs}, e.g. "
+                 f"mavproxy.py --master=udpin:127.0.0.1:{p.gcs}\n"
+                 f"  API (MAVSDK): udp 127.0.0.1:{p.api}, e.g. udpin://127.0.0.1:{p.api}\n")
+    else:
+        ports = (f"  ground stations: only --out {' '.join(sitl.opt.outs[:-1]) or '(none)'} "
+                 "(this run flies itself)\n")
     return (f"hauv-sitl: instance {p.instance} running {pace}; Ctrl-C stops both processes\n"
-            f"  ground stations (QGroundControl, MAVProxy): udp 127.0.0.1:{p.gcs}, e.g. "
-            f"mavproxy.py --master=udpin:0.0.0.0:{p.gcs}\n"
-            f"  API (MAVSDK): udp 127.0.0.1:{p.api}, e.g. udpin://0.0.0.0:{p.api}\n"
+            + ports +
             f"  simulator link: udp 127.0.0.1:{sitl.sim_port}; pids: hauv-autopilot "
             f"{sitl.autopilot.pid if sitl.autopilot else '-'}, hauv-sim "
             f"{sitl.sim.pid if sitl.sim else '-'}\n"

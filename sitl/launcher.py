@@ -87,6 +87,20 @@ class Options:
     duration_s: float | None = None
     sim_port: int | None = None  # None: 4560 + 10N; a headless run takes a free one
     cpu: int | None = None  # pin both processes to this CPU (the benchmark's arrangement)
+    default_outs: bool = True  # also send to the instance's GCS and API ports (else: outs only)
+
+
+def claim_name(log_dir: Path, name: str) -> str:
+    """The logs' prefix of a run of its own: the first of NAME, NAME-2, ... whose tlog this
+    process creates (exclusively, so two runs started in the same second never share a log)."""
+    for k in range(1, 1000):
+        n = name if k == 1 else f"{name}-{k}"
+        try:
+            (log_dir / f"{n}.tlog").open("x").close()
+            return n
+        except FileExistsError:
+            continue
+    raise LaunchError(f"{log_dir}: no free log name for {name}")
 
 
 class Sitl:
@@ -96,9 +110,7 @@ class Sitl:
         self.opt = opt
         self.ports = Ports(opt.instance)
         self.sim_port = opt.sim_port or self.ports.sim
-        d, n = opt.log_dir, opt.name
-        self.tlog, self.truth = d / f"{n}.tlog", d / f"{n}-truth.csv"
-        self.ap_log, self.sim_log = d / f"{n}-autopilot.log", d / f"{n}-sim.log"
+        self._name(opt.name)
         self.recorder: TlogRecorder | None = None
         self.autopilot: subprocess.Popen | None = None
         self.sim: subprocess.Popen | None = None
@@ -114,13 +126,25 @@ class Sitl:
     def __exit__(self, *_: object) -> None:
         self.stop()
 
+    def _name(self, n: str) -> None:
+        d = self.opt.log_dir
+        self.tlog, self.truth = d / f"{n}.tlog", d / f"{n}-truth.csv"
+        self.ap_log, self.sim_log = d / f"{n}-autopilot.log", d / f"{n}-sim.log"
+
+    def _claim(self) -> None:
+        self._name(claim_name(self.opt.log_dir, self.opt.name))
+
     def start(self) -> None:
         o = self.opt
         o.log_dir.mkdir(parents=True, exist_ok=True)
+        self._claim()
         self.recorder = TlogRecorder(self.tlog)
+        parent = ["--parent", str(os.getpid())]  # the children end with this process
         cmd = [sys.executable, "-m", "autopilot.cli", "--instance", str(o.instance),
                "--sim", f"udpin:127.0.0.1:{self.sim_port}", "--out",
-               f"udp:127.0.0.1:{self.recorder.port}"]
+               f"udp:127.0.0.1:{self.recorder.port}", *parent]
+        if not o.default_outs:
+            cmd.append("--no-default-outs")
         for url in o.outs:
             cmd += ["--out", url]
         for flag, value in (("--state-dir", o.state_dir), ("--params", o.params),
@@ -135,7 +159,7 @@ class Sitl:
         self._wait_ready()
         cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{self.sim_port}",
                "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth),
-               "--truth-rate", "0"]  # the autopilot flies on its sensors: no truth to send it
+               "--truth-rate", "0", *parent]  # it flies on its sensors: no truth to send it
         for flag, value in (("--world", o.world), ("--stop-on-disarm", o.stop_on_disarm_s),
                             ("--duration", o.duration_s)):
             if value is not None:

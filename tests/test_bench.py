@@ -13,15 +13,14 @@ import pytest
 
 from sim.truthlog import read
 from sitl.bench import STAGES, crossing_figures
-from tests.helpers.sitlproc import free_instance
 
 pytestmark = pytest.mark.sitl
 
 
 def test_a_short_bench_run_measures_every_part(tmp_path):
     r = subprocess.run([sys.executable, "-m", "sitl.cli", "bench", "--repeats", "1", "--paced",
-                        "2", "--tick-seconds", "6", "--skip", "5", "--no-pin", "--instance",
-                        str(free_instance()), "--keep", str(tmp_path)],
+                        "2", "--tick-seconds", "6", "--skip", "5", "--no-pin", "--keep",
+                        str(tmp_path)],
                        capture_output=True, text=True, timeout=300)
     out = r.stdout
     assert r.returncode == 0, out + r.stderr

@@ -1,5 +1,7 @@
 """hauv-sitl as a process: `--mission FILE --auto` uploads over MAVLink, flies and reports;
-SIGTERM ends both children; a port in use and bad flags are named, with a non-zero exit."""
+SIGTERM, and kill -9 of hauv-sitl itself, end both children; each run keeps its own logs and
+a run that flies itself sends to no ground-station port; a port in use and bad flags are
+named, with a non-zero exit."""
 
 import os
 import signal
@@ -11,6 +13,7 @@ import time
 import pytest
 
 from hauv.ports import Ports
+from sitl.launcher import claim_name
 from tests.helpers.sitlproc import Sitl, free_instance
 
 pytestmark = pytest.mark.sitl
@@ -25,9 +28,29 @@ def test_mission_auto_uploads_flies_and_reports(tmp_path):
     plan = tmp_path / "hop.yaml"
     plan.write_text("mission:\n  - takeoff: {alt: 1.2}\n"
                     "  - waypoint: {north: 3, east: 0, alt: -0.6}\n  - rtl: {}\n")
-    r = sitl("--mission", str(plan), "--auto", "--speedup", "0", "--instance",
-             str(free_instance()), "--log-dir", str(tmp_path / "logs"))
+    n = free_instance()
+    listeners = []  # where a ground station and an API of instance n would listen
+    for port in (Ports(n).gcs, Ports(n).api):
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.bind(("127.0.0.1", port))
+        sock.setblocking(False)
+        listeners.append(sock)
+    try:
+        r = sitl("--mission", str(plan), "--auto", "--speedup", "0", "--instance", str(n),
+                 "--log-dir", str(tmp_path / "logs"))
+        heard = 0
+        for sock in listeners:
+            while True:
+                try:
+                    sock.recv(65535)
+                except BlockingIOError:
+                    break
+                heard += 1
+    finally:
+        for sock in listeners:
+            sock.close()
     assert r.returncode == 0, r.stdout + r.stderr
+    assert heard == 0  # a run that flies itself sends only where --out asks
     assert "uploaded 3 items" in r.stdout and "mission: 3/3 items, completed" in r.stdout
     assert "under water" in r.stdout  # the waypoint at 0.6 m depth
     assert list((tmp_path / "logs").glob("hop-*.tlog"))
@@ -51,6 +74,27 @@ def test_sigterm_ends_both_children(tmp_path):
         assert "both processes ended" in "\n".join(s.lines.drain(1.0))
     finally:
         s.close()
+
+
+def test_kill_9_of_hauv_sitl_ends_both_children(tmp_path):
+    s = Sitl(tmp_path / "logs")
+    try:
+        assert all(_alive(pid) for pid in s.child_pids)
+        os.kill(s.proc.pid, signal.SIGKILL)  # no handler runs: the children must see it
+        s.proc.wait(timeout=30)
+        end = time.monotonic() + 10
+        while any(_alive(pid) for pid in s.child_pids) and time.monotonic() < end:
+            time.sleep(0.1)
+        assert not any(_alive(pid) for pid in s.child_pids)
+    finally:
+        s.close()
+
+
+def test_two_runs_started_in_the_same_second_keep_their_own_logs(tmp_path):
+    names = [claim_name(tmp_path, "demo-20261216-183327") for _ in range(3)]
+    assert names == ["demo-20261216-183327", "demo-20261216-183327-2",
+                     "demo-20261216-183327-3"]
+    assert len(list(tmp_path.glob("*.tlog"))) == 3
 
 
 def _alive(pid: int) -> bool:
