@@ -1,11 +1,15 @@
 """The interface throttle cut (paper Section III): each rotor slows while it crosses the surface.
 
 Pure and per rotor, with time passed in. A rotor is in the cut zone while its hub is within
-CUT_BAND_M of the surface, the zone widened by CUT_LEAD_S times its speed towards the surface
-(a braking rotor needs time to stop before it wets; leaving the water it must be slow before it
-clears). In the zone its speed bound is cut to CUT_FLOOR of its limit at once; out of it the
-bound ramps back to full over CUT_RAMP_S. The allocator gives the other rotors the thrust and
-torque the cut ones lose. The same logic serves a dive and a breach.
+CUT_BAND_M of the surface. A rotor in the air heading down widens its zone by CUT_LEAD_S times
+its speed (a braking rotor needs that long to stop before it wets); a rotor heading away from
+the surface on either side (through it and on) narrows it by the same, down to CUT_EXIT_M (it
+is already in its new medium, which sets its limit, so holding it at the floor longer only takes
+authority the vehicle needs: with both layers cut at once nothing lifts it through). A wet rotor
+rising towards the surface is slow already and gets no lead. In the zone its speed bound is cut
+to CUT_FLOOR of its limit at once; out of it the bound ramps back to full over CUT_RAMP_S. The
+allocator gives the other rotors the thrust and torque the cut ones lose. The same logic serves
+a dive and a breach.
 """
 
 from __future__ import annotations
@@ -24,11 +28,12 @@ class CutParams:
     lead_s: float
     floor: float
     ramp_s: float
+    exit_m: float
 
     @classmethod
     def from_values(cls, p: Mapping[str, Any]) -> CutParams:
         return cls(bool(p["CUT_ENABLE"]), p["CUT_BAND_M"], p["CUT_LEAD_S"], p["CUT_FLOOR"],
-                   p["CUT_RAMP_S"])
+                   p["CUT_RAMP_S"], min(p["CUT_EXIT_M"], p["CUT_BAND_M"]))
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,13 +58,18 @@ class InterfaceCut:
         """Advance to time t_s with each rotor hub's depth (m, + below the surface) and
         vertical speed (m/s, + down)."""
         p = self.p
-        if not any(self._cut) and min(map(abs, depth_m)) >= p.band_m + p.lead_s * max(
+        band, lead, exit_m = p.band_m, p.lead_s, p.exit_m
+        if not any(self._cut) and min(map(abs, depth_m)) >= band + lead * max(
                 map(abs, v_down_m_s)):
             return self._clear  # every rotor clear of its zone, none ramping: most frames
         scale, zone = [], []
         for i, (depth, vd) in enumerate(zip(depth_m, v_down_m_s, strict=True)):
             toward = vd if depth < 0.0 else -vd  # speed towards the surface
-            half = p.band_m + p.lead_s * (toward if toward > 0.0 else 0.0)
+            if toward > 0.0:  # in the air heading down: the lead; in the water: none
+                half = band + lead * toward if depth < 0.0 else band
+            else:  # heading away: it leaves its zone sooner, never within exit_m
+                half = band + lead * toward
+                half = exit_m if half < exit_m else half
             inside = abs(depth) < half
             zone.append(inside)
             if inside:

@@ -26,10 +26,13 @@ def test_dive_cuts_each_layer_before_it_wets_and_ramps_it_back():
     cut = InterfaceCut(P, 8)
     trace = run_crossing(cut, -0.5, 0.5, 2.0)
     lead = P.band_m + P.lead_s * 0.5
+    out = max(P.exit_m, P.band_m - P.lead_s * 0.5)  # through the surface, heading away
     for _, depths, o in trace:
         for i, depth in enumerate(depths):
-            if -lead < depth < P.band_m:
+            if -lead < depth < out:
                 assert o.scale[i] == P.floor and o.in_zone[i]  # cut ahead of the surface
+            if depth > out + 0.01:
+                assert not o.in_zone[i]  # in the water and going deeper: its medium's limit
             if depth < -lead - 0.01:
                 assert o.scale[i] == 1.0  # far above: full authority
     # lower rotors (4-7) cut first, upper (0-3) later: the layers cross one after the other
@@ -47,12 +50,22 @@ def test_breach_is_the_same_logic_upwards():
     trace = run_crossing(cut, 0.6, -0.4, 2.5)
     first_cut = [next(t for t, _, o in trace if o.in_zone[i]) for i in range(8)]
     assert max(first_cut[:4]) < min(first_cut[4:])  # upper layer breaks the surface first
-    lead = P.band_m + P.lead_s * 0.4
+    out = max(P.exit_m, P.band_m - P.lead_s * 0.4)
     for _, depths, o in trace:
         for i, depth in enumerate(depths):
-            if -P.band_m < depth < lead:
+            if -out < depth < P.band_m:  # a wet rotor rising is slow already: no lead
                 assert o.scale[i] == P.floor
+            if depth > P.band_m + 0.01 or depth < -out - 0.01:
+                assert not o.in_zone[i]
     assert trace[-1][2].scale == (1.0,) * 8
+
+
+def test_the_two_layers_are_never_cut_at_once_in_a_crossing_at_speed():
+    # the column gap is wider than the zone a layer leaves plus the one the other enters:
+    # some rotors always push (with both layers cut at once nothing lifts the vehicle through)
+    for d0, v in ((-0.5, 0.5), (0.6, -0.7)):
+        trace = run_crossing(InterfaceCut(P, 8), d0, v, 2.5)
+        assert not any(all(o.in_zone) for _, _, o in trace)
 
 
 def test_ramp_uses_the_time_passed_in_only():
@@ -65,7 +78,7 @@ def test_ramp_uses_the_time_passed_in_only():
 
 
 def test_disabled_cut_never_limits_but_still_reports_the_zone():
-    cut = InterfaceCut(CutParams(False, P.band_m, P.lead_s, P.floor, P.ramp_s), 8)
+    cut = InterfaceCut(CutParams(False, P.band_m, P.lead_s, P.floor, P.ramp_s, P.exit_m), 8)
     for _, _, o in run_crossing(cut, -0.5, 0.5, 2.0):
         assert o.scale == (1.0,) * 8
     assert any(o.in_zone[0] for _, _, o in run_crossing(cut, -0.5, 0.5, 2.0))
