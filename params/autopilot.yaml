@@ -12,7 +12,7 @@ interface_cut:
   CUT_LEAD_S:       {value: 0.08,  unit: s,     min: 0.0, max: 2.0,   source: assumption, doc: "a rotor in the air heading down: the zone grows by this time times its speed (a braking rotor needs about 60 ms to stop); heading away from the surface it shrinks by the same, down to CUT_EXIT_M"}
   CUT_FLOOR:        {value: 0.0,   unit: "1",   min: 0.0, max: 1.0,   source: assumption, doc: "fraction of its limit a cut rotor may still turn at (0: stopped)"}
   CUT_RAMP_S:       {value: 0.15,  unit: s,     min: 0.0, max: 5.0,   source: assumption, doc: "time to ramp a rotor back to full authority once it is clear of the zone"}
-  CUT_EXIT_M:       {value: 0.04,  unit: m,     min: 0.0, max: 1.0,   source: assumption, doc: "least half-width of the cut zone of a rotor heading away from the surface (it leaves its zone CUT_LEAD_S x its speed sooner, but not within this); at most CUT_BAND_M"}
+  CUT_EXIT_M:       {value: 0.08,  unit: m,     min: 0.0, max: 1.0,   source: assumption, doc: "least half-width of the cut zone of a rotor heading away from the surface: it leaves its zone CUT_LEAD_S x its speed sooner, but not within this (a rotor spun up while still partly wet tilts the vehicle: 0.04 m doubled the breach tilt, 0.06 m added half); at most CUT_BAND_M, so at the default band the zone is the band"}
 
 estimation:
   EST_ATT_KP:       {value: 0.3,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "attitude filter: proportional gain of the accelerometer and magnetometer correction (Mahony)"}

@@ -60,12 +60,16 @@ def test_breach_is_the_same_logic_upwards():
     assert trace[-1][2].scale == (1.0,) * 8
 
 
-def test_the_two_layers_are_never_cut_at_once_in_a_crossing_at_speed():
-    # the column gap is wider than the zone a layer leaves plus the one the other enters:
-    # some rotors always push (with both layers cut at once nothing lifts the vehicle through)
-    for d0, v in ((-0.5, 0.5), (0.6, -0.7)):
-        trace = run_crossing(InterfaceCut(P, 8), d0, v, 2.5)
-        assert not any(all(o.in_zone) for _, _, o in trace)
+def test_a_breach_never_cuts_both_layers_at_once():
+    # the column gap is wider than the zone the upper layer leaves plus the one the lower
+    # enters: some rotors always push (with both cut at once nothing lifts the vehicle through;
+    # a dive has gravity)
+    trace = run_crossing(InterfaceCut(P, 8), 0.6, -0.7, 2.5)
+    assert not any(all(o.in_zone) for _, _, o in trace)
+    # a 50 % wider band: for a moment at most (it was the whole gap: 0.17 s at 0.7 m/s)
+    p = CutParams(True, 1.5 * P.band_m, P.lead_s, P.floor, P.ramp_s, P.exit_m)
+    trace = run_crossing(InterfaceCut(p, 8), 0.6, -0.7, 2.5)
+    assert sum(all(o.in_zone) for _, _, o in trace) * DT <= 0.05
 
 
 def test_ramp_uses_the_time_passed_in_only():
