@@ -58,7 +58,8 @@ def summary(truth_csv: Path, wall_s: float | None = None) -> str:
 
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hauv-sitl", description=__doc__.splitlines()[0],
-                                 epilog="`hauv-sitl bench --help`: the benchmarks")
+                                 epilog="`hauv-sitl bench --help`: the benchmarks; "
+                                        "`hauv-sitl sweep --help`: Monte Carlo campaigns")
     ap.add_argument("--demo", action="store_true",
                     help="fly the paper's five-stage mission as fast as lockstep allows and "
                          "write the log, plot and summary")
@@ -103,6 +104,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["bench"]:
         from sitl.bench import main as bench
         return bench(argv[1:])
+    if argv[:1] == ["sweep"]:
+        from sitl.sweep import main as sweep
+        return sweep(argv[1:])
     args = parser().parse_args(argv)
     auto = args.auto or args.demo
     speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)

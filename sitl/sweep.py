@@ -1,0 +1,227 @@
+"""hauv-sitl sweep: a seeded Monte Carlo campaign of one mission, on a Dask cluster.
+
+Each run is seeded and flown in one process (sitl.campaign), on a local cluster with one
+worker process per core, or on an existing one (`--scheduler tcp://HOST:8786`, started with
+`dask scheduler` and `dask worker`). Same (mission, seed, runs, vary): the same runs.csv,
+but for wall_s, whatever the cluster. A run that raises or reaches its sim-time limit is a
+failed row with its reason; Ctrl-C ends the workers started here and keeps the rows finished
+so far.
+
+Writes DIR/runs.csv, DIR/summary.json and DIR/summary.png (default DIR:
+./hauv-sweeps/<timestamp>/) and prints the summary and the paths. `--rerun K` flies run K
+alone in this process and writes its truth log and plot; `--bench` measures the runs per wall
+second with one worker and with W, side by side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import difflib
+import math
+import os
+import shlex
+import signal
+import sys
+import time
+from pathlib import Path
+
+from sitl.campaign import FILES, RunRow, RunSpec, Vary
+
+
+class UsageError(ValueError):
+    """Bad input: exit 2 with the message."""
+
+
+def declarations() -> dict[str, tuple[str, object]]:
+    """Every declared parameter: name -> (params/ file, declaration)."""
+    import params
+    return {n: (f, d) for f in FILES for n, d in params.load(f).items()}
+
+
+def parse_vary(texts: list[str]) -> tuple[Vary, ...]:
+    """--vary NAME=LO:HI, each checked against its declaration; UsageError naming the
+    declared bounds."""
+    decls = declarations()
+    out: list[Vary] = []
+    for text in texts:
+        name, eq, rng = text.partition("=")
+        lo_s, colon, hi_s = rng.partition(":")
+        if not eq or not colon or not name:
+            raise UsageError(f"--vary {text}: expected NAME=LO:HI")
+        if name not in decls:
+            near = difflib.get_close_matches(name, decls, n=3)
+            raise UsageError(f"--vary {name}: not a declared parameter of params/ "
+                             f"({', '.join(f + '.yaml' for f in FILES)})"
+                             + (f"; did you mean {', '.join(near)}?" if near else ""))
+        file, d = decls[name]
+        try:
+            lo, hi = float(lo_s), float(hi_s)
+        except ValueError:
+            raise UsageError(f"--vary {text}: LO and HI must be numbers") from None
+        bounds = (f"{name} is declared in params/{file}.yaml with bounds "
+                  f"[{d.min:g}, {d.max:g}] {d.unit} (value {d.value:g})")
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+            raise UsageError(f"--vary {text}: need finite LO <= HI; {bounds}")
+        if lo < d.min or hi > d.max:
+            raise UsageError(f"--vary {text}: outside the declared bounds: {bounds}")
+        if d.is_int and (lo != int(lo) or hi != int(hi)):
+            raise UsageError(f"--vary {text}: {name} is a whole number; {bounds}")
+        if any(v.name == name for v in out):
+            raise UsageError(f"--vary {name}: given twice")
+        out.append(Vary(name, lo, hi, file, d.is_int))
+    return tuple(out)
+
+
+def check_mission(path: str) -> str:
+    """The mission file's text, once it reads and validates against the declared home."""
+    import params
+    from hauv import mission as msn
+    from hauv import missionfile as mf
+    p = Path(path)
+    if not p.is_file():
+        raise UsageError(f"{path}: no such file")
+    values = {n: d.value for n, d in params.load("world").items()}
+    site = msn.site_from_values(values)
+    try:
+        msn.validate(mf.read_items(p, site), site)
+    except (mf.MissionFileError, msn.MissionError) as exc:
+        raise UsageError(f"{path}: {exc}") from None
+    return p.read_text()
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="hauv-sitl sweep", description=__doc__.splitlines()[0])
+    ap.add_argument("mission", metavar="MISSION", help="a mission file (YAML, WPL or .plan)")
+    ap.add_argument("--runs", type=int, default=None, metavar="N",
+                    help="runs (default 100; --bench: 4 per worker)")
+    ap.add_argument("--seed", type=int, default=0, metavar="S",
+                    help="the campaign's seed: with the run index it seeds each run's draws")
+    ap.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI",
+                    help="draw this declared parameter (params/ vehicle, world: the sim; "
+                         "autopilot: the autopilot) uniformly per run (repeatable)")
+    ap.add_argument("--workers", type=int, default=None, metavar="W",
+                    help="local worker processes (default: one per core)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="an existing Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    ap.add_argument("--out", default=None, metavar="DIR",
+                    help="where runs.csv, summary.json and summary.png go "
+                         "(default ./hauv-sweeps/<timestamp>/)")
+    ap.add_argument("--sim-limit", type=float, default=300.0, metavar="S",
+                    help="a run still flying after this much sim time fails (default 300)")
+    ap.add_argument("--rerun", type=int, default=None, metavar="K",
+                    help="fly run K of this campaign alone, here, and write its truth log "
+                         "and plot to DIR")
+    ap.add_argument("--bench", action="store_true",
+                    help="runs per wall second with 1 worker and with W, side by side")
+    ap.add_argument("--resume", action="store_true",
+                    help="go on with the stopped campaign in --out DIR (same arguments): keep "
+                         "its rows, fly the runs missing")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--no-plot", action="store_true", help="no summary.png")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        vary = parse_vary(args.vary)
+        text = check_mission(args.mission)
+        workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
+        if (args.runs is not None and args.runs < 1) or workers < 1:
+            raise UsageError("--runs and --workers must be at least 1")
+        if not (math.isfinite(args.sim_limit) and args.sim_limit > 0):
+            raise UsageError("--sim-limit must be a positive number of seconds")
+        if args.rerun is not None and args.rerun < 0:
+            raise UsageError("--rerun must be a run index, 0 or more")
+        if args.resume and not args.out:
+            raise UsageError("--resume needs --out DIR, the stopped campaign's")
+    except UsageError as exc:
+        print(f"hauv-sitl sweep: {exc}", file=sys.stderr)
+        return 2
+    name = Path(args.mission).name
+    if args.runs is None:
+        args.runs = 4 * workers if args.bench else 100
+    specs = [RunSpec(text, name, args.seed, k, vary, args.sim_limit) for k in range(args.runs)]
+    out = Path(args.out or Path("hauv-sweeps") / time.strftime("%Y%m%d-%H%M%S"))
+    if args.rerun is not None:
+        from sitl.sweeptools import rerun
+        return rerun(RunSpec(text, name, args.seed, args.rerun, vary, args.sim_limit), out)
+    if args.bench:
+        from sitl.sweeptools import bench
+        return bench(specs, workers)
+
+    def terminate(*_: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, terminate)
+    command = shlex.join(["hauv-sitl", "sweep", *(sys.argv[1:] if argv is None else argv)])
+    done: tuple[list[RunRow], float] = ([], 0.0)
+    if args.resume:
+        from sitl import sweepout as so
+        try:
+            done = so.read_rows(out, so.Campaign(name, len(specs), args.seed, vary,
+                                                 args.sim_limit, command))
+        except ValueError as exc:
+            print(f"hauv-sitl sweep: {exc}", file=sys.stderr)
+            return 2
+    return campaign(specs, vary, workers, args.scheduler, out, command, not args.no_progress,
+                    not args.no_plot, done)
+
+
+def campaign(specs: list[RunSpec], vary: tuple[Vary, ...], workers: int, scheduler: str | None,
+             out: Path, command: str, progress: bool = True, plot: bool = True,
+             done: tuple[list[RunRow], float] = ([], 0.0)) -> int:
+    """Fly the runs (but those in `done`: a stopped campaign's rows and wall s), write the
+    outputs (also after Ctrl-C: the rows finished), print the summary; 0 when every run was
+    flown (completed or failed), 1 if the cluster failed, 130 on Ctrl-C."""
+    from sitl import sweepout as so
+    from sitl.sweepengine import Engine, Progress
+    rows: list[RunRow] = list(done[0])
+    have = {r.run for r in rows}
+    todo = [s for s in specs if s.run not in have]
+    interrupted = False
+    t0 = time.monotonic() - done[1]
+    try:
+        engine = Engine(workers, scheduler)
+    except (OSError, TimeoutError) as exc:
+        where = f"no Dask scheduler at {scheduler}" if scheduler else "no local cluster"
+        print(f"hauv-sitl sweep: {where}: {exc}", file=sys.stderr)
+        return 1
+    label = engine.label
+    try:
+        bar = Progress(len(todo), f"{specs[0].mission_name} on {label}") if progress else None
+
+        def take(row: RunRow) -> None:
+            rows.append(row)
+            if bar is not None:
+                bar(row)
+        with contextlib.nullcontext() if bar is None else bar:
+            engine.run(todo, take)
+    except KeyboardInterrupt:
+        interrupted = True
+        print(f"hauv-sitl sweep: stopped; {len(rows)} runs finished are kept", file=sys.stderr)
+    finally:
+        engine.close()
+    wall = time.monotonic() - t0
+    out.mkdir(parents=True, exist_ok=True)
+    s = specs[0]
+    c = so.Campaign(s.mission_name, len(specs), s.campaign_seed, vary, s.sim_limit_s, command)
+    doc = so.summary(rows, c, wall, label, interrupted)
+    so.write_csv(out / "runs.csv", rows, vary)
+    so.write_json(out / "summary.json", doc)
+    png: Path | None = out / "summary.png"
+    try:
+        if plot:
+            from sitl.sweepplot import plot as draw_png
+            draw_png(rows, vary, png, f"{s.mission_name}, seed {s.campaign_seed}")
+        else:
+            png = None
+    except ImportError:
+        png = None
+        print('hauv-sitl sweep: no plot without matplotlib: pip install -e ".[plot]"',
+              file=sys.stderr)
+    print(so.text(doc))
+    print(f"runs:    {out / 'runs.csv'}\nsummary: {out / 'summary.json'}"
+          + (f"\nplot:    {png}" if png else ""))
+    return 130 if interrupted else 0

@@ -1,0 +1,82 @@
+"""summary.png of a campaign: histograms of the crossing times, the crossing tilts and the
+deepest point (failed runs stacked in red), then one row per varied parameter: the parameter
+against the dive and breach crossing times and the breach tilt, failed runs marked with a red
+cross. Needs matplotlib (the `plot` extra)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from sitl.campaign import RunRow, Vary
+from sitl.sweepout import figure
+
+OK_DIVE, OK_BREACH, FAILED = "#1f77b4", "#ff7f0e", "#d62728"
+
+
+def _values(rows: list[RunRow], name: str, completed: bool) -> list[float]:
+    return [x for r in rows if r.completed == completed and (x := figure(r, name)) is not None]
+
+
+def _hist(ax, rows: list[RunRow], names: tuple[str, ...], colours: tuple[str, ...],
+          labels: tuple[str, ...], unit: str) -> None:
+    """Completed runs of each figure side by side, failed runs (any figure) in red."""
+    data, cols, labs = [], [], []
+    for name, colour, label in zip(names, colours, labels):
+        data.append(_values(rows, name, True))
+        cols.append(colour)
+        labs.append(f"{label} (n={len(data[-1])})")
+    failed = [x for name in names for x in _values(rows, name, False)]
+    if failed:
+        data.append(failed)
+        cols.append(FAILED)
+        labs.append(f"failed runs (n={len(failed)})")
+    flat = [x for d in data for x in d]
+    if not flat:
+        ax.text(0.5, 0.5, "no such crossing", ha="center", va="center", transform=ax.transAxes)
+        return
+    ax.hist(data, bins=30, color=cols, label=labs, stacked=False,
+            range=(min(flat), max(flat) + 1e-9))
+    ax.set_xlabel(unit)
+    ax.set_ylabel("runs")
+    ax.legend(fontsize=8)
+
+
+def _scatter(ax, rows: list[RunRow], param: str, name: str, colour: str, title: str) -> None:
+    for ok, c, m, lab in ((True, colour, "o", "completed"), (False, FAILED, "x", "failed")):
+        pts = [(dict(r.values)[param], x) for r in rows
+               if r.completed == ok and (x := figure(r, name)) is not None]
+        if pts:
+            ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=14 if ok else 40, c=c,
+                       marker=m, label=f"{lab} ({len(pts)})", linewidths=1.5 if not ok else 0)
+    ax.set_xlabel(param)
+    ax.set_ylabel(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
+def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n_rows = 1 + len(vary)
+    fig, axes = plt.subplots(n_rows, 3, figsize=(15, 4.2 + 3.4 * len(vary)), squeeze=False)
+    a = axes[0]
+    _hist(a[0], rows, ("dive_crossing_s", "breach_crossing_s"), (OK_DIVE, OK_BREACH),
+          ("dive", "breach"), "crossing time, first rotor in to last out (s)")
+    a[0].set_title("crossing times")
+    _hist(a[1], rows, ("dive_tilt_deg", "breach_tilt_deg"), (OK_DIVE, OK_BREACH),
+          ("dive", "breach"), "largest tilt during the crossing (deg)")
+    a[1].set_title("crossing tilts")
+    _hist(a[2], rows, ("max_depth_m",), (OK_DIVE,), ("deepest CG",), "depth (m)")
+    a[2].set_title("deepest point")
+    for k, v in enumerate(vary, start=1):
+        row = axes[k]
+        _scatter(row[0], rows, v.name, "dive_crossing_s", OK_DIVE, "dive crossing (s)")
+        _scatter(row[1], rows, v.name, "breach_crossing_s", OK_BREACH, "breach crossing (s)")
+        _scatter(row[2], rows, v.name, "breach_tilt_deg", OK_BREACH, "breach tilt (deg)")
+    done = sum(r.completed for r in rows)
+    fig.suptitle(f"{title}: {done}/{len(rows)} runs completed", fontsize=13)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

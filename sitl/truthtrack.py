@@ -1,0 +1,138 @@
+"""A run's figures from the simulated truth, frame by frame: each surface crossing (as
+sim.truthlog.crossings defines one: from the first rotor into the wetting band, or the rotors
+in different media, to the last one out) with the largest tilt during it, the deepest point of
+the centre of gravity, and the largest current of a rotor touching the water around the
+crossings (as sim.truthlog.crossing_peaks: the paper's spike, which the interface cut exists
+to prevent).
+
+The dive is the first crossing that starts in the air, the breach the first that starts in
+the water (a breach that falls back counts: its attempt is the figure). Tilt is the angle
+between the body's z axis and the vertical, so a vehicle turned over reads 180 degrees.
+A crossing still open when the run ends counts up to that moment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+PEAK_MARGIN_S = 0.3  # currents this close to a crossing count (crossing_peaks' margin)
+AIR_START, WATER_START = "dive", "breach"
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """One surface crossing: sim times (s), from which medium, the largest tilt (deg)."""
+
+    start_s: float
+    end_s: float
+    kind: str  # AIR_START ("dive") or WATER_START ("breach")
+    tilt_deg: float
+    open: bool = False  # the run ended during it
+
+
+@dataclass(frozen=True)
+class Figures:
+    """What runs.csv reports of a run's truth; None where the run had no such crossing."""
+
+    dive_crossing_s: float | None
+    breach_crossing_s: float | None
+    dive_tilt_deg: float | None
+    breach_tilt_deg: float | None
+    max_depth_m: float
+    peak_current_a: float | None
+    crossings: tuple[Crossing, ...] = ()
+
+
+def tilt_deg(qw: float, qx: float, qy: float, qz: float) -> float:
+    """Angle (deg) between body z (FRD) and NED down, of a body -> NED quaternion."""
+    c = 1.0 - 2.0 * (qx * qx + qy * qy)
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def tilt_from_euler_deg(roll_deg: float, pitch_deg: float) -> float:
+    """The same angle from 3-2-1 roll and pitch (deg): cos(tilt) = cos(roll) cos(pitch)."""
+    c = math.cos(math.radians(roll_deg)) * math.cos(math.radians(pitch_deg))
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+class TruthTrack:
+    """Feed it every frame (step) or every row of a truth log (feed); figures() at the end."""
+
+    def __init__(self) -> None:
+        self.t_s = 0.0
+        self.max_depth_m = 0.0
+        self.crossings: list[Crossing] = []
+        self._span: tuple[float, str] | None = None  # (start s, kind) of the open crossing
+        self._span_tilt = 0.0
+        self._in_water = False  # where the rotors all were when last all in one medium
+        self._prev_wet: tuple[float, ...] = ()
+        self._peaks: list[tuple[float, float]] = []  # (s, largest current of a wet rotor, A)
+
+    def step(self, sim) -> None:
+        """One frame of a sim.simulator.Simulator, after its step."""
+        s = sim.body.state
+        self.feed(sim.time_s, s[2], tilt_deg(s[6], s[7], s[8], s[9]), sim.rotors().wet,
+                  sim.motors.current_a)
+
+    def feed(self, t_s: float, depth_m: float, tilt: float, wet, current_a) -> None:
+        """One sample: sim time (s), CG depth (m, down positive), tilt (deg), each rotor's wet
+        fraction (0 air .. 1 water) and motor current (A)."""
+        self.t_s = t_s
+        if depth_m > self.max_depth_m:
+            self.max_depth_m = depth_m
+        lo, hi = min(wet), max(wet)
+        mixed = (hi >= 1.0 and lo <= 0.0) or any(0.0 < w < 1.0 for w in wet)
+        if mixed:
+            if self._span is None:
+                self._span = (t_s, WATER_START if self._in_water else AIR_START)
+                self._span_tilt = tilt
+            elif tilt > self._span_tilt:
+                self._span_tilt = tilt
+        else:
+            if self._span is not None:
+                start, kind = self._span
+                self.crossings.append(Crossing(start, t_s, kind, self._span_tilt))
+                self._span = None
+            self._in_water = lo >= 1.0
+        prev = self._prev_wet or wet
+        touching = [c for c, w, p in zip(current_a, wet, prev) if w > 0.0 or p > 0.0]
+        if touching:
+            self._peaks.append((t_s, max(touching)))
+        self._prev_wet = tuple(wet)
+
+    def all_crossings(self) -> list[Crossing]:
+        """The crossings so far, an open one included (up to now)."""
+        out = list(self.crossings)
+        if self._span is not None:
+            out.append(Crossing(self._span[0], self.t_s, self._span[1], self._span_tilt, True))
+        return out
+
+    def figures(self) -> Figures:
+        spans = self.all_crossings()
+        dive = next((c for c in spans if c.kind == AIR_START), None)
+        breach = next((c for c in spans if c.kind == WATER_START), None)
+        peak = None
+        if spans:
+            near = [a for t, a in self._peaks
+                    if any(c.start_s - PEAK_MARGIN_S <= t <= c.end_s + PEAK_MARGIN_S
+                           for c in spans)]
+            peak = max([0.0, *near])
+        return Figures(
+            None if dive is None else dive.end_s - dive.start_s,
+            None if breach is None else breach.end_s - breach.start_s,
+            None if dive is None else dive.tilt_deg,
+            None if breach is None else breach.tilt_deg,
+            self.max_depth_m, peak, tuple(spans))
+
+
+def from_log(log: dict[str, list[float]]) -> Figures:
+    """The same figures of a hauv-sim truth log (sim.truthlog.read), row by row."""
+    n = sum(1 for k in log if k.startswith("wet"))
+    track = TruthTrack()
+    for k, t in enumerate(log["t_s"]):
+        track.feed(t, -log["up_m"][k], tilt_from_euler_deg(log["roll_deg"][k],
+                                                           log["pitch_deg"][k]),
+                   [log[f"wet{i}"][k] for i in range(n)],
+                   [log[f"current_peak{i}_a"][k] for i in range(n)])
+    return track.figures()

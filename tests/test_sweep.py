@@ -1,0 +1,188 @@
+"""hauv-sitl sweep: refused input at once, draws that belong to their run, the truth figures,
+and the same runs.csv on one worker, two, or an existing Dask cluster, matching the
+two-process SITL flown with the same seed."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sitl import sweep
+from sitl.campaign import RunSpec, Vary, draw, fly
+from sitl.truthtrack import TruthTrack, from_log
+from tests.helpers.sitlproc import end, free_instance, free_tcp_port
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = """mission:
+  - takeoff: {alt: 0.8}
+  - waypoint: {north: 2, east: 0, alt: 0.8}
+  - waypoint: {north: 2, east: 0, alt: -0.4}
+  - waypoint: {north: 2, east: 0, alt: 0.8}
+  - rtl: {}
+"""  # a dive and a breach 2 m off the pad, home to land: about 19 s of sim time
+
+
+def refused(capsys, *args: str) -> str:
+    assert sweep.main([str(ROOT / "missions" / "naviator.yaml"), *args]) == 2
+    return capsys.readouterr().err
+
+
+def test_unknown_and_out_of_bounds_vary_are_refused_at_once(capsys):
+    err = refused(capsys, "--vary", "mass_kgg=1:2")
+    assert "mass_kgg: not a declared parameter" in err and "did you mean mass_kg" in err
+    err = refused(capsys, "--vary", "mass_kg=0.05:3")
+    assert "outside the declared bounds" in err
+    assert "params/vehicle.yaml with bounds [0.1, 50] kg" in err
+    err = refused(capsys, "--vary", "CUT_BAND_M=0.1:0.05")
+    assert "LO <= HI" in err and "[0, 1] m" in err
+    assert "whole number" in refused(capsys, "--vary", "CUT_ENABLE=0:0.5")
+    assert "NAME=LO:HI" in refused(capsys, "--vary", "mass_kg")
+    assert "given twice" in refused(capsys, "--vary", "mass_kg=1:2", "--vary", "mass_kg=2:3")
+    assert sweep.main(["no-such-mission.yaml"]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_each_run_draws_its_own_values_and_a_new_vary_changes_no_other_draw():
+    mass = Vary("mass_kg", 1.8, 2.2, "vehicle")
+    cut = Vary("CUT_ENABLE", 0, 1, "autopilot", is_int=True)
+    a = [draw(RunSpec("", "m.yaml", 7, k, (mass,))) for k in range(20)]
+    b = [draw(RunSpec("", "m.yaml", 7, k, (cut, mass))) for k in range(20)]
+    assert a == [draw(RunSpec("", "m.yaml", 7, k, (mass,))) for k in range(20)]
+    assert len({d.seed for d in a}) == 20
+    for x, y in zip(a, b):
+        assert (x.seed, x.start_s) == (y.seed, y.start_s)
+        assert dict(x.values)["mass_kg"] == dict(y.values)["mass_kg"]
+        assert 1.8 <= dict(x.values)["mass_kg"] <= 2.2
+        assert 2.0 <= x.start_s <= 6.0
+    assert {dict(y.values)["CUT_ENABLE"] for y in b} == {0.0, 1.0}
+    assert draw(RunSpec("", "m.yaml", 8, 0)).seed != a[0].seed
+
+
+def test_truth_figures_name_the_first_dive_and_breach_attempts():
+    t = TruthTrack()
+    dry, wet = [0.0] * 8, [1.0] * 8
+    half = [1.0] * 4 + [0.0] * 4
+    cur = [2.0] * 8
+    samples = ([(0.0, -1.0, 1.0, dry)] + [(0.1, 0.0, 3.0, half), (0.5, 0.5, 2.0, wet)]
+               + [(1.0, 1.3, 70.0, wet)]  # cruising pitched under water: not a crossing
+               + [(2.0, 0.2, 5.0, half), (2.1, 0.1, 179.0, half), (2.4, 0.4, 4.0, wet)]
+               + [(3.0, 0.2, 6.0, half), (3.8, -0.5, 7.0, dry), (4.0, 0.0, 2.0, half)])
+    for ts, depth, tilt, w in samples:
+        t.feed(ts, depth, tilt, w, cur)
+    f = t.figures()
+    kinds = [(c.kind, c.start_s, c.end_s, c.open) for c in f.crossings]
+    assert kinds == [("dive", 0.1, 0.5, False), ("breach", 2.0, 2.4, False),
+                     ("breach", 3.0, 3.8, False), ("dive", 4.0, 4.0, True)]
+    assert f.dive_crossing_s == pytest.approx(0.4) and f.dive_tilt_deg == 3.0
+    assert f.breach_crossing_s == pytest.approx(0.4) and f.breach_tilt_deg == 179.0
+    assert f.max_depth_m == 1.3 and f.peak_current_a == 2.0
+
+
+def csv_rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def but_wall(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+def hauv_sitl(*args: str, timeout_s: float = 120.0) -> str:
+    """`hauv-sitl ARGS` as a process in its own session, its output; it must exit 0. The
+    processes it starts (Dask workers, the SITL's two) are ended with it, by its process
+    group, even when the test fails."""
+    p = subprocess.Popen([sys.executable, "-m", "sitl.cli", *args], stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True, cwd=ROOT, start_new_session=True)
+    try:
+        text, _ = p.communicate(timeout=timeout_s)
+    finally:
+        if p.poll() is None:
+            for sig in (signal.SIGTERM, signal.SIGKILL):
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(p.pid, sig)
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    p.wait(timeout=10)
+                    break
+    assert p.returncode == 0, text
+    return text
+
+
+def run_sweep(out: Path, mission: Path, *extra: str) -> str:
+    return hauv_sitl("sweep", str(mission), "--runs", "2", "--seed", "5", "--vary",
+                     "mass_kg=1.9:2.1", "--out", str(out), *extra)
+
+
+def dask_cluster(tmp: Path) -> tuple[str, list[subprocess.Popen]]:
+    """`dask scheduler` and two `dask worker` processes on loopback (wait_registered: until
+    they are up)."""
+    port = free_tcp_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    dask = str(Path(sys.executable).with_name("dask"))
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], stdout=subprocess.DEVNULL,
+                              stderr=(tmp / "scheduler.log").open("w"), cwd=ROOT)]
+    logs = [tmp / f"worker{k}.log" for k in range(2)]
+    for log in logs:
+        procs.append(subprocess.Popen(
+            [dask, "worker", addr, "--nthreads", "1",
+             "--no-dashboard", "--no-nanny", "--host", "127.0.0.1"],
+            stdout=subprocess.DEVNULL, stderr=log.open("w"), cwd=ROOT))
+    return addr, procs
+
+
+def wait_registered(tmp: Path, procs: list[subprocess.Popen]) -> None:
+    """Until both workers say they have registered with the scheduler (60 s at most)."""
+    end_t = time.monotonic() + 60.0
+    logs = [tmp / f"worker{k}.log" for k in range(2)]
+    while not all("Registered to" in log.read_text() for log in logs):
+        assert time.monotonic() < end_t, "the Dask workers did not register within 60 s"
+        assert all(p.poll() is None for p in procs), (tmp / "scheduler.log").read_text()
+        time.sleep(0.1)
+
+
+@pytest.mark.sitl
+def test_runs_are_identical_on_one_worker_two_and_an_existing_cluster(tmp_path):
+    mission = tmp_path / "short.yaml"
+    mission.write_text(SHORT)
+    addr, procs = dask_cluster(tmp_path)  # it boots while the first campaign flies
+    try:
+        text = run_sweep(tmp_path / "w1", mission, "--workers", "1")
+        assert "2/2 runs completed" in text and "summary.png" in text
+        run_sweep(tmp_path / "w2", mission, "--workers", "2", "--no-plot")
+        wait_registered(tmp_path, procs)
+        text = run_sweep(tmp_path / "ext", mission, "--scheduler", addr, "--no-plot")
+        assert f"scheduler {addr}, 2 workers" in text
+    finally:
+        for p in procs:
+            end(p, 10.0)
+    one = csv_rows(tmp_path / "w1" / "runs.csv")
+    assert list(one[0])[-3:] == ["sim_s", "wall_s", "mass_kg"]
+    assert all(r["completed"] == "1" for r in one)
+    assert but_wall(csv_rows(tmp_path / "w2" / "runs.csv")) == but_wall(one)
+    assert but_wall(csv_rows(tmp_path / "ext" / "runs.csv")) == but_wall(one)
+    assert (tmp_path / "w1" / "summary.json").stat().st_size > 0
+    assert (tmp_path / "w1" / "summary.png").stat().st_size > 10_000
+
+
+@pytest.mark.sitl
+def test_a_sweep_run_matches_the_two_process_sitl_with_its_seed(tmp_path):
+    """The run as a sweep's worker flies it (in this process), and hauv-sitl with its seed."""
+    from sim.truthlog import read
+    mission = tmp_path / "short.yaml"
+    mission.write_text(SHORT)
+    row = fly(RunSpec(SHORT, "short.yaml", 5, 0))
+    assert row.completed, row.reason
+    hauv_sitl("--mission", str(mission), "--auto", "--seed", str(row.seed), "--speedup", "0",
+              "--instance", str(free_instance()), "--log-dir", str(tmp_path / "two"))
+    mine, theirs = row.figures, from_log(read(next((tmp_path / "two").glob("*-truth.csv"))))
+    for name in ("dive_crossing_s", "breach_crossing_s"):
+        assert abs(getattr(mine, name) - getattr(theirs, name)) < 0.1, (name, mine, theirs)
+    assert abs(mine.max_depth_m - theirs.max_depth_m) < 0.05, (mine, theirs)
