@@ -153,7 +153,7 @@ def test_params_set_get_save_load(sitl, tmp_path):
     fails(gcs(sitl, "param", "set", "HGT_KP", "999"), 1, "refused (still 1.35): Param refused")
     fails(gcs(sitl, "param", "get", "NOPE"), 2, "no parameter NOPE")
     listed = ok(gcs(sitl, "param", "list", "CUT_*")).splitlines()
-    assert len(listed) == 5 and all(x.startswith("CUT_") for x in listed)
+    assert len(listed) == 6 and all(x.startswith("CUT_") for x in listed)
     for ext in (".parm", ".params"):
         saved = tmp_path / f"p{ext}"
         n = len(params.load("autopilot"))

@@ -69,7 +69,7 @@ from tests.helpers.garbage import (
 )
 from tests.helpers.garbage import GCS_TYPES as TYPES
 from tests.helpers.missiongcs import MissionGcs, mission_of
-from tests.helpers.sitlproc import end, exit_code, free_instance
+from tests.helpers.sitlproc import end, exit_code
 
 pytestmark = pytest.mark.sitl
 
@@ -146,7 +146,7 @@ class Flight:
         with open(self.err_path, "w") as err:
             self.ap = subprocess.Popen(
                 [sys.executable, "-m", "autopilot.cli",
-                 "--instance", str(free_instance()), "--sim",
+                 "--no-default-outs", "--sim",
                  f"udpin:127.0.0.1:{self.sim_port}", "--gcs-bind", "udpin:127.0.0.1:0",
                  "--height", f"{HEIGHT_M:g}"], stdout=subprocess.DEVNULL, stderr=err)
         m = None

@@ -21,14 +21,13 @@ from pymavlink import mavutil
 
 from sitl.launcher import free_udp_port
 from tests.helpers.missiongcs import PHASES, Item, MissionGcs, mission_of
-from tests.helpers.sitlproc import free_instance
 
 pytestmark = pytest.mark.sitl
 
 
 def start(state, log):
     p = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
-                          "--instance", str(free_instance()), "--sim",
+                          "--no-default-outs", "--sim",
                           f"udpin:127.0.0.1:{free_udp_port()}",
                           "--state-dir", str(state)], stderr=log, stdout=subprocess.DEVNULL)
     end = time.monotonic() + 15

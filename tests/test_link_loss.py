@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import development as mav
 
 from sitl.launcher import free_udp_port
 from tests.helpers.lossyproxy import LossyProxy
-from tests.helpers.sitlproc import end, free_instance
+from tests.helpers.sitlproc import end
 from tests.helpers.udpgcs import Gcs
 
 pytestmark = pytest.mark.sitl
@@ -47,7 +47,7 @@ def start(gcs_port: int, *ap_args: str) -> tuple[subprocess.Popen, int]:
     """hauv-autopilot on a free sim port, sending to the test's ground station."""
     sim_port = free_udp_port()
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
-                           "--instance", str(free_instance()), "--sim",
+                           "--no-default-outs", "--sim",
                            f"udpin:127.0.0.1:{sim_port}", "--out", f"udp:127.0.0.1:{gcs_port}",
                            *ap_args], stderr=subprocess.DEVNULL)
     return ap, sim_port

@@ -14,7 +14,6 @@ import pytest
 import missions
 from sim.truthlog import crossing_peaks, crossings, read
 from sitl.launcher import free_udp_port
-from tests.helpers.sitlproc import free_instance
 
 pytestmark = pytest.mark.sitl
 
@@ -27,7 +26,7 @@ def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float) -> tuple[
     overrides.write_text(f"CUT_ENABLE: {cut}\n")
     log = tmp / f"truth_cut{cut}.csv"
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
-                           "--instance", str(free_instance()), "--sim",
+                           "--no-default-outs", "--sim",
                            f"udpin:127.0.0.1:{port}", "--mission", str(mission), "--auto",
                            "--params", str(overrides)], stderr=subprocess.PIPE, text=True)
     try:

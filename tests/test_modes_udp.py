@@ -14,7 +14,6 @@ from pymavlink.dialects.v20 import common as mav
 from hauv.modes import MODES, mode
 from sim.truthlog import read
 from sitl.launcher import free_udp_port
-from tests.helpers.sitlproc import free_instance
 from tests.helpers.udpgcs import Gcs
 
 pytestmark = pytest.mark.sitl
@@ -25,7 +24,7 @@ def test_every_mode_entered_and_left_over_udp(tmp_path):
     mission = tmp_path / "m.yaml"
     mission.write_text("mission:\n  - loiter: {seconds: 1}\n")
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
-                           "--instance", str(free_instance()), "--sim",
+                           "--no-default-outs", "--sim",
                            f"udpin:127.0.0.1:{sim_port}", "--out", f"udp:127.0.0.1:{gcs_port}",
                            "--mission", str(mission)], stderr=subprocess.PIPE, text=True)
     sim = None

@@ -54,7 +54,7 @@ from tests.helpers.garbage import (
     random_message,
 )
 from tests.helpers.hilpeer import Frame, HilPeer
-from tests.helpers.sitlproc import end, exit_code, free_instance
+from tests.helpers.sitlproc import end, exit_code
 
 pytestmark = pytest.mark.sitl
 
@@ -97,7 +97,7 @@ class AutopilotProc:
         with open(self.err_path, "w") as err, open(self.out_path, "w") as out:
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "autopilot.cli",
-                 "--instance", str(free_instance()), "--sim",
+                 "--no-default-outs", "--sim",
                  f"udpin:127.0.0.1:{self.sim_port}", "--gcs-bind", "udpin:127.0.0.1:0"],
                 stdout=out, stderr=err)
         deadline = time.monotonic() + 15

@@ -9,7 +9,6 @@ import sys
 import pytest
 
 from sitl.launcher import free_udp_port
-from tests.helpers.sitlproc import free_instance
 
 pytestmark = pytest.mark.sitl
 
@@ -22,7 +21,7 @@ def final_up_m(sim_stderr: str) -> float:
 def fly(height_m: float, seconds: float, truth: bool = False) -> tuple[str, str]:
     port = free_udp_port()
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
-                           "--instance", str(free_instance()),
+                           "--no-default-outs",
                            "--sim", f"udpin:127.0.0.1:{port}", "--height", str(height_m),
                            *(["--ground-truth"] if truth else [])],
                           stderr=subprocess.PIPE, text=True)
@@ -59,7 +58,7 @@ def test_autopilot_survives_garbage_and_still_answers():
 
     port = free_udp_port()
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
-                           "--instance", str(free_instance()),
+                           "--no-default-outs",
                            "--sim", f"udpin:127.0.0.1:{port}"], stderr=subprocess.PIPE, text=True)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:

@@ -9,15 +9,12 @@ import sys
 import pytest
 from pymavlink import mavutil
 
-from tests.helpers.sitlproc import free_instance
-
 pytestmark = pytest.mark.sitl
 
 
 def test_hauv_sitl_demo_flies_the_mission_and_writes_its_logs(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "sitl.cli", "--demo", "--log-dir", str(tmp_path),
-                        "--instance", str(free_instance())],
-                       capture_output=True, text=True, timeout=400)
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", "--demo", "--log-dir", str(tmp_path)],
+                       capture_output=True, text=True, timeout=400)  # it sends to no GCS port
     assert r.returncode == 0, r.stdout + r.stderr
     assert "mission: 7/7 items" in r.stdout and "crossings:" in r.stdout
     speed = re.search(r"^speed: ([\d.]+) s of sim time in ([\d.]+) s of wall time, ([\d.]+)x "
