@@ -86,6 +86,25 @@ def test_truth_figures_name_the_first_dive_and_breach_attempts():
     assert f.max_depth_m == 1.3 and f.peak_current_a == 2.0
 
 
+def test_a_stopped_campaign_is_read_back_to_resume_it(tmp_path):
+    from sitl import sweepout as so
+    from sitl.campaign import RunRow
+    from sitl.truthtrack import Figures
+    mass = Vary("mass_kg", 1.8, 2.2, "vehicle")
+    c = so.Campaign("m.yaml", 5, 3, (mass,), 150.0, "hauv-sitl sweep m.yaml")
+    rows = [RunRow(0, 11, True, "", Figures(0.4125, 0.46, 1.25, 2.5, 1.3755, 4.5), 66.1, 9.5,
+                   (("mass_kg", 1.9123456789012345),)),
+            RunRow(3, 12, False, 'sim-time limit 150 s reached: "a, b"',
+                   Figures(0.37, None, 1.0, None, 0.04, None), 150.0, 21.0,
+                   (("mass_kg", 2.1),))]
+    so.write_csv(tmp_path / "runs.csv", rows, c.vary)
+    so.write_json(tmp_path / "summary.json", so.summary(rows, c, 30.0, "2 workers", True))
+    back, wall_s = so.read_rows(tmp_path, c)
+    assert back == rows and wall_s == 30.0
+    with pytest.raises(ValueError, match="another campaign"):
+        so.read_rows(tmp_path, so.Campaign("m.yaml", 5, 4, (mass,), 150.0, ""))
+
+
 def csv_rows(path: Path) -> list[dict[str, str]]:
     with path.open(newline="") as f:
         return list(csv.DictReader(f))
