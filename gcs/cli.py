@@ -14,9 +14,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from pymavlink.dialects.v20 import development as mav
-
-from gcs.client import INT32_MAX, GcsError, Vehicle
+from gcs import actions as act
+from gcs.client import GcsError, Vehicle
 from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
@@ -27,26 +26,18 @@ from hauv.signing import load_key
 DEFAULT_URL = f"udpin:{HOST}:{Ports(0).gcs}"  # instance 0's ground-station port
 
 
-def _site(v: Vehicle) -> msn.Site:
-    """The vehicle's home as a Site (for local positions and WPL/plan home lines)."""
-    lat, lon, alt = v.home()
-    return msn.Site(lat, lon, alt)
-
-
 def _say(text: str) -> None:
     print(text, flush=True)
 
 
 # flying
 def cmd_arm(v: Vehicle, a) -> None:
-    v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    v.wait(lambda: v.armed, "the armed heartbeat", timeout_s=3.0)
+    act.arm(v)
     _say("armed")
 
 
 def cmd_disarm(v: Vehicle, a) -> None:
-    v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if a.force else 0)
-    v.wait(lambda: not v.armed, "the disarmed heartbeat", timeout_s=3.0)
+    act.disarm(v, a.force)
     _say("disarmed")
 
 
@@ -55,52 +46,31 @@ def cmd_mode(v: Vehicle, a) -> None:
     _say(f"mode {a.name.upper()}")
 
 
-def _wait_height(v: Vehicle, want_m: float, tol_m: float, timeout_s: float) -> None:
-    v.wait(lambda: abs(-v.last["LOCAL_POSITION_NED"].z - want_m) < tol_m,
-           f"the vehicle at {want_m:g} m", timeout_s=timeout_s)
-
-
 def cmd_takeoff(v: Vehicle, a) -> None:
-    if v.mode_name(v.last["HEARTBEAT"].custom_mode) != "GUIDED":
-        v.set_mode("GUIDED")
-    armed_here = not v.armed
-    if armed_here:
-        cmd_arm(v, a)
-    try:
-        v.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, a.alt)
-    except GcsError:
-        if armed_here:  # a refused takeoff leaves the vehicle as it found it
-            v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
-        raise
+    if act.takeoff(v, a.alt):
+        _say("armed")
     _say(f"taking off to {a.alt:g} m")
     if a.wait:
-        _wait_height(v, a.alt, 0.1, a.wait)
-        _say(f"at {-v.last['LOCAL_POSITION_NED'].z:.2f} m")
+        act.wait_height(v, a.alt, a.wait)
+        _say(f"at {act.up_m(v):.2f} m")
 
 
 def _wait_disarmed(v: Vehicle, a) -> None:
     if a.wait:
-        v.wait(lambda: not v.armed, "the landing (disarmed)", timeout_s=a.wait)
+        act.wait_disarmed(v, a.wait)
         _say("landed and disarmed")
 
 
 def cmd_land(v: Vehicle, a) -> None:
-    v.command(mav.MAV_CMD_NAV_LAND)
+    act.land(v)
     _say("landing")
     _wait_disarmed(v, a)
 
 
 def cmd_rtl(v: Vehicle, a) -> None:
-    v.command(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+    act.rtl(v)
     _say("returning home")
     _wait_disarmed(v, a)
-
-
-def _reposition(v: Vehicle, lat: float | None, lon: float | None, rel_alt_m: float) -> None:
-    x = INT32_MAX if lat is None else round(lat * 1e7)
-    y = INT32_MAX if lon is None else round(lon * 1e7)
-    v.command_int(mav.MAV_CMD_DO_REPOSITION, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, -1,
-                  mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, math.nan, x, y, rel_alt_m)
 
 
 def cmd_goto(v: Vehicle, a) -> None:
@@ -112,28 +82,22 @@ def cmd_goto(v: Vehicle, a) -> None:
         if len(a.local or []) != 3:
             raise GcsError("goto: give N E U (metres from home; U < 0 is a depth)", 2)
         n, e, up = a.local
-        lat, lon = msn.from_local(n, e, _site(v))
-    _reposition(v, lat, lon, up)
+        lat, lon = msn.from_local(n, e, act.site(v))
+    act.reposition(v, lat, lon, up)
     _say(f"going to {lat:.7f}, {lon:.7f} at {up:g} m")
     if a.wait:
-        site = _site(v)
-        def there() -> bool:
-            p = v.last["LOCAL_POSITION_NED"]
-            n, e, _ = msn.local_target(msn.MissionItem(msn.NAV_WAYPOINT, lat_deg=lat,
-                                                       lon_deg=lon), site)
-            return math.hypot(p.x - n, p.y - e) < 0.5 and abs(-p.z - up) < 0.25
-        v.wait(there, "the vehicle at the target", timeout_s=a.wait)
+        act.wait_at(v, *act.local_target(v, lat, lon), up, a.wait)
         _say("there")
 
 
 def cmd_dive(v: Vehicle, a) -> None:
     if not a.depth > 0.0:
         raise GcsError("dive: DEPTH is metres below the surface, > 0", 2)
-    _reposition(v, None, None, -a.depth)  # here, at the depth: GUIDED dives through
+    act.reposition(v, None, None, -a.depth)  # here, at the depth: GUIDED dives through
     _say(f"diving to {a.depth:g} m")
     if a.wait:
-        _wait_height(v, -a.depth, 0.1, a.wait)
-        _say(f"at {v.last['LOCAL_POSITION_NED'].z:.2f} m depth")
+        act.wait_height(v, -a.depth, a.wait)
+        _say(f"at {-act.up_m(v):.2f} m depth")
 
 
 def cmd_surface(v: Vehicle, a) -> None:
@@ -149,7 +113,7 @@ def status_text(v: Vehicle) -> str:
     last = v.last
     hb = last["HEARTBEAT"]
     lines = [f"mode {v.mode_name(hb.custom_mode)}, {'ARMED' if v.armed else 'disarmed'}"]
-    named = getattr(v, "named", {})
+    named = v.named
     medium = MEDIUM_NAME.get(named.get("MEDIUM", -1), "?")
     if "LOCAL_POSITION_NED" in last:
         p = last["LOCAL_POSITION_NED"]
@@ -177,15 +141,6 @@ def status_text(v: Vehicle) -> str:
     return "\n".join(lines)
 
 
-def _track_named(v: Vehicle) -> None:
-    v.named = {}  # type: ignore[attr-defined]
-
-    def take(m) -> None:
-        if m.get_type() == "NAMED_VALUE_INT":
-            v.named[m.name] = m.value  # type: ignore[attr-defined]
-    v.listeners.append(take)
-
-
 def cmd_status(v: Vehicle, a) -> None:
     v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
     v.pump(0.3)
@@ -208,31 +163,16 @@ def cmd_watch(v: Vehicle, a) -> None:
 
 
 # missions
-def _load(path: str, site: msn.Site) -> list[msn.MissionItem]:
-    """A mission file, validated against the vehicle's home before anything is sent."""
-    try:
-        items = mf.read_items(path, site)
-        msn.validate(items, site)
-    except mf.MissionFileError as exc:
-        raise GcsError(str(exc), 2) from None
-    except msn.MissionError as exc:
-        raise GcsError(f"{path}: {exc}", 2) from None
-    return items
-
-
 def cmd_mission(v: Vehicle, a) -> None:
     if a.action == "upload":
-        site = _site(v)
-        items = _load(a.file, site)
-
         def progress(done: int, total: int) -> None:
             if total >= 20 and (done % 10 == 0 or done == total):
                 print(f"\r  sent {done}/{total}", end="" if done < total else "\n",
                       file=sys.stderr, flush=True)
-        v.mission_upload(items, progress)
-        _say(f"uploaded {len(items)} items from {a.file}")
+        n = act.upload(v, a.file, progress)
+        _say(f"uploaded {n} items from {a.file}")
     elif a.action == "download":
-        site = _site(v)
+        site = act.site(v)
         items, _home = mf.split_home(v.mission_download(), site)
         try:
             text = mf.dumps(items, a.file, site)
@@ -241,7 +181,7 @@ def cmd_mission(v: Vehicle, a) -> None:
         Path(a.file).write_text(text)
         _say(f"downloaded {len(items)} items to {a.file}")
     elif a.action == "show":
-        items, home = mf.split_home(v.mission_download(), _site(v))
+        items, home = mf.split_home(v.mission_download(), act.site(v))
         seq0 = 1 if home else 0
         for k, it in enumerate(items):
             name = msn.COMMAND_NAMES.get(it.command, str(it.command))
@@ -257,13 +197,10 @@ def cmd_mission(v: Vehicle, a) -> None:
         v.mission_clear()
         _say("mission cleared")
     elif a.action == "start":
-        v.command(mav.MAV_CMD_MISSION_START)
+        act.start_mission(v)
         _say("mission started")
         if a.wait:
-            v.wait(lambda: v.armed, "the armed heartbeat", timeout_s=5.0)  # not a stale one
-            v.wait(lambda: not v.armed and v.last["MISSION_CURRENT"].mission_state
-                   == mav.MISSION_STATE_COMPLETE, "the mission's end (landed)",
-                   timeout_s=a.wait)
+            act.wait_mission_end(v, a.wait)
             _say("mission complete, landed and disarmed")
 
 
@@ -406,7 +343,6 @@ def main(argv: list[str] | None = None) -> int:
             raise GcsError(str(exc), 2) from None
         v = Vehicle(args.connect, args.timeout, key)
         try:
-            _track_named(v)
             v.connect()
             args.fn(v, args)
         finally:

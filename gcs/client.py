@@ -20,6 +20,7 @@ from hauv import signing
 TARGET = (1, 1)
 RESEND_S = 0.5  # a command or request unanswered this long is sent again
 INT32_MAX = 2 ** 31 - 1
+SIM_WALL_FACTOR, SIM_WALL_MIN_S = 20.0, 30.0  # a sim-time wait's wall-time bound
 
 
 class GcsError(RuntimeError):
@@ -70,6 +71,9 @@ class Vehicle:
         self._modes: dict[str, int] | None = None
         self._chunks: dict[int, dict[int, str]] = {}
         self._hb_due = 0.0
+        self.named: dict[str, int] = {}  # the latest NAMED_VALUE_INT by name (MEDIUM, WET)
+        self.time_s: float | None = None  # the vehicle's clock (time_boot_ms), s
+        self.sim_time = False  # True: wait() timeouts count the vehicle's clock (a SITL's)
 
     def close(self) -> None:
         self.conn.close()
@@ -88,9 +92,15 @@ class Vehicle:
                 end, self._hb_due) - time.monotonic()))
             if m is not None and m.get_type() != "BAD_DATA" and (
                     m.get_srcSystem(), m.get_srcComponent()) == TARGET:
-                self.last[m.get_type()] = m
-                if m.get_type() == "STATUSTEXT":
+                kind = m.get_type()
+                self.last[kind] = m
+                boot_ms = getattr(m, "time_boot_ms", None)
+                if boot_ms is not None:
+                    self.time_s = boot_ms * 1e-3
+                if kind == "STATUSTEXT":
                     self._statustext(m)
+                elif kind == "NAMED_VALUE_INT":
+                    self.named[m.name] = m.value
                 for fn in self.listeners:
                     fn(m)
                 if first:
@@ -112,8 +122,16 @@ class Vehicle:
     def wait(self, cond: Callable[[], bool], what: str, timeout_s: float | None = None,
              each: Callable[[], None] | None = None, every_s: float = RESEND_S) -> None:
         """Pump until cond() holds; `each` is called at once and every `every_s` (a resend).
-        GcsError (exit 3) naming `what` on a timeout."""
-        end = time.monotonic() + (self.timeout_s if timeout_s is None else timeout_s)
+        GcsError (exit 3) naming `what` on a timeout: of wall time, or with `sim_time` of the
+        vehicle's clock once it is known (then wall time bounds it at SIM_WALL_FACTOR times
+        that, at least SIM_WALL_MIN_S, in case the vehicle's clock stops)."""
+        limit = self.timeout_s if timeout_s is None else timeout_s
+        start = time.monotonic()
+        end = start + limit
+        sim_end = None
+        if self.sim_time and self.time_s is not None:
+            sim_end = self.time_s + limit
+            end = start + max(SIM_WALL_MIN_S, SIM_WALL_FACTOR * limit)
         next_each = 0.0
         while True:
             now = time.monotonic()
@@ -125,11 +143,15 @@ class Vehicle:
                     return
             except (KeyError, AttributeError, IndexError):
                 pass
-            if now >= end:
+            if now >= end or (sim_end is not None and self.time_s >= sim_end):
+                clock = "" if sim_end is None else (
+                    f" ({limit:g} s of sim time)" if now < end else
+                    f" (the vehicle's clock stopped: {limit:g} s of sim time not reached in "
+                    f"{now - start:.0f} s)")
                 s = self.conn.mav.signing
                 hint = (f" ({s.reject_count} messages refused: unsigned or another key; check "
                         "--signing-key)" if s.secret_key is not None and s.reject_count else "")
-                raise GcsError(f"timed out waiting for {what} on {self.url}{hint}", 3)
+                raise GcsError(f"timed out waiting for {what} on {self.url}{clock}{hint}", 3)
             self.pump(0.05, first=True)
 
     def connect(self) -> None:

@@ -3,12 +3,15 @@ every subcommand, each with a failure path and its exit code and message; a WPL,
 a YAML mission each uploaded, downloaded back equal and flown in AUTO to the landing; params
 set, got, saved and loaded; the recorded tlog summarised and plotted."""
 
+import contextlib
+import io
 import subprocess
 import sys
 
 import pytest
 
 import params
+from gcs import cli as gcs_cli
 from hauv import mission as msn
 from hauv import missionfile as mf
 from sitl.launcher import free_udp_port
@@ -49,10 +52,29 @@ def ready(s: Sitl) -> None:
         g.conn.close()
 
 
-def gcs(sitl, *args: str, timeout_s: float = 180.0) -> subprocess.CompletedProcess:
+def gcs_process(sitl, *args: str, timeout_s: float = 180.0) -> subprocess.CompletedProcess:
+    """hauv-gcs as its own process, as the console script runs it."""
     return subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
                            f"udpin:127.0.0.1:{sitl.ports.gcs}", *args],
                           capture_output=True, text=True, timeout=timeout_s)
+
+
+def gcs(sitl, *args: str) -> subprocess.CompletedProcess:
+    """hauv-gcs's main() in this process (the code the console script calls, without a
+    Python start for each of the many commands here); its exit code, stdout and stderr.
+    Every wait in it is bounded by its own --timeout or --wait."""
+    return gcs_main("--connect", f"udpin:127.0.0.1:{sitl.ports.gcs}", *args)
+
+
+def gcs_main(*argv: str) -> subprocess.CompletedProcess:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = gcs_cli.main(argv)
+        except SystemExit as exc:  # argparse's refusals
+            code = exc.code if isinstance(exc.code, int) else 2
+    return subprocess.CompletedProcess(["hauv-gcs", *argv], code, out.getvalue(),
+                                       err.getvalue())
 
 
 def ok(r: subprocess.CompletedProcess) -> str:
@@ -92,8 +114,8 @@ def test_a_mission_file_uploads_downloads_equal_and_flies(sitl, tmp_path, ext):
 
 
 def test_flying_commands_and_their_refusals(sitl):
-    fails(gcs(sitl, "takeoff", "500"), 1, "MAV_RESULT_DENIED: Takeoff: altitude must be")
-    out = ok(gcs(sitl, "takeoff", "1.5", "--wait", "60"))
+    fails(gcs_process(sitl, "takeoff", "500"), 1, "MAV_RESULT_DENIED: Takeoff: altitude must be")
+    out = ok(gcs_process(sitl, "takeoff", "1.5", "--wait", "60"))
     assert "armed" in out and "taking off to 1.5 m" in out
     fails(gcs(sitl, "disarm"), 1, "DENIED: Disarm: flying")
     fails(gcs(sitl, "surface"), 1, "SURFACE: not available in the air")
@@ -172,16 +194,13 @@ def test_params_set_get_save_load(sitl, tmp_path):
                                   ["mission", "clear"], ["param", "list"]])
 def test_no_vehicle_times_out_with_a_reason(args):
     port = free_udp_port()  # an ephemeral port: no SITL instance sends there
-    r = subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
-                        f"udpin:127.0.0.1:{port}", "--timeout", "1", *args],
-                       capture_output=True, text=True, timeout=30)
+    r = gcs_main("--connect", f"udpin:127.0.0.1:{port}", "--timeout", "1", *args)
     fails(r, 3, f"timed out waiting for a heartbeat from system 1 on udpin:127.0.0.1:{port}")
 
 
 def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):
     tlog = next(sitl.log_dir.glob("*.tlog"))
-    out = subprocess.run([sys.executable, "-m", "gcs.cli", "log", "summary", str(tlog)],
-                         capture_output=True, text=True, timeout=60)
+    out = gcs_main("log", "summary", str(tlog))
     assert out.returncode == 0 and "modes: GUIDED" in out.stdout, out.stderr
     png = tmp_path / "flight.png"
     r = subprocess.run([sys.executable, "-m", "gcs.cli", "log", "plot", str(tlog), "-o",
@@ -190,5 +209,4 @@ def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):
     junk = tmp_path / "junk.tlog"
     junk.write_bytes(b"not a tlog at all" * 10)
     for action in ("summary", "plot"):
-        fails(subprocess.run([sys.executable, "-m", "gcs.cli", "log", action, str(junk)],
-                             capture_output=True, text=True, timeout=60), 2, "no MAVLink")
+        fails(gcs_main("log", action, str(junk)), 2, "no MAVLink")

@@ -1,0 +1,177 @@
+"""What a ground station does with a vehicle, one function each, on a connected
+`gcs.client.Vehicle`: arm, take off, go to a point, dive, upload and fly a mission, wait for
+the landing, read its status. `hauv-gcs` (gcs/cli.py) prints around these; the pytest
+plugin's `hauv_sitl.vehicle` (sitl/harness.py) calls them. Every wait is bounded and raises
+GcsError naming what it waited for; refusals carry the vehicle's reason.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import development as mav
+
+from gcs.client import INT32_MAX, GcsError, Vehicle
+from hauv import mission as msn
+from hauv import missionfile as mf
+from hauv.media import MEDIUM_NAME
+
+ARM_WAIT_S = 3.0  # the heartbeat that shows an arm or disarm comes within this
+AT_HORIZONTAL_M = 0.5  # "at the target": within this horizontally ...
+AT_VERTICAL_M = 0.25  # ... and this vertically
+AT_HEIGHT_M = 0.1  # a takeoff or dive is done within this of its height
+
+
+@dataclass(frozen=True)
+class Status:
+    """The vehicle as its telemetry shows it. up_m: metres above the surface (negative under
+    water, from LOCAL_POSITION_NED); north_m, east_m from home; medium: "air", "crossing" or
+    "water" (hauv.media, the autopilot's estimate); wet: its per-rotor wet flags, motor
+    order."""
+
+    mode: str
+    armed: bool
+    medium: str
+    up_m: float
+    north_m: float
+    east_m: float
+    wet: tuple[bool, ...]
+
+
+def site(v: Vehicle) -> msn.Site:
+    """The vehicle's home as a Site (for local positions and WPL/plan home lines)."""
+    lat, lon, alt = v.home()
+    return msn.Site(lat, lon, alt)
+
+
+def up_m(v: Vehicle) -> float:
+    """Height above the surface from the latest LOCAL_POSITION_NED (m; < 0 under water)."""
+    return -v.last["LOCAL_POSITION_NED"].z
+
+
+def mode_now(v: Vehicle) -> str:
+    return v.mode_name(v.last["HEARTBEAT"].custom_mode)
+
+
+def wait_armable(v: Vehicle, timeout_s: float) -> None:
+    """Until SYS_STATUS reports the pre-arm checks passed (MAVSDK's is_armable): the
+    estimator's boot calibration is done."""
+    v.wait(lambda: v.last["SYS_STATUS"].onboard_control_sensors_health
+           & mav.MAV_SYS_STATUS_PREARM_CHECK, "the pre-arm checks to pass", timeout_s=timeout_s)
+
+
+def arm(v: Vehicle) -> None:
+    v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    v.wait(lambda: v.armed, "the armed heartbeat", timeout_s=ARM_WAIT_S)
+
+
+def disarm(v: Vehicle, force: bool = False) -> None:
+    """Disarm; in flight only with force (the rotors stop)."""
+    v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if force else 0)
+    v.wait(lambda: not v.armed, "the disarmed heartbeat", timeout_s=ARM_WAIT_S)
+
+
+def wait_height(v: Vehicle, want_m: float, timeout_s: float, tol_m: float = AT_HEIGHT_M) -> None:
+    """Until the vehicle is within tol_m of want_m above the surface (< 0: a depth)."""
+    v.wait(lambda: abs(up_m(v) - want_m) < tol_m, f"the vehicle at {want_m:g} m",
+           timeout_s=timeout_s)
+
+
+def takeoff(v: Vehicle, alt_m: float) -> bool:
+    """GUIDED, arm if disarmed, and climb to alt_m above the surface (returns at once; see
+    wait_height): True if it armed the vehicle. A refused takeoff leaves the vehicle disarmed
+    if it armed it."""
+    if mode_now(v) != "GUIDED":
+        v.set_mode("GUIDED")
+    armed_here = not v.armed
+    if armed_here:
+        arm(v)
+    try:
+        v.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, alt_m)
+    except GcsError:
+        if armed_here:
+            v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+        raise
+    return armed_here
+
+
+def land(v: Vehicle) -> None:
+    v.command(mav.MAV_CMD_NAV_LAND)
+
+
+def rtl(v: Vehicle) -> None:
+    v.command(mav.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+
+
+def wait_disarmed(v: Vehicle, timeout_s: float, what: str = "the landing (disarmed)") -> None:
+    v.wait(lambda: not v.armed, what, timeout_s=timeout_s)
+
+
+def reposition(v: Vehicle, lat_deg: float | None, lon_deg: float | None, up_m: float) -> None:
+    """DO_REPOSITION (GUIDED) to lat, lon (None: where it is) at up_m above the surface
+    (< 0: a depth; GUIDED dives or breaches on the way)."""
+    x = INT32_MAX if lat_deg is None else round(lat_deg * 1e7)
+    y = INT32_MAX if lon_deg is None else round(lon_deg * 1e7)
+    v.command_int(mav.MAV_CMD_DO_REPOSITION, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, -1,
+                  mav.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, math.nan, x, y, up_m)
+
+
+def local_target(v: Vehicle, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+    """A latitude and longitude as metres north and east of the vehicle's home."""
+    n, e, _ = msn.local_target(msn.MissionItem(msn.NAV_WAYPOINT, lat_deg=lat_deg,
+                                               lon_deg=lon_deg), site(v))
+    return n, e
+
+
+def wait_at(v: Vehicle, north_m: float, east_m: float, up_m_: float, timeout_s: float) -> None:
+    """Until the vehicle is at (north_m, east_m) from home and up_m_ above the surface."""
+    def there() -> bool:
+        p = v.last["LOCAL_POSITION_NED"]
+        return (math.hypot(p.x - north_m, p.y - east_m) < AT_HORIZONTAL_M
+                and abs(-p.z - up_m_) < AT_VERTICAL_M)
+    v.wait(there, f"the vehicle at N {north_m:g} E {east_m:g} U {up_m_:g} m",
+           timeout_s=timeout_s)
+
+
+def read_mission(path: str, home: msn.Site) -> list[msn.MissionItem]:
+    """A mission file, validated against the vehicle's home before anything is sent
+    (GcsError exit 2 with the file's reason)."""
+    try:
+        items = mf.read_items(path, home)
+        msn.validate(items, home)
+    except mf.MissionFileError as exc:
+        raise GcsError(str(exc), 2) from None
+    except msn.MissionError as exc:
+        raise GcsError(f"{path}: {exc}", 2) from None
+    return items
+
+
+def upload(v: Vehicle, path: str,
+           progress: Callable[[int, int], None] | None = None) -> int:
+    """Upload a mission file (YAML, QGC WPL 110, .plan): the number of items sent."""
+    items = read_mission(path, site(v))
+    v.mission_upload(items, progress)
+    return len(items)
+
+
+def start_mission(v: Vehicle) -> None:
+    v.command(mav.MAV_CMD_MISSION_START)
+
+
+def wait_mission_end(v: Vehicle, timeout_s: float) -> None:
+    """Until the mission is complete and the vehicle landed and disarmed."""
+    v.wait(lambda: v.armed, "the armed heartbeat", timeout_s=5.0)  # not a stale one
+    v.wait(lambda: not v.armed and v.last["MISSION_CURRENT"].mission_state
+           == mav.MISSION_STATE_COMPLETE, "the mission's end (landed)", timeout_s=timeout_s)
+
+
+def status(v: Vehicle) -> Status:
+    """The latest telemetry as a Status (waits for the position and the medium if unseen)."""
+    v.wait(lambda: "LOCAL_POSITION_NED" in v.last and "MEDIUM" in v.named,
+           "the vehicle's position and medium", timeout_s=5.0)
+    p = v.last["LOCAL_POSITION_NED"]
+    wet = v.named.get("WET", 0)
+    return Status(mode_now(v), v.armed, MEDIUM_NAME.get(v.named["MEDIUM"], "?"), -p.z, p.x,
+                  p.y, tuple(bool(wet >> i & 1) for i in range(8)))
