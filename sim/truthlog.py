@@ -67,6 +67,7 @@ class TruthLog:
             row += [f"{r.omega_rad_s[i]:.2f}", f"{peaks[i]:.3f}", f"{r.wet[i]:.3f}",
                     f"{depths[i]:.4f}"]
         self._w.writerow(row)
+        self._f.flush()  # a reader (the pytest plugin's truth()) sees every row at once
         self._acc_peak = self._bus_peak = 0.0
         self._cur_peak = [0.0] * self._n
 

@@ -18,7 +18,7 @@ from hauv import mission as msn
 from hauv import missionfile as mf
 from tests.helpers.sitlproc import Child, Sitl
 
-pytestmark = [pytest.mark.sitl, pytest.mark.client]
+pytestmark = [pytest.mark.sitl, pytest.mark.clients]
 
 pytestmark = pytest.mark.skipif(
     importlib.util.find_spec("MAVProxy") is None,

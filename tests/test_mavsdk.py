@@ -16,7 +16,7 @@ from autopilot.loop import load_values
 from hauv import mission as msn
 from tests.helpers.sitlproc import Sitl, end, free_tcp_port
 
-pytestmark = [pytest.mark.sitl, pytest.mark.client]
+pytestmark = [pytest.mark.sitl, pytest.mark.clients]
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk_grpc") is None,
                                 reason="mavsdk-grpc is not installed: pip install mavsdk-grpc")
