@@ -1,15 +1,20 @@
-"""The paper's five stages as a mission (missions/naviator.yaml) flown in AUTO by the real
-hauv-autopilot against the real hauv-sim over UDP in lockstep, on the estimator; measured from
-the sim's truth log. Then the same mission with the interface cut disabled."""
+"""The README's main job and the paper's five stages: `hauv-sitl --demo` uploads
+missions/naviator.yaml over MAVLink and flies it in AUTO with the real hauv-autopilot and
+hauv-sim (two processes, UDP, lockstep, on the estimator), writing a tlog (readable by
+pymavlink), the truth log, a plot and a summary, exit 0 only because the mission completed.
+The stages are measured from its truth log. Then the same mission with the interface cut
+disabled."""
 
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from pymavlink import mavutil
 
 import missions
 from sim.truthlog import crossing_peaks, crossings, read
@@ -20,7 +25,8 @@ pytestmark = pytest.mark.sitl
 OMEGA_AIR, OMEGA_WATER, BAND_M = 773.1, 23.25, 0.06
 
 
-def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float) -> tuple[dict, str, str]:
+def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float,
+                seed: int = 0) -> tuple[dict, str, str]:
     port = free_udp_port()
     overrides = tmp / f"cut{cut}.yaml"
     overrides.write_text(f"CUT_ENABLE: {cut}\n")
@@ -31,7 +37,7 @@ def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float) -> tuple[
                            "--params", str(overrides)], stderr=subprocess.PIPE, text=True)
     try:
         sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot",
-                              f"127.0.0.1:{port}", "--speedup", "0", "--seed", "3",
+                              f"127.0.0.1:{port}", "--speedup", "0", "--seed", str(seed),
                               "--duration", str(duration_s), "--stop-on-disarm", "1",
                               "--log", str(log), "--log-rate", "100"],
                              capture_output=True, text=True, timeout=400)
@@ -43,12 +49,44 @@ def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float) -> tuple[
 
 
 @pytest.fixture(scope="module")
-def with_cut(tmp_path_factory):
-    return fly_mission(tmp_path_factory.mktemp("cut1"), missions.path("naviator"), 1, 150.0)
+def demo(tmp_path_factory):
+    """`hauv-sitl --demo` (seed 0), as the README's quick start runs it: (result, log folder)."""
+    out = tmp_path_factory.mktemp("demo")
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", "--demo", "--log-dir", str(out)],
+                       capture_output=True, text=True, timeout=400)  # it sends to no GCS port
+    return r, out
+
+
+def test_hauv_sitl_demo_flies_the_mission_and_writes_its_logs(demo):
+    r, out = demo
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "mission: 7/7 items" in r.stdout and "crossings:" in r.stdout
+    speed = re.search(r"^speed: ([\d.]+) s of sim time in ([\d.]+) s of wall time, ([\d.]+)x "
+                      r"real time", r.stdout, re.M)
+    assert speed and abs(float(speed.group(1)) / float(speed.group(2))
+                         - float(speed.group(3))) < 0.1, r.stdout
+    tlog = next(out.glob("*.tlog"))
+    log = mavutil.mavlink_connection(str(tlog), dialect="development")
+    types = set()
+    while (m := log.recv_match()) is not None:
+        types.add(m.get_type())
+    assert {"HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "STATUSTEXT"} <= types
+    assert next(out.glob("*-truth.csv")).stat().st_size > 10_000
+    png = next(out.glob("demo-*.png"))  # matplotlib comes with the test extra
+    assert png.stat().st_size > 50_000 and f"plot:  {png}" in r.stdout
+
+
+@pytest.fixture(scope="module")
+def with_cut(demo):
+    """The demo's truth log and its autopilot's log."""
+    r, out = demo
+    assert r.returncode == 0, r.stdout + r.stderr
+    return (read(next(out.glob("*-truth.csv"))), "",
+            next(out.glob("*-autopilot.log")).read_text())
 
 
 def test_the_papers_five_stages_over_udp(with_cut):
-    log, sim_err, ap_err = with_cut
+    log, _, ap_err = with_cut
     t, up, nose = log["t_s"], log["up_m"], [-p for p in log["pitch_deg"]]
     assert "mission=7/7" in ap_err and "Landed: disarmed" in ap_err, ap_err
     # stages 1 and 5: one crossing down and one up, each within 1.5 s (the paper: under 2 s)
@@ -93,7 +131,7 @@ def test_the_papers_five_stages_over_udp(with_cut):
 
 def test_the_cut_lowers_the_crossing_peaks(with_cut, tmp_path):
     on_log = with_cut[0]
-    off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 40.0)
+    off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 40.0)  # seed 0 too
     on = crossing_peaks(on_log, crossings(on_log)[:1])  # the dive, where the spike is
     off = crossing_peaks(off_log, crossings(off_log)[:1])
     print(f"first crossing: peak current of a wet rotor cut {on[0]:.1f} A, no cut {off[0]:.1f} A;"
