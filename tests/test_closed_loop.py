@@ -2,11 +2,15 @@
 
 import math
 
+import pytest
+
 from autopilot.loop import Autopilot, load_values
 from hauv.frames import euler_321
 from sim.model import load_config
 from sim.simulator import Simulator
 from tests.helpers.flight import run
+
+pytestmark = pytest.mark.sitl  # flies the sim and the autopilot
 
 
 def test_takes_off_from_the_pad_and_holds_height_level():

@@ -4,11 +4,14 @@ station is told: the STATUSTEXT, HEARTBEAT system_status and the SYS_STATUS heal
 
 import math
 
+import pytest
 from pymavlink.dialects.v20 import development as mav
 
 from autopilot import failsafe as fs
 from autopilot.modes.nav import PilotInput
 from tests.helpers.flight import Flight
+
+pytestmark = pytest.mark.sitl  # flies the sim and the autopilot
 
 BATTERY = mav.MAV_SYS_STATUS_SENSOR_BATTERY
 FENCE = mav.MAV_SYS_STATUS_GEOFENCE

@@ -18,11 +18,9 @@ from hauv import mission as msn
 from hauv import missionfile as mf
 from tests.helpers.sitlproc import Child, Sitl
 
-pytestmark = [pytest.mark.sitl, pytest.mark.clients]
-
-pytestmark = pytest.mark.skipif(
+pytestmark = [pytest.mark.sitl, pytest.mark.clients, pytest.mark.skipif(
     importlib.util.find_spec("MAVProxy") is None,
-    reason="MAVProxy is not installed: pip install --no-deps MAVProxy pyserial")
+    reason="MAVProxy is not installed: pip install --no-deps MAVProxy pyserial")]
 
 
 def wpl_rows(text: str) -> list[list[float]]:

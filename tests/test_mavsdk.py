@@ -16,10 +16,9 @@ from autopilot.loop import load_values
 from hauv import mission as msn
 from tests.helpers.sitlproc import Sitl, end, free_tcp_port
 
-pytestmark = [pytest.mark.sitl, pytest.mark.clients]
-
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk_grpc") is None,
-                                reason="mavsdk-grpc is not installed: pip install mavsdk-grpc")
+pytestmark = [pytest.mark.sitl, pytest.mark.clients,
+              pytest.mark.skipif(importlib.util.find_spec("mavsdk_grpc") is None,
+                                 reason="mavsdk-grpc is not installed: pip install mavsdk-grpc")]
 
 
 def f32(x: float) -> float:

@@ -4,6 +4,8 @@ CRUISE, SURFACE, BREACH into POSHOLD, AUTO, RTL to the pad (LAND: test_closed_lo
 
 import math
 
+import pytest
+
 from autopilot.loop import Autopilot, load_values
 from autopilot.modes.nav import PilotInput
 from hauv import mission as m
@@ -11,6 +13,8 @@ from hauv.modes import MODES
 from sim.model import load_config
 from sim.simulator import Simulator
 from tests.helpers.flight import run
+
+pytestmark = pytest.mark.sitl  # flies the sim and the autopilot
 
 
 def until(sim, ap, cond, limit_s):

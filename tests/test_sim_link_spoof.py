@@ -19,6 +19,8 @@ from sim.simulator import Simulator
 from tests.helpers.flight import SimTruth
 from tests.helpers.transport import Recorder
 
+pytestmark = pytest.mark.sitl  # flies the sim and the autopilot
+
 SIM = ("127.0.0.1", 4560)
 ROGUE = ("127.0.0.1", 4999)
 
