@@ -19,7 +19,7 @@ pytestmark = pytest.mark.sitl
 
 def test_a_short_bench_run_measures_every_part(tmp_path):
     r = subprocess.run([sys.executable, "-m", "sitl.cli", "bench", "--repeats", "1", "--paced",
-                        "2", "--tick-seconds", "6", "--skip", "5", "--no-pin", "--keep",
+                        "1", "--tick-seconds", "6", "--skip", "5", "--no-pin", "--keep",
                         str(tmp_path)],
                        capture_output=True, text=True, timeout=300)
     out = r.stdout
@@ -33,7 +33,7 @@ def test_a_short_bench_run_measures_every_part(tmp_path):
     for stage in STAGES:  # every stage timed, none left at zero
         m = re.search(rf"^   {re.escape(stage)} +([\d.]+)$", out, re.M)
         assert m and float(m.group(1)) > 0.0, (stage, out)
-    assert re.search(r"^4\. paced at speedup 1 for 2 s: ([\d.]+) frames/s", out, re.M), out
+    assert re.search(r"^4\. paced at speedup 1 for 1 s: ([\d.]+) frames/s", out, re.M), out
     assert re.search(r"^6\. 100-item mission upload on loopback: (\d+) ms", out, re.M), out
     assert re.search(r"^7\. allocation over the corpus \((\d+) calls .* median ([\d.]+) us, "
                      r"p99 ([\d.]+) us a call", out, re.M), out

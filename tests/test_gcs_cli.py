@@ -17,7 +17,8 @@ from hauv import missionfile as mf
 from sitl.launcher import free_udp_port
 from tests.helpers.sitlproc import Sitl
 
-pytestmark = pytest.mark.sitl
+pytestmark = [pytest.mark.sitl,  # one worker flies the module's SITL for all its tests
+              pytest.mark.xdist_group("test_gcs_cli")]
 
 MISSION = """mission:
   - takeoff: {alt: 1.2}
@@ -99,7 +100,7 @@ def same_missions(a: list[msn.MissionItem], b: list[msn.MissionItem]) -> None:
 
 
 @pytest.mark.parametrize("ext", [".waypoints", ".plan", ".yaml"])
-def test_a_mission_file_uploads_downloads_equal_and_flies(sitl, tmp_path, ext):
+def test_a_mission_file_uploads_downloads_equal_and_one_flies(sitl, tmp_path, ext):
     site = msn.Site(40.5215, -74.4613, 20.0)  # world.yaml's home, as the vehicle reports it
     items = mf.parse_yaml(MISSION, site)
     path = tmp_path / f"m{ext}"
@@ -109,8 +110,9 @@ def test_a_mission_file_uploads_downloads_equal_and_flies(sitl, tmp_path, ext):
     assert "downloaded 6 items" in ok(gcs(sitl, "mission", "download", str(back)))
     same_missions(mf.read_items(path, site), mf.read_items(back, site))
     assert any(it.alt_m < 0 for it in mf.read_items(back, site))
-    out = ok(gcs(sitl, "mission", "start", "--wait", "150"))
-    assert "mission complete, landed and disarmed" in out
+    if ext == ".waypoints":  # the same items whatever the file: one of them is flown
+        out = ok(gcs(sitl, "mission", "start", "--wait", "150"))
+        assert "mission complete, landed and disarmed" in out
 
 
 def test_flying_commands_and_their_refusals(sitl):

@@ -20,7 +20,8 @@ import missions
 from sim.truthlog import crossing_peaks, crossings, read
 from sitl.launcher import free_udp_port
 
-pytestmark = pytest.mark.sitl
+pytestmark = [pytest.mark.sitl,  # one worker flies the module's SITL for all its tests
+              pytest.mark.xdist_group("test_mission_sitl")]
 
 OMEGA_AIR, OMEGA_WATER, BAND_M = 773.1, 23.25, 0.06
 
@@ -131,7 +132,7 @@ def test_the_papers_five_stages_over_udp(with_cut):
 
 def test_the_cut_lowers_the_crossing_peaks(with_cut, tmp_path):
     on_log = with_cut[0]
-    off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 40.0)  # seed 0 too
+    off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 16.0)  # to the dive
     on = crossing_peaks(on_log, crossings(on_log)[:1])  # the dive, where the spike is
     off = crossing_peaks(off_log, crossings(off_log)[:1])
     print(f"first crossing: peak current of a wet rotor cut {on[0]:.1f} A, no cut {off[0]:.1f} A;"

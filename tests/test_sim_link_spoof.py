@@ -19,7 +19,8 @@ from sim.simulator import Simulator
 from tests.helpers.flight import SimTruth
 from tests.helpers.transport import Recorder
 
-pytestmark = pytest.mark.sitl  # flies the sim and the autopilot
+pytestmark = [pytest.mark.sitl,  # one worker flies the module's SITL for all its tests
+              pytest.mark.xdist_group("test_sim_link_spoof")]
 
 SIM = ("127.0.0.1", 4560)
 ROGUE = ("127.0.0.1", 4999)
