@@ -24,6 +24,7 @@ estimation:
   EST_WET_OMEGA:    {value: 15.0,  unit: rad/s, min: 1.0, max: 200.0, source: assumption, doc: "rotor speed above which its load tells its medium (slower, the current says little)"}
   EST_WET_RHO:      {value: 35.0,  unit: kg/m^3, min: 2.0, max: 900.0, source: assumption, doc: "load-density threshold between air and water: the geometric mean of the two (1.2 and 1000)"}
   EST_WET_CONF:     {value: 0.3,   unit: "1",   min: 0.0, max: 1.0,   source: assumption, doc: "the rotor load tells the medium only where it is at least this share of |motor torque| + |inertia torque| and the current changed by at most this share of its size between two ESC reports (a dry rotor braking or spinning up at the current limit reads as anything)"}
+  EST_BARO_FOLD:    {value: 3.0,   unit: "1",   min: 0.0, max: 100.0, source: assumption, doc: "a pressure reading on the other side of the surface from the estimate is read in the estimate's medium for this many sigmas of the declared noise (baro_noise_hpa) past the surface, in its own beyond: the noise of a sensor at the surface is not folded into a bias (0: read every reading in its own medium)"}
   EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
   EST_DR_TAU_S:     {value: 0.2,   unit: s,     min: 0.0, max: 100.0, source: assumption, doc: "under water: time constant pulling the IMU velocity towards the vehicle model's (thrust against drag); 0: IMU alone"}
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
@@ -47,6 +48,7 @@ control:
   VEL_MAX_M_S:      {value: 2.0,   unit: m/s,   min: 0.1, max: 20.0,  source: assumption, doc: "largest horizontal speed demand"}
   LAND_SPEED_M_S:   {value: 0.5,   unit: m/s,   min: 0.05, max: 3.0,  source: assumption, doc: "descent speed when landing"}
   LAND_MISS_M:      {value: 0.19,  unit: m,     min: -1.0, max: 1.0,  source: assumption, doc: "landing: the CG this low above the surface means no deck under the feet (standing on it the CG is at 0.23 m; the lower rotors are still clear of the water): climb and retry"}
+  LAND_MISS_S:      {value: 0.3,   unit: s,     min: 0.0, max: 5.0,   source: assumption, doc: "landing: the CG below LAND_MISS_M this long is a miss (the height's noise, 0.03 m at three times the declared pressure noise, dips below it for moments on the deck); under LAND_DETECT_S, so a hull in the water is caught before a touchdown would be"}
   LAND_RETRIES:     {value: 2,     unit: "1",   min: 0,   max: 10,    source: assumption, doc: "landing attempts after a miss before holding"}
   LAND_RETRY_ALT_M: {value: 1.0,   unit: m,     min: 0.3, max: 20.0,  source: assumption, doc: "height climbed to after a missed pad"}
   LAND_RETRY_S:     {value: 5.0,   unit: s,     min: 0.0, max: 120.0, source: assumption, doc: "wait there before trying again (the GPS error wanders over about 20 s)"}

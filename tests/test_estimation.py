@@ -176,3 +176,50 @@ def test_an_absurd_pressure_reading_is_not_fused():
     assert h.unfused_s == 0.01  # the failsafes are told (FS_EKF_S)
     h.update(0.0025, level, rest, 1010.0)
     assert h.unfused_s == 0.0
+
+
+def held_height_bias_m(fold: float, noise_hpa: float, cg_up_m: float, seconds: float = 60.0,
+                       seed: int = 3) -> float:
+    """The height filter's mean error (m) with the sensor held still, the CG cg_up_m above
+    the surface, level, on seeded white pressure noise of noise_hpa (1 sigma)."""
+    import random
+    v = values(EST_BARO_FOLD=fold)
+    hp = HeightParams.from_values(v)
+    f = HeightFilter(hp)
+    rnd = random.Random(seed)
+    g, p_s = hp.g_m_s2, 1010.0
+
+    def reading(sensor_up_m: float) -> float:
+        rho = hp.rho_air_kg_m3 if sensor_up_m > 0.0 else hp.rho_water_kg_m3
+        return p_s - rho * g * sensor_up_m / 100.0 + noise_hpa * rnd.gauss(0.0, 1.0)
+
+    boot_sensor = hp.boot_height_m - hp.baro_frd_m[2]
+    for _ in range(int((hp.cal_s + 0.1) / DT)):
+        f.update(DT, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, -g), reading(boot_sensor))
+    f.p_surface_hpa = p_s  # the boot's own averaging error aside: the folding alone
+    f.height_m, f.climb_m_s = cg_up_m, 0.0
+    errs = []
+    for k in range(int(seconds / DT)):
+        est = f.update(DT, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, -g),
+                       reading(cg_up_m - hp.baro_frd_m[2]))
+        if k * DT > 5.0:
+            errs.append(est.height_m - cg_up_m)
+    return sum(errs) / len(errs)
+
+
+@pytest.mark.parametrize("cg_up_m", [-0.03, 0.0])
+def test_pressure_noise_at_the_surface_is_not_folded_into_a_height_bias(cg_up_m):
+    """The CG 3 cm under (the sensor, 5 cm above it, 2 cm in the air) or at the surface: a
+    noisy reading pushed past the surface pressure was read with the water's density, so the
+    noise above counted and the noise below hardly did, and the estimate sat high (at three
+    times the declared noise, 0.12 m: a dive stalled at the surface believing it was in the
+    air). Read in the estimate's medium for EST_BARO_FOLD sigmas past the surface, it is
+    within 1 cm at the declared noise and 5 cm at three times it."""
+    declared = values()["baro_noise_hpa"]
+    old = held_height_bias_m(0.0, 3 * declared, cg_up_m)
+    new_declared = held_height_bias_m(values()["EST_BARO_FOLD"], declared, cg_up_m)
+    new_noisy = held_height_bias_m(values()["EST_BARO_FOLD"], 3 * declared, cg_up_m)
+    print(f"CG {cg_up_m:+.2f} m: bias at 3x noise {old:+.3f} m read in the reading's medium, "
+          f"{new_noisy:+.3f} m folded back; {new_declared:+.3f} m at the declared noise")
+    assert old > 0.08  # the bias the campaign found
+    assert abs(new_declared) < 0.01 and abs(new_noisy) < 0.05

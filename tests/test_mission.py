@@ -126,12 +126,16 @@ def test_a_missed_pad_is_retried_then_held():
     said = []
     lander = Lander(V, 5.0, 5.0, said.append)  # where state() puts the vehicle
     assert lander.update(state(h=0.5)).land  # descending
+    assert lander.update(state(t=10.0, h=0.15)).land  # a moment low: the height's noise
+    assert lander.update(state(t=10.05, h=0.25)).land
+    assert lander.update(state(t=11.0 - V["LAND_MISS_S"], h=0.15)).land
     nav = lander.update(state(t=11.0, h=0.15))  # hull at the water: no deck under the feet
     assert not nav.land and nav.height_m == V["LAND_RETRY_ALT_M"] and "missed" in said[-1]
     assert not lander.update(state(t=12.0, h=1.0)).land  # waits LAND_RETRY_S
     assert lander.update(state(t=11.0 + V["LAND_RETRY_S"] + 0.1, h=1.0)).land  # again
     for k in range(V["LAND_RETRIES"]):
         lander.update(state(t=30.0 + 10 * k, h=0.1))
+        lander.update(state(t=30.5 + 10 * k, h=0.1))
         lander.update(state(t=40.0 + 10 * k, h=1.0))
     assert lander.phase == "hold" and "holding" in said[-1]
     assert not lander.update(state(t=99.0, h=1.0)).land

@@ -6,6 +6,15 @@ from the known boot height. So h_sensor = 100 (p_s - p) / (rho g) with rho = rho
 p < p_s and rho_water where p > p_s: continuous and monotonic through the surface, with 816
 times the resolution under water. A second-order complementary filter fuses it with the
 vertical acceleration (specific force rotated to NED, plus g). Pure: dt is an argument.
+
+Near the surface the reading's noise must not be folded: a sample of a sensor just above the
+surface that the noise pushes past p_s would be read with the water's density (816 times
+shorter), so the noise above would count in full and the noise below hardly at all, and the
+estimate would sit about 0.4 sigma (in air metres) high: 0.12 m at 0.035 hPa, enough to hold
+a diving vehicle at the surface believing it is still in the air. So a reading on the other
+side of the surface from the estimate is read in the estimate's medium for the first
+`fold_hpa` of pressure past p_s (the declared noise times EST_BARO_FOLD) and in its own
+medium beyond: symmetric where it is noise, the exact inversion where it is a crossing.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ class HeightParams:
     rho_water_kg_m3: float
     g_m_s2: float
     baro_frd_m: tuple[float, float, float]
+    fold_hpa: float = 0.0  # past the surface, read this much in the estimate's medium
     plausible_hpa: tuple[float, float] = (300.0, 2000.0)  # outside: a broken reading
 
     @classmethod
@@ -37,7 +47,8 @@ class HeightParams:
         return cls(p["EST_HGT_TAU_S"], p["EST_BARO_CAL_S"],
                    p["leg_foot_z_m"] + p["EST_BOOT_DH_M"],
                    p["rho_air_kg_m3"], p["rho_water_kg_m3"], p["g_air_m_s2"],
-                   (p["baro_x_m"], p["baro_y_m"], p["baro_z_m"]), (300.0, floor_hpa))
+                   (p["baro_x_m"], p["baro_y_m"], p["baro_z_m"]),
+                   p["EST_BARO_FOLD"] * p["baro_noise_hpa"], (300.0, floor_hpa))
 
 
 class HeightFilter:
@@ -65,6 +76,20 @@ class HeightFilter:
         dp = 100.0 * (self.p_surface_hpa - pressure_hpa)  # Pa, + above the surface
         return dp / ((p.rho_air_kg_m3 if dp > 0.0 else p.rho_water_kg_m3) * p.g_m_s2)
 
+    def sensor_height_near_m(self, pressure_hpa: float, near_m: float) -> float:
+        """Height of the sensor from one reading, read as seen from an estimate of it at
+        near_m: past the surface from there, the first fold_hpa in near_m's medium."""
+        p = self.p
+        assert self.p_surface_hpa is not None
+        dp = 100.0 * (self.p_surface_hpa - pressure_hpa)  # Pa, + above the surface
+        fold = 100.0 * p.fold_hpa
+        ga, gw = p.rho_air_kg_m3 * p.g_m_s2, p.rho_water_kg_m3 * p.g_m_s2
+        if near_m > 0.0 and dp < 0.0:  # the estimate in the air, the reading in the water
+            return max(dp, -fold) / ga + min(dp + fold, 0.0) / gw
+        if near_m < 0.0 and dp > 0.0:  # the estimate in the water, the reading in the air
+            return min(dp, fold) / gw + max(dp - fold, 0.0) / ga
+        return dp / (ga if dp > 0.0 else gw)
+
     def update(self, dt: float, quat: tuple[float, float, float, float],
                accel_frd_m_s2: tuple[float, float, float], pressure_hpa: float
                ) -> HeightEstimate:
@@ -89,8 +114,8 @@ class HeightFilter:
         ax, ay, az = accel_frd_m_s2
         a_up = -(r20 * ax + r21 * ay + r22 * az + p.g_m_s2)
         k1, k2 = 2.0 / p.tau_s, 1.0 / (p.tau_s * p.tau_s)
-        err = (self.sensor_height_m(pressure_hpa) + sensor_below_cg - self.height_m
-               if plausible else 0.0)
+        err = (self.sensor_height_near_m(pressure_hpa, self.height_m - sensor_below_cg)
+               + sensor_below_cg - self.height_m if plausible else 0.0)
         self.height_m += (self.climb_m_s + k1 * err) * dt
         self.climb_m_s += (a_up + k2 * err) * dt
         return HeightEstimate(self.height_m, self.climb_m_s, self.height_m < 0.0

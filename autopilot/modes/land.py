@@ -3,9 +3,10 @@
 Descend at LAND_SPEED_M_S over the landing point; the loop disarms on touchdown. The pad is
 small next to GPS error (0.3 m, correlated over 20 s, and home is the first fix), so a landing
 can miss it: then the hull meets the water (the CG below LAND_MISS_M above the surface, lower
-than standing on the deck). The vehicle is heavier than the water it displaces, so it would
-sink: instead it climbs back to LAND_RETRY_ALT_M, waits LAND_RETRY_S for the GPS error to
-wander, and tries again; after LAND_RETRIES misses it holds there and says so.
+than standing on the deck, for LAND_MISS_S: the height's noise dips below it for moments).
+The vehicle is heavier than the water it displaces, so it would sink: instead it climbs back
+to LAND_RETRY_ALT_M, waits LAND_RETRY_S for the GPS error to wander, and tries again; after
+LAND_RETRIES misses it holds there and says so.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ class Lander:
         self.phase = DESCEND
         self.misses = 0
         self._until = 0.0
+        self._low_since: float | None = None  # when the height went below LAND_MISS_M
 
     def update(self, st: VehicleState) -> Nav:
         v = self.v
@@ -38,7 +40,13 @@ class Lander:
             self.target = st.pos_ne_m
         brake = (0.0, 0.0) if self.target is None else None
         if self.phase == DESCEND:
-            if st.height_m < v["LAND_MISS_M"]:
+            low = st.height_m < v["LAND_MISS_M"]
+            if not low:
+                self._low_since = None
+            elif self._low_since is None:
+                self._low_since = st.time_s
+            if low and st.time_s - self._low_since >= v["LAND_MISS_S"]:  # type: ignore[operator]
+                self._low_since = None
                 self.misses += 1
                 if self.misses > v["LAND_RETRIES"]:
                     self.phase = HOLD
