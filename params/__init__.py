@@ -7,6 +7,8 @@ bounds are refused with a ParamError that names them; nothing is half-applied.
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from dataclasses import dataclass, replace
 from importlib import resources
@@ -65,9 +67,13 @@ class Declaration:
         return value
 
 
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's, where PyYAML has it:
+# the same safe constructor and resolver, ten times faster (a process reads four files at start)
+
+
 def _read_yaml(path: Path | str, text: str) -> dict[str, Any]:
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=_LOADER)  # noqa: S506 - a safe loader
     except yaml.YAMLError as exc:
         raise ParamError(f"{path}: not valid YAML: {exc}") from None
     if doc is None:
@@ -99,17 +105,21 @@ def _parse(path: str, doc: dict[str, Any]) -> tuple[dict[str, Declaration], dict
     return decls, tables
 
 
+@functools.cache
+def _packaged(name: str) -> tuple[dict[str, Declaration], dict[str, list]]:
+    """A packaged file, read and checked once per process (the files do not change)."""
+    text = resources.files(__name__).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
+    return _parse(f"params/{name}.yaml", _read_yaml(name, text))
+
+
 def load(name: str) -> dict[str, Declaration]:
     """Declarations of a packaged file, e.g. load("vehicle") -> params/vehicle.yaml."""
-    text = resources.files(__name__).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
-    return _parse(f"params/{name}.yaml", _read_yaml(name, text))[0]
+    return dict(_packaged(name)[0])  # the Declarations are frozen; the mapping is the caller's
 
 
 def load_table(name: str, table: str) -> list[dict[str, Any]]:
     """A table (list of rows) of a packaged file, e.g. load_table("vehicle", "rotors")."""
-    text = resources.files(__name__).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
-    tables = _parse(f"params/{name}.yaml", _read_yaml(name, text))[1]
-    return tables[table]
+    return copy.deepcopy(_packaged(name)[1][table])
 
 
 def load_file(path: Path | str) -> dict[str, Any]:
