@@ -36,6 +36,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--instance", type=int, default=0, metavar="N",
                     help=f"vehicle N of several: every default port plus {STRIDE}*N "
                          "(ArduPilot's -I)")
+    ap.add_argument("--sysid", type=int, default=None, metavar="ID",
+                    help="MAVLink system id (default: instance + 1, as PX4's -i N; a "
+                         "--params file or a kept set of MAV_SYS_ID overrides it)")
     ap.add_argument("--gcs-bind", default="udpin:127.0.0.1:0", metavar="URL",
                     help="the GCS port to listen on (default: any free loopback port; it is "
                          "printed)")
@@ -132,7 +135,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.auto and not args.mission:
             raise ValueError("--auto needs --mission FILE")
         key = load_key(args.signing_key) if args.signing_key else None
-        overrides = params.load_file(args.world) if args.world else {}
+        if args.sysid is not None and not 1 <= args.sysid <= 250:
+            raise ValueError("--sysid must be 1 to 250")
+        overrides: dict = {"MAV_SYS_ID": args.instance + 1 if args.sysid is None else args.sysid}
+        overrides.update(params.load_file(args.world) if args.world else {})
         overrides.update(params.load_file(args.params) if args.params else {})
         state = StateDir(args.state_dir) if args.state_dir else None
         saved = state.load_params() if state else {}
@@ -183,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
         if orphaned(args.parent):  # where the kernel does not tell (not Linux)
             link.stop()
     host, port = gcs.address
-    print(f"hauv-autopilot: listening for the simulator on {sim_url}; ground stations: "
+    print(f"hauv-autopilot: system {gcs.sysid}; listening for the simulator on {sim_url}; "
+          "ground stations: "
           f"udp {host}:{port}, sending to "
           f"{', '.join(f'{h}:{p}' for h, p in outs) or 'no one (--no-default-outs)'}"
           + ("; signed (MAVLink 2 signing)" if gcs.signing else ""),

@@ -269,6 +269,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
                     help=f"the vehicle's link (default {DEFAULT_URL}, where the autopilot "
                          "sends; udpout:HOST:PORT talks to its GCS port instead)")
+    ap.add_argument("--sysid", type=int, default=None, metavar="ID",
+                    help="the vehicle's system id, where several send to one port (default: "
+                         "the first autopilot heard)")
     ap.add_argument("--timeout", type=float, default=10.0, metavar="S",
                     help="give up on an answer after S seconds (default 10)")
     ap.add_argument("--signing-key", default=None, metavar="FILE",
@@ -341,7 +344,9 @@ def main(argv: list[str] | None = None) -> int:
             key = load_key(args.signing_key) if args.signing_key else None
         except ValueError as exc:
             raise GcsError(str(exc), 2) from None
-        v = Vehicle(args.connect, args.timeout, key)
+        if args.sysid is not None and not 1 <= args.sysid <= 255:
+            raise GcsError("--sysid must be 1 to 255", 2)
+        v = Vehicle(args.connect, args.timeout, key, sysid=args.sysid)
         try:
             v.connect()
             args.fn(v, args)

@@ -1,4 +1,5 @@
-"""A ground station's connection to one vehicle (sysid 1, compid 1), over pymavlink: commands
+"""A ground station's connection to one vehicle (the first autopilot heard, or system `sysid`;
+component 1), over pymavlink: commands
 with their acks and refusal reasons, modes by name (from AVAILABLE_MODES), parameters and the
 mission protocol. The CLI (gcs/cli.py) is a thin shell over it; every wait is bounded.
 """
@@ -17,7 +18,7 @@ from pymavlink.dialects.v20 import development as mav
 from hauv import mission as msn
 from hauv import signing
 
-TARGET = (1, 1)
+COMPID = 1  # the autopilot's component
 RESEND_S = 0.5  # a command or request unanswered this long is sent again
 INT32_MAX = 2 ** 31 - 1
 SIM_WALL_FACTOR, SIM_WALL_MIN_S = 20.0, 30.0  # a sim-time wait's wall-time bound
@@ -52,8 +53,11 @@ class Vehicle:
     """The vehicle at `url` (pymavlink form: udpin:HOST:PORT, udpout:HOST:PORT); with a
     signing key (hauv.signing) every message is signed and only signed ones taken."""
 
-    def __init__(self, url: str, timeout_s: float = 10.0, key: bytes | None = None) -> None:
+    def __init__(self, url: str, timeout_s: float = 10.0, key: bytes | None = None,
+                 sysid: int | None = None) -> None:
         self.url, self.timeout_s = url, timeout_s
+        # (system, component) of the vehicle: given, or the first autopilot's heartbeat
+        self.target: tuple[int, int] | None = None if sysid is None else (sysid, COMPID)
         if key is not None:  # MAVLink 2 from the start: mavutil would otherwise start with 1
             os.environ["MAVLINK20"] = "1"  # and swap in a new, unsigned parser on hearing 2
         try:
@@ -90,8 +94,11 @@ class Vehicle:
                                              0, 0, 0)
             m = self.conn.recv_match(blocking=True, timeout=max(0.0, min(
                 end, self._hb_due) - time.monotonic()))
+            if m is not None and self.target is None and m.get_type() == "HEARTBEAT" and \
+                    m.autopilot != mav.MAV_AUTOPILOT_INVALID and m.type != mav.MAV_TYPE_GCS:
+                self.target = (m.get_srcSystem(), m.get_srcComponent())
             if m is not None and m.get_type() != "BAD_DATA" and (
-                    m.get_srcSystem(), m.get_srcComponent()) == TARGET:
+                    m.get_srcSystem(), m.get_srcComponent()) == self.target:
                 kind = m.get_type()
                 self.last[kind] = m
                 boot_ms = getattr(m, "time_boot_ms", None)
@@ -160,10 +167,18 @@ class Vehicle:
         def hello() -> None:
             self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             if self.last:
-                self.conn.mav.command_long_send(*TARGET, mav.MAV_CMD_REQUEST_MESSAGE, 0,
+                self.conn.mav.command_long_send(*self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0,
                                                 mav.MAVLINK_MSG_ID_HEARTBEAT, 0, 0, 0, 0, 0, 0)
-        self.wait(lambda: "HEARTBEAT" in self.last, "a heartbeat from system 1", each=hello,
+        who = "a vehicle" if self.target is None else f"system {self.target[0]}"
+        self.wait(lambda: "HEARTBEAT" in self.last, f"a heartbeat from {who}", each=hello,
                   every_s=0.2)
+
+    @property
+    def ids(self) -> tuple[int, int]:
+        """The vehicle's (system, component); GcsError before any autopilot was heard."""
+        if self.target is None:
+            raise GcsError(f"no vehicle heard yet on {self.url}", 3)
+        return self.target
 
     @property
     def armed(self) -> bool:
@@ -174,13 +189,13 @@ class Vehicle:
         """COMMAND_LONG (resent until acked); GcsError with the MAV_RESULT's name and the
         vehicle's STATUSTEXT reason unless ACCEPTED (or in `allowed`)."""
         p = [*params, *([0.0] * (7 - len(params)))]
-        return self._acked(cmd, lambda: self.conn.mav.command_long_send(*TARGET, cmd, 0, *p),
+        return self._acked(cmd, lambda: self.conn.mav.command_long_send(*self.ids, cmd, 0, *p),
                            allowed)
 
     def command_int(self, cmd: int, frame: int, p1: float, p2: float, p3: float, p4: float,
                     x: int, y: int, z: float) -> int:
         return self._acked(cmd, lambda: self.conn.mav.command_int_send(
-            *TARGET, frame, cmd, 0, 0, p1, p2, p3, p4, x, y, z), ())
+            *self.ids, frame, cmd, 0, 0, p1, p2, p3, p4, x, y, z), ())
 
     def _acked(self, cmd: int, send: Callable[[], None], allowed: tuple[int, ...]) -> int:
         self.last.pop("COMMAND_ACK", None)
@@ -245,10 +260,10 @@ class Vehicle:
         def ask() -> None:
             missing = [i for i in range(count[0]) if i not in got]
             if not got or len(missing) > 20:
-                self.conn.mav.param_request_list_send(*TARGET)
+                self.conn.mav.param_request_list_send(*self.ids)
             else:
                 for i in missing:
-                    self.conn.mav.param_request_read_send(*TARGET, b"", i)
+                    self.conn.mav.param_request_read_send(*self.ids, b"", i)
 
         self.listeners.append(take)
         try:
@@ -266,7 +281,7 @@ class Vehicle:
         self.wait(lambda: self.last.get("PARAM_VALUE") is not None and
                   self.last["PARAM_VALUE"].param_id == name or unknown in self.texts[seen:],
                   f"parameter {name}",
-                  each=lambda: self.conn.mav.param_request_read_send(*TARGET, name.encode(), -1))
+                  each=lambda: self.conn.mav.param_request_read_send(*self.ids, name.encode(), -1))
         if "PARAM_VALUE" not in self.last or self.last["PARAM_VALUE"].param_id != name:
             raise GcsError(f"no parameter {name}", 2)
         return self.last["PARAM_VALUE"].param_value
@@ -276,7 +291,7 @@ class Vehicle:
         seen = len(self.texts)
         self.last.pop("PARAM_VALUE", None)
         self.wait(lambda: self.last["PARAM_VALUE"].param_id == name, f"the echo of {name}",
-                  each=lambda: self.conn.mav.param_set_send(*TARGET, name.encode(), value,
+                  each=lambda: self.conn.mav.param_set_send(*self.ids, name.encode(), value,
                                                             mav.MAV_PARAM_TYPE_REAL32))
         echoed = self.last["PARAM_VALUE"].param_value
         if not math.isclose(echoed, value, rel_tol=1e-6, abs_tol=1e-7):
@@ -307,13 +322,13 @@ class Vehicle:
 
         self.wait(lambda: "MISSION_REQUEST_INT" in self.last or "MISSION_REQUEST" in self.last
                   or "MISSION_ACK" in self.last, "the first mission request",
-                  each=lambda: self.conn.mav.mission_count_send(*TARGET, n, 0))
+                  each=lambda: self.conn.mav.mission_count_send(*self.ids, n, 0))
         deadline = time.monotonic() + self.timeout_s + 0.05 * n
 
         def send_item(seq: int) -> None:
             it = items[seq]
             self.conn.mav.mission_item_int_send(
-                *TARGET, seq, it.frame, it.command, 0, int(it.autocontinue), it.param1,
+                *self.ids, seq, it.frame, it.command, 0, int(it.autocontinue), it.param1,
                 it.param2, it.param3, it.param4, round(it.lat_deg * 1e7),
                 round(it.lon_deg * 1e7), it.alt_m, 0)
 
@@ -326,7 +341,7 @@ class Vehicle:
                     raise GcsError(f"mission upload timed out on {self.url}", 3)
                 if now - last_at > RESEND_S:  # silence: the item or the final ACK was lost
                     if last_seq is None:
-                        self.conn.mav.mission_count_send(*TARGET, n, 0)
+                        self.conn.mav.mission_count_send(*self.ids, n, 0)
                     else:
                         send_item(last_seq)
                     last_at = now
@@ -351,7 +366,7 @@ class Vehicle:
         included: see hauv.missionfile.split_home)."""
         self.last.pop("MISSION_COUNT", None)
         self.wait(lambda: "MISSION_COUNT" in self.last, "the mission count",
-                  each=lambda: self.conn.mav.mission_request_list_send(*TARGET, 0))
+                  each=lambda: self.conn.mav.mission_request_list_send(*self.ids, 0))
         n = self.last["MISSION_COUNT"].count
         got: dict[int, object] = {}
 
@@ -363,10 +378,11 @@ class Vehicle:
         try:
             for seq in range(n):
                 self.wait(lambda s=seq: s in got, f"mission item {seq}",
-                          each=lambda s=seq: self.conn.mav.mission_request_int_send(*TARGET, s, 0))
+                          each=lambda s=seq: self.conn.mav.mission_request_int_send(
+                              *self.ids, s, 0))
         finally:
             self.listeners.remove(take)
-        self.conn.mav.mission_ack_send(*TARGET, mav.MAV_MISSION_ACCEPTED, 0)
+        self.conn.mav.mission_ack_send(*self.ids, mav.MAV_MISSION_ACCEPTED, 0)
         return [msn.MissionItem(m.command, m.frame, m.param1, m.param2, m.param3, m.param4,
                                 m.x * 1e-7, m.y * 1e-7, m.z, bool(m.autocontinue))
                 for m in (got[s] for s in range(n))]
@@ -374,7 +390,7 @@ class Vehicle:
     def mission_clear(self) -> None:
         self.last.pop("MISSION_ACK", None)
         self.wait(lambda: "MISSION_ACK" in self.last, "the ack of the clear",
-                  each=lambda: self.conn.mav.mission_clear_all_send(*TARGET, 0))
+                  each=lambda: self.conn.mav.mission_clear_all_send(*self.ids, 0))
         ack = self.last["MISSION_ACK"]
         if ack.type != mav.MAV_MISSION_ACCEPTED:
             self.pump(0.1)

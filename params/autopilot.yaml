@@ -121,3 +121,6 @@ failsafe:
   EST_GPS_RESET_S:  {value: 5.0,   unit: s,     min: 0.5, max: 120.0, source: assumption, doc: "after refusing GPS this long the estimator resets its position to GPS"}
   FS_EKF_S:         {value: 1.0,   unit: s,     min: 0.1, max: 30.0,  source: assumption, doc: "GPS refused this long, or the barometer implausible (not fused) this long, or any estimate not finite, is estimator divergence"}
   FS_EKF_ACTION:    {value: 1,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "estimator divergence: 0 report, 1 LAND where it is, level, without the horizontal position (SURFACE under water)"}
+
+link:
+  MAV_SYS_ID:       {value: 1,     unit: "1",   min: 1,   max: 250,   source: assumption, doc: "the vehicle's MAVLink system id, as PX4's MAV_SYS_ID: hauv-autopilot --instance N starts with N + 1 (PX4's -i N), --sysid or a parameter file sets it; a set from a ground station is kept (--state-dir) and takes effect at the next start"}

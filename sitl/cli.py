@@ -71,6 +71,9 @@ def parser() -> argparse.ArgumentParser:
                          "and exit (0 only if it completed)")
     ap.add_argument("--instance", type=int, default=0, metavar="N",
                     help="vehicle N of several: every port plus 10*N (default 0)")
+    ap.add_argument("--sysid", type=int, default=None, metavar="ID",
+                    help="the vehicle's MAVLink system id (default: instance + 1, as PX4's "
+                         "-i N)")
     ap.add_argument("--speedup", type=float, default=None, metavar="S",
                     help="sim time per wall time: 1 real time (default), 0 as fast as "
                          "lockstep allows (the --demo default)")
@@ -110,8 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     auto = args.auto or args.demo
     speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)
+    sysid = args.instance + 1 if args.sysid is None else args.sysid
     for name, x, lo, hi in (("--instance", args.instance, 0, 99),
-                            ("--speedup", speedup, 0.0, 1000.0)):
+                            ("--speedup", speedup, 0.0, 1000.0), ("--sysid", sysid, 1, 250)):
         if not (math.isfinite(x) and lo <= x <= hi):
             print(f"hauv-sitl: {name} must be {lo:g} to {hi:g}", file=sys.stderr)
             return 2
@@ -136,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
                   speedup=speedup, seed=args.seed, outs=list(args.out),
                   state_dir=args.state_dir, params=args.params, world=args.world,
                   duration_s=args.duration, signing_key=args.signing_key,
-                  default_outs=not auto)
+                  default_outs=not auto, sysid=args.sysid)
     gcs_port = free_udp_port() if args.mission else None
     if gcs_port is not None:  # our own ground station, for the upload and the flight
         opt.outs.append(f"udp:127.0.0.1:{gcs_port}")
@@ -185,7 +189,9 @@ def banner(sitl: Sitl, speedup: float) -> str:
     else:
         ports = (f"  ground stations: only --out {' '.join(sitl.opt.outs[:-1]) or '(none)'} "
                  "(this run flies itself)\n")
-    return (f"hauv-sitl: instance {p.instance} running {pace}; Ctrl-C stops both processes\n"
+    sysid = p.instance + 1 if sitl.opt.sysid is None else sitl.opt.sysid
+    return (f"hauv-sitl: instance {p.instance} (system {sysid}) running {pace}; Ctrl-C stops "
+            "both processes\n"
             + ports +
             f"  simulator link: udp 127.0.0.1:{sitl.sim_port}; pids: hauv-autopilot "
             f"{sitl.autopilot.pid if sitl.autopilot else '-'}, hauv-sim "

@@ -88,6 +88,7 @@ class Options:
     sim_port: int | None = None  # None: 4560 + 10N; a headless run takes a free one
     cpu: int | None = None  # pin both processes to this CPU (the benchmark's arrangement)
     default_outs: bool = True  # also send to the instance's GCS and API ports (else: outs only)
+    sysid: int | None = None  # the autopilot's MAVLink system id (None: instance + 1)
 
 
 def claim_name(log_dir: Path, name: str) -> str:
@@ -145,6 +146,8 @@ class Sitl:
                f"udp:127.0.0.1:{self.recorder.port}", *parent]
         if not o.default_outs:
             cmd.append("--no-default-outs")
+        if o.sysid is not None:
+            cmd += ["--sysid", str(o.sysid)]
         for url in o.outs:
             cmd += ["--out", url]
         for flag, value in (("--state-dir", o.state_dir), ("--params", o.params),

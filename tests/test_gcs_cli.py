@@ -197,7 +197,7 @@ def test_params_set_get_save_load(sitl, tmp_path):
 def test_no_vehicle_times_out_with_a_reason(args):
     port = free_udp_port()  # an ephemeral port: no SITL instance sends there
     r = gcs_main("--connect", f"udpin:127.0.0.1:{port}", "--timeout", "1", *args)
-    fails(r, 3, f"timed out waiting for a heartbeat from system 1 on udpin:127.0.0.1:{port}")
+    fails(r, 3, f"timed out waiting for a heartbeat from a vehicle on udpin:127.0.0.1:{port}")
 
 
 def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):

@@ -34,7 +34,7 @@ from autopilot.loop import Autopilot, TickOutput
 from autopilot.statedir import StateDir
 from hauv.datagram import DatagramParser
 
-SYSID, COMPID = 1, 1
+COMPID = 1  # the autopilot; the system id is MAV_SYS_ID, read at start
 PEER_TIMEOUT_S = 10.0  # forget a ground station silent this long (wall clock)
 MAX_PEERS = 16  # ground stations answered at once besides --out (a flood of senders is capped)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
@@ -75,7 +75,8 @@ class GcsLink:
             sock.setblocking(False)
         self.sock = sock
         self.stage_timer: Callable[[str, float], None] | None = None  # ("telemetry", wall s)
-        self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
+        self.sysid = int(ap.v["MAV_SYS_ID"])  # fixed for the run, as PX4's (a set: next start)
+        self.mav = mavlink.MAVLink(None, srcSystem=self.sysid, srcComponent=COMPID)
         self.mav.robust_parsing = True
         self._parser = DatagramParser(self.mav)
         self.signing = signing.Guard(self.mav, key) if key is not None else None
@@ -244,7 +245,7 @@ class GcsLink:
             self.statustext(r.warning, mavlink.MAV_SEVERITY_WARNING, to=addr)
 
     def _for_us(self, m, component: bool = True) -> bool:
-        if getattr(m, "target_system", SYSID) not in (0, SYSID):
+        if getattr(m, "target_system", self.sysid) not in (0, self.sysid):
             return False
         return not component or getattr(m, "target_component", COMPID) in (0, COMPID)
 
@@ -314,7 +315,7 @@ class GcsLink:
             if why:
                 self.statustext(why, mavlink.MAV_SEVERITY_WARNING)
             self.after_command()
-        elif mid == mavlink.MAVLINK_MSG_ID_MANUAL_CONTROL and m.target in (0, SYSID):
+        elif mid == mavlink.MAVLINK_MSG_ID_MANUAL_CONTROL and m.target in (0, self.sysid):
             commands.manual_control(self.ap.commander, st, m)
         elif (mid in (mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED,
                       mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT)

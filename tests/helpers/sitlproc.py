@@ -86,17 +86,23 @@ def exit_code(p: subprocess.Popen, grace_s: float = 10.0) -> int:
 
 class Sitl:
     """`hauv-sitl --instance N` as a process; its children's PIDs come from its banner so
-    that they can be ended too if it cannot end them itself."""
+    that they can be ended too if it cannot end them itself. The vehicle is system `sysid`
+    (1: the tests' ground stations address system 1), or with None hauv-sitl's default,
+    N + 1."""
 
-    def __init__(self, log_dir: Path, *extra: str, speedup: float = 1.0) -> None:
+    def __init__(self, log_dir: Path, *extra: str, speedup: float = 1.0,
+                 sysid: int | None = 1) -> None:
         self.instance = free_instance()
         self.ports = Ports(self.instance)
         self.log_dir = log_dir
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "sitl.cli", "--instance", str(self.instance), "--speedup",
-             f"{speedup:g}", "--log-dir", str(log_dir), *extra],
+             f"{speedup:g}", "--log-dir", str(log_dir),
+             *([] if sysid is None else ["--sysid", str(sysid)]), *extra],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines = Lines(self.proc)
+        head = self.lines.expect(r"^hauv-sitl: instance \d+ \(system (\d+)\)", 30.0)
+        self.sysid = int(head.group(1))  # as the banner says
         m = self.lines.expect(r"pids: hauv-autopilot (\d+), hauv-sim (\d+)", 30.0)
         self.child_pids = [int(m.group(1)), int(m.group(2))]
 

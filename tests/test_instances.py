@@ -1,0 +1,68 @@
+"""Three hauv-sitl instances at once, as PX4's `-i N`: each vehicle is system N + 1 and each
+instance's ground-station port hears that one system only; all three also send to one shared
+port (`--out`), where a ground station hears the three and commands one by its system id, and
+only that one changes."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import development as mav
+
+from gcs.client import Vehicle
+from hauv.ports import Ports
+from sitl.launcher import free_udp_port
+from tests.helpers.sitlproc import Sitl
+
+pytestmark = pytest.mark.sitl
+
+
+def systems_heard(port: int, seconds: float) -> set[int]:
+    """The system ids of the autopilot heartbeats arriving on a loopback port."""
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="development")
+    heard: set[int] = set()
+    end = time.monotonic() + seconds
+    try:
+        while time.monotonic() < end:
+            m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
+            if m is not None and m.autopilot != mav.MAV_AUTOPILOT_INVALID:
+                heard.add(m.get_srcSystem())
+    finally:
+        conn.close()
+    return heard
+
+
+def test_three_instances_are_three_systems_and_a_command_moves_only_its_own(tmp_path):
+    shared = free_udp_port()
+    sitls: list[Sitl] = []
+    try:
+        for k in range(3):
+            sitls.append(Sitl(tmp_path / f"run{k}", "--out", f"udp:127.0.0.1:{shared}",
+                              sysid=None))
+        ids = {s.instance: s.instance + 1 for s in sitls}
+        for s in sitls:
+            assert s.sysid == ids[s.instance]  # the banner's
+            assert systems_heard(Ports(s.instance).gcs, 2.5) == {ids[s.instance]}
+        assert systems_heard(shared, 2.5) == set(ids.values())
+        # on the shared port, a parameter set addressed to the middle one
+        a, b, c = sorted(ids)
+        v = Vehicle(f"udpin:127.0.0.1:{shared}", timeout_s=20.0, sysid=ids[b])
+        try:
+            v.connect()
+            assert v.param_set("HGT_KP", 1.35) == pytest.approx(1.35)
+        finally:
+            v.close()
+        for n in (a, b, c):
+            own = Vehicle(f"udpin:127.0.0.1:{Ports(n).gcs}", timeout_s=20.0)
+            try:
+                own.connect()
+                assert own.ids[0] == ids[n]
+                assert own.param_get("HGT_KP") == pytest.approx(1.35 if n == b else 1.2), n
+            finally:
+                own.close()
+    finally:
+        for s in sitls:
+            s.close()
+
