@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
+from sim.truthlog import read
 from sitl.harness import last_row
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -66,10 +67,12 @@ def test_readme_example_passes_in_parallel_and_a_failure_shows_the_logs(tmp_path
     assert len(listens) == 2, listens
     (a0, a1), (b0, b1) = (span_s(t) for t in tlogs)
     assert max(a0, b0) < min(a1, b1), "the two tests did not run at the same time"
-    # the example's own checks held: it went under and came back to the pad
+    # the example went under and came back to stand on the pad (its truth's last row can
+    # still say armed: the SITL ends as soon as the ground station has seen the disarm)
     example = next(t for t in tlogs if "dive_and_back" in str(t))
     row = last_row(example.parent / "sitl-truth.csv")
-    assert row is not None and row["armed"] == 0 and abs(row["up_m"]) < 0.5
+    assert row is not None and abs(row["up_m"] - 0.23) < 0.05, row
+    assert min(read(example.parent / "sitl-truth.csv")["up_m"]) < -0.7
 
 
 def test_marker_options_merge_nearest_last_and_refuse_unknown_names(pytester):
