@@ -8,7 +8,9 @@ name, a value); 3 when the vehicle does not answer in time. One line on stderr s
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -260,7 +262,10 @@ def cmd_log(a) -> None:
     except ImportError:
         raise GcsError('log plot needs matplotlib: pip install -e ".[plot]"', 2) from None
     out = a.output or str(Path(a.tlog).with_suffix(".png"))
-    tlogview.plot(flight, out, f"{Path(a.tlog).name}: the ground station's view")
+    try:
+        tlogview.plot(flight, out, f"{Path(a.tlog).name}: the ground station's view")
+    except ValueError as exc:  # matplotlib: a format it cannot write
+        raise GcsError(f"{out}: {exc}", 2) from None
     _say(out)
 
 
@@ -358,6 +363,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hauv-gcs: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (`hauv-gcs param list | head`): done
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except OSError as exc:  # a file it was told to write (download, save, plot)
+        where = exc.filename if exc.filename else "the output"
+        print(f"hauv-gcs: cannot write {where}: {exc.strerror}", file=sys.stderr)
+        return 2
     return 0
 
 

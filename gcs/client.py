@@ -65,6 +65,8 @@ class Vehicle:
                                                    dialect="development")
         except OSError as exc:
             raise GcsError(f"cannot open {url}: {exc.strerror}", 2) from None
+        except (OverflowError, ValueError) as exc:  # a port out of range, a malformed address
+            raise GcsError(f"cannot open {url}: {exc}", 2) from None
         self.conn.mav.robust_parsing = True
         if key is not None:  # the vehicle's unsigned or badly signed messages are counted
             signing.setup(self.conn.mav, key, lambda _mav, _msg_id: False,

@@ -16,6 +16,7 @@ import argparse
 import math
 import signal
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -115,7 +116,10 @@ def main(argv: list[str] | None = None) -> int:
     speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)
     sysid = args.instance + 1 if args.sysid is None else args.sysid
     for name, x, lo, hi in (("--instance", args.instance, 0, 99),
-                            ("--speedup", speedup, 0.0, 1000.0), ("--sysid", sysid, 1, 250)):
+                            ("--speedup", speedup, 0.0, 1000.0), ("--sysid", sysid, 1, 250),
+                            ("--duration", 1.0 if args.duration is None else args.duration,
+                             1e-3, 1e9),
+                            ("--timeout", args.timeout, 1e-3, 1e9)):
         if not (math.isfinite(x) and lo <= x <= hi):
             print(f"hauv-sitl: {name} must be {lo:g} to {hi:g}", file=sys.stderr)
             return 2
@@ -131,6 +135,14 @@ def main(argv: list[str] | None = None) -> int:
         key = load_key(args.signing_key) if args.signing_key else None
     except ValueError as exc:
         print(f"hauv-sitl: {exc}", file=sys.stderr)
+        return 2
+    try:  # before anything starts: a folder it can write
+        Path(args.log_dir).mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=args.log_dir):
+            pass
+    except OSError as exc:
+        print(f"hauv-sitl: cannot write logs in --log-dir {args.log_dir}: {exc.strerror}",
+              file=sys.stderr)
         return 2
     stamp = time.strftime("%Y%m%d-%H%M%S")
     name = "demo" if args.demo else (Path(args.mission).stem if auto else "sitl")

@@ -212,3 +212,30 @@ def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):
     junk.write_bytes(b"not a tlog at all" * 10)
     for action in ("summary", "plot"):
         fails(gcs_main("log", action, str(junk)), 2, "no MAVLink")
+
+
+class GonePipe(io.StringIO):
+    """Standard output whose reader leaves after the first line (`| head -1`)."""
+
+    def write(self, text: str) -> int:
+        if "\n" in self.getvalue():
+            raise BrokenPipeError(32, "Broken pipe")
+        return super().write(text)
+
+
+def test_bad_outputs_and_addresses_are_one_line_and_an_exit_code(sitl, tmp_path):
+    tlog = next(sitl.log_dir.glob("*.tlog"))
+    gone = tmp_path / "gone" / "x"  # a folder that does not exist
+    fails(gcs(sitl, "mission", "download", f"{gone}.yaml"), 2,
+          f"cannot write {gone}.yaml: No such file or directory")
+    fails(gcs(sitl, "param", "save", f"{gone}.parm"), 2,
+          f"cannot write {gone}.parm: No such file or directory")
+    fails(gcs_main("log", "plot", str(tlog), "-o", f"{gone}.png"), 2, "No such file or directory")
+    fails(gcs_main("log", "plot", str(tlog), "-o", str(tmp_path / "x.txt")), 2,
+          "not supported")
+    fails(gcs_main("--connect", "udpin:127.0.0.1:99999", "status"), 2,
+          "cannot open udpin:127.0.0.1:99999: bind(): port must be 0-65535")
+    out, err = GonePipe(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = gcs_cli.main(["--connect", f"udpin:127.0.0.1:{sitl.ports.gcs}", "param", "list"])
+    assert code == 0 and err.getvalue() == "" and len(out.getvalue().splitlines()) == 1

@@ -118,3 +118,13 @@ def test_a_port_in_use_and_bad_flags_are_named(tmp_path):
     assert r.returncode == 2 and "no such file" in r.stderr
     r = sitl("--instance", "120", timeout_s=60)
     assert r.returncode == 2 and "--instance must be 0 to 99" in r.stderr
+    a_file = tmp_path / "a-file"
+    a_file.write_text("")
+    for flags, said in ((["--log-dir", str(a_file)], "cannot write logs in --log-dir"),
+                        (["--log-dir", "/proc/no-such-dir"], "cannot write logs in --log-dir"),
+                        (["--duration", "-1"], "--duration must be"),
+                        (["--timeout", "-5"], "--timeout must be"),
+                        (["--sysid", "0"], "--sysid must be 1 to 250")):
+        r = sitl(*flags, "--instance", str(n), timeout_s=60)  # refused before any start
+        assert r.returncode == 2 and said in r.stderr and "Traceback" not in r.stderr, flags
+        assert len(r.stderr.strip().splitlines()) == 1, r.stderr
