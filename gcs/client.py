@@ -37,6 +37,11 @@ def result_name(result: int) -> str:
         else str(result)
 
 
+def param_error_name(error: int) -> str:
+    e = mav.enums["MAV_PARAM_ERROR"]
+    return e[error].name if error in e else str(error)
+
+
 def mission_result_name(result: int) -> str:
     e = mav.enums["MAV_MISSION_RESULT"]
     return e[result].name if result in e else str(result)
@@ -276,31 +281,51 @@ class Vehicle:
         return [got[i] for i in range(count[0])]
 
     def param_get(self, name: str) -> float:
-        """GcsError (exit 2) if the vehicle says it has no such parameter."""
+        """GcsError (exit 2) if the vehicle says it has no such parameter (PARAM_ERROR, or
+        its STATUSTEXT from a vehicle without PARAM_ERROR)."""
         self.last.pop("PARAM_VALUE", None)
+        self.last.pop("PARAM_ERROR", None)
         seen = len(self.texts)
         unknown = f"Param: no {name}"
-        self.wait(lambda: self.last.get("PARAM_VALUE") is not None and
-                  self.last["PARAM_VALUE"].param_id == name or unknown in self.texts[seen:],
+        self.wait(lambda: self._param_answer(name) or unknown in self.texts[seen:],
                   f"parameter {name}",
                   each=lambda: self.conn.mav.param_request_read_send(*self.ids, name.encode(), -1))
         if "PARAM_VALUE" not in self.last or self.last["PARAM_VALUE"].param_id != name:
             raise GcsError(f"no parameter {name}", 2)
         return self.last["PARAM_VALUE"].param_value
 
+    def _param_answer(self, name: str) -> bool:
+        """A PARAM_VALUE or PARAM_ERROR of `name` has come (PARAM_VALUE last, if both)."""
+        value, error = self.last.get("PARAM_VALUE"), self.last.get("PARAM_ERROR")
+        return (value is not None and value.param_id == name) or (
+            error is not None and error.param_id == name)
+
     def param_set(self, name: str, value: float) -> float:
-        """Set and wait for the echo; GcsError with the vehicle's reason if it was refused."""
+        """Set and wait for the echo; GcsError with the vehicle's reason if it was refused
+        (exit 2 for a name it does not have)."""
         seen = len(self.texts)
         self.last.pop("PARAM_VALUE", None)
-        self.wait(lambda: self.last["PARAM_VALUE"].param_id == name, f"the echo of {name}",
+        self.last.pop("PARAM_ERROR", None)
+        self.wait(lambda: self._param_answer(name), f"the echo of {name}",
                   each=lambda: self.conn.mav.param_set_send(*self.ids, name.encode(), value,
                                                             mav.MAV_PARAM_TYPE_REAL32))
-        echoed = self.last["PARAM_VALUE"].param_value
-        if not math.isclose(echoed, value, rel_tol=1e-6, abs_tol=1e-7):
-            self.pump(0.1)
-            why = [t for t in self.texts[seen:] if "Param" in t or "Signing" in t]
-            raise GcsError(f"{name} refused (still {echoed:g})" + (f": {why[-1]}" if why else ""))
-        return echoed
+        held = self.last.get("PARAM_VALUE")
+        if held is not None and held.param_id == name and math.isclose(
+                held.param_value, value, rel_tol=1e-6, abs_tol=1e-7):
+            return held.param_value
+        self.pump(0.1)  # a refusal: the value in force, PARAM_ERROR and the reason, in turn
+        why = [t for t in self.texts[seen:] if "Param" in t or "Signing" in t]
+        reason = f": {why[-1]}" if why else ""
+        error = self.last.get("PARAM_ERROR")
+        kind = (f": {param_error_name(error.error)}" if error is not None
+                and error.param_id == name else "")
+        if error is not None and error.param_id == name and \
+                error.error == mav.MAV_PARAM_ERROR_DOES_NOT_EXIST:
+            raise GcsError(f"no parameter {name}{kind}", 2)
+        held = self.last.get("PARAM_VALUE")
+        still = (f" (still {held.param_value:g})" if held is not None and held.param_id == name
+                 else "")
+        raise GcsError(f"{name} refused{still}{kind}{reason}")
 
     # missions
     def mission_upload(self, items: list[msn.MissionItem] | tuple[msn.MissionItem, ...],

@@ -7,6 +7,7 @@ import contextlib
 import io
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -174,8 +175,13 @@ def test_mission_show_clear_start_and_refusals(sitl, tmp_path):
 def test_params_set_get_save_load(sitl, tmp_path):
     assert ok(gcs(sitl, "param", "get", "HGT_KP")).split() == ["HGT_KP", "1.2"]
     assert ok(gcs(sitl, "param", "set", "HGT_KP", "1.35")).split() == ["HGT_KP", "1.35"]
-    fails(gcs(sitl, "param", "set", "HGT_KP", "999"), 1, "refused (still 1.35): Param refused")
+    fails(gcs(sitl, "param", "set", "HGT_KP", "999"), 1,
+          "HGT_KP refused (still 1.35): MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE: Param refused")
     fails(gcs(sitl, "param", "get", "NOPE"), 2, "no parameter NOPE")
+    t0 = time.monotonic()  # PARAM_ERROR: at once, not after the --timeout
+    fails(gcs(sitl, "param", "set", "NOPE", "1"), 2,
+          "no parameter NOPE: MAV_PARAM_ERROR_DOES_NOT_EXIST")
+    assert time.monotonic() - t0 < 3.0
     listed = ok(gcs(sitl, "param", "list", "CUT_*")).splitlines()
     assert len(listed) == 6 and all(x.startswith("CUT_") for x in listed)
     for ext in (".parm", ".params"):

@@ -8,6 +8,7 @@ import importlib.util
 import math
 import struct
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -69,11 +70,13 @@ async def session(grpc_port: int) -> dict:
     out["kp_before"] = await asyncio.wait_for(drone.param.get_param_float("HGT_KP"), 10)
     await asyncio.wait_for(drone.param.set_param_float("HGT_KP", 1.1), 10)
     out["kp_after"] = await asyncio.wait_for(drone.param.get_param_float("HGT_KP"), 10)
+    t0 = time.monotonic()
     try:
         await asyncio.wait_for(drone.param.set_param_float("HGT_KP", 1e6), 10)
         out["refused"] = None
     except Exception as exc:  # noqa: BLE001 - the refusal is what is wanted
-        out["refused"] = type(exc).__name__
+        out["refused"] = f"{type(exc).__name__}: {exc}"
+    out["refused_s"] = time.monotonic() - t0
     out["kp_kept"] = await asyncio.wait_for(drone.param.get_param_float("HGT_KP"), 10)
 
     await asyncio.wait_for(drone.action.set_takeoff_altitude(1.5), 10)
@@ -179,7 +182,10 @@ def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
         assert f32(a.param1) == f32(b.param1)
     assert back[2].z == pytest.approx(-1.25)
     assert out["kp_before"] == pytest.approx(1.2) and out["kp_after"] == pytest.approx(1.1)
+    print(f"refused set_param_float: {out['refused']} after {out['refused_s']:.2f} s")
     assert out["refused"] is not None and out["kp_kept"] == pytest.approx(1.1)
+    # PARAM_ERROR: a specific error at once, not five resends and a timeout
+    assert "VALUE_OUT_OF_RANGE" in out["refused"] and out["refused_s"] < 1.0
     assert out["up_m"] > 1.3 and all(abs(h - 1.5) < 0.3 for h in out["goto_up_m"])
     assert abs(out["landed_m"]) < 0.5  # on the pool floor would be -3 m
     log = sitl.log("autopilot")

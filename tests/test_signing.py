@@ -336,7 +336,8 @@ def test_sitl_and_hauv_gcs_with_and_without_the_key(tmp_path):
         r = gcs("param", "set", "CUT_BAND_M", "0.1", key=keyfile)
         assert r.returncode == 0 and "CUT_BAND_M 0.1" in r.stdout, r.stderr
         fails(gcs("param", "set", "CUT_BAND_M", "0.12"), 1,
-              "CUT_BAND_M refused (still 0.1): Signing: unsigned PARAM_SET refused")
+              "CUT_BAND_M refused (still 0.1): MAV_PARAM_ERROR_PERMISSION_DENIED: Signing: "
+              "unsigned PARAM_SET refused")
         assert "CUT_BAND_M 0.1\n" in gcs("param", "get", "CUT_BAND_M").stdout  # reads: open
         fails(gcs("arm"), 1,
               "COMPONENT_ARM_DISARM: MAV_RESULT_DENIED: Signing: unsigned COMMAND_LONG refused")

@@ -222,7 +222,7 @@ class GcsLink:
             msgs, refused = self.signing.admit(good)
             for m in refused:
                 if self._for_us(m):
-                    self._answer(self.signing.refuse(m, addr), addr)
+                    self._answer(self.signing.refuse(m, addr), m, addr)
         if msgs:  # a ground station: answer it from now on
             if addr not in self.peers and len(self.peers) >= MAX_PEERS:
                 del self.peers[min(self.peers, key=self.peers.__getitem__)]  # the stalest
@@ -233,14 +233,14 @@ class GcsLink:
             except (ValueError, TypeError, OverflowError):
                 self.bad_datagrams += 1  # a field the handler could not take: dropped
 
-    def _answer(self, r: signing.Refusal | None, addr) -> None:
-        """The refusal owed to the sender of a message the signing guard refused."""
+    def _answer(self, r: signing.Refusal | None, m, addr) -> None:
+        """The refusal owed to the sender of message m, which the signing guard refused."""
         if r is None:
             return
         if r.ack is not None:
             self._send(r.ack, to=addr)
         if r.param_id is not None:
-            self.params.in_force(r.param_id, addr)
+            self.params.in_force(m, addr)  # and PARAM_ERROR PERMISSION_DENIED
         if r.warning is not None:
             self.statustext(r.warning, mavlink.MAV_SEVERITY_WARNING, to=addr)
 

@@ -3,7 +3,9 @@
 Every value goes out as REAL32. A set goes to the autopilot's one parameter table, which puts it
 in force at once everywhere, and is kept in the state dir; or it is refused with the reason. The
 echoed PARAM_VALUE carries the value in force either way (a new value to every ground station, a
-refusal to its sender only), as PX4 and ArduPilot answer.
+refusal to its sender only), as PX4 and ArduPilot answer. A refusal, and a read or set of a name
+we do not have, is also answered with PARAM_ERROR (DOES_NOT_EXIST, VALUE_OUT_OF_RANGE, or
+PERMISSION_DENIED for an unsigned write to a signing vehicle), so a client can tell at once.
 """
 
 from __future__ import annotations
@@ -39,11 +41,20 @@ class ParamService:
             name.encode(), self.table.value(name), mavlink.MAV_PARAM_TYPE_REAL32,
             len(self.table), i)
 
-    def in_force(self, raw_name: str | bytes, addr) -> None:
-        """The value in force to the sender of a refused set, if the name is ours."""
-        name = param_name(raw_name)
+    def error(self, m, name: str, index: int, error: int, addr) -> None:
+        """PARAM_ERROR to the sender of m (its system and component as the target)."""
+        self._send(mavlink.MAVLink_param_error_message(
+            m.get_srcSystem(), m.get_srcComponent(), name.encode()[:16], index, error), to=addr)
+
+    def in_force(self, m, addr, error: int = mavlink.MAV_PARAM_ERROR_PERMISSION_DENIED) -> None:
+        """The value in force and PARAM_ERROR to the sender of a refused set m."""
+        name = param_name(m.param_id)
         if name in self.table.decls:
-            self._send(self.value_message(self.table.index(name)), to=addr)
+            i = self.table.index(name)
+            self._send(self.value_message(i), to=addr)
+            self.error(m, name, i, error, addr)
+        else:
+            self.error(m, name, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST, addr)
 
     def on_request_list(self, addr) -> None:
         for i in range(len(self.table)):
@@ -57,6 +68,7 @@ class ParamService:
             self._send(self.value_message(i), to=addr)
         else:
             self._say(f"Param: no {name or m.param_index}", mavlink.MAV_SEVERITY_WARNING)
+            self.error(m, name, m.param_index, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST, addr)
 
     def on_set(self, m, addr) -> None:
         name, value = param_name(m.param_id), m.param_value
@@ -70,7 +82,7 @@ class ParamService:
                 except OSError as exc:
                     self._say(f"Param: {name} set, not saved: {exc.strerror}",
                               mavlink.MAV_SEVERITY_ERROR)
-        else:
-            self._say(f"Param refused: {why}", mavlink.MAV_SEVERITY_WARNING)
-        if name in self.table.decls:
-            self._send(self.value_message(self.table.index(name)), to=None if ok else addr)
+            self._send(self.value_message(self.table.index(name)), to=None)
+            return
+        self._say(f"Param refused: {why}", mavlink.MAV_SEVERITY_WARNING)
+        self.in_force(m, addr, mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE)
