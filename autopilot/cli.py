@@ -144,7 +144,9 @@ def main(argv: list[str] | None = None) -> int:
         saved = state.load_params() if state else {}
         ap = Autopilot(paramtable.load(overrides, saved), ground_truth=args.ground_truth)
         if args.mission:
-            ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
+            r = ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
+            if not r.ok:
+                raise ValueError(f"{args.mission}: {r.reason}")
         elif state is not None:
             from autopilot.statedir import StateError
             try:
@@ -152,8 +154,11 @@ def main(argv: list[str] | None = None) -> int:
             except StateError as exc:  # damaged: say so and start without it, keeping the file
                 print(f"hauv-autopilot: the kept mission is not used: {exc}", file=sys.stderr)
                 kept = None
-            if kept is not None:
-                ap.commander.set_mission(kept)
+            r = ap.commander.set_mission(kept) if kept is not None else None
+            if r is not None and not r.ok:
+                print(f"hauv-autopilot: the kept mission is not used: {r.reason}",
+                      file=sys.stderr)
+            elif kept is not None:
                 print(f"hauv-autopilot: mission of {len(kept)} items from {state.mission_file}",
                       file=sys.stderr)
         try:

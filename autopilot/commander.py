@@ -270,6 +270,8 @@ class Commander:
             height_m = self.v["TKOFF_ALT_M"]
         if not (math.isfinite(height_m) and 0.3 <= height_m <= 100.0):
             return Reply(False, "Takeoff: altitude must be 0.3 to 100 m above the surface")
+        if (why := prearm.outside_fences(height_m, self.v)) is not None:
+            return Reply(False, f"Takeoff: {why}")
         if not self.armed:
             return Reply(False, "Takeoff: not armed")
         if self.mode is not GUIDED:
@@ -298,10 +300,8 @@ class Commander:
             return Reply(False, "Goto: give north and east, or neither")
         if height_m < -self.site.max_depth_m:
             return Reply(False, "Goto: below the pool floor")
-        v = self.v
-        if v["FENCE_ENABLE"] and not -v["FENCE_DEPTH_M"] <= height_m <= v["FENCE_ALT_M"]:
-            return Reply(False, f"Goto: {abs(height_m):g} m is beyond the "
-                                f"{'altitude' if height_m > 0 else 'depth'} fence")
+        if (why := prearm.outside_fences(height_m, self.v)) is not None:
+            return Reply(False, f"Goto: {why}")
         n, e = st.pos_ne_m if math.isnan(north_m) else (north_m, east_m)
         if math.hypot(n, e) > m.MAX_RANGE_M:
             return Reply(False, f"Goto: {math.hypot(n, e):.0f} m from home, beyond "
@@ -344,9 +344,13 @@ class Commander:
         self._pilot = pilot
 
     def set_mission(self, mission: m.Mission) -> Reply:
-        """Replace the mission (already validated); refused while AUTO flies it."""
+        """Replace the mission (already validated); refused while AUTO flies it, or with an
+        item outside the fences (the first named)."""
         if self.mode is AUTO and self.armed and not self.landed:
             return Reply(False, "Mission: AUTO is flying the current one; change mode first")
+        if outside := prearm.mission_fence_failures(mission, self.site, self.v):
+            more = f" (and {len(outside) - 1} more)" if len(outside) > 1 else ""
+            return Reply(False, f"Mission: {outside[0]}{more}")
         self.mission, self.mission_seq, self.runner = mission, 0, None
         return OK
 

@@ -97,22 +97,38 @@ def param_failures(v: Mapping[str, Any]) -> list[str]:
     return out
 
 
-def mission_failures(mission: m.Mission, site: m.Site, v: Mapping[str, Any]) -> list[str]:
-    """What stops AUTO flying this mission: none loaded, or an item beyond a fence."""
-    if not mission.items:
-        return ["AUTO has no mission"]
+def outside_fences(height_m: float, v: Mapping[str, Any]) -> str | None:
+    """Why a target height_m (m above the surface, < 0 a depth) is not inside the fences less
+    FENCE_MARGIN_M (an overshoot must not breach them); None inside, or with the fences off.
+    The one rule for takeoff, goto, reposition, every mission item and the arming check."""
     if not v["FENCE_ENABLE"]:
-        return []
+        return None
+    margin = v["FENCE_MARGIN_M"]
+    if height_m > v["FENCE_ALT_M"] - margin:
+        return (f"{height_m:.1f} m high, not inside FENCE_ALT_M {v['FENCE_ALT_M']:g} m less "
+                "FENCE_MARGIN_M (the altitude fence)")
+    if -height_m > v["FENCE_DEPTH_M"] - margin:
+        return (f"{-height_m:.2f} m deep, not inside FENCE_DEPTH_M {v['FENCE_DEPTH_M']:g} m "
+                "less FENCE_MARGIN_M (the depth fence)")
+    return None
+
+
+def mission_fence_failures(mission: m.Mission, site: m.Site, v: Mapping[str, Any]
+                           ) -> list[str]:
+    """Every item of the mission with a target outside the fences, by its wire number."""
     out = []
-    margin = v["FENCE_MARGIN_M"]  # as for the parameters: an overshoot must not breach it
     for seq, item in enumerate(mission.items):
         if item.command not in m.POSITIONAL or m.is_here(item):
             continue
-        h = m.local_target(item, site)[2]
-        if h > v["FENCE_ALT_M"] - margin:
-            out.append(f"mission item {seq + mission.wire_offset}: {h:.1f} m high, not "
-                       f"inside FENCE_ALT_M {v['FENCE_ALT_M']:g} m less FENCE_MARGIN_M")
-        elif -h > v["FENCE_DEPTH_M"] - margin:
-            out.append(f"mission item {seq + mission.wire_offset}: {-h:.2f} m deep, not "
-                       f"inside FENCE_DEPTH_M {v['FENCE_DEPTH_M']:g} m less FENCE_MARGIN_M")
+        why = outside_fences(m.local_target(item, site)[2], v)
+        if why is not None:
+            out.append(f"mission item {seq + mission.wire_offset}: {why}")
     return out
+
+
+def mission_failures(mission: m.Mission, site: m.Site, v: Mapping[str, Any]) -> list[str]:
+    """What stops AUTO flying this mission: none loaded, or an item beyond a fence (checked
+    at the upload too; here again, as the fences may have changed since)."""
+    if not mission.items:
+        return ["AUTO has no mission"]
+    return mission_fence_failures(mission, site, v)

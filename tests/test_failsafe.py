@@ -193,21 +193,37 @@ def test_param_consistency_checks():
     assert prearm.param_failures(values(FENCE_ENABLE=0, RTL_ALT_M=12.0)) == []
 
 
-def test_a_mission_beyond_a_fence_cannot_be_flown_in_auto():
+def test_one_fence_rule_for_takeoff_goto_every_mission_item_and_the_arming():
+    """Checked when a target arrives, with the reason, and again at the arming (the fences
+    may have changed since the upload)."""
     site = m.site_from_values(V)
     lat, lon = m.from_local(4.0, 0.0, site)
     deep = m.Mission((m.MissionItem(m.NAV_TAKEOFF, alt_m=1.5),
                       m.MissionItem(m.NAV_WAYPOINT, m.FRAME_GLOBAL_RELATIVE_ALT_INT,
-                                    lat_deg=lat, lon_deg=lon, alt_m=-2.8)))
-    (why,) = prearm.mission_failures(deep, site, V)
-    assert why == ("mission item 1: 2.80 m deep, not inside FENCE_DEPTH_M 2.5 m less "
-                   "FENCE_MARGIN_M")
+                                    lat_deg=lat, lon_deg=lon, alt_m=-2.4)))
     c = Commander(V)
     c.ready = True
-    c.set_mission(deep)
+    why = ("mission item 1: 2.40 m deep, not inside FENCE_DEPTH_M 2.5 m less FENCE_MARGIN_M "
+           "(the depth fence)")
+    assert prearm.mission_failures(deep, site, V) == [why]
+    before = c.mission
+    r = c.set_mission(deep)  # refused at the upload, the old mission kept
+    assert not r.ok and r.reason == f"Mission: {why}" and c.mission is before
     st = VehicleState(1.0, (0.0, 0.0), (0.0, 0.0), 0.23, 0.0, 0.0, 0.0, True)
+    assert c.arm(st).ok
+    r = c.takeoff(50.0, st)
+    assert not r.ok and r.reason == ("Takeoff: 50.0 m high, not inside FENCE_ALT_M 10 m less "
+                                     "FENCE_MARGIN_M (the altitude fence)")
+    assert c.guided_target is None or c.guided_target[2] != 50.0
+    r = c.goto(4.0, 0.0, 9.9, st)
+    assert not r.ok and "not inside FENCE_ALT_M" in r.reason  # within the fence, not its margin
+    assert c.takeoff(9.5, st).ok and c.disarm(st).ok
+    # uploaded inside the fences, then the fence moved: the arming refuses it
+    c.v = dict(V, FENCE_DEPTH_M=3.0)
+    assert c.set_mission(deep).ok
+    c.v = V
     r = c.start_mission(st)
-    assert not r.ok and r.reason == f"Arm: {why}" and not c.armed and c.mode.name == "GUIDED"
+    assert not r.ok and r.reason == f"Arm: {why}" and not c.armed
 
 
 def test_a_failsafe_mode_is_not_replaced_by_a_weaker_one():

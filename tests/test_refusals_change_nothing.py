@@ -59,14 +59,22 @@ def test_a_refused_reposition_leaves_rtl_land_and_the_target_as_they_were():
 
 def test_a_refused_mission_start_keeps_the_mode_it_was_flying():
     f = flying()
-    items = [(mav.MAV_CMD_NAV_WAYPOINT, 2.0, 0.0, 1.5), (mav.MAV_CMD_NAV_WAYPOINT, 0, 0, 20.0)]
-    f.send(f.g.mission_count_encode(1, 1, len(items), 0))
-    for seq, (cmd, n, _e, h) in enumerate(items):
-        f.send(f.g.mission_item_int_encode(
-            1, 1, seq, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd, 0, 1, 0, 0, 0, 0,
-            round((HOME[0] + math.degrees(n / 6378137.0)) * 1e7), round(HOME[1] * 1e7), h, 0))
-    assert f.of("MISSION_ACK")[-1].type == mav.MAV_MISSION_ACCEPTED  # over the fence: AUTO
-    assert f.c.set_mode("RTL", f.ap.state).ok  # would refuse it, as MISSION_START must
+
+    def upload(top_m: float) -> int:
+        items = [(mav.MAV_CMD_NAV_WAYPOINT, 2.0, 0.0, 1.5),
+                 (mav.MAV_CMD_NAV_WAYPOINT, 0, 0, top_m)]
+        f.send(f.g.mission_count_encode(1, 1, len(items), 0))
+        for seq, (cmd, n, _e, h) in enumerate(items):
+            f.send(f.g.mission_item_int_encode(
+                1, 1, seq, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd, 0, 1, 0, 0, 0, 0,
+                round((HOME[0] + math.degrees(n / 6378137.0)) * 1e7), round(HOME[1] * 1e7), h,
+                0))
+        return f.of("MISSION_ACK")[-1].type
+
+    assert upload(20.0) == mav.MAV_MISSION_DENIED  # over the fence: refused as it arrives
+    assert upload(5.0) == mav.MAV_MISSION_ACCEPTED
+    assert f.ap.params.set("FENCE_ALT_M", 4.0)[0]  # and now the fence is below an item
+    assert f.c.set_mode("RTL", f.ap.state).ok  # AUTO would refuse it, as MISSION_START must
     rtl = f.c.behaviour
     f.send(f.g.command_long_encode(1, 1, mav.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0))
     assert ack(f, mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_DENIED
