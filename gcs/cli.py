@@ -249,6 +249,8 @@ def cmd_param(v: Vehicle, a) -> None:
 # logs (no vehicle)
 def cmd_log(a) -> None:
     from gcs import tlogview
+    if not Path(a.tlog).is_file():
+        raise GcsError(f"{a.tlog}: no such file", 2)
     try:
         flight = tlogview.read(a.tlog)
     except (OSError, ValueError) as exc:

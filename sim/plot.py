@@ -94,6 +94,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hauv-sim plot: {args.log}: no rows", file=sys.stderr)
         return 2
     out = args.output or str(Path(args.log).with_suffix(".png"))
-    plot(log, out, args.title)
+    try:
+        plot(log, out, args.title)
+    except OSError as exc:
+        print(f"hauv-sim plot: cannot write {out}: {exc.strerror}", file=sys.stderr)
+        return 2
+    except ValueError as exc:  # matplotlib: a format it cannot write
+        print(f"hauv-sim plot: {out}: {exc}", file=sys.stderr)
+        return 2
     print(out)
     return 0

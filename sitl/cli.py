@@ -21,7 +21,10 @@ import time
 from pathlib import Path
 
 import missions
+import params
+from gcs.actions import read_mission
 from gcs.client import GcsError
+from hauv import mission as msn
 from hauv.ports import Ports
 from hauv.signing import load_key
 from sitl.flight import Outcome, fly
@@ -131,6 +134,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.mission and not Path(args.mission).is_file():
         print(f"hauv-sitl: {args.mission}: no such file", file=sys.stderr)
         return 2
+    if args.mission:  # read and checked before anything starts, against the world's home
+        try:
+            world = {n: d.value for n, d in params.load("world").items()}
+            world.update(params.load_file(args.world) if args.world else {})
+            read_mission(args.mission, msn.site_from_values(world))
+        except (GcsError, params.ParamError) as exc:
+            print(f"hauv-sitl: {exc}", file=sys.stderr)
+            return 2
     try:
         key = load_key(args.signing_key) if args.signing_key else None
     except ValueError as exc:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from gcs.actions import read_mission, site
 from gcs.client import GcsError, Vehicle
 from sitl.launcher import Sitl
 
@@ -33,9 +34,6 @@ def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float,
     with auto, start it and wait for the landing. Truthy if it completed."""
     from pymavlink.dialects.v20 import development as mav
 
-    from hauv import mission as msn
-    from hauv import missionfile as mf
-
     def alive() -> None:
         sitl.run_for(0.0)  # keep the tlog going
         sitl.check()
@@ -44,13 +42,7 @@ def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float,
     try:
         v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
                each=alive, every_s=0.1)
-        lat, lon, alt = v.home()
-        site = msn.Site(lat, lon, alt)
-        try:
-            items = mf.read_items(mission, site)
-            msn.validate(items, site)
-        except (mf.MissionFileError, msn.MissionError) as exc:
-            raise GcsError(f"{mission}: {exc}") from None
+        items = read_mission(mission, site(v))  # against the vehicle's own home
         v.mission_upload(items)
         print(f"hauv-sitl: uploaded {len(items)} items from {mission}", flush=True)
         if not auto:

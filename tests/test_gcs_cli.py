@@ -239,8 +239,16 @@ def test_bad_outputs_and_addresses_are_one_line_and_an_exit_code(sitl, tmp_path)
     fails(gcs_main("log", "plot", str(tlog), "-o", f"{gone}.png"), 2, "No such file or directory")
     fails(gcs_main("log", "plot", str(tlog), "-o", str(tmp_path / "x.txt")), 2,
           "not supported")
+    fails(gcs_main("log", "summary", str(tmp_path / "nope.tlog")), 2,
+          f"{tmp_path / 'nope.tlog'}: no such file")
     fails(gcs_main("--connect", "udpin:127.0.0.1:99999", "status"), 2,
           "cannot open udpin:127.0.0.1:99999: bind(): port must be 0-65535")
+    from sim.plot import main as sim_plot  # hauv-sim plot, the same rule
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = sim_plot([str(next(sitl.log_dir.glob("*-truth.csv"))), "-o", f"{gone}.png"])
+    assert code == 2 and err.getvalue() == (f"hauv-sim plot: cannot write {gone}.png: No such "
+                                            "file or directory\n")
     out, err = GonePipe(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = gcs_cli.main(["--connect", f"udpin:127.0.0.1:{sitl.ports.gcs}", "param", "list"])

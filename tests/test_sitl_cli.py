@@ -58,7 +58,9 @@ def test_mission_auto_uploads_flies_and_reports(tmp_path):
     bad.write_text("mission:\n  - waypoint: {north: 3, alt: -60}\n")  # below the pool floor
     r = sitl("--mission", str(bad), "--auto", "--speedup", "0", "--instance",
              str(free_instance()), "--log-dir", str(tmp_path / "logs2"))
-    assert r.returncode == 1 and "MAV_MISSION_INVALID_PARAM7" in r.stderr, r.stderr
+    assert r.returncode == 2 and "item 0: NAV_WAYPOINT: depth 60.00 m is below the 2.70 m " \
+        "allowed" in r.stderr, r.stderr  # read against the world's pool before any start
+    assert not list((tmp_path / "logs2").glob("*.tlog"))
 
 
 def test_sigterm_ends_both_children(tmp_path):
@@ -120,11 +122,15 @@ def test_a_port_in_use_and_bad_flags_are_named(tmp_path):
     assert r.returncode == 2 and "--instance must be 0 to 99" in r.stderr
     a_file = tmp_path / "a-file"
     a_file.write_text("")
+    junk = tmp_path / "junk.txt"
+    junk.write_text("not a mission\n")
     for flags, said in ((["--log-dir", str(a_file)], "cannot write logs in --log-dir"),
                         (["--log-dir", "/proc/no-such-dir"], "cannot write logs in --log-dir"),
                         (["--duration", "-1"], "--duration must be"),
                         (["--timeout", "-5"], "--timeout must be"),
-                        (["--sysid", "0"], "--sysid must be 1 to 250")):
+                        (["--sysid", "0"], "--sysid must be 1 to 250"),
+                        (["--mission", str(junk), "--auto"],
+                         f"{junk}: expected a top-level `mission:` list of items")):
         r = sitl(*flags, "--instance", str(n), timeout_s=60)  # refused before any start
         assert r.returncode == 2 and said in r.stderr and "Traceback" not in r.stderr, flags
         assert len(r.stderr.strip().splitlines()) == 1, r.stderr
