@@ -59,6 +59,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--speedup", type=_finite(0.0, 1e6, "speedup"), default=1.0, metavar="S",
                     help="sim time per wall time: 1 real time (default), 0 as fast as "
                          "lockstep allows")
+    ap.add_argument("--idle-speedup", type=_finite(0.0, 1e6, "idle-speedup"), default=0.0,
+                    metavar="S",
+                    help="while the autopilot is disarmed, at most S x real time (0, the "
+                         "default: as --speedup); a lockstep sim on the pad then spares the CPU")
     ap.add_argument("--start", type=_start, default=None, metavar="N,E,U",
                     help="start position in metres from home, at rest and level; U < 0 is a "
                          "depth (default: standing on the launch pad)")
@@ -119,7 +123,8 @@ def main(argv: list[str] | None = None) -> int:
                         substeps=args.substeps, yaw_rad=math.radians(args.yaw),
                         truth_rate_hz=args.truth_rate)
         server = SimServer(sim, args.autopilot, bind=args.bind, speedup=args.speedup,
-                           lockstep=not args.no_lockstep, resend_s=args.resend)
+                           lockstep=not args.no_lockstep, resend_s=args.resend,
+                           idle_speedup=args.idle_speedup)
         server.stop_on_disarm_s = args.stop_on_disarm
         truth = None
         if args.log:

@@ -7,6 +7,9 @@ autopilot on its own clock); one carrying an older frame's time is stale and ign
 reply within `resend_s` of wall time the same frame is sent again: a lost datagram never
 deadlocks.
 `speedup` S > 0 keeps sim time at most S times wall time; 0 runs as fast as replies come.
+`idle_speedup` I > 0 paces at I (or S, if slower) while the autopilot's replies say disarmed:
+a lockstep sim waiting on the pad for a ground station need not burn a CPU. The frames are the
+same whatever the pace; only their wall timing changes.
 Without lockstep the sim steps on the wall clock with the latest commands it has.
 """
 
@@ -44,9 +47,11 @@ class SimServer:
 
     def __init__(self, sim: Simulator, autopilot: tuple[str, int],
                  bind: tuple[str, int] = ("127.0.0.1", 0), speedup: float = 1.0,
-                 lockstep: bool = True, resend_s: float = 0.1) -> None:
-        if not math.isfinite(speedup) or speedup < 0:
-            raise ValueError(f"speedup must be a finite number >= 0, got {speedup}")
+                 lockstep: bool = True, resend_s: float = 0.1, idle_speedup: float = 0.0
+                 ) -> None:
+        for name, x in (("speedup", speedup), ("idle speedup", idle_speedup)):
+            if not math.isfinite(x) or x < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {x}")
         if not lockstep and speedup <= 0:
             raise ValueError("without lockstep the sim needs a wall-clock pace (speedup > 0)")
         if not (math.isfinite(resend_s) and 0.001 <= resend_s <= 60.0):
@@ -54,6 +59,7 @@ class SimServer:
         self.sim = sim
         self.autopilot = _resolve_ipv4(autopilot)
         self.speedup = speedup
+        self.idle_speedup = idle_speedup
         self.lockstep = lockstep
         self.resend_s = resend_s
         self.codec = HilCodec()
@@ -142,6 +148,7 @@ class SimServer:
             sim.step(self._controls, False)
         wall0 = time.monotonic()
         sim_t0 = sim.time_s
+        paced_at = self._pace()
         self._last_reply = wall0
         frame = self.codec.frame(sim.output)
         self._send(frame)
@@ -171,21 +178,31 @@ class SimServer:
                 if self.on_step is not None:
                     self.on_step(sim, self._armed)
                 break
-            if self.speedup > 0:
-                target = wall0 + (sim.time_s - sim_t0) / self.speedup
+            pace = self._pace()
+            if pace != paced_at:  # armed or disarmed: the new pace counts from here
+                paced_at, wall0, sim_t0 = pace, time.monotonic(), sim.time_s
+            if pace > 0:
+                target = wall0 + (sim.time_s - sim_t0) / pace
                 lag = target - time.monotonic()
                 if lag > 0:
                     time.sleep(lag)
-                elif lag < -sim.dt_s:
+                elif lag < -sim.dt_s and pace == self.speedup:
                     stats.late_frames += 1
-                    if lag < -0.5:  # far behind (suspended?): re-anchor instead of bursting
-                        wall0 -= lag
+                if lag < -0.5:  # far behind (suspended?): re-anchor instead of bursting
+                    wall0 -= lag
             frame = self.codec.frame(sim.output)
             self._send(frame)
             sent_at = time.monotonic()
             if self.on_step is not None:
                 self.on_step(sim, self._armed)
         return stats
+
+    def _pace(self) -> float:
+        """Sim seconds per wall second now (0: as fast as replies come)."""
+        idle = self.idle_speedup
+        if self._armed or idle <= 0.0 or 0.0 < self.speedup <= idle:
+            return self.speedup
+        return idle
 
     def _disarm_done(self) -> bool:
         if self._armed:

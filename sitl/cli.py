@@ -81,6 +81,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--speedup", type=float, default=None, metavar="S",
                     help="sim time per wall time: 1 real time (default), 0 as fast as "
                          "lockstep allows (the --demo default)")
+    ap.add_argument("--idle-speedup", type=float, default=0.0, metavar="S",
+                    help="while disarmed, at most S x real time (default 0: as --speedup); "
+                         "a lockstep SITL waiting on the pad then spares the CPU")
     ap.add_argument("--out", action="append", default=[], metavar="URL",
                     help="also send to this ground station, udp:HOST:PORT (repeatable)")
     ap.add_argument("--world", default=None, metavar="FILE",
@@ -119,7 +122,9 @@ def main(argv: list[str] | None = None) -> int:
     speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)
     sysid = args.instance + 1 if args.sysid is None else args.sysid
     for name, x, lo, hi in (("--instance", args.instance, 0, 99),
-                            ("--speedup", speedup, 0.0, 1000.0), ("--sysid", sysid, 1, 250),
+                            ("--speedup", speedup, 0.0, 1000.0),
+                            ("--idle-speedup", args.idle_speedup, 0.0, 1000.0),
+                            ("--sysid", sysid, 1, 250),
                             ("--duration", 1.0 if args.duration is None else args.duration,
                              1e-3, 1e9),
                             ("--timeout", args.timeout, 1e-3, 1e9)):
@@ -160,7 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     name += f"-{stamp}" + (f"-i{args.instance}" if args.instance else "")
     # a run that flies itself sends only where --out asks (and to its own ground station)
     opt = Options(Path(args.log_dir), name, instance=args.instance,
-                  speedup=speedup, seed=args.seed, outs=list(args.out),
+                  speedup=speedup, idle_speedup=args.idle_speedup, seed=args.seed,
+                  outs=list(args.out),
                   state_dir=args.state_dir, params=args.params, world=args.world,
                   duration_s=args.duration, signing_key=args.signing_key,
                   default_outs=not auto, sysid=args.sysid)
@@ -205,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
 def banner(sitl: Sitl, speedup: float) -> str:
     p: Ports = sitl.ports
     pace = "as fast as lockstep allows" if speedup == 0 else f"at {speedup:g}x real time"
+    idle = sitl.opt.idle_speedup
+    if idle > 0 and not 0 < speedup <= idle:
+        pace += f" (at most {idle:g}x while disarmed)"
     if sitl.opt.default_outs:
         ports = (f"  ground stations (QGroundControl, MAVProxy): udp 127.0.0.1:{p.gcs}, e.g. "
                  f"mavproxy.py --master=udpin:127.0.0.1:{p.gcs}\n"

@@ -75,6 +75,7 @@ class Options:
     name: str  # the logs' common prefix
     instance: int = 0
     speedup: float = 1.0
+    idle_speedup: float = 0.0  # the sim's pace while disarmed (0: as speedup)
     seed: int = 0
     outs: list[str] = field(default_factory=list)
     state_dir: str | None = None
@@ -162,7 +163,8 @@ class Sitl:
         self._wait_ready()
         cmd = [sys.executable, "-m", "sim.cli", "--autopilot", f"127.0.0.1:{self.sim_port}",
                "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth),
-               "--truth-rate", "0", *parent]  # it flies on its sensors: no truth to send it
+               "--truth-rate", "0", "--idle-speedup", f"{o.idle_speedup:g}",
+               *parent]  # it flies on its sensors: no truth to send it
         for flag, value in (("--world", o.world), ("--stop-on-disarm", o.stop_on_disarm_s),
                             ("--duration", o.duration_s)):
             if value is not None:

@@ -231,6 +231,23 @@ def test_paced_run_is_never_faster_than_real_time():
     assert frames[-1].time_usec / 1e6 <= wall * 1.02 + 0.02
 
 
+def test_idle_speedup_paces_only_while_disarmed():
+    """Lockstep with --idle-speedup 0.5: disarmed, sim time runs at most half the wall clock;
+    armed, the pace is lockstep's again (far above 0.5x even with this Python peer)."""
+    with HilPeer("--speedup", "0", "--idle-speedup", "0.5", "--start", "5,5,10") as peer:
+        first = peer.recv()
+        t0 = time.monotonic()
+        idle = peer.fly([0.0] * 8, 0.25, armed=False, frame=first)
+        idle_wall = time.monotonic() - t0
+        t1 = time.monotonic()
+        armed = peer.fly([HOVER] * 8, 0.5, frame=peer.recv())
+        armed_wall = time.monotonic() - t1
+    idle_sim = (idle[-1].time_usec - idle[0].time_usec) / 1e6
+    armed_sim = (armed[-1].time_usec - armed[0].time_usec) / 1e6
+    assert idle_sim <= 0.5 * idle_wall + 0.01
+    assert armed_sim > 0.5 * armed_wall
+
+
 def test_bad_flags_and_bad_param_files_exit_2_with_a_reason(tmp_path):
     env = dict(os.environ)
     bad = subprocess.run([sys.executable, "-m", "sim.cli", "--start", "1,2"],

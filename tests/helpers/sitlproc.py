@@ -84,6 +84,11 @@ def exit_code(p: subprocess.Popen, grace_s: float = 10.0) -> int:
     return stop(p, grace_s)[0]
 
 
+# a lockstep SITL waiting on the pad for a test's ground station runs at most this fast: the
+# parameter and mission exchanges take wall time, and sim time need not race through them
+IDLE_SPEEDUP = 2.0
+
+
 class Sitl:
     """`hauv-sitl --instance N` as a process; its children's PIDs come from its banner so
     that they can be ended too if it cannot end them itself. The vehicle is system `sysid`
@@ -91,13 +96,13 @@ class Sitl:
     N + 1."""
 
     def __init__(self, log_dir: Path, *extra: str, speedup: float = 1.0,
-                 sysid: int | None = 1) -> None:
+                 sysid: int | None = 1, idle_speedup: float = IDLE_SPEEDUP) -> None:
         self.instance = free_instance()
         self.ports = Ports(self.instance)
         self.log_dir = log_dir
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "sitl.cli", "--instance", str(self.instance), "--speedup",
-             f"{speedup:g}", "--log-dir", str(log_dir),
+             f"{speedup:g}", "--idle-speedup", f"{idle_speedup:g}", "--log-dir", str(log_dir),
              *([] if sysid is None else ["--sysid", str(sysid)]), *extra],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines = Lines(self.proc)
