@@ -84,6 +84,7 @@ class Vehicle:
         self._hb_due = 0.0
         self.named: dict[str, int] = {}  # the latest NAMED_VALUE_INT by name (MEDIUM, WET)
         self.time_s: float | None = None  # the vehicle's clock (time_boot_ms), s
+        self._heard: tuple[int, int] | None = None  # an autopilot heard before its heartbeat
         self.sim_time = False  # True: wait() timeouts count the vehicle's clock (a SITL's)
 
     def close(self) -> None:
@@ -104,6 +105,9 @@ class Vehicle:
             if m is not None and self.target is None and m.get_type() == "HEARTBEAT" and \
                     m.autopilot != mav.MAV_AUTOPILOT_INVALID and m.type != mav.MAV_TYPE_GCS:
                 self.target = (m.get_srcSystem(), m.get_srcComponent())
+            elif m is not None and self._heard is None and m.get_srcComponent() == COMPID \
+                    and m.get_type() not in ("HEARTBEAT", "BAD_DATA"):
+                self._heard = (m.get_srcSystem(), m.get_srcComponent())
             if m is not None and m.get_type() != "BAD_DATA" and (
                     m.get_srcSystem(), m.get_srcComponent()) == self.target:
                 kind = m.get_type()
@@ -170,15 +174,17 @@ class Vehicle:
 
     def connect(self) -> None:
         """Wait for the vehicle's heartbeat; from then on it knows where to answer. Once
-        anything has come from it, the heartbeat is asked for rather than waited for."""
+        anything has come from it (or, before a system is known, from any autopilot), the
+        heartbeat is asked for rather than waited for: up to a second sooner."""
         def hello() -> None:
             self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            if self.last:
-                self.conn.mav.command_long_send(*self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0,
+            to = self.target if self.last else self._heard if self.target is None else None
+            if to is not None:
+                self.conn.mav.command_long_send(*to, mav.MAV_CMD_REQUEST_MESSAGE, 0,
                                                 mav.MAVLINK_MSG_ID_HEARTBEAT, 0, 0, 0, 0, 0, 0)
         who = "a vehicle" if self.target is None else f"system {self.target[0]}"
         self.wait(lambda: "HEARTBEAT" in self.last, f"a heartbeat from {who}", each=hello,
-                  every_s=0.2)
+                  every_s=0.05)
 
     @property
     def ids(self) -> tuple[int, int]:
