@@ -19,7 +19,8 @@ from hauv import mission as msn
 from hauv import signing
 
 COMPID = 1  # the autopilot's component
-RESEND_S = 0.5  # a command or request unanswered this long is sent again
+RESEND_S = 0.5  # a command or request unanswered this long is sent again (MAVSDK's default)
+RESEND_MIN_S = 0.1  # ... or, once round trips are measured, after 4 of them, but no sooner
 INT32_MAX = 2 ** 31 - 1
 SIM_WALL_FACTOR, SIM_WALL_MIN_S = 20.0, 30.0  # a sim-time wait's wall-time bound
 
@@ -85,6 +86,7 @@ class Vehicle:
         self.named: dict[str, int] = {}  # the latest NAMED_VALUE_INT by name (MEDIUM, WET)
         self.time_s: float | None = None  # the vehicle's clock (time_boot_ms), s
         self._heard: tuple[int, int] | None = None  # an autopilot heard before its heartbeat
+        self._rtt_s: float | None = None  # smoothed round trip of requests answered at once
         self.sim_time = False  # True: wait() timeouts count the vehicle's clock (a SITL's)
 
     def close(self) -> None:
@@ -138,8 +140,9 @@ class Vehicle:
             del self._chunks[m.id]
 
     def wait(self, cond: Callable[[], bool], what: str, timeout_s: float | None = None,
-             each: Callable[[], None] | None = None, every_s: float = RESEND_S) -> None:
-        """Pump until cond() holds; `each` is called at once and every `every_s` (a resend).
+             each: Callable[[], None] | None = None, every_s: float | None = None) -> None:
+        """Pump until cond() holds; `each` is called at once and every `every_s` (a resend;
+        None: resend_s, from the round trips of earlier requests answered without a resend).
         GcsError (exit 3) naming `what` on a timeout: of wall time, or with `sim_time` of the
         vehicle's clock once it is known (then wall time bounds it at SIM_WALL_FACTOR times
         that, at least SIM_WALL_MIN_S, in case the vehicle's clock stops)."""
@@ -151,13 +154,18 @@ class Vehicle:
             sim_end = self.time_s + limit
             end = start + max(SIM_WALL_MIN_S, SIM_WALL_FACTOR * limit)
         next_each = 0.0
+        sends, first_sent = 0, start
         while True:
             now = time.monotonic()
             if each is not None and now >= next_each:
                 each()
-                next_each = now + every_s
+                sends += 1
+                first_sent = now if sends == 1 else first_sent
+                next_each = now + (self.resend_s if every_s is None else every_s)
             try:
                 if cond():
+                    if every_s is None and sends == 1:  # Karn: only unambiguous samples
+                        self._round_trip(time.monotonic() - first_sent)
                     return
             except (KeyError, AttributeError, IndexError):
                 pass
@@ -171,6 +179,18 @@ class Vehicle:
                         "--signing-key)" if s.secret_key is not None and s.reject_count else "")
                 raise GcsError(f"timed out waiting for {what} on {self.url}{clock}{hint}", 3)
             self.pump(0.05, first=True)
+
+    @property
+    def resend_s(self) -> float:
+        """How long a request waits for its answer before it is sent again (s): RESEND_S
+        until round trips are measured, then 4 of them within RESEND_MIN_S..RESEND_S."""
+        if self._rtt_s is None:
+            return RESEND_S
+        return min(RESEND_S, max(RESEND_MIN_S, 4.0 * self._rtt_s))
+
+    def _round_trip(self, sample_s: float) -> None:
+        rtt = self._rtt_s
+        self._rtt_s = sample_s if rtt is None else 0.875 * rtt + 0.125 * sample_s
 
     def connect(self) -> None:
         """Wait for the vehicle's heartbeat; from then on it knows where to answer. Once
@@ -262,15 +282,25 @@ class Vehicle:
         """Every parameter (missing indices asked for again, as MAVProxy does)."""
         got: dict[int, Param] = {}
         count = [0]
+        heard = [-math.inf]  # when the last PARAM_VALUE came (monotonic s)
+        asked, asks = [-math.inf], [0]  # when they were last asked for, and how often
 
         def take(m) -> None:
             if m.get_type() == "PARAM_VALUE" and 0 <= m.param_index < 65535:
                 got[m.param_index] = Param(m.param_id, m.param_value, m.param_index)
                 count[0] = m.param_count
+                if heard[0] == -math.inf and asks[0] == 1:  # the list's first answer
+                    self._round_trip(time.monotonic() - asked[0])
+                heard[0] = time.monotonic()
                 if progress:
                     progress(len(got), m.param_count)
 
         def ask() -> None:
+            now = time.monotonic()
+            if now - max(heard[0], asked[0]) < self.resend_s:
+                return  # asked, or still coming: ask again (for what is missing) on a pause
+            asked[0] = now
+            asks[0] += 1
             missing = [i for i in range(count[0]) if i not in got]
             if not got or len(missing) > 20:
                 self.conn.mav.param_request_list_send(*self.ids)
@@ -281,7 +311,7 @@ class Vehicle:
         self.listeners.append(take)
         try:
             self.wait(lambda: count[0] > 0 and len(got) == count[0], "the parameter list",
-                      each=ask, every_s=1.0)
+                      each=ask, every_s=RESEND_MIN_S)
         finally:
             self.listeners.remove(take)
         return [got[i] for i in range(count[0])]
@@ -372,7 +402,7 @@ class Vehicle:
                 now = time.monotonic()
                 if now > deadline:
                     raise GcsError(f"mission upload timed out on {self.url}", 3)
-                if now - last_at > RESEND_S:  # silence: the item or the final ACK was lost
+                if now - last_at > self.resend_s:  # silence: the item or final ACK was lost
                     if last_seq is None:
                         self.conn.mav.mission_count_send(*self.ids, n, 0)
                     else:
