@@ -19,18 +19,22 @@ from tests.helpers.sitlproc import Sitl
 pytestmark = pytest.mark.sitl
 
 
-def systems_heard(port: int, seconds: float) -> set[int]:
-    """The system ids of the autopilot heartbeats arriving on a loopback port."""
-    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="development")
-    heard: set[int] = set()
+def systems_heard(ports: list[int], seconds: float) -> dict[int, set[int]]:
+    """The system ids of the autopilot heartbeats arriving on each loopback port, all listened
+    to at once for `seconds`."""
+    conns = {p: mavutil.mavlink_connection(f"udpin:127.0.0.1:{p}", dialect="development")
+             for p in ports}
+    heard: dict[int, set[int]] = {p: set() for p in ports}
     end = time.monotonic() + seconds
     try:
         while time.monotonic() < end:
-            m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
-            if m is not None and m.autopilot != mav.MAV_AUTOPILOT_INVALID:
-                heard.add(m.get_srcSystem())
+            for p, conn in conns.items():
+                m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.02)
+                if m is not None and m.autopilot != mav.MAV_AUTOPILOT_INVALID:
+                    heard[p].add(m.get_srcSystem())
     finally:
-        conn.close()
+        for conn in conns.values():
+            conn.close()
     return heard
 
 
@@ -42,10 +46,11 @@ def test_three_instances_are_three_systems_and_a_command_moves_only_its_own(tmp_
             sitls.append(Sitl(tmp_path / f"run{k}", "--out", f"udp:127.0.0.1:{shared}",
                               sysid=None))
         ids = {s.instance: s.instance + 1 for s in sitls}
+        heard = systems_heard([shared, *(Ports(s.instance).gcs for s in sitls)], 2.5)
         for s in sitls:
             assert s.sysid == ids[s.instance]  # the banner's
-            assert systems_heard(Ports(s.instance).gcs, 2.5) == {ids[s.instance]}
-        assert systems_heard(shared, 2.5) == set(ids.values())
+            assert heard[Ports(s.instance).gcs] == {ids[s.instance]}
+        assert heard[shared] == set(ids.values())
         # on the shared port, a parameter set addressed to the middle one
         a, b, c = sorted(ids)
         v = Vehicle(f"udpin:127.0.0.1:{shared}", timeout_s=20.0, sysid=ids[b])
