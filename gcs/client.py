@@ -258,7 +258,11 @@ class Vehicle:
             self.listeners.append(take)
             try:
                 self.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
-                self.wait(lambda: total[0] > 0 and len(got) >= total[0], "AVAILABLE_MODES")
+                self.wait(lambda: total[0] > 0 and len(got) >= total[0], "AVAILABLE_MODES",
+                          each=lambda: self.conn.mav.command_long_send(  # again, if one is lost
+                              *self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0,
+                              mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0, 0, 0, 0, 0, 0),
+                          every_s=max(RESEND_S, self.resend_s))
             finally:
                 self.listeners.remove(take)
             self._modes = {name: number for name, number in got.values()}
@@ -460,10 +464,17 @@ class Vehicle:
             raise GcsError(f"mission clear refused: {mission_result_name(ack.type)}"
                            + (f": {self.texts[-1]}" if self.texts else ""))
 
+    def request(self, msg_id: int, name: str, timeout_s: float = 3.0):
+        """A message asked for with REQUEST_MESSAGE (GcsError if refused), asked again until
+        it comes: the ack may arrive and the message itself be lost."""
+        self.last.pop(name, None)
+        self.command(mav.MAV_CMD_REQUEST_MESSAGE, msg_id)
+        self.wait(lambda: name in self.last, name, timeout_s=timeout_s,
+                  each=lambda: name in self.last or self.conn.mav.command_long_send(
+                      *self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0, msg_id, 0, 0, 0, 0, 0, 0))
+        return self.last[name]
+
     def home(self) -> tuple[float, float, float]:
         """Home latitude, longitude (deg) and altitude (m AMSL)."""
-        self.last.pop("HOME_POSITION", None)
-        self.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
-        self.wait(lambda: "HOME_POSITION" in self.last, "HOME_POSITION", timeout_s=3.0)
-        h = self.last["HOME_POSITION"]
+        h = self.request(mav.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION")
         return h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3

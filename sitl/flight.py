@@ -63,10 +63,7 @@ def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float,
         v.wait(lambda: not v.armed or sitl.sim_done, "the landing", timeout_s=timeout_s,
                each=alive, every_s=0.1)
         flying = v.armed  # the sim reached its --duration with the vehicle still flying
-        v.last.pop("MISSION_CURRENT", None)  # was the mission complete?
-        v.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_MISSION_CURRENT)
-        v.wait(lambda: "MISSION_CURRENT" in v.last, "MISSION_CURRENT", timeout_s=3.0)
-        cur = v.last["MISSION_CURRENT"]
+        cur = v.request(mav.MAVLINK_MSG_ID_MISSION_CURRENT, "MISSION_CURRENT")  # complete?
         return Outcome(not flying and cur.mission_state == mav.MISSION_STATE_COMPLETE, cur.seq,
                        cur.total)
     finally:
