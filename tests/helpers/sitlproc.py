@@ -185,4 +185,13 @@ class Child:
         return self.lines.drain(seconds)
 
     def close(self) -> None:
+        """SIGTERM by PID, then a line and the end of its input: MAVProxy's handler only
+        flags the stop, which its input loop sees once a line comes. SIGKILL if it is still
+        running 10 s on."""
+        if self.proc.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.proc.pid, signal.SIGTERM)
+            with contextlib.suppress(OSError, ValueError):
+                self.send("")
+                self.proc.stdin.close()  # type: ignore[union-attr]
         end(self.proc, 10.0)
