@@ -135,25 +135,25 @@ def wait_at(v: Vehicle, north_m: float, east_m: float, up_m_: float, timeout_s: 
            timeout_s=timeout_s)
 
 
-def read_mission(path: str, home: msn.Site) -> list[msn.MissionItem]:
-    """A mission file, validated against the vehicle's home before anything is sent
-    (GcsError exit 2 with the file's reason)."""
+def read_mission(path: str, home: msn.Site) -> mf.WireMission:
+    """A mission file as it goes on the wire (a WPL file as written), validated against the
+    vehicle's home as the vehicle will validate it, before anything is sent (GcsError exit 2
+    naming the file's line and its own item number)."""
     try:
-        items = mf.read_items(path, home)
-        msn.validate(items, home)
+        wire = mf.read_wire(path, home)
+        mf.check(wire, home, path)
     except mf.MissionFileError as exc:
         raise GcsError(str(exc), 2) from None
-    except msn.MissionError as exc:
-        raise GcsError(f"{path}: {exc}", 2) from None
-    return items
+    return wire
 
 
 def upload(v: Vehicle, path: str,
            progress: Callable[[int, int], None] | None = None) -> int:
-    """Upload a mission file (YAML, QGC WPL 110, .plan): the number of items sent."""
-    items = read_mission(path, site(v))
-    v.mission_upload(items, progress)
-    return len(items)
+    """Upload a mission file (YAML, QGC WPL 110, .plan) in its own layout: the number of
+    items to be flown (a WPL file's home line is sent too, as seq 0, and not counted)."""
+    wire = read_mission(path, site(v))
+    v.mission_upload(wire.items, progress, seq0_current=wire.seq0_current)
+    return len(wire.flown()[0])
 
 
 def start_mission(v: Vehicle) -> None:

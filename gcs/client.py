@@ -369,9 +369,11 @@ class Vehicle:
 
     # missions
     def mission_upload(self, items: list[msn.MissionItem] | tuple[msn.MissionItem, ...],
-                       progress: Callable[[int, int], None] | None = None) -> None:
-        """The mission protocol, seq 0 the first item; GcsError naming the MAV_MISSION_RESULT
-        and the vehicle's reason if refused."""
+                       progress: Callable[[int, int], None] | None = None,
+                       seq0_current: bool = False) -> None:
+        """The mission protocol, seq k the items[k], seq 0 flagged current if asked (a WPL
+        file's home line, as MAVProxy sends it); GcsError naming the MAV_MISSION_RESULT and
+        the vehicle's reason if refused."""
         seen, n = len(self.texts), len(items)
         sent: set[int] = set()
         self.last.pop("MISSION_ACK", None)
@@ -395,7 +397,8 @@ class Vehicle:
         def send_item(seq: int) -> None:
             it = items[seq]
             self.conn.mav.mission_item_int_send(
-                *self.ids, seq, it.frame, it.command, 0, int(it.autocontinue), it.param1,
+                *self.ids, seq, it.frame, it.command, int(seq == 0 and seq0_current),
+                int(it.autocontinue), it.param1,
                 it.param2, it.param3, it.param4, round(it.lat_deg * 1e7),
                 round(it.lon_deg * 1e7), it.alt_m, 0)
 

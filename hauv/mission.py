@@ -73,11 +73,42 @@ class MissionItem:
     param1: float = 0.0
     param2: float = 0.0
     param3: float = 0.0
-    param4: float = float("nan")  # yaw, deg (NaN: keep heading)
+    param4: float = float("nan")  # yaw, deg: see heading_deg (NaN or 0: keep the heading)
     lat_deg: float = 0.0
     lon_deg: float = 0.0
     alt_m: float = 0.0
     autocontinue: bool = True
+
+
+def heading_deg(item: MissionItem) -> float | None:
+    """The heading a positional item asks for (deg from north), or None to keep the
+    vehicle's: param4 NaN (the protocol's "no heading") or 0, which is what ArduPilot-era
+    planners (MAVProxy, Mission Planner, QGC's WPL files) write for none and ArduPilot Copter
+    never reads as a heading. North is 360. The vehicle reads param4 this way whoever uploaded
+    the item; files and clients send the field as written."""
+    p4 = item.param4
+    return None if math.isnan(p4) or p4 == 0.0 else p4
+
+
+def split_home_slot(items: list[MissionItem], seq0_current: bool
+                    ) -> tuple[list[MissionItem], bool]:
+    """The items to fly from a list as the wire numbers it, and whether seq 0 was ArduPilot's
+    home slot (a NAV_WAYPOINT in the GLOBAL frame, flagged current, as ArduPilot writes WPL
+    files): then it is dropped and DO_JUMP targets, which count it, are renumbered.
+    MissionError (with the wire's seq) for a DO_JUMP to the slot."""
+    if not (seq0_current and items and items[0].command == NAV_WAYPOINT
+            and items[0].frame == FRAME_GLOBAL):
+        return list(items), False
+    out = []
+    for seq, it in enumerate(items[1:], start=1):
+        if it.command == DO_JUMP:
+            if it.param1 < 1.0:
+                raise MissionError(seq, "DO_JUMP to the home slot (seq 0), which is not flown",
+                                   "param1")
+            it = MissionItem(it.command, it.frame, it.param1 - 1.0, it.param2, it.param3,
+                             it.param4, it.lat_deg, it.lon_deg, it.alt_m, it.autocontinue)
+        out.append(it)
+    return out, True
 
 
 @dataclass(frozen=True, slots=True)

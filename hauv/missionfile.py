@@ -16,12 +16,17 @@ negative is a depth; an item without a position is flown where the vehicle is):
       - rtl: {}
       - land: {}
 
-In WPL files line 0 is home, as ArduPilot writes them; it is skipped (home is the pad).
+A WPL file is sent as written, in its own layout: its seq 0 (home, flagged current, as
+ArduPilot's tools write it) goes up as the wire's seq 0 and DO_JUMP targets count it, as
+MAVProxy's `wp load` sends it; the vehicle recognises the slot and flies the rest
+(hauv.mission.split_home_slot). param4 goes as written too: the vehicle reads NaN and 0 alike
+as "no heading" (hauv.mission.heading_deg); in YAML, `yaw: 0` is north and is sent as 360.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +50,26 @@ _YAML_KINDS: dict[str, tuple[int, frozenset[str]]] = {
 
 class MissionFileError(ValueError):
     """A file that is not a mission; the message names the file and line."""
+
+
+@dataclass(frozen=True)
+class WireMission:
+    """A mission file's items as they go on the wire: seq k is items[k]. seq0_current: seq 0
+    is sent flagged current (a WPL file's home line). lines: the file's line of each item (a
+    refusal names it), when the format has lines."""
+
+    items: tuple[m.MissionItem, ...]
+    seq0_current: bool = False
+    lines: tuple[int, ...] = ()
+
+    def flown(self) -> tuple[list[m.MissionItem], bool]:
+        """The items the vehicle flies, and whether seq 0 is a home slot it skips."""
+        return m.split_home_slot(list(self.items), self.seq0_current)
+
+    def where(self, seq: int) -> str:
+        """`line L: item SEQ` in the file's own numbering (seq as on the wire)."""
+        line = f"{self.lines[seq]}: " if 0 <= seq < len(self.lines) else ""
+        return f"{line}item {seq}"
 
 
 def _num(where: str, key: str, value: Any) -> float:
@@ -108,12 +133,17 @@ def _yaml_item(where: str, entry: Any, site: m.Site) -> m.MissionItem:
         else m.FRAME_GLOBAL_RELATIVE_ALT_INT
     if cmd == m.NAV_DELAY:
         p1, p2 = a["seconds"], -1.0
-    return m.MissionItem(cmd, frame, p1, p2, 0.0, a.get("yaw", float("nan")), lat, lon,
-                         a.get("alt", 0.0))
+    yaw = a.get("yaw", math.nan)
+    yaw = 360.0 if yaw == 0.0 else yaw  # north: 0 on the wire would mean no heading
+    return m.MissionItem(cmd, frame, p1, p2, 0.0, yaw, lat, lon, a.get("alt", 0.0))
 
 
 def parse_yaml(text: str, site: m.Site, name: str = "<mission>") -> list[m.MissionItem]:
     """Items of a YAML mission; MissionFileError naming the line of a bad one."""
+    return list(_yaml_wire(text, site, name).items)
+
+
+def _yaml_wire(text: str, site: m.Site, name: str) -> WireMission:
     try:
         doc = yaml.safe_load(text)
         root = yaml.compose(text)
@@ -122,18 +152,22 @@ def parse_yaml(text: str, site: m.Site, name: str = "<mission>") -> list[m.Missi
     if not isinstance(doc, dict) or not isinstance(doc.get("mission"), list):
         raise MissionFileError(f"{name}: expected a top-level `mission:` list of items")
     seq_node = next(v for k, v in root.value if k.value == "mission")  # type: ignore[union-attr]
-    items = []
+    items, lines = [], []
     for i, (entry, node) in enumerate(zip(doc["mission"], seq_node.value, strict=True)):
         items.append(_yaml_item(f"{name}:{node.start_mark.line + 1}: item {i}", entry, site))
-    return items
+        lines.append(node.start_mark.line + 1)
+    return WireMission(tuple(items), lines=tuple(lines))
 
 
-def parse_wpl(text: str, name: str = "<mission>") -> list[m.MissionItem]:
-    """Items of a QGC WPL 110 file (line 0, home, skipped)."""
+def parse_wpl(text: str, name: str = "<mission>") -> WireMission:
+    """A QGC WPL 110 file's rows as written, home line (seq 0) included; rows must be
+    numbered 0, 1, 2, ... in order."""
     lines = text.splitlines()
     if not lines or lines[0].split() != ["QGC", "WPL", "110"]:
         raise MissionFileError(f"{name}:1: not a QGC WPL 110 file")
-    items = []
+    items: list[m.MissionItem] = []
+    where: list[int] = []
+    seq0_current = False
     for no, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
@@ -141,22 +175,20 @@ def parse_wpl(text: str, name: str = "<mission>") -> list[m.MissionItem]:
         if len(f) != 12:
             raise MissionFileError(f"{name}:{no}: expected 12 fields, found {len(f)}")
         try:
-            seq, _cur, frame, cmd = (int(x) for x in f[:4])
+            seq, cur, frame, cmd = (int(x) for x in f[:4])
             p1, p2, p3, p4, lat, lon, alt = (float(x) for x in f[4:11])
             auto = int(f[11])
         except ValueError:
             raise MissionFileError(f"{name}:{no}: a field is not a number") from None
-        if seq == 0:
-            continue  # home
-        if seq != len(items) + 1:
+        if seq != len(items):
+            first = " (a WPL file begins with its home line, seq 0)" if not items else ""
             raise MissionFileError(f"{name}:{no}: sequence number {seq}, expected "
-                                   f"{len(items) + 1}")
-        if cmd == m.DO_JUMP:
-            p1 -= 1  # WPL numbers items from home (0); ours from the first item
-        if cmd in m.POSITIONAL and p4 == 0.0:
-            p4 = math.nan  # what MAVProxy, QGC and Mission Planner write for "no heading"
+                                   f"{len(items)}{first}")
+        if seq == 0:
+            seq0_current = bool(cur)
         items.append(m.MissionItem(cmd, frame, p1, p2, p3, p4, lat, lon, alt, bool(auto)))
-    return items
+        where.append(no)
+    return WireMission(tuple(items), seq0_current, tuple(where))
 
 
 def format_wpl(items: list[m.MissionItem] | tuple[m.MissionItem, ...], site: m.Site) -> str:
@@ -206,8 +238,9 @@ def format_yaml(items: list[m.MissionItem] | tuple[m.MissionItem, ...], site: m.
             a["to"], a["repeat"] = num(it.param1), num(it.param2)
         if it.command == m.DO_CHANGE_SPEED:
             a["m_s"] = num(it.param2)
-        if it.command in m.POSITIONAL and math.isfinite(it.param4):
-            a["yaw"] = num(it.param4)
+        heading = m.heading_deg(it) if it.command in m.POSITIONAL else None
+        if heading is not None and math.isfinite(heading):
+            a["yaw"] = num(0.0 if heading == 360.0 else heading)
         body = ", ".join(f"{key}: {value!r}" for key, value in a.items())
         rows.append(f"  - {kind}: {{{body}}}")
     return "mission:\n" + "\n".join(rows) + "\n"
@@ -221,17 +254,12 @@ def split_home(items: list[m.MissionItem], site: m.Site) -> tuple[list[m.Mission
     h = items[0]
     at_home = (abs(h.lat_deg - site.home_lat_deg) < 1e-6
                and abs(h.lon_deg - site.home_lon_deg) < 1e-6)
-    if not (h.command == m.NAV_WAYPOINT and h.frame == m.FRAME_GLOBAL and at_home):
-        return items, False
-    rest = [m.MissionItem(it.command, it.frame, it.param1 - 1, *(
-        it.param2, it.param3, it.param4, it.lat_deg, it.lon_deg, it.alt_m, it.autocontinue))
-        if it.command == m.DO_JUMP else it for it in items[1:]]
-    return rest, True
+    return m.split_home_slot(items, at_home)
 
 
-def read_items(path: str | Path, site: m.Site) -> list[m.MissionItem]:
-    """The items of a mission file, not yet validated: QGC WPL 110, QGC .plan (JSON) or our
-    YAML, told by content."""
+def read_wire(path: str | Path, site: m.Site) -> WireMission:
+    """A mission file as it goes on the wire, not yet validated: QGC WPL 110 as written,
+    QGC .plan (JSON) or our YAML, told by content."""
     from hauv.planfile import PlanError, parse_plan
     p = Path(path)
     try:
@@ -245,19 +273,43 @@ def read_items(path: str | Path, site: m.Site) -> list[m.MissionItem]:
         return parse_wpl(text, str(p))
     if head.startswith("{"):
         try:
-            return parse_plan(text, str(p))
+            return WireMission(tuple(parse_plan(text, str(p))))
         except PlanError as exc:
             raise MissionFileError(str(exc)) from None
-    return parse_yaml(text, site, str(p))
+    return _yaml_wire(text, site, str(p))
+
+
+def read_items(path: str | Path, site: m.Site) -> list[m.MissionItem]:
+    """The items a mission file has the vehicle fly (a WPL file's home slot left out), not
+    yet validated."""
+    wire = read_wire(path, site)
+    try:
+        return wire.flown()[0]
+    except m.MissionError as exc:
+        raise MissionFileError(f"{path}:{wire.where(exc.seq or 0)}: {exc.reason}") from None
+
+
+def check(wire: WireMission, site: m.Site, name: str) -> m.Mission:
+    """The mission the vehicle flies from these wire items, validated as it validates them;
+    MissionFileError naming the file's line and item (its own seq) at fault."""
+    try:
+        flown, slot = wire.flown()
+        try:
+            mission = m.validate(flown, site)
+        except m.MissionError as exc:
+            if slot and exc.seq is not None:  # the file counts the home line
+                raise m.MissionError(exc.seq + 1, exc.reason, exc.field) from None
+            raise
+    except m.MissionError as exc:
+        if exc.seq is None:
+            raise MissionFileError(f"{name}: {exc}") from None
+        raise MissionFileError(f"{name}:{wire.where(exc.seq)}: {exc.reason}") from None
+    return m.Mission(mission.items, home_slot=slot)
 
 
 def load(path: str | Path, site: m.Site) -> m.Mission:
     """Read and validate a mission file (WPL, .plan or YAML, by content)."""
-    items = read_items(path, site)
-    try:
-        return m.validate(items, site)
-    except m.MissionError as exc:
-        raise MissionFileError(f"{path}: {exc}") from None
+    return check(read_wire(path, site), site, str(path))
 
 
 def dumps(items: list[m.MissionItem] | tuple[m.MissionItem, ...], path: str | Path,

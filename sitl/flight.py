@@ -42,11 +42,12 @@ def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float,
     try:
         v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
                each=alive, every_s=0.1)
-        items = read_mission(mission, site(v))  # against the vehicle's own home
-        v.mission_upload(items)
-        print(f"hauv-sitl: uploaded {len(items)} items from {mission}", flush=True)
+        wire = read_mission(mission, site(v))  # against the vehicle's own home
+        v.mission_upload(wire.items, seq0_current=wire.seq0_current)
+        flown = len(wire.flown()[0])
+        print(f"hauv-sitl: uploaded {flown} items from {mission}", flush=True)
         if not auto:
-            return Outcome(False, 0, len(items))
+            return Outcome(False, 0, len(wire.items))
         end = time.monotonic() + 20.0
         while True:  # the estimator needs its boot calibration before the arming
             v.wait(lambda: "SYS_STATUS" in v.last, "SYS_STATUS", each=alive, every_s=0.1)

@@ -72,6 +72,57 @@ def test_wpl_round_trip_and_unsupported_command_named(tmp_path):
         mf.load(f, SITE)
 
 
+def wpl(*rows: str) -> str:
+    home = f"0\t1\t0\t16\t0\t0\t0\t0\t{SITE.home_lat_deg:.8f}\t{SITE.home_lon_deg:.8f}\t" \
+           f"{SITE.surface_alt_amsl_m:.3f}\t1"
+    return "\n".join(["QGC WPL 110", home, *rows]) + "\n"
+
+
+def test_a_wpl_file_goes_up_as_written_and_the_vehicle_reads_it_once(tmp_path):
+    la, lo = m.from_local(5.0, 0.0, SITE)
+    f = tmp_path / "m.waypoints"
+    f.write_text(wpl("1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t1.2\t1",
+                     f"2\t0\t3\t16\t0\t0\t0\t0\t{la:.8f}\t{lo:.8f}\t1.0\t1",
+                     f"3\t0\t3\t16\t0\t0\t0\t90\t{la:.8f}\t{lo:.8f}\t-0.8\t1",
+                     "4\t0\t2\t177\t2\t1\t0\t0\t0\t0\t0\t1",
+                     "5\t0\t2\t20\t0\t0\t0\t0\t0\t0\t0\t1"))
+    wire = mf.read_wire(f, SITE)
+    assert wire.seq0_current and len(wire.items) == 6 and wire.lines == (2, 3, 4, 5, 6, 7)
+    assert wire.items[0].command == m.NAV_WAYPOINT and wire.items[0].frame == m.FRAME_GLOBAL
+    assert wire.items[2].param4 == 0.0  # as written, not NaN
+    assert wire.items[4].param1 == 2.0  # the DO_JUMP's target as the file numbers it
+    flown, slot = wire.flown()
+    assert slot and [it.command for it in flown] == [22, 16, 16, 177, 20]
+    assert flown[3].param1 == 1.0  # the vehicle counts from its first flown item
+    mis = mf.load(f, SITE)
+    assert mis.home_slot and mis.items == tuple(flown)
+    # param4: NaN and 0 keep the heading, whoever sent them; north is 360
+    assert [m.heading_deg(it) for it in flown[1:3]] == [None, 90.0]
+    assert m.heading_deg(m.MissionItem(m.NAV_WAYPOINT)) is None  # NaN
+    y = tmp_path / "m.yaml"
+    y.write_text("mission:\n  - waypoint: {north: 5, alt: 1, yaw: 0}\n"
+                 "  - waypoint: {north: 5, alt: 1}\n")
+    north, none = mf.parse_yaml(y.read_text(), SITE)
+    assert m.heading_deg(north) == 360.0 and m.heading_deg(none) is None
+    assert "yaw: 0}" in mf.format_yaml([north, none], SITE).splitlines()[1]
+    assert "yaw" not in mf.format_yaml([north, none], SITE).splitlines()[2]
+
+
+def test_wpl_refusals_name_the_files_line_and_its_own_item_number(tmp_path):
+    la, lo = m.from_local(5.0, 0.0, SITE)
+    f = tmp_path / "m.waypoints"
+    f.write_text(wpl("1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t1.2\t1",
+                     f"2\t0\t3\t16\t0\t0\t0\t0\t{la:.8f}\t{lo:.8f}\t-2.9\t1"))
+    with pytest.raises(mf.MissionFileError, match=r"m.waypoints:4: item 2: .*depth 2.90 m"):
+        mf.load(f, SITE)
+    f.write_text(wpl("1\t0\t2\t177\t0\t1\t0\t0\t0\t0\t0\t1"))
+    with pytest.raises(mf.MissionFileError, match=r"m.waypoints:3: item 1: DO_JUMP to the home"):
+        mf.load(f, SITE)
+    f.write_text("QGC WPL 110\n1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t1.2\t1\n")
+    with pytest.raises(mf.MissionFileError, match=r":2: sequence number 1, expected 0 \(a WPL"):
+        mf.read_wire(f, SITE)
+
+
 def state(t=10.0, n=5.0, e=5.0, h=1.0) -> VehicleState:
     return VehicleState(t, (n, e), (0.0, 0.0), h, 0.0, 0.0, 0.0, True, 5.0)
 

@@ -174,18 +174,18 @@ class MissionService:
     def _finish(self, addr, sysid: int, compid: int, items: list[msn.MissionItem],
                 home_slot: bool = False) -> int:
         """Validate and take the mission; send and return the MISSION_ACK's result."""
-        home_slot = bool(home_slot and items and items[0].command == msn.NAV_WAYPOINT
-                         and items[0].frame == msn.FRAME_GLOBAL)
         try:
-            if home_slot:
-                items = [_jump_shift(it, -1, i) for i, it in enumerate(items[1:])]
-            mission = msn.validate(items, self.c.site)
+            flown, home_slot = msn.split_home_slot(items, home_slot)
+            try:
+                mission = msn.validate(flown, self.c.site)
+            except msn.MissionError as exc:
+                if home_slot and exc.seq is not None:  # named as the uploader numbers it
+                    raise msn.MissionError(exc.seq + 1, exc.reason, exc.field) from None
+                raise
             mission = dataclasses.replace(mission, home_slot=home_slot)
         except msn.MissionError as exc:
             result = RESULT_OF_FIELD.get(exc.field, mavlink.MAV_MISSION_INVALID) \
                 if exc.seq is not None else mavlink.MAV_MISSION_ERROR
-            if home_slot and exc.seq is not None:  # name the item as the uploader numbers it
-                exc = msn.MissionError(exc.seq + 1, exc.reason, exc.field)
             self._send_ack(addr, sysid, compid, result)
             self.say(f"Mission refused: {exc}", mavlink.MAV_SEVERITY_WARNING)
             return result
@@ -233,7 +233,7 @@ class MissionService:
             it = msn.MissionItem(msn.NAV_WAYPOINT, msn.FRAME_GLOBAL, 0.0, 0.0, 0.0, 0.0,
                                  site.home_lat_deg, site.home_lon_deg, site.surface_alt_amsl_m)
         else:
-            it = _jump_shift(mission.items[m.seq - k], k, m.seq)
+            it = _jump_shift(mission.items[m.seq - k], k)
         current = self.c.mission_seq + k
         if k and self.c.runner is None and self.c.mission_seq == 0:
             current = 0  # not started: ArduPilot's files flag home current
@@ -276,13 +276,10 @@ class MissionService:
                   addr)
 
 
-def _jump_shift(item: msn.MissionItem, by: int, seq: int) -> msn.MissionItem:
-    """A DO_JUMP renumbered by `by` (to or from ArduPilot's layout); other items as they are."""
+def _jump_shift(item: msn.MissionItem, by: int) -> msn.MissionItem:
+    """A DO_JUMP renumbered by `by` (into ArduPilot's layout); other items as they are."""
     if item.command != msn.DO_JUMP:
         return item
-    if item.param1 + by < 0:
-        raise msn.MissionError(seq, "DO_JUMP to the home slot (seq 0), which is not flown",
-                               "param1")
     return dataclasses.replace(item, param1=item.param1 + by)
 
 

@@ -120,8 +120,9 @@ class MissionRunner:
         if self._leg is None:
             self._leg = self._leg_to(m.local_target(item, self.site))
         nav = self._leg.update(st)
-        if not math.isnan(item.param4) and nav.yaw_rad is None:  # the item's heading
-            nav = replace(nav, yaw_rad=math.radians(item.param4))
+        heading = m.heading_deg(item)
+        if heading is not None and nav.yaw_rad is None:  # the item's heading
+            nav = replace(nav, yaw_rad=math.radians(heading))
         if self._leg.arrived:
             hold = item.param1 if cmd in (m.NAV_WAYPOINT, m.NAV_LOITER_TIME) else 0.0
             hold = hold if math.isfinite(hold) else 0.0  # a waypoint's NaN: no hold
