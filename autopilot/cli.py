@@ -26,6 +26,10 @@ def parser() -> argparse.ArgumentParser:
                          f"(repeatable). Always sent to: udp:{HOST}:{GCS_BASE} (GCS) and "
                          f"udp:{HOST}:{API_BASE} (API, as PX4), plus {STRIDE} per instance; "
                          "whoever talks to the GCS port is answered too")
+    ap.add_argument("--log-out", default=None, metavar="URL",
+                    help="udp:HOST:PORT that gets what --out gets and also a copy of every "
+                         "datagram the ground stations send: both directions, for a tlog "
+                         "recorder (hauv-sitl's), as MAVProxy's tlog holds both")
     ap.add_argument("--no-default-outs", action="store_true",
                     help="send only to the --out targets, not to the instance's GCS and API "
                          "ports (a headless run: nothing lands on a ground station it did not "
@@ -167,8 +171,9 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"cannot listen for the simulator on {sim_url}: "
                              f"{exc.strerror}") from None
         link.after_tick.append(StartUp(ap, args.height, args.auto))
+        log_out = None if args.log_out is None else parse_udp(args.log_out)
         outs = [*([] if args.no_default_outs else [(HOST, ports.gcs), (HOST, ports.api)]),
-                *(parse_udp(u) for u in args.out)]
+                *(parse_udp(u) for u in args.out), *([log_out] if log_out else [])]
         try:
             gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), state=state,
                           key=key)
@@ -176,6 +181,7 @@ def main(argv: list[str] | None = None) -> int:
             link.close()
             raise ValueError(f"cannot listen for ground stations on {args.gcs_bind}: "
                              f"{exc.strerror}") from None
+        gcs.mirror = log_out
         link.after_tick.append(gcs.after_tick)
     except (ParamError, ValueError) as exc:
         print(f"hauv-autopilot: {exc}", file=sys.stderr)

@@ -43,16 +43,21 @@ class Flight:
 
 
 def read(path: str | Path) -> Flight:
-    """The flight in a tlog; ValueError if it holds no MAVLink from system 1."""
+    """The flight in a tlog: the messages of the vehicle whose autopilot heartbeat comes
+    first (a tlog also holds the ground stations' side); ValueError if it holds none."""
     import math
     f, now = Flight(), 0.0
+    vehicle: int | None = None
     log = mavutil.mavlink_connection(str(path), dialect="development")
     try:
         while (m := log.recv_match()) is not None:
-            if m.get_type() == "BAD_DATA" or m.get_srcSystem() != 1:
+            kind = m.get_type()
+            if vehicle is None and kind == "HEARTBEAT" and m.get_srcComponent() == 1 \
+                    and m.autopilot != mavutil.mavlink.MAV_AUTOPILOT_INVALID:
+                vehicle = m.get_srcSystem()
+            if kind == "BAD_DATA" or m.get_srcSystem() != vehicle:
                 continue
             f.messages += 1
-            kind = m.get_type()
             if kind == "ATTITUDE":
                 now = m.time_boot_ms / 1000.0
                 f.att_t_s.append(now)
@@ -87,7 +92,7 @@ def read(path: str | Path) -> Flight:
     finally:
         log.close()
     if not f.messages:
-        raise ValueError(f"{path}: no MAVLink from system 1 (is it a tlog?)")
+        raise ValueError(f"{path}: no MAVLink from an autopilot (is it a tlog?)")
     return f
 
 
@@ -102,14 +107,14 @@ def summary(f: Flight) -> str:
             lines.append(f"under water {sum(b - a for a, b in under):.1f} s in "
                          f"{len(under)} stretch(es)")
     cross = _runs(f.medium_t_s, [v == CROSSING_NUMBER for v in f.medium]) if f.medium else []
-    lines.append("crossings: " + (", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in cross)
-                                  or "none"))
+    lines.append("crossings (the vehicle's estimate: rotors in both media): "
+                 + (", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in cross) or "none"))
     if f.modes:
         lines.append("modes: " + " > ".join(f"{name} ({t:.1f} s)" for t, name in f.modes))
     if f.mission is not None:
         state = {5: ", complete", 3: ", active", 4: ", paused"}.get(f.mission[2], "")
         lines.append(f"mission: item {f.mission[0]} of {f.mission[1]}{state}")
-    lines.append(f"messages: {f.messages}, status texts: {len(f.texts)}"
+    lines.append(f"messages from the vehicle: {f.messages}, status texts: {len(f.texts)}"
                  + (f", last: {f.texts[-1][1]!r}" if f.texts else ""))
     return "\n".join(lines)
 

@@ -143,8 +143,8 @@ class Sitl:
         self.recorder = TlogRecorder(self.tlog)
         parent = ["--parent", str(os.getpid())]  # the children end with this process
         cmd = [sys.executable, "-m", "autopilot.cli", "--instance", str(o.instance),
-               "--sim", f"udpin:127.0.0.1:{self.sim_port}", "--out",
-               f"udp:127.0.0.1:{self.recorder.port}", *parent]
+               "--sim", f"udpin:127.0.0.1:{self.sim_port}", "--log-out",
+               f"udp:127.0.0.1:{self.recorder.port}", *parent]  # the tlog: both directions
         if not o.default_outs:
             cmd.append("--no-default-outs")
         if o.sysid is not None:
@@ -222,6 +222,7 @@ class Sitl:
                 os.kill(p.pid, signal.SIGKILL)
                 p.wait(timeout=GRACE_S)
         if self.recorder is not None:
+            self.recorder.poll(0.0)  # what the autopilot sent before it ended: its last words
             self.recorder.close()
             self.recorder = None
 

@@ -68,10 +68,23 @@ def test_hauv_sitl_demo_flies_the_mission_and_writes_its_logs(demo):
                          - float(speed.group(3))) < 0.1, r.stdout
     tlog = next(out.glob("*.tlog"))
     log = mavutil.mavlink_connection(str(tlog), dialect="development")
-    types = set()
+    types, uplink = set(), set()
     while (m := log.recv_match()) is not None:
-        types.add(m.get_type())
+        (uplink if m.get_srcSystem() == 255 else types).add(m.get_type())
     assert {"HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "STATUSTEXT"} <= types
+    # both directions, as MAVProxy's tlog: the upload and the start the ground station sent
+    assert {"HEARTBEAT", "MISSION_COUNT", "MISSION_ITEM_INT", "COMMAND_LONG"} <= uplink
+    # and hauv-gcs's reading of it agrees with the run: complete, both crossings (the
+    # vehicle's estimate, binary per rotor, against the truth log's surface band: shorter)
+    from gcs import tlogview
+    summary = tlogview.summary(tlogview.read(tlog))
+    assert "mission: item 6 of 7, complete" in summary, summary
+    ours = [float(x) for x in re.findall(r"([\d.]+) s at", summary.split("crossings")[1]
+                                         .splitlines()[0])]
+    run = [float(x) for x in re.findall(r"([\d.]+) s at", r.stdout.split("crossings:")[1]
+                                        .splitlines()[0])]
+    assert len(ours) == len(run) == 2 and all(0.0 < a <= b + 0.01 for a, b in zip(ours, run)), \
+        (summary, r.stdout)
     assert next(out.glob("*-truth.csv")).stat().st_size > 10_000
     png = next(out.glob("demo-*.png"))  # matplotlib comes with the test extra
     assert png.stat().st_size > 50_000 and f"plot:  {png}" in r.stdout

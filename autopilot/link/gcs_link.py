@@ -82,6 +82,7 @@ class GcsLink:
         self.signing = signing.Guard(self.mav, key) if key is not None else None
         self.outs = list(outs)
         self.peers: dict[tuple[str, int], float] = {}  # address -> last heard (wall s)
+        self.mirror: tuple[str, int] | None = None  # gets a copy of what ground stations send
         self.bad_datagrams = 0
         self.unsendable = 0  # messages dropped because a field did not fit its type
         self._next_hb = 0.0
@@ -92,6 +93,7 @@ class GcsLink:
         self._reached_sent = 0
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int, int] = (False, -1, 0)
+        self._seen_wet: list[bool] = []  # the rotors' media last sent (WET, MEDIUM)
         self._gcs_heard: float | None = None  # clock() of the last GCS heartbeat
         self.clock = time.monotonic  # the GCS link failsafe's wall clock (s)
         self._seen_mission: tuple[int, int, int] | None = None
@@ -187,6 +189,10 @@ class GcsLink:
             self.heartbeat()  # an arm, disarm, mode change or failsafe shows at once
             for msg in telemetry.current_mode(ap):
                 self._send(msg)
+        if ap.wet != self._seen_wet:  # a rotor wetting or drying shows at once (crossings
+            self._seen_wet = list(ap.wet)  # last tenths of a second: 5 Hz would blur them)
+            for msg in telemetry.medium(ap):
+                self._send(msg)
         for msg in self.streams.due(ap, ap.state.time_s):
             self._send(msg)
         progress = telemetry.mission_progress(ap)
@@ -218,6 +224,9 @@ class GcsLink:
         if len(good) < len(msgs) or leftover:
             self.bad_datagrams += 1
         msgs = good
+        if msgs and self.mirror is not None:  # the uplink, for a two-way tlog
+            with contextlib.suppress(OSError):
+                self.sock.sendto(data, self.mirror)
         if self.signing is not None:
             msgs, refused = self.signing.admit(good)
             for m in refused:
