@@ -96,6 +96,20 @@ def read(path: str | Path) -> Flight:
     return f
 
 
+def crossings(f: Flight) -> list[tuple[float, float]]:
+    """(start, end) of each crossing of the surface: a stretch with rotors in both media
+    between air on one side and water on the other. One that returns to where it came from
+    (a rotor touching the water on the pad, a splash) is not a crossing."""
+    t, med = f.medium_t_s, f.medium
+    out = []
+    for a, b in _runs(t, [v == CROSSING_NUMBER for v in med]) if med else []:
+        before = [v for tk, v in zip(t, med, strict=True) if tk < a and v != CROSSING_NUMBER]
+        after = [v for tk, v in zip(t, med, strict=True) if tk >= b and v != CROSSING_NUMBER]
+        if before and after and before[-1] != after[0]:
+            out.append((a, b))
+    return out
+
+
 def summary(f: Flight) -> str:
     """A few lines: span, modes, crossings, time under water and depth, mission, texts."""
     lines = []
@@ -106,7 +120,7 @@ def summary(f: Flight) -> str:
         if under:
             lines.append(f"under water {sum(b - a for a, b in under):.1f} s in "
                          f"{len(under)} stretch(es)")
-    cross = _runs(f.medium_t_s, [v == CROSSING_NUMBER for v in f.medium]) if f.medium else []
+    cross = crossings(f)
     lines.append("crossings (the vehicle's estimate: rotors in both media): "
                  + (", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in cross) or "none"))
     if f.modes:
