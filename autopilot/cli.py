@@ -24,7 +24,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", action="append", default=[], metavar="URL",
                     help="also send to this ground station or API, udp:HOST:PORT "
                          f"(repeatable). Always sent to: udp:{HOST}:{GCS_BASE} (GCS) and "
-                         f"udp:{HOST}:{API_BASE} (API, as PX4), plus {STRIDE} per instance; "
+                         f"udp:{HOST}:{API_BASE} (API, as PX4) for instance 0, GCS plus "
+                         f"{STRIDE} per instance and the API as hauv/ports.py plans it; "
                          "whoever talks to the GCS port is answered too")
     ap.add_argument("--log-out", default=None, metavar="URL",
                     help="udp:HOST:PORT that gets what --out gets and also a copy of every "

@@ -16,8 +16,6 @@ from hauv.ports import Ports
 from sitl.launcher import free_udp_port
 from tests.helpers.sitlproc import Sitl
 
-pytestmark = pytest.mark.sitl
-
 
 def systems_heard(ports: list[int], seconds: float) -> dict[int, set[int]]:
     """The system ids of the autopilot heartbeats arriving on each loopback port, all listened
@@ -38,6 +36,20 @@ def systems_heard(ports: list[int], seconds: float) -> dict[int, set[int]]:
     return heard
 
 
+def test_the_port_plan_gives_every_port_to_one_instance_and_keeps_px4s_first_ten():
+    from hauv.ports import MAX_INSTANCE
+    owner: dict[int, tuple[int, str]] = {}
+    for n in range(MAX_INSTANCE + 1):
+        p = Ports(n)
+        for kind, port in (("sim", p.sim), ("gcs", p.gcs), ("api", p.api)):
+            assert port not in owner, (n, kind, port, owner.get(port))
+            assert 1024 <= port <= 65535
+            owner[port] = (n, kind)
+    assert [Ports(n).api for n in (0, 1, 9)] == [14540, 14541, 14549]  # PX4's MAVSDK ports
+    assert [Ports(n).gcs for n in (0, 1)] == [14550, 14560]
+
+
+@pytest.mark.sitl
 def test_three_instances_are_three_systems_and_a_command_moves_only_its_own(tmp_path):
     shared = free_udp_port()
     sitls: list[Sitl] = []

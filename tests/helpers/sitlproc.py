@@ -33,13 +33,12 @@ _HANDED_OUT: set[int] = set()
 
 
 def _mine() -> list[int]:
-    """The instances this test process may use: even ones from 20 to 98 (instance N's API
-    port is instance N-1's GCS port, so no two neighbours run at once), shared out between
-    pytest-xdist workers so that two workers never draw the same one."""
+    """The instances this test process may use: 20 to 99 (never a user's first ones),
+    shared out between pytest-xdist workers so that two workers never draw the same one."""
     worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
     k = int(worker[2:]) if worker[2:].isdigit() else 0
     count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
-    return [n for n in range(20, 100, 2) if (n // 2) % count == k % count]
+    return [n for n in range(20, 100) if n % count == k % count]
 
 
 def free_instance() -> int:
