@@ -238,12 +238,22 @@ def cmd_param(v: Vehicle, a) -> None:
         unknown = [k for k in values if k not in known]
         if unknown:
             raise GcsError(f"{a.name}: not parameters of this vehicle: {', '.join(unknown)}", 2)
-        changed = 0
-        for k, x in values.items():
-            if not math.isclose(known[k], x, rel_tol=1e-6, abs_tol=1e-7):
+        out_of_range = paramfile.out_of_range(values)  # every line checked before any is sent
+        if out_of_range:
+            raise GcsError(f"{a.name}: nothing loaded: {'; '.join(out_of_range)}", 2)
+        todo = {k: x for k, x in values.items()
+                if not math.isclose(known[k], x, rel_tol=1e-6, abs_tol=1e-7)}
+        done: list[str] = []
+        for k, x in todo.items():
+            try:
                 v.param_set(k, x)
-                changed += 1
-        _say(f"loaded {a.name}: {changed} changed, {len(values) - changed} already so")
+            except GcsError as exc:  # the vehicle refused one after all: all or nothing
+                for back in reversed(done):
+                    v.param_set(back, known[back])
+                raise GcsError(f"{a.name}: nothing loaded ({len(done)} set back): {exc}",
+                               exc.code) from None
+            done.append(k)
+        _say(f"loaded {a.name}: {len(todo)} changed, {len(values) - len(todo)} already so")
 
 
 # logs (no vehicle)
@@ -263,7 +273,8 @@ def cmd_log(a) -> None:
         import matplotlib  # noqa: F401
     except ImportError:
         raise GcsError('log plot needs matplotlib: pip install -e ".[plot]"', 2) from None
-    out = a.output or str(Path(a.tlog).with_suffix(".png"))
+    # not TLOG.png: hauv-sitl's own plot of the run (from the truth) is called that
+    out = a.output or str(Path(a.tlog).with_name(Path(a.tlog).stem + "-gcs.png"))
     try:
         tlogview.plot(flight, out, f"{Path(a.tlog).name}: the ground station's view")
     except ValueError as exc:  # matplotlib: a format it cannot write
@@ -353,6 +364,11 @@ def main(argv: list[str] | None = None) -> int:
             raise GcsError(str(exc), 2) from None
         if args.sysid is not None and not 1 <= args.sysid <= 255:
             raise GcsError("--sysid must be 1 to 255", 2)
+        for flag, x, lo in (("--timeout", args.timeout, 0.001),
+                            ("--wait", getattr(args, "wait", None), 0.0),
+                            ("--every", getattr(args, "every", None), 0.05)):
+            if x is not None and not (math.isfinite(x) and x >= lo):
+                raise GcsError(f"{flag} must be a number of seconds, at least {lo:g}", 2)
         v = Vehicle(args.connect, args.timeout, key, sysid=args.sysid)
         try:
             v.connect()

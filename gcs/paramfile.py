@@ -68,3 +68,16 @@ def format_for(path: str | Path, values: dict[str, float]) -> str:
         raise ParamFileError(f"{path}: unknown extension {ext or '(none)'!r}; use .parm "
                              "(ArduPilot) or .params (QGroundControl)")
     return "\n".join(rows) + "\n"
+
+
+def out_of_range(values: dict[str, float]) -> list[str]:
+    """Each value outside its declared range (params/autopilot.yaml), as `NAME X outside
+    MIN..MAX`: a file is checked whole before anything is sent."""
+    import params
+    decls = params.load("autopilot")
+    bad = []
+    for name, x in values.items():
+        d = decls.get(name)
+        if d is not None and not (math.isfinite(x) and d.min <= x <= d.max):
+            bad.append(f"{name} {x:g} outside {d.min:g}..{d.max:g}")
+    return bad

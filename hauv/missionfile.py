@@ -147,8 +147,11 @@ def _yaml_wire(text: str, site: m.Site, name: str) -> WireMission:
     try:
         doc = yaml.safe_load(text)
         root = yaml.compose(text)
-    except yaml.YAMLError as exc:
-        raise MissionFileError(f"{name}: not YAML: {exc}") from None
+    except yaml.YAMLError as exc:  # one line: where, and PyYAML's problem
+        mark = getattr(exc, "problem_mark", None)
+        where = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
+        what = " ".join(str(getattr(exc, "problem", None) or exc).split())
+        raise MissionFileError(f"{name}{where}: not YAML: {what}") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("mission"), list):
         raise MissionFileError(f"{name}: expected a top-level `mission:` list of items")
     seq_node = next(v for k, v in root.value if k.value == "mission")  # type: ignore[union-attr]

@@ -71,11 +71,19 @@ _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's, where PyYA
 # the same safe constructor and resolver, ten times faster (a process reads four files at start)
 
 
+def yaml_error(name: str, exc: yaml.YAMLError) -> str:
+    """PyYAML's complaint in one line: `NAME:LINE:COLUMN: not valid YAML: what`."""
+    mark = getattr(exc, "problem_mark", None)
+    where = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
+    what = " ".join(str(getattr(exc, "problem", None) or exc).split())
+    return f"{name}{where}: not valid YAML: {what}"
+
+
 def _read_yaml(path: Path | str, text: str) -> dict[str, Any]:
     try:
         doc = yaml.load(text, Loader=_LOADER)  # noqa: S506 - a safe loader
     except yaml.YAMLError as exc:
-        raise ParamError(f"{path}: not valid YAML: {exc}") from None
+        raise ParamError(yaml_error(str(path), exc)) from None
     if doc is None:
         return {}
     if not isinstance(doc, dict):

@@ -220,6 +220,28 @@ def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):
         fails(gcs_main("log", action, str(junk)), 2, "no MAVLink")
 
 
+def test_bad_numbers_and_files_are_one_line_and_change_nothing(sitl, tmp_path):
+    for args, flag in ((["watch", "--every", "0"], "--every"),  # it printed 32,000 a second
+                       (["takeoff", "1", "--wait", "-3"], "--wait"),
+                       (["--timeout", "nan", "status"], "--timeout")):
+        fails(gcs(sitl, *args), 2, f"{flag} must be a number of seconds")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("mission:\n  - takeoff: {alt: 1\n  - rtl: {}\n")  # six lines, it said
+    fails(gcs(sitl, "mission", "upload", str(bad)), 2, f"{bad}:3:8: not YAML: expected ','")
+    half = tmp_path / "half.parm"  # one good line, one refused: nothing is set
+    half.write_text("HGT_KP,1.3\nCUT_BAND_M,999\n")
+    fails(gcs(sitl, "param", "load", str(half)), 2,
+          "nothing loaded: CUT_BAND_M 999 outside 0..1")
+    assert ok(gcs(sitl, "param", "get", "HGT_KP")).split() == ["HGT_KP", "1.2"]
+    tlog = next(sitl.log_dir.glob("*.tlog"))
+    own = tlog.with_suffix(".png")  # where hauv-sitl's plot of a run goes: left alone
+    own.write_bytes(b"hauv-sitl's plot")
+    r = gcs_main("log", "plot", str(tlog))
+    assert r.returncode == 0 and r.stdout.strip().endswith("-gcs.png"), r.stderr
+    assert own.read_bytes() == b"hauv-sitl's plot"
+    own.unlink()
+
+
 class GonePipe(io.StringIO):
     """Standard output whose reader leaves after the first line (`| head -1`)."""
 
