@@ -125,12 +125,13 @@ class Autopilot:
         self._thrust_clipped = False
         self._last_out: TickOutput | None = None
 
-    def restart(self) -> None:
-        """A new simulation (its clock went back): start over from boot, disarmed, with a new
-        commander that keeps only the mission, the listeners and the parameter table."""
+    def restart(self, why: str = "Sim restarted") -> None:
+        """A new simulation (its clock went back) or a ground station's reboot: start over
+        from boot, disarmed, with a new commander that keeps only the mission, the listeners
+        and the parameter table (what a reboot reads back from the state dir)."""
         old = self.commander
         self._boot(Commander(self.params, self.sensor_failures, old.mission, old.listeners))
-        self.commander.say("Sim restarted: booting again, disarmed")
+        self.commander.say(f"{why}: booting again, disarmed")
 
     def _take_params(self, _name: str) -> None:
         """A value was set: the gains (blended again on the next tick), the estimators' and

@@ -156,6 +156,17 @@ def upload(v: Vehicle, path: str,
     return len(wire.flown()[0])
 
 
+def reboot(v: Vehicle) -> None:
+    """PREFLIGHT_REBOOT_SHUTDOWN (autopilot): it boots again, disarmed, keeping its parameters
+    and mission; refused while armed."""
+    v.command(mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1)
+
+
+def set_current(v: Vehicle, seq: int) -> None:
+    """DO_SET_MISSION_CURRENT: the item (as the wire numbers it) to fly next."""
+    v.command(mav.MAV_CMD_DO_SET_MISSION_CURRENT, seq)
+
+
 def start_mission(v: Vehicle) -> None:
     v.command(mav.MAV_CMD_MISSION_START)
 

@@ -22,7 +22,7 @@ from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
 from hauv.media import MEDIUM_NAME
-from hauv.ports import HOST, Ports
+from hauv.ports import HOST, MAX_INSTANCE, Ports
 from hauv.signing import load_key
 
 DEFAULT_URL = f"udpin:{HOST}:{Ports(0).gcs}"  # instance 0's ground-station port
@@ -107,7 +107,17 @@ def cmd_surface(v: Vehicle, a) -> None:
     _say("surfacing")
 
 
+def cmd_reboot(v: Vehicle, a) -> None:
+    act.reboot(v)
+    _say("rebooting")
+    if a.wait:
+        v.last.pop("SYS_STATUS", None)  # the boot's calibration, then ready to arm again
+        act.wait_armable(v, a.wait)
+        _say("booted, ready to arm")
+
+
 # status
+LINK_LOST_S = 2.0  # watch: no message from the vehicle for this long (heartbeat at 1 Hz)
 STATUS_MSGS = ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "VFR_HUD", "SYS_STATUS")
 
 
@@ -156,6 +166,10 @@ def cmd_watch(v: Vehicle, a) -> None:
         while time.monotonic() < end:
             v.pump(a.every)
             text = status_text(v)
+            quiet = time.monotonic() - v.heard_at
+            if quiet > LINK_LOST_S:  # the last block would otherwise look live
+                text = f"LINK LOST: nothing from the vehicle for {quiet:.0f} s; as of then:\n" \
+                    + text
             if sys.stdout.isatty():
                 print("\x1b[H\x1b[2J" + text, flush=True)
             else:
@@ -198,11 +212,28 @@ def cmd_mission(v: Vehicle, a) -> None:
     elif a.action == "clear":
         v.mission_clear()
         _say("mission cleared")
+    elif a.action == "set":
+        try:
+            seq = int(a.file)
+        except ValueError:
+            raise GcsError(f"mission set: {a.file!r} is not an item number", 2) from None
+        act.set_current(v, seq)
+        _say(f"next item: {seq}")
     elif a.action == "start":
         act.start_mission(v)
         _say("mission started")
         if a.wait:
-            act.wait_mission_end(v, a.wait)
+            seen: list[int] = []
+
+            def progress(m) -> None:  # a line per item as the vehicle reaches it
+                if m.get_type() == "MISSION_ITEM_REACHED" and m.seq not in seen:
+                    seen.append(m.seq)
+                    _say(f"  reached item {m.seq}")
+            v.listeners.append(progress)
+            try:
+                act.wait_mission_end(v, a.wait)
+            finally:
+                v.listeners.remove(progress)
             _say("mission complete, landed and disarmed")
 
 
@@ -284,9 +315,12 @@ def cmd_log(a) -> None:
 
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hauv-gcs", description=__doc__.splitlines()[0])
-    ap.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
+    ap.add_argument("--connect", default=None, metavar="URL",
                     help=f"the vehicle's link (default {DEFAULT_URL}, where the autopilot "
                          "sends; udpout:HOST:PORT talks to its GCS port instead)")
+    ap.add_argument("--instance", type=int, default=None, metavar="N",
+                    help="SITL instance N: --connect its ground-station port (14550 + 10 N) "
+                         "and talk to its system (N + 1) unless --sysid says otherwise")
     ap.add_argument("--sysid", type=int, default=None, metavar="ID",
                     help="the vehicle's system id, where several send to one port (default: "
                          "the first autopilot heard)")
@@ -328,9 +362,12 @@ def parser() -> argparse.ArgumentParser:
     p = add("dive", cmd_dive, "dive here to DEPTH m below the surface, in GUIDED", True)
     p.add_argument("depth", type=float)
     add("surface", cmd_surface, "rise to the surface (SURFACE mode)")
-    p = add("mission", cmd_mission, "upload FILE, download FILE, show, clear, start", True)
-    p.add_argument("action", choices=["upload", "download", "show", "clear", "start"])
-    p.add_argument("file", nargs="?")
+    add("reboot", cmd_reboot, "reboot the autopilot (disarmed only): it boots again, keeping "
+                              "its parameters and mission", True)
+    p = add("mission", cmd_mission, "upload FILE, download FILE, show, clear, start, set "
+                                    "SEQ (the item to fly next, as the wire numbers it)", True)
+    p.add_argument("action", choices=["upload", "download", "show", "clear", "start", "set"])
+    p.add_argument("file", nargs="?", help="the FILE, or for set the item's seq")
     p = add("param", cmd_param, "list [PATTERN], get NAME, set NAME VALUE, save FILE, "
                                 "load FILE")
     p.add_argument("action", choices=["list", "get", "set", "save", "load"])
@@ -344,7 +381,8 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
-NEEDS_ARG = {("mission", "upload"), ("mission", "download"), ("param", "get"),
+NEEDS_ARG = {("mission", "upload"), ("mission", "download"), ("mission", "set"),
+             ("param", "get"),
              ("param", "set"), ("param", "save"), ("param", "load")}
 
 
@@ -356,7 +394,8 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         key = (args.command, getattr(args, "action", None))
         if key in NEEDS_ARG and not (getattr(args, "file", None) or getattr(args, "name", None)):
-            what = "NAME" if key in (("param", "get"), ("param", "set")) else "FILE"
+            what = ("NAME" if key in (("param", "get"), ("param", "set"))
+                    else "SEQ" if key == ("mission", "set") else "FILE")
             raise GcsError(f"{' '.join(key)}: needs a {what}", 2)
         try:
             key = load_key(args.signing_key) if args.signing_key else None
@@ -364,6 +403,13 @@ def main(argv: list[str] | None = None) -> int:
             raise GcsError(str(exc), 2) from None
         if args.sysid is not None and not 1 <= args.sysid <= 255:
             raise GcsError("--sysid must be 1 to 255", 2)
+        if args.instance is not None:
+            if not 0 <= args.instance <= MAX_INSTANCE:
+                raise GcsError(f"--instance must be 0 to {MAX_INSTANCE}", 2)
+            if args.sysid is None:
+                args.sysid = args.instance + 1
+        if args.connect is None:
+            args.connect = f"udpin:{HOST}:{Ports(args.instance or 0).gcs}"
         for flag, x, lo in (("--timeout", args.timeout, 0.001),
                             ("--wait", getattr(args, "wait", None), 0.0),
                             ("--every", getattr(args, "every", None), 0.05)):

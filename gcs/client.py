@@ -86,6 +86,7 @@ class Vehicle:
         self.named: dict[str, int] = {}  # the latest NAMED_VALUE_INT by name (MEDIUM, WET)
         self.time_s: float | None = None  # the vehicle's clock (time_boot_ms), s
         self._heard: tuple[int, int] | None = None  # an autopilot heard before its heartbeat
+        self.heard_at = time.monotonic()  # when the vehicle last sent anything (monotonic s)
         self._rtt_s: float | None = None  # smoothed round trip of requests answered at once
         self.sim_time = False  # True: wait() timeouts count the vehicle's clock (a SITL's)
 
@@ -114,6 +115,7 @@ class Vehicle:
                     m.get_srcSystem(), m.get_srcComponent()) == self.target:
                 kind = m.get_type()
                 self.last[kind] = m
+                self.heard_at = time.monotonic()
                 boot_ms = getattr(m, "time_boot_ms", None)
                 if boot_ms is not None:
                     self.time_s = boot_ms * 1e-3

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import signal
 import sys
 import tempfile
@@ -222,13 +223,19 @@ def banner(sitl: Sitl, speedup: float) -> str:
         ports = (f"  ground stations: only --out {' '.join(sitl.opt.outs[:-1]) or '(none)'} "
                  "(this run flies itself)\n")
     sysid = p.instance + 1 if sitl.opt.sysid is None else sitl.opt.sysid
+    own = re.search(r"ground stations: udp 127\.0\.0\.1:(\d+)", sitl.ap_log.read_text())
+    if own:  # the autopilot's own socket: udpout clients (MAVProxy --master=udpout:) talk here
+        ports += f"  the autopilot's GCS socket: udp 127.0.0.1:{own.group(1)}\n"
+    outs = sitl.opt.outs if sitl.opt.default_outs else []
+    if outs:
+        ports += f"  also sending to (--out): {', '.join(outs)}\n"
     return (f"hauv-sitl: instance {p.instance} (system {sysid}) running {pace}; Ctrl-C stops "
             "both processes\n"
             + ports +
             f"  simulator link: udp 127.0.0.1:{sitl.sim_port}; pids: hauv-autopilot "
             f"{sitl.autopilot.pid if sitl.autopilot else '-'}, hauv-sim "
             f"{sitl.sim.pid if sitl.sim else '-'}\n"
-            f"  logs: {sitl.tlog}, {sitl.ap_log}, {sitl.sim_log}"
+            f"  logs: {sitl.tlog}, {sitl.truth}, {sitl.ap_log}, {sitl.sim_log}"
             + (f"\n  signing: key from {sitl.opt.signing_key}; unsigned commands and writes "
                "refused (MAVProxy: --cmd=\"signing key PASSPHRASE\")"
                if sitl.opt.signing_key else ""))

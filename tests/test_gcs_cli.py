@@ -121,6 +121,7 @@ def test_flying_commands_and_their_refusals(sitl):
     out = ok(gcs_process(sitl, "takeoff", "1.5", "--wait", "60"))
     assert "armed" in out and "taking off to 1.5 m" in out
     fails(gcs(sitl, "disarm"), 1, "DENIED: Disarm: flying")
+    fails(gcs(sitl, "reboot"), 1, "DENIED: Reboot: disarm first")
     fails(gcs(sitl, "surface"), 1, "SURFACE: not available in the air")
     fails(gcs(sitl, "goto", "1", "2"), 2, "give N E U")
     fails(gcs(sitl, "goto", "0", "0", "-1"), 1, "a dive there would land on the pad")
@@ -139,6 +140,25 @@ def test_flying_commands_and_their_refusals(sitl):
     ok(gcs(sitl, "mode", "GUIDED"))
     assert "armed" in ok(gcs(sitl, "arm"))
     assert "disarmed" in ok(gcs(sitl, "disarm"))  # on the pad
+
+
+def test_reboot_mission_set_and_the_instance_flag(sitl, tmp_path):
+    # --instance N: its ground-station port (the tests' vehicles are all system 1)
+    by_instance = gcs_main("--instance", str(sitl.instance), "--sysid", "1", "status")
+    assert by_instance.returncode == 0 and "mode " in by_instance.stdout, by_instance.stderr
+    fails(gcs_main("--instance", "100", "status"), 2, "--instance must be 0 to 99")
+    path = tmp_path / "m.yaml"
+    path.write_text(MISSION)
+    ok(gcs(sitl, "mission", "upload", str(path)))
+    assert ok(gcs(sitl, "mission", "set", "3")).strip() == "next item: 3"
+    fails(gcs(sitl, "mission", "set", "30"), 1, "Mission: item 30 is not (items 0..5)")
+    fails(gcs(sitl, "mission", "set", "x"), 2, "mission set: 'x' is not an item number")
+    fails(gcs(sitl, "mission", "set"), 2, "mission set: needs a SEQ")
+    out = ok(gcs(sitl, "reboot", "--wait", "30"))  # boots again: calibration, then armable
+    assert out.splitlines() == ["rebooting", "booted, ready to arm"]
+    assert "Rebooting: booting again, disarmed" in sitl.log("autopilot")
+    assert "6 items" in ok(gcs(sitl, "mission", "show"))  # the mission kept
+    ok(gcs(sitl, "mission", "clear"))
 
 
 def test_land_and_watch(sitl):

@@ -4,6 +4,7 @@ a run that flies itself sends to no ground-station port; a port in use and bad f
 named, with a non-zero exit."""
 
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -64,9 +65,14 @@ def test_mission_auto_uploads_flies_and_reports(tmp_path):
 
 
 def test_sigterm_ends_both_children(tmp_path):
-    s = Sitl(tmp_path / "logs")
+    s = Sitl(tmp_path / "logs", "--out", "udp:127.0.0.1:9")
     try:
         assert all(_alive(pid) for pid in s.child_pids)
+        banner = "\n".join(s.lines.seen)  # it names every way in and every file
+        assert re.search(r"the autopilot's GCS socket: udp 127\.0\.0\.1:\d+", banner), banner
+        assert "also sending to (--out): udp:127.0.0.1:9" in banner
+        s.lines.expect(r"logs: \S+\.tlog, \S+-truth\.csv, \S+-autopilot\.log, \S+-sim\.log",
+                       10.0)
         os.kill(s.proc.pid, signal.SIGTERM)
         s.proc.wait(timeout=30)
         end = time.monotonic() + 10

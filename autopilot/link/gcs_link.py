@@ -366,6 +366,15 @@ class GcsLink:
             for msg in msgs:
                 self._send(msg, to=addr)
             return ok, ""
+        if cmd == mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN:  # param1: 0 nothing, 1 reboot
+            if p[0] == 0.0:
+                return ok, ""
+            if p[0] != 1.0:
+                return mavlink.MAV_RESULT_UNSUPPORTED, "Reboot: only a reboot (param1 1)"
+            if self.ap.commander.armed:
+                return no, "Reboot: disarm first"
+            self.ap.restart("Rebooting")
+            return ok, ""
         if cmd == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
             good, why = self.missions.set_current(p[0])
             return (ok, "") if good else (no, why)
