@@ -114,6 +114,7 @@ def test_a_mission_file_uploads_downloads_equal_and_one_flies(sitl, tmp_path, ex
     if ext == ".waypoints":  # the same items whatever the file: one of them is flown
         out = ok(gcs(sitl, "mission", "start", "--wait", "150"))
         assert "mission complete, landed and disarmed" in out
+        assert "  reached item 1\n" in out and "  reached item 2\n" in out, out  # progress
 
 
 def test_flying_commands_and_their_refusals(sitl):
