@@ -137,6 +137,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.auto and not args.mission:
         print("hauv-sitl: --auto needs --mission FILE", file=sys.stderr)
         return 2
+    if args.world or args.params:  # the autopilot's overrides, read and checked before any start
+        from autopilot import paramtable
+        try:
+            overrides = params.load_file(args.world) if args.world else {}
+            overrides.update(params.load_file(args.params) if args.params else {})
+            paramtable.load(overrides)
+        except params.ParamError as exc:
+            print(f"hauv-sitl: {exc}", file=sys.stderr)
+            return 2
     if args.mission and not Path(args.mission).is_file():
         print(f"hauv-sitl: {args.mission}: no such file", file=sys.stderr)
         return 2

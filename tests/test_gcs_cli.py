@@ -292,7 +292,8 @@ def test_bad_outputs_and_addresses_are_one_line_and_an_exit_code(sitl, tmp_path)
         code = sim_plot([str(next(sitl.log_dir.glob("*-truth.csv"))), "-o", f"{gone}.png"])
     assert code == 2 and err.getvalue() == (f"hauv-sim plot: cannot write {gone}.png: No such "
                                             "file or directory\n")
-    out, err = GonePipe(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = gcs_cli.main(["--connect", f"udpin:127.0.0.1:{sitl.ports.gcs}", "param", "list"])
-    assert code == 0 and err.getvalue() == "" and len(out.getvalue().splitlines()) == 1
+    for command in (["param", "list"], ["status"]):  # `| head -1`
+        out, err = GonePipe(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = gcs_cli.main(["--connect", f"udpin:127.0.0.1:{sitl.ports.gcs}", *command])
+        assert code == 0 and err.getvalue() == "" and len(out.getvalue().splitlines()) == 1

@@ -15,7 +15,7 @@ import pytest
 
 from hauv.ports import Ports
 from sitl.launcher import claim_name
-from tests.helpers.sitlproc import Sitl, free_instance
+from tests.helpers.sitlproc import Lines, Sitl, free_instance
 
 pytestmark = pytest.mark.sitl
 
@@ -73,6 +73,12 @@ def test_sigterm_ends_both_children(tmp_path):
         assert "also sending to (--out): udp:127.0.0.1:9" in banner
         s.lines.expect(r"logs: \S+\.tlog, \S+-truth\.csv, \S+-autopilot\.log, \S+-sim\.log",
                        10.0)
+        watch = subprocess.Popen(  # a ground station watching it go: the link shown lost
+            [sys.executable, "-m", "gcs.cli", "--connect", f"udpin:127.0.0.1:{s.ports.gcs}",
+             "watch", "--every", "0.3", "--seconds", "4.5"], stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, text=True)
+        seen = Lines(watch)
+        seen.expect(r"^mode ", 15.0)  # its first block: connected, modes known
         os.kill(s.proc.pid, signal.SIGTERM)
         s.proc.wait(timeout=30)
         end = time.monotonic() + 10
@@ -80,6 +86,8 @@ def test_sigterm_ends_both_children(tmp_path):
             time.sleep(0.1)
         assert not any(_alive(pid) for pid in s.child_pids)
         assert "both processes ended" in "\n".join(s.lines.drain(1.0))
+        seen.expect(r"^LINK LOST: nothing from the vehicle for 2 s; as of then:", 10.0)
+        assert watch.wait(timeout=20) == 0
     finally:
         s.close()
 
@@ -130,11 +138,17 @@ def test_a_port_in_use_and_bad_flags_are_named(tmp_path):
     a_file.write_text("")
     junk = tmp_path / "junk.txt"
     junk.write_text("not a mission\n")
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("HGT_KP: [1\n")  # PyYAML's complaint took six lines
+    wrong = tmp_path / "wrong.yaml"
+    wrong.write_text("HGT_KP: 999\n")
     for flags, said in ((["--log-dir", str(a_file)], "cannot write logs in --log-dir"),
                         (["--log-dir", "/proc/no-such-dir"], "cannot write logs in --log-dir"),
                         (["--duration", "-1"], "--duration must be"),
                         (["--timeout", "-5"], "--timeout must be"),
                         (["--sysid", "0"], "--sysid must be 1 to 250"),
+                        (["--params", str(broken)], f"{broken}:2:1: not valid YAML: did not"),
+                        (["--params", str(wrong)], "HGT_KP"),
                         (["--mission", str(junk), "--auto"],
                          f"{junk}: expected a top-level `mission:` list of items")):
         r = sitl(*flags, "--instance", str(n), timeout_s=60)  # refused before any start
