@@ -52,6 +52,7 @@ class TlogRecorder:
         for _ in range(100_000):  # bounded even under a flood
             left = max(0.0, end - time.monotonic())
             if not select.select([self.sock], [], [], left)[0]:
+                self.file.flush()  # readable while it runs (`hauv-gcs log summary` of a live one)
                 return
             data = self.sock.recv(65535)
             usec = int(time.time() * 1e6)
