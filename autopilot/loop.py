@@ -270,6 +270,16 @@ class Autopilot:
         return TickOutput((0.0,) * n, armed, height_m, (0.0,) * n, (1.0,) * n, Saturation(),
                           self.commander.mode.name)
 
+    def _media(self, rot: tuple[float, ...], hgt: HeightEstimate
+               ) -> tuple[tuple[float, ...], list[bool]]:
+        """Each rotor hub's estimated depth (m, > 0 under water) and whether it is wet, from
+        the attitude's rotation matrix (body to NED, row-major) and the height: by the pose, or
+        by its load (a rotor whose load says water is wet whatever the pose says)."""
+        _, _, _, _, _, _, r20, r21, r22 = rot
+        depth = tuple(-hgt.height_m + r20 * g.x_m + r21 * g.y_m + r22 * g.z_m for g in self.geom)
+        by_load = self.load_medium.latest.wet or (None,) * len(self.geom)
+        return depth, [d > 0.0 or lw is True for d, lw in zip(depth, by_load, strict=True)]
+
     def _allocate(self, wrench: Wrench, rho: list[float], w_max: list[float]) -> Allocation:
         """Rotor speeds for the wrench: each rotor's effectiveness in its medium (rho, kg/m^3),
         then the allocation within the speed bounds (w_max, rad/s)."""
@@ -310,6 +320,7 @@ class Autopilot:
         side = None if nav.height_m is None else media.WATER if nav.height_m < 0.0 else media.AIR
         self._across = None if side == medium else side  # rotors not all where it is going
         if not c.armed or nav is IDLE:
+            self.wet = self._media(rotation(*att.quat), hgt)[1]  # stopped: the pose tells
             return self._idle(hgt.height_m, c.armed)
         if self.yaw_sp_rad is None:
             self.yaw_sp_rad = st.yaw_rad
@@ -353,13 +364,11 @@ class Autopilot:
         torque = self.att_ctl.rate_torque(dt, att.rate_frd_rad_s, self._rate_sp,
                                           hold=(rp, rp, self._sat.yaw))
 
-        # per-rotor medium from the estimated pose, confirmed by each rotor's load (a rotor
-        # whose load says water is treated as wet whatever the pose says), and the cut
-        _, _, _, _, _, _, r20, r21, r22 = rotation(*att.quat)
-        depth = tuple(-hgt.height_m + r20 * g.x_m + r21 * g.y_m + r22 * g.z_m for g in self.geom)
+        # per-rotor medium from the estimated pose, confirmed by each rotor's load, and the cut
+        rot = rotation(*att.quat)
+        depth, wet = self._media(rot, hgt)
         n = len(self.geom)
-        by_load = self.load_medium.latest.wet or (None,) * n
-        wet = [d > 0.0 or lw is True for d, lw in zip(depth, by_load, strict=True)]
+        r22 = rot[8]
         self.wet = wet
         rho = [v["rho_water_kg_m3"] if w else v["rho_air_kg_m3"] for w in wet]
         cut = self.cut.update(imu.time_s, depth, [-hgt.climb_m_s] * n)
@@ -389,7 +398,7 @@ class Autopilot:
         out = allocator(Wrench(thrust, *torque), rho, w_max)
         self._sat = out.saturation
         total = sum(v["k_t_m4"] * r * w * w for r, w in zip(rho, out.omega_rad_s, strict=True))
-        r00, r01, r02, r10, r11, r12, _, _, _ = rotation(*att.quat)
+        r00, r01, r02, r10, r11, r12, _, _, _ = rot
         self._thrust_ne_n = (-r02 * total, -r12 * total)
         wmax_air = v["omega_max_air_rad_s"]
         return TickOutput(tuple(w / wmax_air for w in out.omega_rad_s), True, hgt.height_m,

@@ -221,3 +221,18 @@ def test_a_failsafe_landing_that_misses_the_pad_settles_into_the_water():
     f.said("the pad missed, into the water")
     f.run(15.0)
     assert f.c.armed and -0.45 < f.height < -0.15 and all(f.ap.wet)  # holding at the surface
+
+
+def test_disarmed_under_water_the_medium_stays_water():
+    """Rotors stopped over open water (disarm --force): the vehicle sinks, and the medium it
+    reports comes from its pose, not from the last frame it flew (it said air, no wet rotor,
+    at 2.77 m deep)."""
+    f = Flight()
+    f.takeoff(1.5)
+    f.goto(5.0, 0.0, 1.0)  # over open water, every rotor dry
+    assert not any(f.ap.wet)
+    assert f.c.disarm(f.ap.state, force=True).ok
+    assert f.run(10.0, lambda: f.height < -1.5)  # fallen in, sinking: heavier than water
+    assert not f.c.armed and all(f.ap.wet)
+    medium = [m for m in f.of("NAMED_VALUE_INT") if m.name == "MEDIUM"][-1]
+    assert medium.value == 2  # water (hauv.media.MEDIUM_NUMBER)
