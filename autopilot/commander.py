@@ -276,6 +276,9 @@ class Commander:
             return Reply(False, "Takeoff: not armed")
         if self.mode is not GUIDED:
             return Reply(False, "Takeoff: switch to GUIDED first")
+        if st.in_water:  # a takeoff starts on the pad or the surface, not on the pool floor
+            return Reply(False, f"Takeoff: under water ({-st.height_m:.2f} m deep): goto a "
+                                "height or SURFACE brings it out")
         self.guided_target = (math.nan, math.nan, height_m)
         return OK
 

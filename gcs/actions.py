@@ -73,10 +73,22 @@ def disarm(v: Vehicle, force: bool = False) -> None:
     v.wait(lambda: not v.armed, "the disarmed heartbeat", timeout_s=ARM_WAIT_S)
 
 
-def wait_height(v: Vehicle, want_m: float, timeout_s: float, tol_m: float = AT_HEIGHT_M) -> None:
-    """Until the vehicle is within tol_m of want_m above the surface (< 0: a depth)."""
-    v.wait(lambda: abs(up_m(v) - want_m) < tol_m, f"the vehicle at {want_m:g} m",
-           timeout_s=timeout_s)
+def still_in(v: Vehicle, mode: str) -> bool:
+    """True while the vehicle is in `mode`; GcsError (exit 1) naming the mode it switched to
+    and its last message (a failsafe, say): what was asked is no longer being flown."""
+    now = mode_now(v)
+    if now != mode:
+        why = f" ({v.texts[-1]})" if v.texts else ""
+        raise GcsError(f"the vehicle left {mode} for {now}{why}", 1)
+    return True
+
+
+def wait_height(v: Vehicle, want_m: float, timeout_s: float, tol_m: float = AT_HEIGHT_M,
+                mode: str = "GUIDED") -> None:
+    """Until the vehicle is within tol_m of want_m above the surface (< 0: a depth), still
+    in `mode` (GcsError if it leaves it)."""
+    v.wait(lambda: still_in(v, mode) and abs(up_m(v) - want_m) < tol_m,
+           f"the vehicle at {want_m:g} m", timeout_s=timeout_s)
 
 
 def takeoff(v: Vehicle, alt_m: float) -> bool:
@@ -126,8 +138,10 @@ def local_target(v: Vehicle, lat_deg: float, lon_deg: float) -> tuple[float, flo
 
 
 def wait_at(v: Vehicle, north_m: float, east_m: float, up_m_: float, timeout_s: float) -> None:
-    """Until the vehicle is at (north_m, east_m) from home and up_m_ above the surface."""
+    """Until the vehicle is at (north_m, east_m) from home and up_m_ above the surface, in
+    GUIDED (GcsError if it leaves it)."""
     def there() -> bool:
+        still_in(v, "GUIDED")
         p = v.last["LOCAL_POSITION_NED"]
         return (math.hypot(p.x - north_m, p.y - east_m) < AT_HORIZONTAL_M
                 and abs(-p.z - up_m_) < AT_VERTICAL_M)

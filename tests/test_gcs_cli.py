@@ -12,7 +12,9 @@ import time
 import pytest
 
 import params
+from gcs import actions as act
 from gcs import cli as gcs_cli
+from gcs.client import GcsError
 from hauv import mission as msn
 from hauv import missionfile as mf
 from sitl.launcher import free_udp_port
@@ -217,6 +219,21 @@ def test_params_set_get_save_load(sitl, tmp_path):
     wrong.write_text("HGT_KP,1.3\nNOT_OURS,2\n")
     fails(gcs(sitl, "param", "load", str(wrong)), 2, "not parameters of this vehicle: NOT_OURS")
     ok(gcs(sitl, "param", "set", "HGT_KP", "1.2"))
+
+
+def test_a_wait_ends_when_the_vehicle_leaves_the_mode_it_was_flying():
+    """takeoff/goto/dive --wait: a failsafe's RTL is not the climb asked for (it printed
+    `at 1.55 m` and exit 0 while an RTL flew through 1.5 m)."""
+    from types import SimpleNamespace
+    hb = SimpleNamespace(custom_mode=6)
+    v = SimpleNamespace(last={"HEARTBEAT": hb}, texts=["Failsafe: depth fence: RTL"],
+                        mode_name=lambda n: {4: "GUIDED", 6: "RTL"}[n])
+    with pytest.raises(GcsError, match=r"^the vehicle left GUIDED for RTL \(Failsafe: depth "
+                                       r"fence: RTL\)$") as e:
+        act.still_in(v, "GUIDED")
+    assert e.value.code == 1
+    hb.custom_mode = 4
+    assert act.still_in(v, "GUIDED")
 
 
 @pytest.mark.parametrize("args", [["status"], ["watch"], ["mission", "show"],

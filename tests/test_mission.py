@@ -144,6 +144,9 @@ def test_commander_refusals_give_reasons_and_change_nothing():
     under = state(h=-1.0)
     assert not c.set_mode("STABILIZE", under).ok and c.set_mode("DEPTH_HOLD", under).ok
     assert not c.takeoff(float("nan"), st).ok
+    assert c.set_mode("GUIDED", under).ok
+    r = c.takeoff(1.5, under)  # from the pool floor: not a takeoff (it flew a fence RTL)
+    assert not r.ok and r.reason.startswith("Takeoff: under water (1.00 m deep)")
 
 
 def test_a_mission_can_not_be_replaced_while_auto_flies_it():
