@@ -22,7 +22,6 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 from autopilot.mixing.allocation import Allocation, Saturation, Wrench
 from autopilot.mixing.effectiveness import Effectiveness
@@ -132,6 +131,7 @@ def _bvls(a: list[list[float]], t: list[float], lo: Sequence[float], hi: Sequenc
     rows = [[a[r][i] * sp for i, sp in zip(free, span, strict=True)] for r in range(len(t))]
     rhs = [t[r] - sum(a[r][i] * u[i] for i in fixed) - sum(a[r][i] * lo[i] for i in free)
            for r in range(len(t))]
+    from scipy.optimize import lsq_linear  # only when the corpus is made: not at collection
     x = lsq_linear(np.array(rows), np.array(rhs), bounds=(0.0, 1.0), method="bvls").x
     out = list(u)
     for k, i in enumerate(free):
