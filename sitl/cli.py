@@ -75,7 +75,8 @@ def parser() -> argparse.ArgumentParser:
                     help="with --mission: fly it in AUTO, wait for the landing, print a summary "
                          "and exit (0 only if it completed)")
     ap.add_argument("--instance", type=int, default=0, metavar="N",
-                    help="vehicle N of several: every port plus 10*N (default 0)")
+                    help="vehicle N of several: the sim and GCS ports plus 10*N, the API port "
+                         "as hauv/ports.py plans it (default 0)")
     ap.add_argument("--sysid", type=int, default=None, metavar="ID",
                     help="the vehicle's MAVLink system id (default: instance + 1, as PX4's "
                          "-i N)")
