@@ -59,6 +59,7 @@ class Commander:
         self.mission_seq = 0
         self.runner: MissionRunner | None = None  # AUTO's, kept: AUTO resumes where it was
         self.guided_target: tuple[float, float, float] | None = None
+        self.home_ne_m: tuple[float, float] = (0.0, 0.0)  # RTL's landing point: the pad
         self.speed_max_m_s: float | None = None
         self._dive: tuple[float, int] | None = None  # a dive command's depth, table version
         self.events: deque[str] = deque(maxlen=64)  # the last messages, newest last
@@ -87,7 +88,8 @@ class Commander:
         r = self.runner
         if r is None or r.mission is not self.mission or r.finished:
             r = self.runner = MissionRunner(self.mission, self.site, self.v, self.leg_params,
-                                            self.mission_seq, say=self.say)
+                                            self.mission_seq, say=self.say,
+                                            home_ne_m=lambda: self.home_ne_m)
         return r
 
     def say(self, text: str, severity: int = fs.INFO) -> None:
@@ -325,6 +327,28 @@ class Commander:
         self._dive = (depth_m, self.params.version)
         if not (self.mode is DIVE and self.behaviour is not None):
             self._enter(DIVE, st)
+        return OK
+
+    def set_home(self, north_m: float, east_m: float, st: VehicleState) -> Reply:
+        """Move home, where RTL (and a mission's RTL item) lands, to (north_m, east_m) from
+        the local origin (NaN, NaN: where the vehicle is). Only the return point moves: the
+        local origin, the surface's altitude datum and the fences stay at the pad, so the
+        altitude is the surface's and none is taken. Off the pad a landing there misses and
+        holds (Lander). An RTL already flying goes on to the home it set out for."""
+        if math.isnan(north_m) and math.isnan(east_m):
+            if not st.pos_valid:
+                return Reply(False, "Home: no position estimate to set it from")
+            north_m, east_m = st.pos_ne_m
+        if not (math.isfinite(north_m) and math.isfinite(east_m)):
+            return Reply(False, "Home: give latitude and longitude (or use the current "
+                                "position)")
+        far = math.hypot(north_m, east_m)
+        if far > m.MAX_RANGE_M:
+            return Reply(False, f"Home: {far:.0f} m from the pad, beyond {m.MAX_RANGE_M:.0f} m")
+        self.home_ne_m = (north_m, east_m)
+        where = ("on the pad" if self.site.over_pad(north_m, east_m, margin_m=0.0)
+                 else "off the pad: RTL will hover there after its landing misses")
+        self._event(f"Home set: N {north_m:.1f} E {east_m:.1f} m ({where})")
         return OK
 
     def change_speed(self, speed_m_s: float) -> Reply:

@@ -41,9 +41,33 @@ class Status:
 
 
 def site(v: Vehicle) -> msn.Site:
-    """The vehicle's home as a Site (for local positions and WPL/plan home lines)."""
+    """The vehicle's local origin (the launch pad) as a Site: north and east count from it,
+    and mission files in metres are written against it."""
+    lat, lon, alt = v.origin()
+    return msn.Site(lat, lon, alt)
+
+
+def home_site(v: Vehicle) -> msn.Site:
+    """The vehicle's home (where RTL lands; the pad unless DO_SET_HOME moved it) as a Site:
+    what a downloaded mission's home slot holds."""
     lat, lon, alt = v.home()
     return msn.Site(lat, lon, alt)
+
+
+def home_position(v: Vehicle) -> tuple[float, float, float, float]:
+    """Home's north, east (m from the pad) and latitude, longitude (deg), as HOME_POSITION
+    has them now."""
+    h = v.request(mav.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION")
+    return h.x, h.y, h.latitude * 1e-7, h.longitude * 1e-7
+
+
+def set_home(v: Vehicle, lat_deg: float | None, lon_deg: float | None) -> None:
+    """DO_SET_HOME at lat, lon (None: where the vehicle is). Only where RTL lands moves."""
+    if lat_deg is None or lon_deg is None:
+        v.command(mav.MAV_CMD_DO_SET_HOME, 1.0)
+    else:
+        v.command_int(mav.MAV_CMD_DO_SET_HOME, mav.MAV_FRAME_GLOBAL_INT, 0.0, 0.0, 0.0,
+                      math.nan, round(lat_deg * 1e7), round(lon_deg * 1e7), math.nan)
 
 
 def up_m(v: Vehicle) -> float:

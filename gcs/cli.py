@@ -107,6 +107,30 @@ def cmd_surface(v: Vehicle, a) -> None:
     _say("surfacing")
 
 
+def cmd_home(v: Vehicle, a) -> None:
+    if a.lat is not None or a.lon is not None or a.where:
+        here = a.where == ["here"]
+        if a.lat is not None or a.lon is not None:
+            if a.where or a.lat is None or a.lon is None:
+                raise GcsError("home: give here, N E, or both --lat and --lon", 2)
+            lat, lon = a.lat, a.lon
+        elif here:
+            lat = lon = None
+        else:
+            try:
+                n, e = (float(x) for x in a.where)
+            except ValueError:
+                raise GcsError("home: give here, N E (m from the pad), or --lat --lon",
+                               2) from None
+            if not (math.isfinite(n) and math.isfinite(e)):
+                raise GcsError("home: N and E must be numbers of metres", 2)
+            lat, lon = msn.from_local(n, e, act.site(v))
+        act.set_home(v, lat, lon)
+    n, e, lat, lon = act.home_position(v)
+    n, e = round(n, 2) + 0.0, round(e, 2) + 0.0  # no -0.00
+    _say(f"home N {n:.2f} E {e:.2f} m from the pad's centre ({lat:.7f}, {lon:.7f})")
+
+
 def cmd_reboot(v: Vehicle, a) -> None:
     act.reboot(v)
     _say("rebooting")
@@ -188,16 +212,16 @@ def cmd_mission(v: Vehicle, a) -> None:
         n = act.upload(v, a.file, progress)
         _say(f"uploaded {n} items from {a.file}")
     elif a.action == "download":
-        site = act.site(v)
-        items, _home = mf.split_home(v.mission_download(), site)
+        site, home = act.site(v), act.home_site(v)
+        items, _slot = mf.split_home(v.mission_download(), home)
         try:
-            text = mf.dumps(items, a.file, site)
+            text = mf.dumps(items, a.file, site, home)
         except mf.MissionFileError as exc:
             raise GcsError(str(exc), 2) from None
         Path(a.file).write_text(text)
         _say(f"downloaded {len(items)} items to {a.file}")
     elif a.action == "show":
-        items, home = mf.split_home(v.mission_download(), act.site(v))
+        items, home = mf.split_home(v.mission_download(), act.home_site(v))
         seq0 = 1 if home else 0
         for k, it in enumerate(items):
             name = msn.COMMAND_NAMES.get(it.command, str(it.command))
@@ -352,7 +376,7 @@ def parser() -> argparse.ArgumentParser:
     p = add("takeoff", cmd_takeoff, "GUIDED, arm, and climb to ALT m above the surface", True)
     p.add_argument("alt", type=float)
     add("land", cmd_land, "land where it is", True)
-    add("rtl", cmd_rtl, "return home and land on the pad", True)
+    add("rtl", cmd_rtl, "return home and land (on the pad, unless `home` moved it)", True)
     p = add("goto", cmd_goto, "fly to N E U (m from home; U < 0 is a depth) or --lat --lon "
                               "--alt, in GUIDED", True)
     p.add_argument("local", nargs="*", type=float, metavar="N E U")
@@ -362,6 +386,11 @@ def parser() -> argparse.ArgumentParser:
     p = add("dive", cmd_dive, "dive here to DEPTH m below the surface, in GUIDED", True)
     p.add_argument("depth", type=float)
     add("surface", cmd_surface, "rise to the surface (SURFACE mode)")
+    p = add("home", cmd_home, "show home (where RTL lands), or move it: here, N E (m from "
+                              "the pad) or --lat --lon; the pad stays the origin of N E")
+    p.add_argument("where", nargs="*", metavar="here | N E")
+    p.add_argument("--lat", type=float)
+    p.add_argument("--lon", type=float)
     add("reboot", cmd_reboot, "reboot the autopilot (disarmed only): it boots again, keeping "
                               "its parameters and mission", True)
     p = add("mission", cmd_mission, "upload FILE, download FILE, show, clear, start, set "

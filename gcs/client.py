@@ -480,6 +480,12 @@ class Vehicle:
         return self.last[name]
 
     def home(self) -> tuple[float, float, float]:
-        """Home latitude, longitude (deg) and altitude (m AMSL)."""
+        """Home (where RTL lands): latitude, longitude (deg) and altitude (m AMSL)."""
         h = self.request(mav.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION")
         return h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3
+
+    def origin(self) -> tuple[float, float, float]:
+        """The local frame's origin (GPS_GLOBAL_ORIGIN: the launch pad): latitude, longitude
+        (deg) and altitude (m AMSL)."""
+        o = self.request(mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, "GPS_GLOBAL_ORIGIN")
+        return o.latitude * 1e-7, o.longitude * 1e-7, o.altitude * 1e-3

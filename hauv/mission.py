@@ -132,7 +132,9 @@ class Mission:
 @dataclass(frozen=True, slots=True)
 class Site:
     """Where the mission is flown: home (WGS84 deg) on the water surface (m AMSL), how deep a
-    target may be (m), and the launch pad's half-width around home (m; 0: none)."""
+    target may be (m), and the launch pad's half-width around home (m; 0: none). Home here is
+    the launch pad: the origin of north and east (GPS_GLOBAL_ORIGIN on the wire); a
+    DO_SET_HOME moves only where RTL lands (HOME_POSITION), never this."""
 
     home_lat_deg: float
     home_lon_deg: float
@@ -240,10 +242,15 @@ def local_target(item: MissionItem, site: Site) -> tuple[float, float, float]:
         h = item.alt_m
     if item.lat_deg == 0.0 and item.lon_deg == 0.0:
         return float("nan"), float("nan"), h
-    n = math.radians(item.lat_deg - site.home_lat_deg) * EARTH_RADIUS_M
-    e = (math.radians(item.lon_deg - site.home_lon_deg) * EARTH_RADIUS_M
+    return (*to_local(item.lat_deg, item.lon_deg, site), h)
+
+
+def to_local(lat_deg: float, lon_deg: float, site: Site) -> tuple[float, float]:
+    """North, east (m) of a latitude and longitude from home (from_local's inverse)."""
+    n = math.radians(lat_deg - site.home_lat_deg) * EARTH_RADIUS_M
+    e = (math.radians(lon_deg - site.home_lon_deg) * EARTH_RADIUS_M
          * math.cos(math.radians(site.home_lat_deg)))
-    return n, e, h
+    return n, e
 
 
 def from_local(n_m: float, e_m: float, site: Site) -> tuple[float, float]:

@@ -316,15 +316,16 @@ def load(path: str | Path, site: m.Site) -> m.Mission:
 
 
 def dumps(items: list[m.MissionItem] | tuple[m.MissionItem, ...], path: str | Path,
-          site: m.Site) -> str:
+          site: m.Site, home: m.Site | None = None) -> str:
     """The text of a mission file, in the format its extension names: .waypoints or .txt
-    (QGC WPL 110), .plan (QGC), .yaml or .yml (ours)."""
+    (QGC WPL 110), .plan (QGC), .yaml or .yml (ours). YAML's metres count from site (the
+    local origin); the home line of a WPL or .plan is home (default: site)."""
     from hauv.planfile import format_plan
     ext = Path(path).suffix.lower()
     if ext in (".waypoints", ".txt", ".wpl"):
-        return format_wpl(items, site)
+        return format_wpl(items, home or site)
     if ext == ".plan":
-        return format_plan(items, site)
+        return format_plan(items, home or site)
     if ext in (".yaml", ".yml"):
         return format_yaml(items, site)
     raise MissionFileError(f"{path}: unknown extension {ext or '(none)'!r}; use .waypoints, "

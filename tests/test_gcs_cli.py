@@ -157,8 +157,17 @@ def test_reboot_mission_set_and_the_instance_flag(sitl, tmp_path):
     fails(gcs(sitl, "mission", "set", "30"), 1, "Mission: item 30 is not (items 0..5)")
     fails(gcs(sitl, "mission", "set", "x"), 2, "mission set: 'x' is not an item number")
     fails(gcs(sitl, "mission", "set"), 2, "mission set: needs a SEQ")
+    # home (DO_SET_HOME): moved, refusals keep it, a boot's home is the pad again
+    assert ok(gcs(sitl, "home")).startswith("home N 0.00 E 0.00 m from the pad's centre (")
+    assert ok(gcs(sitl, "home", "5", "-2")).startswith("home N 5.00 E -2.00 m")
+    fails(gcs(sitl, "home", "9000", "0"), 1, "DENIED: Home: 9000 m from the pad, beyond")
+    fails(gcs(sitl, "home", "--lat", "95", "--lon", "0"), 1, "Home: latitude and longitude")
+    for bad in (("x",), ("1",), ("nan", "0"), ("1", "2", "--lat", "40")):
+        fails(gcs(sitl, "home", *bad), 2, "home: ")
+    assert ok(gcs(sitl, "home")).startswith("home N 5.00 E -2.00 m")
     out = ok(gcs(sitl, "reboot", "--wait", "30"))  # boots again: calibration, then armable
     assert out.splitlines() == ["rebooting", "booted, ready to arm"]
+    assert ok(gcs(sitl, "home")).startswith("home N 0.00 E 0.00 m")
     assert "Rebooting: booting again, disarmed" in sitl.log("autopilot")
     assert "6 items" in ok(gcs(sitl, "mission", "show"))  # the mission kept
     ok(gcs(sitl, "mission", "clear"))

@@ -14,7 +14,7 @@ from hauv import mission as msn
 from sim.model import load_config
 from sim.simulator import Simulator
 from tests.helpers.flight import run
-from tests.helpers.gcsclient import exchange
+from tests.helpers.gcsclient import exchange, replies
 
 
 @pytest.fixture
@@ -43,6 +43,7 @@ def flying():
     got = send(g.command_long_encode(1, 1, mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0, 1.5))
     assert result(got) == mav.MAV_RESULT_ACCEPTED
     run(sim, ap, 3.0)
+    send.sim, send.link, send.gcs = sim, lk, gcs  # type: ignore[attr-defined]
     yield ap, g, send
     lk.close()
     gcs.close()
@@ -176,3 +177,61 @@ def test_requests_before_the_first_sensor_frame():
     finally:
         lk.close()
         gcs.close()
+
+
+def test_set_home_moves_only_where_rtl_lands(flying):
+    """DO_SET_HOME moves HOME_POSITION (sent at once) and RTL's landing point; the local
+    origin (GPS_GLOBAL_ORIGIN, LOCAL_POSITION_NED's frame) stays at the pad; a refusal keeps
+    home as it was."""
+    ap, g, send = flying
+    sim, lk = send.sim, send.link
+    c, site = ap.commander, ap.commander.site
+    assert c.home_ne_m == (0.0, 0.0)
+    lk.after_tick(None)  # every stream sent once: the next HOME_POSITION is due in 5 s
+    replies(send.gcs)
+    lat, lon = latlon(site, 3.0, 0.0)
+    got = send(g.command_int_encode(1, 1, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_CMD_DO_SET_HOME,
+                                    0, 0, 0, 0, 0, math.nan, round(lat * 1e7),
+                                    round(lon * 1e7), 123.0))
+    assert result(got) == mav.MAV_RESULT_ACCEPTED
+    assert c.events[-1].startswith("Home set: N 3.0 E 0.0 m (off the pad"), c.events[-1]
+    n, e = c.home_ne_m
+    assert abs(n - 3.0) < 0.02 and abs(e) < 0.02
+    lk.after_tick(None)  # the tick after: HOME_POSITION goes out unasked
+    (h,) = [m for m in replies(send.gcs) if m.get_type() == "HOME_POSITION"]
+    assert (h.latitude, h.longitude) == (round(lat * 1e7), round(lon * 1e7))
+    assert (h.x, h.y, h.z) == (pytest.approx(n), pytest.approx(e), 0.0)
+    assert h.altitude == round(site.surface_alt_amsl_m * 1000)  # the surface's, not 123 m
+    got = send(g.command_long_encode(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0,
+                                     mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, 0, 0, 0, 0, 0, 0))
+    (o,) = [m for m in got if m.get_type() == "GPS_GLOBAL_ORIGIN"]
+    assert (o.latitude, o.longitude) == (round(site.home_lat_deg * 1e7),
+                                         round(site.home_lon_deg * 1e7))
+    # refused, with the reason: param1 neither 0 nor 1, latitude out of range, 11 km away,
+    # a local frame
+    for frame, p1, x, y in ((mav.MAV_FRAME_GLOBAL_INT, 2, lat, lon),
+                            (mav.MAV_FRAME_GLOBAL_INT, 0, 95.0, lon),
+                            (mav.MAV_FRAME_GLOBAL_INT, 0, lat + 0.1, lon),
+                            (mav.MAV_FRAME_LOCAL_NED, 0, lat, lon)):
+        got = send(g.command_int_encode(1, 1, frame, mav.MAV_CMD_DO_SET_HOME, 0, 0, p1, 0, 0,
+                                        math.nan, round(x * 1e7), round(y * 1e7), 0.0))
+        assert result(got) == mav.MAV_RESULT_DENIED, (frame, p1, x)
+        assert texts(got)[0].startswith("Home: "), texts(got)
+    assert c.home_ne_m == (n, e)
+    # RTL flies to the new home, not the pad; its landing there meets the water and climbs
+    got = send(g.command_long_encode(1, 1, mav.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0,
+                                     0, 0))
+    assert result(got) == mav.MAV_RESULT_ACCEPTED and c.mode.name == "RTL"
+    said: list[str] = []
+    c.listeners.append(lambda text, _sev: said.append(text))
+    for _ in range(60):
+        run(sim, ap, 0.5)
+        if any("missed the pad" in t for t in said):
+            break
+    assert any("missed the pad" in t for t in said), said
+    tn, te = sim.state[0], sim.state[1]
+    assert math.hypot(tn - 3.0, te) < 0.6, (tn, te)  # truth: over the new home, GPS-guided
+    # DO_SET_HOME param1 1: where the vehicle is now, by its estimate
+    got = send(g.command_long_encode(1, 1, mav.MAV_CMD_DO_SET_HOME, 0, 1, 0, 0, 0, 0, 0, 0))
+    assert result(got) == mav.MAV_RESULT_ACCEPTED
+    assert c.home_ne_m == pytest.approx(ap.state.pos_ne_m)

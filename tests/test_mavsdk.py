@@ -53,6 +53,8 @@ async def session(grpc_port: int) -> dict:
     await drone.connect()
     await until(drone.core.connection_state(), lambda s: s.is_connected, 30, "connection")
     out: dict = {"version": await asyncio.wait_for(drone.info.get_version(), 10)}
+    out["origin"] = await asyncio.wait_for(drone.telemetry.get_gps_global_origin(), 10)
+    out["home"] = await first(drone.telemetry.home(), 10)
 
     site = msn.site_from_values(load_values())
     lat, lon = msn.from_local(5.0, 0.0, site)
@@ -174,6 +176,11 @@ def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
     out, sitl = with_mavsdk(tmp_path, session)
     v = out["version"]
     assert (v.flight_sw_major, v.flight_sw_minor, v.flight_sw_patch) == (0, 1, 0)
+    site = msn.site_from_values(load_values())  # the pad: both the origin and, at boot, home
+    for where in (out["origin"], out["home"]):
+        assert (where.latitude_deg, where.longitude_deg) == pytest.approx(
+            (site.home_lat_deg, site.home_lon_deg), abs=1e-7)
+    assert (out["home"].local_north_m, out["home"].local_east_m) == (0.0, 0.0)
     sent, back = out["sent"], out["back"]
     assert len(back) == len(sent)
     for a, b in zip(sent, back, strict=True):

@@ -193,3 +193,15 @@ def test_a_missed_pad_is_retried_then_held():
         lander.update(state(t=40.0 + 10 * k, h=1.0))
     assert lander.phase == "hold" and "holding" in said[-1]
     assert not lander.update(state(t=99.0, h=1.0)).land
+
+
+def test_a_return_item_lands_at_home_as_it_is_when_the_item_begins():
+    from autopilot.modes.auto import MissionRunner
+    from autopilot.modes.leg import LegParams
+    items = [m.MissionItem(m.NAV_RETURN_TO_LAUNCH, m.FRAME_MISSION)]
+    home = [(0.0, 0.0)]
+    run = MissionRunner(m.validate(items, SITE), SITE, V, lambda: LegParams.from_values(V),
+                        home_ne_m=lambda: home[0])
+    home[0] = (4.0, -2.0)  # moved (DO_SET_HOME) after the runner was made
+    run.update(state())
+    assert run._leg is not None and run._leg.target[:2] == (4.0, -2.0)

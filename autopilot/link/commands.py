@@ -81,10 +81,30 @@ def command(c: Commander, st: VehicleState, cmd: int, p: list[float],
         return _result(c.change_speed(p[1]))
     if cmd == mavlink.MAV_CMD_DO_REPOSITION:
         return reposition(c, st, p, mavlink.MAV_FRAME_GLOBAL if frame is None else frame)
+    if cmd == mavlink.MAV_CMD_DO_SET_HOME:
+        return set_home(c, st, p, frame)
     if cmd == mavlink.MAV_CMD_RUN_PREARM_CHECKS:
         failed = c.prearm_failures()
         return ACCEPTED, "\n".join(f"PreArm: {f}" for f in failed) or "PreArm: checks passed"
     return UNSUPPORTED, ""
+
+
+def set_home(c: Commander, st: VehicleState, p: list[float], frame: int | None
+             ) -> tuple[int, str]:
+    """DO_SET_HOME: p[0] 1 the current position, else p[4], p[5] latitude and longitude
+    (deg); the altitude (p[6]) and yaw (p[3]) are not taken (home's altitude is the
+    surface's). A COMMAND_INT must be in a global frame."""
+    if p[0] == 1.0:
+        return _result(c.set_home(math.nan, math.nan, st))
+    if p[0] != 0.0:
+        return DENIED, "Home: param1 must be 1 (the current position) or 0 (the given one)"
+    if frame is not None and frame not in msn.AMSL_FRAMES | msn.RELATIVE_FRAMES:
+        return DENIED, f"Home: frame {frame} is not a global frame"
+    lat, lon = p[4], p[5]
+    if not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90.0
+            and abs(lon) <= 180.0):
+        return DENIED, "Home: latitude and longitude must be given, within +-90 and +-180 deg"
+    return _result(c.set_home(*msn.to_local(lat, lon, c.site), st))
 
 
 def reposition(c: Commander, st: VehicleState, p: list[float], frame: int) -> tuple[int, str]:

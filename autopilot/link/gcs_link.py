@@ -94,6 +94,7 @@ class GcsLink:
         self._boot_wall = time.monotonic()
         self._seen_state: tuple[bool, int, int] = (False, -1, 0)
         self._seen_wet: list[bool] = []  # the rotors' media last sent (WET, MEDIUM)
+        self._seen_home: tuple[float, float] | None = None  # home last sent
         self._gcs_heard: float | None = None  # clock() of the last GCS heartbeat
         self.clock = time.monotonic  # the GCS link failsafe's wall clock (s)
         self._seen_mission: tuple[int, int, int] | None = None
@@ -192,6 +193,10 @@ class GcsLink:
         if ap.wet != self._seen_wet:  # a rotor wetting or drying shows at once (crossings
             self._seen_wet = list(ap.wet)  # last tenths of a second: 5 Hz would blur them)
             for msg in telemetry.medium(ap):
+                self._send(msg)
+        if c.home_ne_m is not self._seen_home:  # a DO_SET_HOME shows at once (PX4 does)
+            self._seen_home = c.home_ne_m
+            for msg in telemetry.home_position(ap):
                 self._send(msg)
         for msg in self.streams.due(ap, ap.state.time_s):
             self._send(msg)

@@ -228,10 +228,11 @@ class MissionService:
         if m.mission_type != MISSION or not 0 <= m.seq < len(mission) + k:
             self._ack(addr, m, mavlink.MAV_MISSION_INVALID_SEQUENCE, m.mission_type)
             return
-        if m.seq < k:
+        if m.seq < k:  # ArduPilot's home slot: home as it is now
             site = self.c.site
+            lat, lon = msn.from_local(*self.c.home_ne_m, site)
             it = msn.MissionItem(msn.NAV_WAYPOINT, msn.FRAME_GLOBAL, 0.0, 0.0, 0.0, 0.0,
-                                 site.home_lat_deg, site.home_lon_deg, site.surface_alt_amsl_m)
+                                 lat, lon, site.surface_alt_amsl_m)
         else:
             it = _jump_shift(mission.items[m.seq - k], k)
         current = self.c.mission_seq + k

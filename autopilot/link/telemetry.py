@@ -208,11 +208,22 @@ def current_mode(ap: Autopilot) -> list:
 
 
 def home_position(ap: Autopilot) -> list:
-    site = ap.commander.site
+    """Home: where RTL lands (the pad unless DO_SET_HOME moved it), on the surface; x, y its
+    north and east in the local frame (LOCAL_POSITION_NED's), z 0."""
+    c = ap.commander
+    n, e = c.home_ne_m
+    lat, lon = msn.from_local(n, e, c.site)
     return [mavlink.MAVLink_home_position_message(
+        round(lat * 1e7), round(lon * 1e7), round(c.site.surface_alt_amsl_m * 1000),
+        n, e, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0)]
+
+
+def gps_global_origin(ap: Autopilot) -> list:
+    """The local frame's origin: the launch pad, on the surface (it never moves)."""
+    site = ap.commander.site
+    return [mavlink.MAVLink_gps_global_origin_message(
         round(site.home_lat_deg * 1e7), round(site.home_lon_deg * 1e7),
-        round(site.surface_alt_amsl_m * 1000), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
-        0.0, 0.0, 0.0)]
+        round(site.surface_alt_amsl_m * 1000))]
 
 
 def standard_number(name: str | None) -> int:
@@ -257,6 +268,7 @@ STREAMS: dict[int, tuple[float, Callable[[Autopilot], list]]] = {
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: (2.0, servo_output),
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: (1.0, status),
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: (0.2, home_position),
+    mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: (0.2, gps_global_origin),
 }
 ALIASES = {  # messages sent with another stream: their interval is that stream's
     mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: mavlink.MAVLINK_MSG_ID_ATTITUDE,
@@ -265,8 +277,9 @@ ALIASES = {  # messages sent with another stream: their interval is that stream'
     mavlink.MAVLINK_MSG_ID_CURRENT_MODE: mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
 }
 STATELESS = frozenset({  # answered before the first sensor frame: they need no vehicle state
-    mavlink.MAVLINK_MSG_ID_HOME_POSITION, mavlink.MAVLINK_MSG_ID_CURRENT_MODE,
-    mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES, mavlink.MAVLINK_MSG_ID_MISSION_CURRENT})
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION, mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN,
+    mavlink.MAVLINK_MSG_ID_CURRENT_MODE, mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES,
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT})
 ON_REQUEST: dict[int, Callable[[Autopilot], list]] = {
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     mavlink.MAVLINK_MSG_ID_CURRENT_MODE: current_mode,

@@ -24,8 +24,11 @@ from hauv import mission as m
 class MissionRunner:
     def __init__(self, mission: m.Mission, site: m.Site, v: Mapping[str, Any],
                  leg_params: Callable[[], LegParams], start_seq: int = 0,
-                 say: Callable[[str], None] = lambda _text: None) -> None:
-        self.say = say
+                 say: Callable[[str], None] = lambda _text: None,
+                 home_ne_m: Callable[[], tuple[float, float]] = lambda: (0.0, 0.0)) -> None:
+        """home_ne_m: where a NAV_RETURN_TO_LAUNCH item lands (north, east m from the local
+        origin), asked when the item begins."""
+        self.say, self.home_ne_m = say, home_ne_m
         self.mission, self.site, self.v = mission, site, v
         self.leg_params = leg_params
         self.seq = start_seq
@@ -133,10 +136,11 @@ class MissionRunner:
         return nav
 
     def _land(self, item: m.MissionItem, st: VehicleState) -> Nav:
-        """To the landing point in the air (home for RTL), then down until touchdown."""
+        """To the landing point in the air (home for RTL: the pad unless DO_SET_HOME moved
+        it), then down until touchdown."""
         if self._leg is None:
             if item.command == m.NAV_RETURN_TO_LAUNCH:
-                n, e = 0.0, 0.0
+                n, e = self.home_ne_m()
             else:
                 n, e, _ = m.local_target(item, self.site)
             self._leg = self._leg_to((n, e, max(self.v["RTL_ALT_M"], st.height_m)))

@@ -164,7 +164,8 @@ class Auto(Behaviour):
 
 class Rtl(Behaviour):
     """Home at RTL_ALT_M or higher if it is higher, but inside the altitude fence (breaching
-    first if under water), then land on the pad."""
+    first if under water), then land: on the pad, unless DO_SET_HOME moved home (off the pad
+    the landing misses and holds, as Lander says)."""
 
     def __init__(self, c: ModeContext, st: VehicleState) -> None:
         super().__init__(c, st)
@@ -172,7 +173,8 @@ class Rtl(Behaviour):
         h = max(v["RTL_ALT_M"], st.height_m)
         if v["FENCE_ENABLE"]:
             h = min(h, v["FENCE_ALT_M"] - v["FENCE_MARGIN_M"])
-        self.leg = Leg(c.leg_params, 0.0, 0.0, h)
+        self.home_ne_m = c.home_ne_m  # a home set on the way counts from the next RTL
+        self.leg = Leg(c.leg_params, *self.home_ne_m, h)
         self.lander: Lander | None = None
 
     def update(self, st: VehicleState) -> Nav:
@@ -180,7 +182,7 @@ class Rtl(Behaviour):
             nav = self.leg.update(st)
             if not self.leg.arrived:
                 return nav
-            self.lander = Lander(self.v, 0.0, 0.0, say=self.c.say)
+            self.lander = Lander(self.v, *self.home_ne_m, say=self.c.say)
         return self.lander.update(st)
 
 

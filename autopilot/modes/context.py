@@ -32,6 +32,11 @@ class ModeContext(Protocol):
         ...
 
     @property
+    def home_ne_m(self) -> tuple[float, float]:
+        """Where RTL lands: north, east (m) from the local origin (the pad, unless moved)."""
+        ...
+
+    @property
     def guided_target(self) -> tuple[float, float, float] | None:
         """GUIDED's target from a ground station (north m, east m, height m; NaN: here)."""
         ...
