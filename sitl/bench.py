@@ -240,7 +240,7 @@ def upload_100(w: Where, repeats: int) -> list[float]:
         try:
             v.wait(lambda: "HEARTBEAT" in v.last, "the heartbeat",
                    each=lambda: sitl.run_for(0.0))
-            lat, lon, alt = v.home()
+            lat, lon, alt = v.origin()
             site = msn.Site(lat, lon, alt)
             items = []
             for k in range(99):

@@ -250,11 +250,11 @@ class Script:
         return False, f"disarmed before the mission completed: {where}"
 
     def upload(self) -> None:
-        """Read the mission against the home the vehicle reports, check it as hauv-sitl does,
+        """Read the mission against the origin the vehicle reports, check it as hauv-sitl does,
         and upload it; RunError if the file or the vehicle refuses it."""
         from hauv import mission as msn
         from hauv import missionfile as mf
-        site = self.gcs.home()
+        site = self.gcs.origin()
         try:
             items = mission_items(self.spec.mission_text, self.spec.mission_name, site)
             msn.validate(items, site)

@@ -137,13 +137,15 @@ class GroundStation:
             raise RunError(f"no COMMAND_ACK for command {cmd} ({self.where()})")
         return acks[-1].result, texts
 
-    def home(self) -> msn.Site:
-        """The vehicle's home, asked for (HOME_POSITION), as a mission's site."""
-        result, why = self.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
-        h = self.last.get("HOME_POSITION")
-        if result != mav.MAV_RESULT_ACCEPTED or h is None:
-            raise RunError(f"no HOME_POSITION (result {result}: {why})")
-        return msn.Site(h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3)
+    def origin(self) -> msn.Site:
+        """The vehicle's local origin (the pad), asked for (GPS_GLOBAL_ORIGIN), as the site a
+        mission in metres is read against."""
+        result, why = self.command(mav.MAV_CMD_REQUEST_MESSAGE,
+                                   mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN)
+        o = self.last.get("GPS_GLOBAL_ORIGIN")
+        if result != mav.MAV_RESULT_ACCEPTED or o is None:
+            raise RunError(f"no GPS_GLOBAL_ORIGIN (result {result}: {why})")
+        return msn.Site(o.latitude * 1e-7, o.longitude * 1e-7, o.altitude * 1e-3)
 
     def upload(self, items: list[msn.MissionItem]) -> None:
         """The MAVLink mission protocol, seq 0 the first item; RunError with the

@@ -32,7 +32,7 @@ def test_mission_and_params_survive_a_lossy_link(tmp_path):
         names = [p.name for p in v.params()]
         n = len(params.load("autopilot"))
         assert len(names) == n and len(set(names)) == n
-        lat, lon, alt = v.home()
+        lat, lon, alt = v.origin()
         site = msn.Site(lat, lon, alt)
         items = [msn.MissionItem(msn.NAV_TAKEOFF, alt_m=1.2)]
         for k in range(28):
