@@ -40,7 +40,7 @@ from autopilot.mixing.allocation import Allocation, Allocator, Saturation, Wrenc
 from autopilot.mixing.effectiveness import Effectiveness, effectiveness
 from autopilot.mixing.geometry import x8_geometry
 from autopilot.modes.nav import VehicleState
-from autopilot.outer import outer_loops
+from autopilot.outer import horizontal_authority, outer_loops, slew_tilt, thrust_direction
 from autopilot.paramtable import ParamTable
 from autopilot.transition import CutParams, InterfaceCut
 from hauv import media
@@ -94,7 +94,7 @@ class Autopilot:
         self.hor_est = HorizontalFilter(HorizontalParams.from_values(v),
                                         (v["home_lat_deg"], v["home_lon_deg"]))
         self.load_medium = RotorLoadMedium(MediumParams.from_values(v))
-        self.cut = InterfaceCut(CutParams.from_values(v), n)
+        self.cut = InterfaceCut(CutParams.from_values(v), n, [g.z_m < 0.0 for g in self.geom])
         self._tuned = ((self.att_est, AttitudeParams), (self.hgt_est, HeightParams),
                        (self.hor_est, HorizontalParams), (self.load_medium, MediumParams),
                        (self.cut, CutParams))  # each takes .p = cls.from_values(v) on a set
@@ -147,7 +147,7 @@ class Autopilot:
         """The pre-arm sensor checks on the last tick's frame, fix, estimate and battery."""
         st = self.state
         return prearm.sensor_failures(prearm.SensorSnapshot(
-            self.last_imu, self.last_fix, self.att_est.initialised and self.hgt_est.ready,
+            self.last_imu, self.last_fix, self.att_est.ready and self.hgt_est.ready,
             st is not None and st.in_water, st is not None and st.pos_valid,
             frozenset(self.failsafes.active), self.battery[0], self.hgt_est.p.plausible_hpa,
             self.v["BATT_ARM_V"]))
@@ -236,7 +236,7 @@ class Autopilot:
         elif self._gps_since is None:
             self._gps_since = imu.time_s
         gps_s = 0.0 if self._gps_since is None else imu.time_s - self._gps_since
-        ready = self.att_est.initialised and self.hgt_est.ready
+        ready = self.att_est.ready and self.hgt_est.ready
         if self.ground_truth:
             tr = self._truth
             ready = tr is not None
@@ -262,6 +262,8 @@ class Autopilot:
         self._thrust_ne_n = (0.0, 0.0)  # last tick's horizontal thrust, for dead reckoning
         self._pos_due = self._att_due = -math.inf  # when the outer loops run next (sim s)
         self._pos_last: float | None = None
+        self._tan = (0.0, 0.0)  # the tilt it asked for: tangent N, E (under water: slewed)
+        self._authority = (self.v["g_air_m_s2"], math.radians(self.v["TILT_MAX_DEG"]), 1.0)
 
     def _idle(self, height_m: float, armed: bool) -> TickOutput:
         """Rotors stopped (disarmed, or armed on the ground), the loops at rest."""
@@ -334,10 +336,18 @@ class Autopilot:
             pdt = dt if self._pos_last is None else imu.time_s - self._pos_last
             self._pos_last = imu.time_s
             self._pos_due = imu.time_s + 1.0 / v["POS_LOOP_HZ"] - 1e-6
-            self._acc = outer_loops(self.pos_ctl, self.hgt_ctl, pdt, nav, st,
-                                    self.hor_est.velocity_fresh(imu.time_s), self._sat,
-                                    self._thrust_clipped)
+            g_h, tilt_max, m_h = horizontal_authority(v, immersed)
+            self._authority = (g_h, tilt_max, v["mass_kg"] / m_h)
+            a_n, a_e, a_up = outer_loops(self.pos_ctl, self.hgt_ctl, pdt, nav, st,
+                                         self.hor_est.velocity_fresh(imu.time_s), self._sat,
+                                         self._thrust_clipped, g_h * math.tan(tilt_max))
+            tan = (a_n / g_h, a_e / g_h)
+            if immersed > 0.0:
+                tan = slew_tilt(self._tan, tan, math.radians(v["CRUISE_ROT_DEG_S"]), pdt)
+            self._tan = tan
+            self._acc = (tan[0] * g_h, tan[1] * g_h, a_up)
         a_n, a_e, a_up = self._acc
+        g_h, tilt_max, m_ratio = self._authority
 
         # attitude: the horizontal mode's pitch (slewed), the pilot's tilt, or the tilt that
         # points the thrust along the demanded acceleration
@@ -355,8 +365,8 @@ class Autopilot:
         elif nav.tilt_rp_rad is not None:
             q_sp = quat_from_euler(nav.tilt_rp_rad[0], nav.tilt_rp_rad[1], self.yaw_sp_rad)
         else:
-            q_sp = tilt_quat(self.yaw_sp_rad, (a_n, a_e, -v["g_air_m_s2"] - a_up),
-                             math.radians(v["TILT_MAX_DEG"]))
+            q_sp = tilt_quat(self.yaw_sp_rad, thrust_direction(a_n, a_e, a_up, g_h, m_ratio,
+                                                               immersed), tilt_max)
         if imu.time_s >= self._att_due:  # the attitude loop, at ATT_LOOP_HZ
             self._att_due = imu.time_s + 1.0 / v["ATT_LOOP_HZ"] - 1e-6
             self._rate_sp = self.att_ctl.rate_setpoint(att.quat, q_sp)

@@ -9,7 +9,12 @@ authority the vehicle needs: with both layers cut at once nothing lifts it throu
 rising towards the surface is slow already and gets no lead. In the zone its speed bound is cut
 to CUT_FLOOR of its limit at once; out of it the bound ramps back to full over CUT_RAMP_S. The
 allocator gives the other rotors the thrust and torque the cut ones lose. The same logic serves
-a dive and a breach.
+a dive and a breach. Where the layers are closer than the zones are wide (a wide band, a short
+column gap), every rotor can be in its zone at once; sinking, the vehicle goes through by its
+weight, but rising it stops with nothing to lift it, falls back and bobs between the media. So
+when every rotor would be cut and none is sinking, the top layer (in the air: the only thrust
+that lifts the vehicle out; the lower layer, still wet, is held to the water's speed) runs on
+until it leaves its zone.
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
+
+SINKING_M_S = 0.05  # a vehicle sinking faster than this goes through the surface by its weight
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,10 +54,14 @@ class CutOutput:
 class InterfaceCut:
     """The per-rotor state machine: CLEAR -> CUT on entering the zone -> RAMP -> CLEAR."""
 
-    def __init__(self, params: CutParams, n_rotors: int) -> None:
+    def __init__(self, params: CutParams, n_rotors: int,
+                 upper: Sequence[bool] | None = None) -> None:
+        """upper: which rotors are of the upper layer (motor order; None: one layer)."""
         self.p = params
+        self._upper = tuple(upper) if upper is not None else (True,) * n_rotors
         self._left_at: list[float | None] = [None] * n_rotors  # when it last left the zone
         self._cut = [False] * n_rotors
+        self._released = [False] * n_rotors  # runs on in its zone: every rotor was cut
         self._clear = CutOutput((1.0,) * n_rotors, (False,) * n_rotors)
 
     def update(self, t_s: float, depth_m: Sequence[float], v_down_m_s: Sequence[float]
@@ -61,16 +72,32 @@ class InterfaceCut:
         band, lead, exit_m = p.band_m, p.lead_s, p.exit_m
         if not any(self._cut) and min(map(abs, depth_m)) >= band + lead * max(
                 map(abs, v_down_m_s)):
+            if any(self._released):
+                self._released = [False] * len(self._released)
             return self._clear  # every rotor clear of its zone, none ramping: most frames
-        scale, zone = [], []
-        for i, (depth, vd) in enumerate(zip(depth_m, v_down_m_s, strict=True)):
+        zones = []
+        for depth, vd in zip(depth_m, v_down_m_s, strict=True):
             toward = vd if depth < 0.0 else -vd  # speed towards the surface
             if toward > 0.0:  # in the air heading down: the lead; in the water: none
                 half = band + lead * toward if depth < 0.0 else band
             else:  # heading away: it leaves its zone sooner, never within exit_m
                 half = band + lead * toward
                 half = exit_m if half < exit_m else half
-            inside = abs(depth) < half
+            zones.append(abs(depth) < half)
+        released = self._released
+        for i, inside in enumerate(zones):
+            if not inside:
+                released[i] = False
+        if all(zones) and not any(released) and max(v_down_m_s) <= SINKING_M_S:
+            up = self._upper
+            if any(up) and not all(up):  # two layers (one alone: no other could lift)
+                hi = [d for d, u in zip(depth_m, up, strict=True) if u]
+                lo = [d for d, u in zip(depth_m, up, strict=True) if not u]
+                top = sum(hi) / len(hi) <= sum(lo) / len(lo)  # the upper one is on top
+                released[:] = [u == top for u in up]
+        scale, zone = [], []
+        for i, natural in enumerate(zones):
+            inside = natural and not released[i]
             zone.append(inside)
             if inside:
                 self._cut[i] = True

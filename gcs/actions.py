@@ -21,6 +21,7 @@ from hauv.media import MEDIUM_NAME
 ARM_WAIT_S = 3.0  # the heartbeat that shows an arm or disarm comes within this
 AT_HORIZONTAL_M = 0.5  # "at the target": within this horizontally ...
 AT_VERTICAL_M = 0.25  # ... and this vertically
+UPRIGHT_DEG = 10.0  # under water, also tilted less than this (and still: msn.ARRIVED_W_M_S)
 AT_HEIGHT_M = 0.1  # a takeoff or dive is done within this of its height
 
 
@@ -163,12 +164,18 @@ def local_target(v: Vehicle, lat_deg: float, lon_deg: float) -> tuple[float, flo
 
 def wait_at(v: Vehicle, north_m: float, east_m: float, up_m_: float, timeout_s: float) -> None:
     """Until the vehicle is at (north_m, east_m) from home and up_m_ above the surface, in
-    GUIDED (GcsError if it leaves it)."""
+    GUIDED (GcsError if it leaves it); under water also still (slower than ARRIVED_W_M_S each
+    way) and upright (UPRIGHT_DEG), as the vehicle counts it: not coasting through."""
     def there() -> bool:
         still_in(v, "GUIDED")
         p = v.last["LOCAL_POSITION_NED"]
-        return (math.hypot(p.x - north_m, p.y - east_m) < AT_HORIZONTAL_M
-                and abs(-p.z - up_m_) < AT_VERTICAL_M)
+        at = (math.hypot(p.x - north_m, p.y - east_m) < AT_HORIZONTAL_M
+              and abs(-p.z - up_m_) < AT_VERTICAL_M)
+        if not at or up_m_ >= 0.0:
+            return at
+        a = v.last.get("ATTITUDE")
+        return (math.hypot(p.vx, p.vy) < msn.ARRIVED_W_M_S and abs(p.vz) < msn.ARRIVED_W_M_S
+                and a is not None and max(abs(a.roll), abs(a.pitch)) < math.radians(UPRIGHT_DEG))
     v.wait(there, f"the vehicle at N {north_m:g} E {east_m:g} U {up_m_:g} m",
            timeout_s=timeout_s)
 

@@ -47,6 +47,8 @@ RELATIVE_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_AL
 AMSL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
 
 MAX_ITEMS = 1000
+ARRIVED_W_M_S = 0.1  # under water a target is reached only slower than this (m/s, each of
+# horizontal and vertical): a vehicle still coasting through it has not arrived
 MAX_RANGE_M = 5000.0  # a target farther from home than this is refused (a typo, or garbage)
 # the params each command needs (must be finite); any other may be NaN ("unused", as MAVSDK
 # fills them); NAV_WAYPOINT's hold time (param1) NaN is no hold

@@ -25,6 +25,7 @@ estimation:
   EST_WET_RHO:      {value: 35.0,  unit: kg/m^3, min: 2.0, max: 900.0, source: assumption, doc: "load-density threshold between air and water: the geometric mean of the two (1.2 and 1000)"}
   EST_WET_CONF:     {value: 0.3,   unit: "1",   min: 0.0, max: 1.0,   source: assumption, doc: "the rotor load tells the medium only where it is at least this share of |motor torque| + |inertia torque| and the current changed by at most this share of its size between two ESC reports (a dry rotor braking or spinning up at the current limit reads as anything)"}
   EST_BARO_FOLD:    {value: 3.0,   unit: "1",   min: 0.0, max: 100.0, source: assumption, doc: "a pressure reading on the other side of the surface from the estimate is read in the estimate's medium for this many sigmas of the declared noise (baro_noise_hpa) past the surface, in its own beyond: the noise of a sensor at the surface is not folded into a bias (0: read every reading in its own medium)"}
+  EST_GYRO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "gyro averaged this long at rest at boot as its bias, as ArduPilot calibrates its gyros at startup (the 3 mrad/s turn-on bias would take the bias integral tens of seconds, with a tilt error of bias / EST_ATT_KP meanwhile); moving starts it again; 0: the integral alone"}
   EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
   EST_DR_TAU_S:     {value: 0.2,   unit: s,     min: 0.0, max: 100.0, source: assumption, doc: "under water: time constant pulling the IMU velocity towards the vehicle model's (thrust against drag); 0: IMU alone"}
   EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
@@ -87,9 +88,10 @@ control_water:
   HGT_KP_W:         {value: 2.0,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "depth loop: climb demand per m of depth error"}
   CLIMB_KP_W:       {value: 5.0,   unit: 1/s,   min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate loop gain under water"}
   CLIMB_KI_W:       {value: 2.0,   unit: 1/s^2, min: 0.0, max: 50.0,  source: assumption, doc: "climb-rate integral gain under water"}
-  POS_KP_W:         {value: 0.8,   unit: 1/s,   min: 0.0, max: 10.0,  source: assumption, doc: "horizontal position loop gain under water (dead reckoning)"}
-  VEL_KP_W:         {value: 1.5,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop gain under water"}
-  VEL_KI_W:         {value: 0.3,   unit: 1/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity integral gain under water"}
+  POS_KP_W:         {value: 0.3,   unit: 1/s,   min: 0.0, max: 10.0,  source: assumption, doc: "horizontal position loop gain under water (dead reckoning). The water's actuator is slow: a tilt buys 0.2 m/s^2 at TILT_MAX_DEG_W and turns at CRUISE_ROT_DEG_S, so the loop is slow too: at 0.8 / 1.5 / 0.3 it held in a limit cycle of 0.4 m every 18 s; at 0.3 / 0.6 / 0.05 within the estimate's error"}
+  VEL_KP_W:         {value: 0.6,   unit: 1/s,   min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity loop gain under water"}
+  VEL_KI_W:         {value: 0.05,  unit: 1/s^2, min: 0.0, max: 20.0,  source: assumption, doc: "horizontal velocity integral gain under water (against a current's drag)"}
+  TILT_MAX_DEG_W:   {value: 45.0,  unit: deg,   min: 1.0, max: 80.0,  source: assumption, doc: "largest tilt the position loop asks for under water, where the thrust that holds the depth is weight less buoyancy (0.7 N) and a tilt pushes sideways only that times its tangent: 45 deg buys 0.2 m/s^2"}
 
 failsafe:
   # Actions: 0 report only, 1 RTL, 2 LAND. Under water an RTL surfaces first (it breaches where

@@ -66,6 +66,29 @@ def test_attitude_aligns_at_rest_and_tracks_the_gyro_bias(yaw_deg):
     assert abs(att.bias[2] - true_bias[2]) < 1.5e-3
 
 
+
+@pytest.mark.parametrize("seed", [3, 6])
+def test_the_gyro_bias_is_calibrated_at_rest_in_the_first_second(seed):
+    """EST_GYRO_CAL_S of averaging at rest gives the bias at once (seed 3's turn-on bias is
+    10 mrad/s, which the integral alone still had 30 % of after 10 s); readiness waits for it;
+    a vehicle moving meanwhile starts the average again."""
+    sim = Simulator(load_config(), seed=seed)
+    att = AttitudeFilter(AttitudeParams.from_values(values()))
+    cal_s = values()["EST_GYRO_CAL_S"]
+    seen: list[bool] = []
+    fly(sim, att, None, lambda k: ([0.0] * 8, False), round(400 * cal_s) + 20,
+        check=lambda k, est, h: seen.append(att.ready))
+    assert not any(seen[:round(400 * cal_s) - 2]) and seen[-1]
+    for b, t in zip(att.bias, sim.sensors.gyro_bias, strict=True):
+        assert abs(b - t) < 5e-4, (att.bias, sim.sensors.gyro_bias)
+    moved = AttitudeFilter(AttitudeParams.from_values(values()))
+    still = (0.0, 0.0, 0.0)
+    for k in range(round(400 * cal_s) - 10):  # a knock 0.1 s before the end: again from it
+        gyro = (0.3, 0.0, 0.0) if k == round(400 * cal_s) - 50 else still
+        moved.update(DT, gyro, (0.0, 0.0, -9.81), (0.2, 0.0, 0.4))
+    assert not moved.ready
+
+
 def test_attitude_follows_a_rolling_and_pitching_vehicle():
     sim = Simulator(load_config(), start_ned_m=(5.0, 5.0, -20.0), seed=5)
     att = AttitudeFilter(AttitudeParams.from_values(values()))

@@ -86,3 +86,22 @@ def test_disabled_cut_never_limits_but_still_reports_the_zone():
     for _, _, o in run_crossing(cut, -0.5, 0.5, 2.0):
         assert o.scale == (1.0,) * 8
     assert any(o.in_zone[0] for _, _, o in run_crossing(cut, -0.5, 0.5, 2.0))
+
+
+def test_when_every_rotor_is_cut_rising_the_top_layer_runs_on():
+    """A band wider than half the layers' gap (0.15 m here, 0.12 m band): with the vehicle's
+    CG at the surface both layers are in their zones. Rising slowly (or stopped), the layer in
+    the air runs on until it leaves its zone; sinking, nothing is released (its weight takes
+    it through)."""
+    wide = CutParams(True, 0.12, P.lead_s, 0.0, P.ramp_s, P.exit_m)
+    depths = [-0.075] * 4 + [0.075] * 4  # upper layer in the air, lower in the water
+    upper = [True] * 4 + [False] * 4
+    cut = InterfaceCut(wide, 8, upper)
+    assert cut.update(0.0, depths, [-0.02] * 8).in_zone == (False,) * 4 + (True,) * 4
+    out = cut.update(wide.ramp_s, depths, [-0.02] * 8)
+    assert out.scale == (1.0,) * 4 + (0.0,) * 4  # ramped back in ramp_s, the wet layer cut
+    sinking = InterfaceCut(wide, 8, upper)
+    for t in (0.0, wide.ramp_s):
+        assert sinking.update(t, depths, [0.3] * 8).scale == (0.0,) * 8
+    one_layer = InterfaceCut(wide, 4)  # no second layer: nothing else could lift
+    assert one_layer.update(0.0, [0.01] * 4, [0.0] * 4).scale == (0.0,) * 4

@@ -42,17 +42,24 @@ class PositionController:
 
     def update(self, dt: float, pos_sp: tuple[float, float], pos: tuple[float, float],
                vel: tuple[float, float], hold: bool = False,
-               speed_max_m_s: float | None = None) -> tuple[float, float]:
+               speed_max_m_s: float | None = None,
+               acc_max_m_s2: float | None = None) -> tuple[float, float]:
         """Acceleration demand (m/s^2, NE) towards pos_sp; hold: tilt saturated."""
         g = self.g
         vsp = [g.pos_kp * (s - p) for s, p in zip(pos_sp, pos, strict=True)]
-        return self.update_velocity(dt, (vsp[0], vsp[1]), vel, hold, speed_max_m_s)
+        return self.update_velocity(dt, (vsp[0], vsp[1]), vel, hold, speed_max_m_s,
+                                    acc_max_m_s2)
 
     def update_velocity(self, dt: float, vel_sp: tuple[float, float],
                         vel: tuple[float, float], hold: bool = False,
-                        speed_max_m_s: float | None = None) -> tuple[float, float]:
-        """Acceleration demand (m/s^2, NE) to fly vel_sp (limited to the speed limit)."""
+                        speed_max_m_s: float | None = None,
+                        acc_max_m_s2: float | None = None) -> tuple[float, float]:
+        """Acceleration demand (m/s^2, NE) to fly vel_sp (limited to the speed limit), at
+        most acc_max_m_s2 (None: the gains' acc_max_m_s2), the integrators within half of it."""
         g = self.g
+        acc_max = g.acc_max_m_s2 if acc_max_m_s2 is None else acc_max_m_s2
+        for pid in self.vel:
+            pid.i_max = 0.5 * acc_max
         vmax = g.vel_max_m_s if speed_max_m_s is None else min(g.vel_max_m_s, speed_max_m_s)
         vsp = list(vel_sp)
         speed = math.hypot(*vsp)
@@ -61,6 +68,6 @@ class PositionController:
         acc = [pid.update(dt, s, v, hold_up=hold, hold_down=hold)
                for pid, s, v in zip(self.vel, vsp, vel, strict=True)]
         mag = math.hypot(*acc)
-        if mag > g.acc_max_m_s2:
-            acc = [a * g.acc_max_m_s2 / mag for a in acc]
+        if mag > acc_max:
+            acc = [a * acc_max / mag for a in acc]
         return acc[0], acc[1]

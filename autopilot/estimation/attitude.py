@@ -25,11 +25,16 @@ class AttitudeParams:
     mag_kp: float
     declination_rad: float
     g_m_s2: float
+    gyro_cal_s: float = 0.0  # the gyro averaged this long at rest, at boot, as its bias
 
     @classmethod
     def from_values(cls, p: Mapping[str, Any]) -> AttitudeParams:
         return cls(p["EST_ATT_KP"], p["EST_ATT_KI"], p["EST_ACC_GATE"], p["EST_MAG_KP"],
-                   math.radians(p["mag_declination_deg"]), p["g_air_m_s2"])
+                   math.radians(p["mag_declination_deg"]), p["g_air_m_s2"],
+                   p["EST_GYRO_CAL_S"])
+
+
+GYRO_CAL_MOVING_RAD_S = 0.05  # a boot gyro sample this far from the mean: not at rest
 
 
 def _wrap(a: float) -> float:
@@ -44,6 +49,31 @@ class AttitudeFilter:
         self.q = [1.0, 0.0, 0.0, 0.0]
         self.bias = [0.0, 0.0, 0.0]
         self.initialised = False  # until a sample at about 1 g levels it (see update)
+        self._cal = [0.0, 0.0, 0.0, 0.0, 0.0]  # the boot gyro calibration: sums x y z, n, s
+        self.calibrated = params.gyro_cal_s <= 0.0
+
+    @property
+    def ready(self) -> bool:
+        """Levelled, and the gyro bias calibrated at boot."""
+        return self.initialised and self.calibrated
+
+    def _calibrate(self, dt: float, gyro: tuple[float, float, float]) -> None:
+        """Average the gyro at rest for gyro_cal_s (as ArduPilot's gyro calibration at
+        startup): the bias the integral term would take tens of seconds to learn, and meanwhile
+        a tilt error of bias / kp (0.01 rad/s: 2 deg) that dead reckoning under water turns
+        into drift. A rate far from the average so far is the vehicle moving: start again."""
+        c = self._cal
+        n = c[3]
+        if n and max(abs(g - c[i] / n) for i, g in enumerate(gyro)) > GYRO_CAL_MOVING_RAD_S:
+            c[:] = [0.0, 0.0, 0.0, 0.0, 0.0]
+        c[0] += gyro[0]
+        c[1] += gyro[1]
+        c[2] += gyro[2]
+        c[3] += 1.0
+        c[4] += dt
+        if c[4] + 1e-9 >= self.p.gyro_cal_s:
+            self.bias = [c[0] / c[3], c[1] / c[3], c[2] / c[3]]
+            self.calibrated = True
 
     def align(self, accel: tuple[float, float, float], mag: tuple[float, float, float]) -> None:
         """Level from the accelerometer and heading from the magnetometer (vehicle at rest)."""
@@ -80,6 +110,8 @@ class AttitudeFilter:
                 # no gravity to level on yet (free fall, a thrust transient): wait for one
                 return AttitudeEstimate(tuple(self.q), gyro, (0.0, 0.0, 0.0))
             self.align(accel, mag)
+        if not self.calibrated:
+            self._calibrate(dt, gyro)
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(*self.q)
         ex = ey = ez = 0.0
         ax, ay, az = accel

@@ -127,7 +127,7 @@ def gps_raw(ap: Autopilot) -> list:
 def sys_status(ap: Autopilot) -> list:
     st, c = ap.state, ap.commander
     healthy = SENSORS
-    if not (ap.att_est.initialised and ap.hgt_est.ready):
+    if not (ap.att_est.ready and ap.hgt_est.ready):
         healthy &= ~(mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
                      | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE)
     if st is None or not st.pos_valid:

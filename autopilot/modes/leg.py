@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from autopilot.modes.nav import Nav, VehicleState, wrap_pi
+from hauv import mission as m
 
 AIR, DIVE, WATER, CRUISE, BREACH = "air", "dive", "water", "cruise", "breach"
 DIVE_SETTLE_M_S = 0.2  # a dive starts over its point once slower than this: a vehicle still
@@ -32,12 +33,13 @@ class LegParams:
     cruise_min_m: float
     cruise_stop_m: float
     dive_speed_m_s: float
+    cruise_rot_rad_s: float = math.radians(10.0)
 
     @classmethod
     def from_values(cls, v: Mapping[str, Any]) -> LegParams:
         return cls(v["WP_RADIUS_M"], v["WP_RADIUS_W_M"], v["WP_HGT_TOL_M"],
                    math.radians(v["CRUISE_PITCH_DEG"]), v["CRUISE_MIN_M"], v["CRUISE_STOP_M"],
-                   v["DIVE_SPEED_M_S"])
+                   v["DIVE_SPEED_M_S"], math.radians(v["CRUISE_ROT_DEG_S"]))
 
 
 class Leg:
@@ -118,15 +120,22 @@ class Leg:
             if dist > p.cruise_min_m and depth_ok:
                 self.phase = CRUISE
             else:
-                upright = abs(st.pitch_rad) < math.radians(10.0)
+                # reached: upright and still (m.ARRIVED_W_M_S), not coasting through it
+                ready = (depth_ok and abs(st.climb_m_s) < m.ARRIVED_W_M_S
+                         and abs(st.pitch_rad) < math.radians(10.0))
                 if self._dived:  # straight down from a GPS fix: the depth is what is left
-                    self.arrived = depth_ok and upright
+                    self.arrived = ready
                     return Nav(height_m=h)
-                self.arrived = depth_ok and dist <= p.radius_water_m and upright
+                self.arrived = (ready and dist <= p.radius_water_m
+                                and math.hypot(*st.vel_ne_m_s) < m.ARRIVED_W_M_S)
                 return Nav(pos_ne_m=(n, e), height_m=h)
-        # CRUISE: along the track to the target, then back upright short of it
+        # CRUISE: along the track to the target, then back upright short of it: by
+        # CRUISE_STOP_M, or by what it coasts while it rotates upright (pitch / rate s, the
+        # speed falling to about nothing meanwhile) if that is more
+        coast = 0.5 * math.hypot(*st.vel_ne_m_s) * p.cruise_pitch_rad / p.cruise_rot_rad_s
+        stop = max(p.cruise_stop_m, coast)
         behind = abs(wrap_pi(bearing - st.yaw_rad)) > math.radians(100.0)
-        if dist <= p.cruise_stop_m or (behind and dist < 2.0 * p.cruise_stop_m):
+        if dist <= stop or (behind and dist < 2.0 * stop):
             self.phase = WATER
             return Nav(pos_ne_m=(n, e), height_m=h)
         return Nav(height_m=h, yaw_rad=bearing, cruise_pitch_rad=p.cruise_pitch_rad)
