@@ -55,7 +55,11 @@ def slew_tilt(prev: tuple[float, float], want: tuple[float, float], rate_rad_s: 
     towards want by at most rate_rad_s dt: it turns at about rate_rad_s at most. Under water a
     fast turn lifts the vehicle (the rotors push only, against the righting moment), so the
     position loop's tilt turns as the horizontal mode's does (CRUISE_ROT_DEG_S). Slewed as a
-    tilt, not as an acceleration: the air's demands mean small tilts in the water."""
+    tilt, not as an acceleration: the air's demands mean small tilts in the water. Level (no
+    horizontal demand: a crossing, a breach) is taken at once: the righting moment turns the
+    vehicle that way, and a breach must not begin tilted."""
+    if want[0] == 0.0 and want[1] == 0.0:
+        return want
     dn, de = want[0] - prev[0], want[1] - prev[1]
     step = rate_rad_s * dt
     d = math.hypot(dn, de)

@@ -12,6 +12,7 @@ come from the simulated truth (sitl.truthtrack); the autopilot flies on its sens
 
 from __future__ import annotations
 
+import math
 import tempfile
 import time
 import zlib
@@ -22,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from sitl.flightdraws import FLIGHT, shape
 from sitl.groundstation import RunError
 from sitl.truthtrack import Figures, TruthTrack
 
@@ -40,7 +42,7 @@ Watch = Callable[[Any, bool], None]  # (sim.simulator.Simulator after a frame, a
 class Vary:
     """A declared parameter drawn uniformly in [lo, hi] per run (a whole number for an int
     one); `file` is its params/ file: vehicle or world change the sim, autopilot the
-    autopilot."""
+    autopilot; or a draw of where the mission is flown (file "flight", sitl.flightdraws)."""
 
     name: str
     lo: float
@@ -166,8 +168,10 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None
     files = {v.name: v.file for v in spec.vary}
     sim_over = {n: x for n, x in d.values if files[n] in FILES[:2]}
     ap_over = {n: x for n, x in d.values if files[n] == FILES[2]}
+    flight = {n: x for n, x in d.values if files[n] == FLIGHT}
     # as hauv-sitl starts hauv-sim: 400 Hz, one physics step a frame, no truth on the link
-    sim = Simulator(load_config(overrides=sim_over), seed=d.seed, truth_rate_hz=0.0)
+    sim = Simulator(load_config(overrides=sim_over), seed=d.seed, truth_rate_hz=0.0,
+                    yaw_rad=math.radians(flight.get("start_yaw_deg", 0.0)))
     codec = HilCodec()
     ap = Autopilot(paramtable.load(ap_over))
     sim_sink, gcs_sink = Sink(), Sink()
@@ -176,7 +180,7 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None
     link.clock = lambda: sim.time_s  # the GCS failsafe's clock: sim time
     sim_link.after_tick.append(link.after_tick)
     gcs = GroundStation(link, gcs_sink, lambda: sim.time_s, GCS_ADDR)
-    script = Script(gcs, spec, d.start_s)
+    script = Script(gcs, spec, d.start_s, flight)
     controls: tuple[float, ...] = (0.0,) * len(sim.model.rotors)
     armed = False
     sim.step(controls, False)  # as hauv-sim: the first frame after one stopped step
@@ -195,6 +199,8 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None
             raise RunError(f"the autopilot stopped answering at t={sim.time_s:.2f} s")
         sim.step(controls, armed)
         track.step(sim)
+        if ap.state is not None:
+            track.estimate(sim, ap.state.pos_ne_m)
         if watch is not None:
             watch(sim, armed)
         link.wall(sim.time_s)
@@ -210,8 +216,10 @@ class Script:
     the mission at the drawn moment (again every START_RETRY_S while refused), then wait for
     the disarm and ask whether the mission completed."""
 
-    def __init__(self, gcs, spec: RunSpec, start_s: float) -> None:
-        self.gcs, self.spec = gcs, spec
+    def __init__(self, gcs, spec: RunSpec, start_s: float,
+                 flight: dict[str, float] | None = None) -> None:
+        """flight: the run's draws of where the mission is flown (sitl.flightdraws)."""
+        self.gcs, self.spec, self.flight = gcs, spec, flight or {}
         self.first_start_s = self.start_s = start_s  # the drawn moment; the next try
         self.uploaded = False
         self.started_at: float | None = None
@@ -256,7 +264,8 @@ class Script:
         from hauv import missionfile as mf
         site = self.gcs.origin()
         try:
-            items = mission_items(self.spec.mission_text, self.spec.mission_name, site)
+            items = shape(mission_items(self.spec.mission_text, self.spec.mission_name,
+                                        site), site, self.flight)
             msn.validate(items, site)
         except (mf.MissionFileError, msn.MissionError) as exc:
             raise RunError(f"{self.spec.mission_name}: {exc}") from None

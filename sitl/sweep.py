@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 from sitl.campaign import FILES, RunRow, RunSpec, Vary
+from sitl.flightdraws import DRAWS, FLIGHT
 
 
 class UsageError(ValueError):
@@ -49,10 +50,24 @@ def parse_vary(texts: list[str]) -> tuple[Vary, ...]:
         lo_s, colon, hi_s = rng.partition(":")
         if not eq or not colon or not name:
             raise UsageError(f"--vary {text}: expected NAME=LO:HI")
+        if name in DRAWS:  # where and how the mission is flown (sitl.flightdraws)
+            fd = DRAWS[name]
+            try:
+                lo, hi = float(lo_s), float(hi_s)
+            except ValueError:
+                raise UsageError(f"--vary {text}: LO and HI must be numbers") from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and fd.lo <= lo <= hi <= fd.hi):
+                raise UsageError(f"--vary {text}: need {fd.lo:g} <= LO <= HI <= {fd.hi:g} "
+                                 f"{fd.unit} ({name}: {fd.doc})")
+            if any(v.name == name for v in out):
+                raise UsageError(f"--vary {name}: given twice")
+            out.append(Vary(name, lo, hi, FLIGHT))
+            continue
         if name not in decls:
-            near = difflib.get_close_matches(name, decls, n=3)
+            near = difflib.get_close_matches(name, [*decls, *DRAWS], n=3)
             raise UsageError(f"--vary {name}: not a declared parameter of params/ "
-                             f"({', '.join(f + '.yaml' for f in FILES)})"
+                             f"({', '.join(f + '.yaml' for f in FILES)}) nor one of "
+                             f"{', '.join(DRAWS)}"
                              + (f"; did you mean {', '.join(near)}?" if near else ""))
         file, d = decls[name]
         try:
@@ -99,7 +114,10 @@ def parser() -> argparse.ArgumentParser:
                     help="the campaign's seed: with the run index it seeds each run's draws")
     ap.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI",
                     help="draw this declared parameter (params/ vehicle, world: the sim; "
-                         "autopilot: the autopilot) uniformly per run (repeatable)")
+                         "autopilot: the autopilot) uniformly per run (repeatable); or where "
+                         "the mission is flown: mission_depth_m (every target under water at "
+                         "it), mission_bearing_deg (the mission turned about home), "
+                         "start_yaw_deg (the heading on the pad); LO = HI sets a value")
     ap.add_argument("--workers", type=int, default=None, metavar="W",
                     help="local worker processes (default: one per core)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS",

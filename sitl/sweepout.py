@@ -12,10 +12,13 @@ from pathlib import Path
 from sitl.campaign import RunRow, Vary
 
 FIGURES = ("dive_crossing_s", "breach_crossing_s", "dive_tilt_deg", "breach_tilt_deg",
-           "max_depth_m", "peak_current_a")
+           "max_depth_m", "peak_current_a", "dive_reversal_m", "breach_reversal_m",
+           "rotor_limit_ratio", "est_err_m")
 COLUMNS = ("run", "seed", "completed", "reason", *FIGURES, "sim_s", "wall_s")
 DECIMALS = {"dive_crossing_s": 4, "breach_crossing_s": 4, "dive_tilt_deg": 3,
             "breach_tilt_deg": 3, "max_depth_m": 4, "peak_current_a": 3, "sim_s": 4,
+            "dive_reversal_m": 4, "breach_reversal_m": 4, "rotor_limit_ratio": 3,
+            "est_err_m": 3,
             "wall_s": 3}
 PERCENTILES = (50, 90, 99)
 
@@ -80,7 +83,8 @@ def read_rows(out: Path, c: Campaign) -> tuple[list[RunRow], float]:
     rows = []
     for r in table:
         f = Figures(*(num(r, n) for n in FIGURES[:4]), float(r["max_depth_m"]),
-                    num(r, "peak_current_a"))
+                    num(r, "peak_current_a"), (),
+                    *(num(r, n) if n in r else None for n in FIGURES[6:]))
         rows.append(RunRow(int(r["run"]), int(r["seed"]), r["completed"] == "1", r["reason"],
                            f, float(r["sim_s"]), float(r["wall_s"]),
                            tuple((v.name, float(r[v.name])) for v in c.vary)))

@@ -1,5 +1,6 @@
 """summary.png of a campaign: histograms of the crossing times, the crossing tilts and the
-deepest point (failed runs stacked in red), then one row per varied parameter: the parameter
+deepest point (failed runs stacked in red), of the height reversals, the rotor speeds over
+their limits and the estimate's error under water, then one row per varied parameter: the parameter
 against the dive and breach crossing times and the breach tilt, failed runs marked with a red
 cross. Needs matplotlib (the `plot` extra)."""
 
@@ -59,8 +60,9 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    n_rows = 1 + len(vary)
-    fig, axes = plt.subplots(n_rows, 3, figsize=(15, 4.2 + 3.4 * len(vary)), squeeze=False)
+    vary = tuple(v for v in vary if v.hi > v.lo)  # a value set for every run: no axis
+    n_rows = 2 + len(vary)
+    fig, axes = plt.subplots(n_rows, 3, figsize=(15, 7.6 + 3.4 * len(vary)), squeeze=False)
     a = axes[0]
     _hist(a[0], rows, ("dive_crossing_s", "breach_crossing_s"), (OK_DIVE, OK_BREACH),
           ("dive", "breach"), "crossing time, first rotor in to last out (s)")
@@ -70,7 +72,17 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
     a[1].set_title("crossing tilts")
     _hist(a[2], rows, ("max_depth_m",), (OK_DIVE,), ("deepest CG",), "depth (m)")
     a[2].set_title("deepest point")
-    for k, v in enumerate(vary, start=1):
+    b = axes[1]
+    _hist(b[0], rows, ("dive_reversal_m", "breach_reversal_m"), (OK_DIVE, OK_BREACH),
+          ("dive", "breach"), "largest move back the way it came, during the crossing (m)")
+    b[0].set_title("height reversals")
+    _hist(b[1], rows, ("rotor_limit_ratio",), (OK_DIVE,), ("run's highest",),
+          "rotor speed over its medium's limit, outside the band")
+    b[1].set_title("rotor speed limits")
+    _hist(b[2], rows, ("est_err_m",), (OK_DIVE,), ("run's largest",),
+          "horizontal error of the estimate under water (m)")
+    b[2].set_title("dead reckoning")
+    for k, v in enumerate(vary, start=2):
         row = axes[k]
         _scatter(row[0], rows, v.name, "dive_crossing_s", OK_DIVE, "dive crossing (s)")
         _scatter(row[1], rows, v.name, "breach_crossing_s", OK_BREACH, "breach crossing (s)")

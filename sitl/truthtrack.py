@@ -9,6 +9,12 @@ The dive is the first crossing that starts in the air, the breach the first that
 the water (a breach that falls back counts: its attempt is the figure). Tilt is the angle
 between the body's z axis and the vertical, so a vehicle turned over reads 180 degrees.
 A crossing still open when the run ends counts up to that moment.
+
+Also per crossing its height reversal (a dive rising back, a breach falling back: the largest
+such move of the CG during it, m); over the run the highest rotor speed over its medium's limit
+of a rotor wholly in one medium (ratio; the band's rotors are the cut's business); and, where
+the run feeds the autopilot's estimate (estimate()), the largest horizontal error of its
+position under water (m): dead reckoning's.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ class Crossing:
     kind: str  # AIR_START ("dive") or WATER_START ("breach")
     tilt_deg: float
     open: bool = False  # the run ended during it
+    reversal_m: float = 0.0  # the CG's largest move back the way it came, during it
 
 
 @dataclass(frozen=True)
@@ -42,6 +49,10 @@ class Figures:
     max_depth_m: float
     peak_current_a: float | None
     crossings: tuple[Crossing, ...] = ()
+    dive_reversal_m: float | None = None
+    breach_reversal_m: float | None = None
+    rotor_limit_ratio: float | None = None  # speed over its medium's limit, outside the band
+    est_err_m: float | None = None  # the estimate's largest horizontal error under water
 
 
 def tilt_deg(qw: float, qx: float, qy: float, qz: float) -> float:
@@ -68,12 +79,38 @@ class TruthTrack:
         self._in_water = False  # where the rotors all were when last all in one medium
         self._prev_wet: tuple[float, ...] = ()
         self._peaks: list[tuple[float, float]] = []  # (s, largest current of a wet rotor, A)
+        self._ext = 0.0  # the open crossing's deepest (dive) or highest (breach) CG depth
+        self._reversal = 0.0
+        self.limit_ratio: float | None = None
+        self.est_err_m: float | None = None
+        self._limits: tuple[float, float] | None = None  # air, water rad/s
 
     def step(self, sim) -> None:
         """One frame of a sim.simulator.Simulator, after its step."""
         s = sim.body.state
-        self.feed(sim.time_s, s[2], tilt_deg(s[6], s[7], s[8], s[9]), sim.rotors().wet,
+        r = sim.rotors()
+        self.feed(sim.time_s, s[2], tilt_deg(s[6], s[7], s[8], s[9]), r.wet,
                   sim.motors.current_a)
+        if self._limits is None:
+            v = sim.cfg.values
+            self._limits = (v["omega_max_air_rad_s"], v["omega_max_water_rad_s"])
+        air, water = self._limits
+        worst = self.limit_ratio or 0.0
+        for w, wet in zip(r.omega_rad_s, r.wet, strict=True):
+            if wet <= 0.0 and w > worst * air:
+                worst = w / air
+            elif wet >= 1.0 and w > worst * water:
+                worst = w / water
+        self.limit_ratio = worst
+
+    def estimate(self, sim, pos_ne_m: tuple[float, float]) -> None:
+        """The autopilot's horizontal position estimate (m, NE) this frame, against the
+        truth while the CG is under water."""
+        s = sim.body.state
+        if s[2] > 0.0:
+            err = math.hypot(pos_ne_m[0] - s[0], pos_ne_m[1] - s[1])
+            if self.est_err_m is None or err > self.est_err_m:
+                self.est_err_m = err
 
     def feed(self, t_s: float, depth_m: float, tilt: float, wet, current_a) -> None:
         """One sample: sim time (s), CG depth (m, down positive), tilt (deg), each rotor's wet
@@ -87,12 +124,21 @@ class TruthTrack:
             if self._span is None:
                 self._span = (t_s, WATER_START if self._in_water else AIR_START)
                 self._span_tilt = tilt
+                self._ext, self._reversal = depth_m, 0.0
             elif tilt > self._span_tilt:
                 self._span_tilt = tilt
-        else:
+        if self._span is not None:  # the sample that ends it too: a breach falling back
+            if self._span[1] == AIR_START:  # going down: a rise is the reversal
+                self._ext = max(self._ext, depth_m)
+                self._reversal = max(self._reversal, self._ext - depth_m)
+            else:
+                self._ext = min(self._ext, depth_m)
+                self._reversal = max(self._reversal, depth_m - self._ext)
+        if not mixed:
             if self._span is not None:
                 start, kind = self._span
-                self.crossings.append(Crossing(start, t_s, kind, self._span_tilt))
+                self.crossings.append(Crossing(start, t_s, kind, self._span_tilt,
+                                               reversal_m=self._reversal))
                 self._span = None
             self._in_water = lo >= 1.0
         prev = self._prev_wet or wet
@@ -105,7 +151,8 @@ class TruthTrack:
         """The crossings so far, an open one included (up to now)."""
         out = list(self.crossings)
         if self._span is not None:
-            out.append(Crossing(self._span[0], self.t_s, self._span[1], self._span_tilt, True))
+            out.append(Crossing(self._span[0], self.t_s, self._span[1], self._span_tilt, True,
+                                self._reversal))
         return out
 
     def figures(self) -> Figures:
@@ -123,7 +170,9 @@ class TruthTrack:
             None if breach is None else breach.end_s - breach.start_s,
             None if dive is None else dive.tilt_deg,
             None if breach is None else breach.tilt_deg,
-            self.max_depth_m, peak, tuple(spans))
+            self.max_depth_m, peak, tuple(spans),
+            None if dive is None else dive.reversal_m,
+            None if breach is None else breach.reversal_m, self.limit_ratio, self.est_err_m)
 
 
 def from_log(log: dict[str, list[float]]) -> Figures:

@@ -45,6 +45,8 @@ def test_unknown_and_out_of_bounds_vary_are_refused_at_once(capsys):
     assert "LO <= HI" in err and "[0, 1] m" in err
     assert "whole number" in refused(capsys, "--vary", "CUT_ENABLE=0:0.5")
     assert "NAME=LO:HI" in refused(capsys, "--vary", "mass_kg")
+    assert "need 0.2 <= LO <= HI <= 10 m" in refused(capsys, "--vary", "mission_depth_m=0:2")
+    assert "did you mean mission_depth_m" in refused(capsys, "--vary", "mission_depth=1:2")
     assert "given twice" in refused(capsys, "--vary", "mass_kg=1:2", "--vary", "mass_kg=2:3")
     assert sweep.main(["no-such-mission.yaml"]) == 2
     assert "no such file" in capsys.readouterr().err
@@ -84,6 +86,22 @@ def test_truth_figures_name_the_first_dive_and_breach_attempts():
     assert f.dive_crossing_s == pytest.approx(0.4) and f.dive_tilt_deg == 3.0
     assert f.breach_crossing_s == pytest.approx(0.4) and f.breach_tilt_deg == 179.0
     assert f.max_depth_m == 1.3 and f.peak_current_a == 2.0
+    assert f.dive_reversal_m == 0.0 and f.breach_reversal_m == pytest.approx(0.3)  # fell back
+
+
+def test_flight_draws_turn_the_mission_and_set_its_depth():
+    from hauv import mission as msn
+    from hauv import missionfile as mf
+    from sitl.flightdraws import shape
+    site = msn.Site(40.5215, -74.4613, 20.0)
+    items = mf.parse_yaml(SHORT, site)
+    out = shape(items, site, {"mission_bearing_deg": 90.0, "mission_depth_m": 1.7})
+    where = [msn.local_target(it, site) for it in out]
+    assert where[0][2] == pytest.approx(0.8)  # the takeoff: here, its height kept
+    for (n, e, h), h0 in zip(where[1:4], (0.8, -1.7, 0.8), strict=True):
+        assert (n, e, h) == (pytest.approx(0.0, abs=1e-6), pytest.approx(2.0), pytest.approx(h0))
+    assert out[4] == items[4]  # rtl
+    assert shape(items, site, {}) == items
 
 
 def test_a_stopped_campaign_is_read_back_to_resume_it(tmp_path):
