@@ -93,3 +93,27 @@ def test_blend_is_air_at_zero_water_at_one():
     assert blend(air, water, 0.0) == air and blend(air, water, 1.0) == water
     half = blend(air, water, 0.5)
     assert half.hgt_kp == pytest.approx(0.5 * (air.hgt_kp + water.hgt_kp))
+
+
+def test_what_a_tilt_buys_in_air_and_under_water():
+    from autopilot.outer import horizontal_authority, slew_tilt, thrust_direction
+    v = load_values()
+    g_air, tilt_air, m_air = horizontal_authority(v, 0.0)
+    assert g_air == pytest.approx(v["g_air_m_s2"]) and m_air == pytest.approx(v["mass_kg"])
+    assert tilt_air == pytest.approx(math.radians(v["TILT_MAX_DEG"]))
+    g_w, tilt_w, m_w = horizontal_authority(v, 1.0)
+    # weight less buoyancy (0.7 N) over the mass with its added mass (3.5 kg): 0.2 m/s^2
+    assert 0.15 < g_w < 0.25 and 3.0 < m_w < 4.0
+    assert tilt_w == pytest.approx(math.radians(v["TILT_MAX_DEG_W"]))
+    # in the air: a minus gravity, as before; under water the depth first
+    assert thrust_direction(1.0, 0.0, 2.0, g_air, 1.0, 0.0) == (1.0, 0.0, -(g_air + 2.0))
+    ratio = v["mass_kg"] / m_w
+    assert thrust_direction(0.1, 0.0, 0.0, g_w, ratio, 1.0) == (0.1, 0.0, -g_w)  # hovering
+    n, _, d = thrust_direction(0.1, 0.0, -0.5 * g_w / ratio, g_w, ratio, 1.0)  # half of it
+    assert n == pytest.approx(0.05) and d == -g_w
+    assert thrust_direction(0.1, 0.0, -2.0, g_w, ratio, 1.0)[:2] == (0.0, 0.0)  # sinking: level
+    # slewed at the rate; level at once
+    rate, dt = math.radians(10.0), 0.02
+    assert slew_tilt((0.0, 0.0), (1.0, 0.0), rate, dt) == (pytest.approx(rate * dt), 0.0)
+    assert slew_tilt((0.5, 0.0), (0.0, 0.0), rate, dt) == (0.0, 0.0)
+    assert slew_tilt((0.1, 0.0), (0.1 + 1e-4, 0.0), rate, dt) == (0.1 + 1e-4, 0.0)

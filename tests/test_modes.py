@@ -55,3 +55,36 @@ def test_a_behaviour_needs_only_its_context_and_asks_for_the_next_mode():
     assert isinstance(out, Handover) and (out.mode, out.hold_height_m) == ("POSHOLD", 1.5)
     assert out.reason == "BREACH: at altitude" and out.nav.height_m == 1.5
     assert vars(ctx) == before
+
+
+def test_under_water_a_leg_arrives_still_and_cruise_stops_by_its_coast():
+    import math
+
+    from autopilot.loop import load_values
+    from autopilot.modes.leg import CRUISE, WATER, Leg, LegParams
+    from autopilot.modes.nav import VehicleState
+    v = load_values()
+    p = LegParams.from_values(v)
+    leg = Leg(lambda: p, 8.0, 0.0, -1.0)
+
+    def st(n: float, vn: float, pitch: float = 0.0, climb: float = 0.0) -> VehicleState:
+        return VehicleState(0.0, (n, 0.0), (vn, 0.0), -1.0, climb, 0.0, pitch, True)
+    leg.update(st(3.0, 0.0))
+    assert leg.update(st(3.0, 0.0)).cruise_pitch_rad is not None and leg.phase == CRUISE
+    # at 0.28 m/s it coasts about 0.98 m while rotating upright (70 deg at 10 deg/s): it turns
+    # upright that far out, not at CRUISE_STOP_M (0.4 m)
+    coast = 0.5 * 0.28 * p.cruise_pitch_rad / p.cruise_rot_rad_s
+    assert coast > v["CRUISE_STOP_M"]
+    leg.update(st(8.0 - coast - 0.05, 0.28, pitch=-1.2))
+    assert leg.phase == CRUISE
+    leg.update(st(8.0 - coast + 0.05, 0.28, pitch=-1.2))
+    assert leg.phase == WATER
+    # within the radius, upright, but still coasting: not there; still: there
+    leg.update(st(7.9, 0.15))
+    assert not leg.arrived
+    leg.update(st(7.9, 0.05, climb=0.15))
+    assert not leg.arrived
+    leg.update(st(7.9, 0.05, climb=0.02))
+    assert leg.arrived
+    leg.update(st(7.9, 0.0, pitch=math.radians(20.0)))
+    assert not leg.arrived
