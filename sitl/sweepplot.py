@@ -35,8 +35,9 @@ def _hist(ax, rows: list[RunRow], names: tuple[str, ...], colours: tuple[str, ..
     if not flat:
         ax.text(0.5, 0.5, "no such crossing", ha="center", va="center", transform=ax.transAxes)
         return
+    lo = min(flat)
     ax.hist(data, bins=30, color=cols, label=labs, stacked=False,
-            range=(min(flat), max(flat) + 1e-9))
+            range=(lo, max(max(flat), lo + 0.01)))  # all alike (no reversal): a readable axis
     ax.set_xlabel(unit)
     ax.set_ylabel("runs")
     ax.legend(fontsize=8)
