@@ -4,17 +4,18 @@ Pure and per rotor, with time passed in. A rotor is in the cut zone while its hu
 CUT_BAND_M of the surface. A rotor in the air heading down widens its zone by CUT_LEAD_S times
 its speed (a braking rotor needs that long to stop before it wets); a rotor heading away from
 the surface on either side (through it and on) narrows it by the same, down to CUT_EXIT_M (it
-is already in its new medium, which sets its limit, so holding it at the floor longer only takes
-authority the vehicle needs: with both layers cut at once nothing lifts it through). A wet rotor
-rising towards the surface is slow already and gets no lead. In the zone its speed bound is cut
-to CUT_FLOOR of its limit at once; out of it the bound ramps back to full over CUT_RAMP_S. The
-allocator gives the other rotors the thrust and torque the cut ones lose. The same logic serves
-a dive and a breach. Where the layers are closer than the zones are wide (a wide band, a short
-column gap), every rotor can be in its zone at once; sinking, the vehicle goes through by its
-weight, but rising it stops with nothing to lift it, falls back and bobs between the media. So
-when every rotor would be cut and none is sinking, the top layer (in the air: the only thrust
-that lifts the vehicle out; the lower layer, still wet, is held to the water's speed) runs on
-until it leaves its zone.
+is already in its new medium, which sets its limit, so holding it at the floor longer only
+takes authority the vehicle needs: with both layers cut at once nothing lifts it through). A
+wet rotor rising towards the surface is slow already: it gets no lead, and its zone is
+CUT_EXIT_M's (a band wider than that cut the lower layer while the top one was still in its
+zone). In the zone its speed bound is cut to CUT_FLOOR of its limit at once; out of it the
+bound ramps back to full over CUT_RAMP_S. The allocator gives the other rotors the thrust and
+torque the cut ones lose. The same logic serves a dive and a breach. Where the layers are
+closer than the zones are wide (a wide band, a short column gap), every rotor can be in its
+zone at once; sinking, the vehicle goes through by its weight, but rising it stops with nothing
+to lift it, falls back and bobs between the media. So when every rotor would be cut and none is
+sinking, the top layer (in the air: the only thrust that lifts the vehicle out; the lower
+layer, still wet, is held to the water's speed) runs on until it leaves its zone.
 """
 
 from __future__ import annotations
@@ -78,8 +79,10 @@ class InterfaceCut:
         zones = []
         for depth, vd in zip(depth_m, v_down_m_s, strict=True):
             toward = vd if depth < 0.0 else -vd  # speed towards the surface
-            if toward > 0.0:  # in the air heading down: the lead; in the water: none
-                half = band + lead * toward if depth < 0.0 else band
+            if toward > 0.0:  # in the air heading down: the lead; in the water, rising: the
+                # exit's margin (slow already, it needs none; cut sooner, it would leave the
+                # vehicle with nothing lifting it while the top layer is still in its zone)
+                half = band + lead * toward if depth < 0.0 else exit_m
             else:  # heading away: it leaves its zone sooner, never within exit_m
                 half = band + lead * toward
                 half = exit_m if half < exit_m else half

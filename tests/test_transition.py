@@ -105,3 +105,15 @@ def test_when_every_rotor_is_cut_rising_the_top_layer_runs_on():
         assert sinking.update(t, depths, [0.3] * 8).scale == (0.0,) * 8
     one_layer = InterfaceCut(wide, 4)  # no second layer: nothing else could lift
     assert one_layer.update(0.0, [0.01] * 4, [0.0] * 4).scale == (0.0,) * 4
+
+
+def test_a_wet_rotor_rising_is_cut_from_the_exit_margin_not_a_wider_band():
+    """With the band wider than CUT_EXIT_M, the lower layer (wet, rising) keeps pushing until
+    its hub is within the exit margin: cut from the band, it left the vehicle with nothing
+    lifting it while the top layer was still in its zone."""
+    wide = CutParams(True, 0.12, P.lead_s, 0.0, P.ramp_s, 0.08)
+    cut = InterfaceCut(wide, 1)
+    assert cut.update(0.0, [0.10], [-0.5]).in_zone == (False,)  # rising, 10 cm under
+    assert cut.update(0.01, [0.07], [-0.5]).in_zone == (True,)
+    sinking = InterfaceCut(wide, 1)  # heading away from the surface, under water: the band
+    assert sinking.update(0.0, [0.10], [0.0]).in_zone == (True,)

@@ -17,6 +17,11 @@ sweep missions/naviator.yaml --seed S` reproduces it as that run's row.
   crossing failsafe sent it back up. With the noise read in the estimate's medium it dived,
   and then missed the pad three times at the landing (the unbiased height's noise dipping
   below LAND_MISS_M for a frame); a miss now lasts LAND_MISS_S.
+- seed 1, run 36 of the campaign with mass, column gap, cut band and where the mission is
+  flown varied (CAMPAIGNS.md): the band 0.115 m, the gap 0.173 m, 0.72 m deep. The lower layer,
+  wet and rising, was cut from the band (11 cm under the surface) while the top layer was
+  still in its zone: nothing lifted the vehicle, it fell back and bobbed until the crossing
+  failsafe sent it under water for good. A wet rotor rising is now cut from CUT_EXIT_M.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import pytest
 
 import missions
 from sitl.campaign import RunSpec, Vary, fly
+from sitl.flightdraws import FLIGHT
 
 pytestmark = pytest.mark.sitl
 
@@ -32,10 +38,15 @@ NAVIATOR = missions.path("naviator").read_text()
 WIDE_BAND_SHORT_GAP = (Vary("CUT_BAND_M", 0.115, 0.12, "autopilot"),
                        Vary("column_gap_m", 0.144, 0.15, "vehicle"))
 NOISY_BARO = (Vary("baro_noise_hpa", 0.025, 0.05, "vehicle"),)
+VARIED = (Vary("mass_kg", 1.8, 2.2, "vehicle"), Vary("column_gap_m", 0.144, 0.216, "vehicle"),
+          Vary("CUT_BAND_M", 0.04, 0.12, "autopilot"),
+          Vary("mission_depth_m", 0.5, 2.5, FLIGHT), Vary("mission_bearing_deg", 0, 360, FLIGHT),
+          Vary("start_yaw_deg", -180, 180, FLIGHT), Vary("FENCE_DEPTH_M", 2.9, 2.9, "autopilot"))
 
 
 @pytest.mark.parametrize(("seed", "run", "vary"), [
-    (1, 0, ()), (1, 15, ()), (11, 0, WIDE_BAND_SHORT_GAP), (7, 1, NOISY_BARO)])
+    (1, 0, ()), (1, 15, ()), (11, 0, WIDE_BAND_SHORT_GAP), (7, 1, NOISY_BARO),
+    (1, 36, VARIED)])
 def test_a_run_that_once_failed_at_the_surface_crosses_cleanly(seed, run, vary):
     row = fly(RunSpec(NAVIATOR, "naviator.yaml", seed, run, vary))
     f = row.figures
