@@ -90,6 +90,6 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
         _scatter(row[2], rows, v.name, "breach_tilt_deg", OK_BREACH, "breach tilt (deg)")
     done = sum(r.completed for r in rows)
     fig.suptitle(f"{title}: {done}/{len(rows)} runs completed", fontsize=13)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.35 / fig.get_figheight()))  # the title
     fig.savefig(path, dpi=90)
     plt.close(fig)
