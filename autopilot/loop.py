@@ -40,7 +40,13 @@ from autopilot.mixing.allocation import Allocation, Allocator, Saturation, Wrenc
 from autopilot.mixing.effectiveness import Effectiveness, effectiveness
 from autopilot.mixing.geometry import x8_geometry
 from autopilot.modes.nav import VehicleState
-from autopilot.outer import horizontal_authority, outer_loops, slew_tilt, thrust_direction
+from autopilot.outer import (
+    horizontal_authority,
+    net_weight_n,
+    outer_loops,
+    slew_tilt,
+    thrust_direction,
+)
 from autopilot.paramtable import ParamTable
 from autopilot.transition import CutParams, InterfaceCut
 from hauv import media
@@ -386,8 +392,7 @@ class Autopilot:
                  for w, s in zip(wet, cut.scale, strict=True)]
 
         # collective thrust: weight less buoyancy, plus the demanded acceleration, along the tilt
-        g = v["g_air_m_s2"]
-        weight = v["mass_kg"] * (g - immersed * (g - v["g_water_m_s2"]))
+        weight = net_weight_n(v, immersed)
         if nav.thrust_frac is not None:
             thrust = 2.0 * max(0.0, min(1.0, nav.thrust_frac)) * weight / max(0.3, r22)
         else:

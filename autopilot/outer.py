@@ -18,6 +18,13 @@ from autopilot.mixing.allocation import Saturation
 from autopilot.modes.nav import Nav, VehicleState
 
 
+def net_weight_n(v: Mapping[str, Any], immersed: float) -> float:
+    """Weight less buoyancy (N) at the hull column's immersion (0 in air, 1 under water):
+    the thrust that holds the height."""
+    g = v["g_air_m_s2"]
+    return v["mass_kg"] * (g - immersed * (g - v["g_water_m_s2"]))
+
+
 def horizontal_authority(v: Mapping[str, Any], immersed: float) -> tuple[float, float, float]:
     """What a tilt buys horizontally at the hull's immersion (0 in air, 1 under water):
     (g_h m/s^2, tilt_max rad, m_h kg). The thrust that holds the height is weight less
@@ -26,7 +33,7 @@ def horizontal_authority(v: Mapping[str, Any], immersed: float) -> tuple[float, 
     g_water) about a fiftieth of it, which is why the tilt limit is a water one there
     (TILT_MAX_DEG_W)."""
     m, g, g_w = v["mass_kg"], v["g_air_m_s2"], v["g_water_m_s2"]
-    weight = m * (g - immersed * (g - g_w))
+    weight = net_weight_n(v, immersed)
     m_h = m + immersed * v["added_mass_x"] * m * (1.0 - g_w / g)
     tilt = v["TILT_MAX_DEG"] + immersed * (v["TILT_MAX_DEG_W"] - v["TILT_MAX_DEG"])
     return max(weight / m_h, 0.01 * g), math.radians(tilt), m_h
