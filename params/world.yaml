@@ -24,3 +24,13 @@ contact:
   contact_damping_n_s_m: {value: 60.0,    unit: N s/m,     min: 0.0,   max: 1.0e4, source: assumption, doc: "penalty damper per contact point (compression only)"}
   contact_friction:     {value: 0.6,      unit: "1",       min: 0.0,   max: 2.0,   source: assumption, doc: "Coulomb friction coefficient of deck and floor"}
   contact_slip_m_s:     {value: 0.1,      unit: m/s,       min: 1.0e-4, max: 1.0,  source: assumption, doc: "slip speed below which friction is linear in speed (regularised Coulomb; lower makes the RK4 step stiff)"}
+
+sea:
+  wave_hs_m:            {value: 0.0,      unit: m,         min: 0.0,   max: 2.0,   source: assumption, doc: "significant wave height Hs = 4 sqrt(m0) of irregular linear waves (0: the flat pool)"}
+  wave_tp_s:            {value: 3.0,      unit: s,         min: 0.5,   max: 20.0,  source: assumption, doc: "peak period of the JONSWAP spectrum"}
+  wave_dir_deg:         {value: 0.0,      unit: deg,       min: -360.0, max: 360.0, source: assumption, doc: "direction the waves travel towards, clockwise from north"}
+  wave_spread_deg:      {value: 0.0,      unit: deg,       min: 0.0,   max: 90.0,  source: assumption, doc: "standard deviation of the components' directions (0: long-crested)"}
+  wave_gamma:           {value: 3.3,      unit: "1",       min: 1.0,   max: 7.0,   source: assumption, doc: "JONSWAP peak enhancement (1: Pierson-Moskowitz; 3.3 the mean of the JONSWAP measurements, Hasselmann et al. 1973)"}
+  wave_components:      {value: 32,       unit: "1",       min: 4,     max: 256,   source: assumption, doc: "linear components summed, one in each equal frequency bin of 0.6-3 times the peak's, drawn from the sim's seed"}
+  current_n_m_s:        {value: 0.0,      unit: m/s,       min: -3.0,  max: 3.0,   source: assumption, doc: "uniform current, north component (the water's velocity over the floor)"}
+  current_e_m_s:        {value: 0.0,      unit: m/s,       min: -3.0,  max: 3.0,   source: assumption, doc: "uniform current, east component"}

@@ -7,6 +7,14 @@ model); within the step every RK4 stage recomputes each rotor's height from the 
 (eq 18 with attitude), its density across a smooth surface band, the immersed hull volume and
 its centre, drag, added mass, damping and contact. Far from the surface, deck and floor the
 same physics takes a fast path with per-step sums, which is exact there.
+
+In a sea with waves or a current (sim.sea) the surface is the local one: a patch, refreshed by
+the simulator every few frames, gives the surface near the vehicle as a plane moving in time,
+so a point at NED depth d and horizontal offset (dn, de) from the patch is under water by
+d + eta + slope . (dn, de) + deta/dt (t - t0). Drag and added mass act on the velocity relative
+to the water, and the water's acceleration adds its Froude-Krylov and added-mass forces
+(rho V_sub + M_A) a_water: the linear pressure field's gradient and the added mass carried
+with the flow. With no patch (the calm pool) the code is the pool's, float for float.
 """
 
 from __future__ import annotations
@@ -17,6 +25,7 @@ from dataclasses import dataclass
 from hauv.frames import quat_from_euler, rotation
 from sim.contact import contact_wrench
 from sim.model import Model, smoothstep
+from sim.sea import Patch
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,6 +81,8 @@ class RigidBody:
         self._tz = 0.0
         self._h = 0.0
         self.immersion = 0.0  # immersed hull volume fraction at the last derivative evaluation
+        self.patch: Patch | None = None  # the sea near the vehicle (None: the calm pool)
+        self.crest_m = 0.0  # the highest crest the sea can raise (m): widens the air fast path
         # constants of the free-flight derivative
         self._inv_mass = 1.0 / model.mass_kg
         self._g = model.g_m_s2
@@ -80,25 +91,42 @@ class RigidBody:
         self._inertia = (model.ixx_kg_m2, model.iyy_kg_m2, model.izz_kg_m2)
 
     # --- per-rotor medium -----------------------------------------------------------------
-    def rotor_depths_m(self, s: list[float] | None = None) -> list[float]:
-        """Each rotor hub's depth below the surface (m; negative above), from the full pose."""
-        n, e, d, _, _, _, qw, qx, qy, qz = (s or self.state)[:10]
-        _, _, _, _, _, _, r20, r21, r22 = rotation(qw, qx, qy, qz)
-        return [d + r20 * x + r21 * y + r22 * z for x, y, z in zip(self.rx, self.ry, self.rz,
+    def local_frame(self, s: list[float], rot: tuple[float, ...], t: float
+                    ) -> tuple[float, float, float, float]:
+        """(depth of the CG under the local surface, and the body-axis gradient of a body
+        point's depth under it): a point at body FRD (x, y, z) is under it by d + c20 x + c21 y
+        + c22 z. In the calm pool: (d, r20, r21, r22)."""
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+        pt = self.patch
+        if pt is None:
+            return s[2], r20, r21, r22
+        gn, ge = pt.deta_dn, pt.deta_de
+        return (s[2] + pt.eta_at(s[0], s[1], t), r20 + gn * r00 + ge * r10,
+                r21 + gn * r01 + ge * r11, r22 + gn * r02 + ge * r12)
+
+    def rotor_depths_m(self, s: list[float] | None = None, t: float | None = None
+                       ) -> list[float]:
+        """Each rotor hub's depth below the local surface (m; negative above), from the full
+        pose, at time t (s; None: the patch's time)."""
+        s = s or self.state
+        pt = self.patch
+        tt = t if t is not None else (pt.t0_s if pt is not None else 0.0)
+        d, c20, c21, c22 = self.local_frame(s, rotation(*s[6:10]), tt)
+        return [d + c20 * x + c21 * y + c22 * z for x, y, z in zip(self.rx, self.ry, self.rz,
                                                                    strict=True)]
 
     def rotor_media(self, t: float, s: list[float] | None = None
                     ) -> tuple[list[float], list[float]]:
         """(wet fraction 0..1, thrust/torque factor) per rotor at time t (s)."""
         m = self.m
-        medium = self._clear_of_surface(s or self.state)
+        medium = self._clear_of_surface(s or self.state, t)
         if medium < 0:
             return self._dry, self._ones
         if medium > 0:
             return self._ones, self._ones
         band = m.surface_band_m
         wet, factor = [], []
-        for i, depth in enumerate(self.rotor_depths_m(s)):
+        for i, depth in enumerate(self.rotor_depths_m(s, t)):
             w = smoothstep((depth + band) / (2.0 * band))
             wet.append(w)
             factor.append(self._band_factor(w, t, i))
@@ -107,7 +135,7 @@ class RigidBody:
     def rotor_loads(self, t: float) -> tuple[list[float], list[float]]:
         """(wet fraction, load coefficient k in Q = k omega^2 (N m s^2)) per rotor at time t."""
         m = self.m
-        medium = self._clear_of_surface(self.state)
+        medium = self._clear_of_surface(self.state, t)
         if medium < 0:
             return self._dry, self._load_air
         if medium > 0:
@@ -116,11 +144,10 @@ class RigidBody:
         kq, rho_a, drho = m.k_q_m5, m.rho_air_kg_m3, m.rho_water_kg_m3 - m.rho_air_kg_m3
         return wet, [kq * (rho_a + w * drho) * f for w, f in zip(wet, factor)]
 
-    def _clear_of_surface(self, s: list[float]) -> int:
+    def _clear_of_surface(self, s: list[float], t: float) -> int:
         """-1 if every rotor and hull element is above the surface band, 1 if all are below it,
         0 if any may be in it (a cheap bound from the attitude)."""
-        _, _, _, _, _, _, r20, r21, r22 = rotation(*s[6:10])
-        return self._medium_bound(s[2], r20, r21, r22)
+        return self._medium_bound(*self.local_frame(s, rotation(*s[6:10]), t))
 
     def _medium_bound(self, d: float, r20: float, r21: float, r22: float) -> int:
         m = self.m
@@ -167,7 +194,8 @@ class RigidBody:
         h2 = 0.5 * dt
         # clear of water, deck and floor for the whole step: the free-flight derivative
         speed = abs(s[5]) + 50.0 * dt  # bound on the vertical speed within the step (50 m/s^2)
-        f = self._deriv_air if s[2] < -self.m.reach_m - speed * dt else self.deriv
+        f = (self._deriv_air if s[2] < -self.m.reach_m - self.crest_m - speed * dt
+             else self.deriv)
         k1 = f(s, t)
         k2 = f([a + h2 * b for a, b in zip(s, k1)], t + h2)
         k3 = f([a + h2 * b for a, b in zip(s, k2)], t + h2)
@@ -215,10 +243,17 @@ class RigidBody:
         g = m.g_m_s2
         rho_a, rho_w = m.rho_air_kg_m3, m.rho_water_kg_m3
         reach = m.reach_m
+        pt = self.patch
+        if pt is None:  # the calm pool: the water at rest, its surface at d = 0
+            dl, l20, l21, l22 = d, r20, r21, r22
+            un = ue = ud = 0.0
+        else:
+            dl, l20, l21, l22 = self.local_frame(s, rot, t)
+            un, ue, ud = pt.flow_at(t)
 
         # rotors, hull buoyancy: fast paths when everything is clear of the surface band
         tx = ty = 0.0
-        medium = self._medium_bound(d, r20, r21, r22)
+        medium = self._medium_bound(dl, l20, l21, l22)
         if medium < 0:
             fz, tx, ty = self._air
             frac = 0.0
@@ -235,7 +270,7 @@ class RigidBody:
             fz = 0.0
             w2 = self._w2
             for i, (x, y, z) in enumerate(self._rotor_xyz):
-                u = (d + r20 * x + r21 * y + r22 * z + band) / (2.0 * band)
+                u = (dl + l20 * x + l21 * y + l22 * z + band) / (2.0 * band)
                 if u <= 0.0:
                     thrust = kta * w2[i]
                 elif u >= 1.0:
@@ -248,7 +283,7 @@ class RigidBody:
                 ty += x * thrust
             vsub = sx = sy = sz = 0.0
             for x, y, z, vol, half in self._elems:
-                u = (d + r20 * x + r21 * y + r22 * z + half) / (2.0 * half)
+                u = (dl + l20 * x + l21 * y + l22 * z + half) / (2.0 * half)
                 if u <= 0.0:
                     continue
                 v = vol if u >= 1.0 else vol * u * u * (3.0 - 2.0 * u)  # smoothstep
@@ -264,16 +299,25 @@ class RigidBody:
                 cbx = cby = cbz = 0.0
         self.immersion = frac
 
-        # forces in NED: gravity, thrust, buoyancy, drag
+        # forces in NED: gravity, thrust, buoyancy, drag (on the velocity through the medium)
         f_n = r02 * fz
         f_e = r12 * fz
         f_d = r22 * fz + m.mass_kg * g - buoy
+        if pt is not None:  # through the water: its velocity; its acceleration's pressure
+            wn, we, wd = vn - frac * un, ve - frac * ue, vd - frac * ud
+            an_w, ae_w, ad_w = pt.flow_acc_ned_m_s2
+            rho_v = buoy / g
+            f_n += rho_v * an_w
+            f_e += rho_v * ae_w
+            f_d += rho_v * ad_w
+        else:
+            wn, we, wd = vn, ve, vd
         if fx.drag:
             rho = rho_a + frac * (rho_w - rho_a)
-            k = -0.5 * rho * m.cd_area_m2 * math.sqrt(vn * vn + ve * ve + vd * vd)
-            f_n += k * vn
-            f_e += k * ve
-            f_d += k * vd
+            k = -0.5 * rho * m.cd_area_m2 * math.sqrt(wn * wn + we * we + wd * wd)
+            f_n += k * wn
+            f_e += k * we
+            f_d += k * wd
 
         # torques in body FRD: rotors, motor reaction, gyroscopic, buoyancy, damping
         h = self._h
@@ -305,19 +349,34 @@ class RigidBody:
             t_z += cz
 
         # translational acceleration; in water Kirchhoff's equations with added mass along the
-        # body axes: d(M v_b)/dt + w x M v_b = F_b, and the Munk moment -v_b x M_A v_b
+        # body axes: d(M v_b)/dt + w x M v_b = F_b, and the Munk moment -v_b x M_A v_b, with v_b
+        # the velocity relative to the water (in a flow the added mass also takes M_A a_water)
         mass = m.mass_kg
         if frac > 0.0 and fx.added_mass:
             ma = m.added_mass_kg
             max_, may, maz = frac * ma[0], frac * ma[1], frac * ma[2]
             mx, my, mz = mass + max_, mass + may, mass + maz
-            ub = r00 * vn + r10 * ve + r20 * vd
-            vb = r01 * vn + r11 * ve + r21 * vd
-            wb = r02 * vn + r12 * ve + r22 * vd
+            if pt is not None:
+                rn, re, rd = vn - un, ve - ue, vd - ud
+                an_w, ae_w, ad_w = pt.flow_acc_ned_m_s2
+                f_bx = r00 * f_n + r10 * f_e + r20 * f_d + max_ * (
+                    r00 * an_w + r10 * ae_w + r20 * ad_w)
+                f_by = r01 * f_n + r11 * f_e + r21 * f_d + may * (
+                    r01 * an_w + r11 * ae_w + r21 * ad_w)
+                f_bz = r02 * f_n + r12 * f_e + r22 * f_d + maz * (
+                    r02 * an_w + r12 * ae_w + r22 * ad_w)
+            else:
+                rn, re, rd = vn, ve, vd
+                f_bx = r00 * f_n + r10 * f_e + r20 * f_d
+                f_by = r01 * f_n + r11 * f_e + r21 * f_d
+                f_bz = r02 * f_n + r12 * f_e + r22 * f_d
+            ub = r00 * rn + r10 * re + r20 * rd
+            vb = r01 * rn + r11 * re + r21 * rd
+            wb = r02 * rn + r12 * re + r22 * rd
             px, py, pz = mx * ub, my * vb, mz * wb
-            bx = (r00 * f_n + r10 * f_e + r20 * f_d - (q * pz - r * py)) / mx + (q * wb - r * vb)
-            by = (r01 * f_n + r11 * f_e + r21 * f_d - (r * px - p * pz)) / my + (r * ub - p * wb)
-            bz = (r02 * f_n + r12 * f_e + r22 * f_d - (p * py - q * px)) / mz + (p * vb - q * ub)
+            bx = (f_bx - (q * pz - r * py)) / mx + (q * wb - r * vb)
+            by = (f_by - (r * px - p * pz)) / my + (r * ub - p * wb)
+            bz = (f_bz - (p * py - q * px)) / mz + (p * vb - q * ub)
             a_n = r00 * bx + r01 * by + r02 * bz
             a_e = r10 * bx + r11 * by + r12 * bz
             a_d = r20 * bx + r21 * by + r22 * bz

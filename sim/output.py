@@ -56,7 +56,8 @@ class GroundTruth:
     lon_deg: float
     alt_amsl_m: float
     rotors: RotorReport
-    rotor_depths_m: tuple[float, ...]  # hub depth below the surface (negative above)
+    rotor_depths_m: tuple[float, ...]  # hub depth below the local surface (negative above)
+    surface_up_m: float = 0.0  # the local surface's elevation under the CG (0: the calm pool)
 
 
 @dataclass(frozen=True, slots=True)

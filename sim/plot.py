@@ -1,7 +1,8 @@
 """`hauv-sim plot LOG [-o PNG]`: a truth log drawn like the paper's Figs 6-7. Needs the plot
 extra (`pip install -e ".[plot]"`, matplotlib).
 
-Panels against sim time: north and east; height above the surface (negative: depth); pitch;
+Panels against sim time: north and east; height above the mean surface (negative: depth), and
+in waves the local surface's elevation under the CG; pitch;
 each rotor's speed; each rotor's wet state; motor current peaks. Time under water is shaded
 blue, surface crossings (a rotor in the band) orange.
 """
@@ -41,7 +42,10 @@ def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:
     ax.legend(loc="upper left", fontsize=8)
     ax = axes[1]
     ax.plot(t, log["up_m"], color="k", label="CG height")
-    ax.axhline(0.0, color="tab:blue", lw=1)
+    if any(log.get("surface_up_m", ())):  # waves: the local surface under the CG
+        ax.plot(t, log["surface_up_m"], color="tab:blue", lw=0.8, label="local surface")
+    else:
+        ax.axhline(0.0, color="tab:blue", lw=1)
     ax.set_ylabel("height above\nsurface (m)")
     ax.legend(loc="upper right", fontsize=8)
     ax = axes[2]

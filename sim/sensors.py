@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from hauv.frames import EARTH_RADIUS_M, rotation
+from sim.sea import Patch
 
 ISA_T0_K = 288.15
 ISA_LAPSE_K_M = 0.0065
@@ -111,18 +112,23 @@ class Sensors:
         self.lat0 = math.radians(p["home_lat_deg"])
         self.lon0 = math.radians(p["home_lon_deg"])
 
-    def pressure_hpa(self, depth_m: float) -> tuple[float, float]:
-        """True (pressure hPa, temperature degC) at a point depth_m below the surface."""
+    def pressure_hpa(self, depth_m: float, eta_m: float = 0.0, head_m: float = 0.0
+                     ) -> tuple[float, float]:
+        """True (pressure hPa, temperature degC) at a point depth_m below the mean surface,
+        with the local surface eta_m above the mean and the waves' dynamic pressure head_m (m
+        of water, linear theory) there: in the water, rho g (depth + head) over the surface's."""
         p = self.p
-        if depth_m > 0.0:
-            return (self.p_surface_hpa + self.rho_water * self.g * depth_m / 100.0,
-                    p["water_temperature_degc"])
+        if depth_m + eta_m > 0.0:
+            head = depth_m + head_m
+            return (self.p_surface_hpa + self.rho_water * self.g * (head if head > 0.0 else 0.0)
+                    / 100.0, p["water_temperature_degc"])
         return (isa_pressure_hpa(p["surface_alt_amsl_m"] - depth_m, p["sea_level_pressure_hpa"]),
                 p["air_temperature_degc"])
 
     def imu(self, time_usec: int, s: list[float], accel_ned_m_s2: tuple[float, float, float],
-            dt: float) -> ImuSample:
-        """HIL_SENSOR sample at the state s, given the true acceleration over the last step."""
+            dt: float, eta_m: float = 0.0, head_m: float = 0.0) -> ImuSample:
+        """HIL_SENSOR sample at the state s, given the true acceleration over the last step (and
+        in waves the local surface's elevation and the dynamic pressure head, m)."""
         p = self.p
         _, _, d, _, _, _, qw, qx, qy, qz, wp, wq, wr = s
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
@@ -150,13 +156,15 @@ class Sensors:
                r01 * mn + r11 * me + r21 * md + sm * w[13],
                r02 * mn + r12 * me + r22 * md + sm * w[14])
         bx, by, bz = self.baro_frd
-        pres, temp = self.pressure_hpa(d + r20 * bx + r21 * by + r22 * bz)
+        pres, temp = self.pressure_hpa(d + r20 * bx + r21 * by + r22 * bz, eta_m, head_m)
         pres += p["baro_noise_hpa"] * w[15]
         return ImuSample(time_usec, acc, gyro, mag, pres,
                          isa_altitude_m(pres, p["sea_level_pressure_hpa"]), temp)
 
-    def gps(self, t_s: float, time_usec: int, s: list[float]) -> GpsSample | None:
-        """HIL_GPS sample when one is due at t_s (s), else None. No fix under water."""
+    def gps(self, t_s: float, time_usec: int, s: list[float], sea: Patch | None = None
+            ) -> GpsSample | None:
+        """HIL_GPS sample when one is due at t_s (s), else None. No fix while the antenna is
+        under the (local, with `sea`) surface."""
         if t_s + 1e-9 < self.next_gps_s:
             return None
         self.next_gps_s += self.gps_period_s
@@ -165,7 +173,8 @@ class Sensors:
         _, _, r02, _, _, r12, _, _, r22 = rotation(qw, qx, qy, qz)
         ant_z = p["gps_antenna_z_m"]
         ant_n, ant_e, ant_d = n + r02 * ant_z, e + r12 * ant_z, d + r22 * ant_z
-        if ant_d > 0.0:
+        wet = ant_d > 0.0 if sea is None else ant_d + sea.eta_at(ant_n, ant_e, t_s) > 0.0
+        if wet:
             self.gps_fix, self._surfaced_at = False, None
         elif not self.gps_fix:
             if self._surfaced_at is None:

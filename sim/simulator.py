@@ -20,6 +20,7 @@ from sim.dynamics import Effects, RigidBody, initial_state
 from sim.model import Config
 from sim.motors import MotorBank, MotorParams
 from sim.output import BatteryReport, EscReport, FrameOutput, GroundTruth, RotorReport
+from sim.sea import PATCH_S, Sea, SeaParams
 from sim.sensors import GpsSample, ImuSample, Sensors
 
 __all__ = [
@@ -93,12 +94,17 @@ class Simulator:
                  else pad_start_ned_m(cfg))
         self.body = RigidBody(self.model, self.effects, phases,
                               initial_state(start, yaw_rad=yaw_rad, pitch_rad=pitch_rad))
+        self.sea = Sea(SeaParams.from_values(cfg.values), seed)
+        self.body.crest_m = self.sea.crest_bound_m
+        # above this height of the CG (m, NED d below it) nothing the sea moves can reach it
+        self._sea_clear_d = -(self.model.reach_m + self.sea.crest_bound_m + 0.5)
+        self._refresh_patch(self.time_s)
         self.motors = MotorBank(MotorParams.from_values(cfg.values), len(self.model.rotors),
                                 ideal=self.effects.ideal_motors)
         self.battery = Battery(cfg.values, cfg.battery_ocv_cell_v)
         gps_ant_d = start[2] + cfg.values["gps_antenna_z_m"]
         self.sensors = Sensors(cfg.values, self.model.rho_water_kg_m3, self.model.g_m_s2, rng,
-                               gps_has_fix=gps_ant_d <= 0.0)
+                               gps_has_fix=gps_ant_d + self.surface_up_m() <= 0.0)
         self.accel_ned_m_s2 = (0.0, 0.0, 0.0)
         self._n = len(self.model.rotors)
         self._stopped = [0.0] * self._n
@@ -169,8 +175,11 @@ class Simulator:
             s = body.state
             s[3] = s[4] = s[5] = s[10] = s[11] = s[12] = 0.0
         v0n, v0e, v0d = body.state[3:6]
+        sea = not self.sea.calm
         for _ in range(self.substeps):
             t = self.time_s
+            if sea:
+                self._refresh_patch(t)
             self._wet, self._load = body.rotor_loads(t)
             battery.step(motors.step(cmd, self._load, battery.voltage_v, h), h)
             body.set_rotors(motors.omega_rad_s, motors.torque_nm)
@@ -183,11 +192,38 @@ class Simulator:
         inv = self.rate_hz
         self.accel_ned_m_s2 = ((v1n - v0n) * inv, (v1e - v0e) * inv, (v1d - v0d) * inv)
 
+    def _refresh_patch(self, t: float) -> None:
+        """The sea near the vehicle for the next frames: a new patch every PATCH_S while
+        anything the sea moves can reach it (none in the calm pool, or high in the air)."""
+        body = self.body
+        n, e, d = body.state[:3]
+        if self.sea.calm or d < self._sea_clear_d:
+            body.patch = None
+            return
+        pt = body.patch
+        if pt is None or t - pt.t0_s >= PATCH_S - 1e-9:
+            body.patch = self.sea.patch(n, e, d, t)
+
+    def surface_up_m(self) -> float:
+        """The local surface's elevation (m, up) under the CG now (0 in the calm pool)."""
+        n, e = self.body.state[:2]
+        pt = self.body.patch
+        if pt is not None:
+            return pt.eta_at(n, e, self.time_s)
+        return self.sea.elevation_m(n, e, self.time_s)
+
     def _sample(self) -> FrameOutput:
         """The sensors (IMU, then GPS: they share one noise stream) and the reports due now."""
         k, usec, s = self.frame, self.time_usec, self.body.state
-        imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s)
-        gps = self.sensors.gps(self.time_s, usec, s)
+        pt = self.body.patch
+        if pt is None:
+            imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s)
+            gps = self.sensors.gps(self.time_s, usec, s)
+        else:
+            t = self.time_s
+            imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s,
+                                   pt.eta_at(s[0], s[1], t), pt.head_at(t))
+            gps = self.sensors.gps(t, usec, s, pt)
         esc_n, bat_n, truth_n = self.esc_every, self.battery_every, self.truth_every
         esc = bat = truth = None
         if esc_n and k % esc_n == 0:
@@ -214,7 +250,7 @@ class Simulator:
         lon = vals["home_lon_deg"] + math.degrees(e / (EARTH_RADIUS_M * math.cos(self._lat0_rad)))
         return GroundTruth((n, e, d), (vn, ve, vd), (qw, qx, qy, qz), (p, q, r), force, lat, lon,
                            vals["surface_alt_amsl_m"] - d, self.rotors(),
-                           tuple(self.body.rotor_depths_m()))
+                           tuple(self.body.rotor_depths_m(t=self.time_s)), self.surface_up_m())
 
     def imu(self) -> ImuSample:
         """This frame's HIL_SENSOR sample (taken by step(); reading it draws no noise)."""

@@ -6,7 +6,8 @@ Columns: t_s; n_m, e_m, up_m (CG above the surface); roll_deg, pitch_deg, yaw_de
 (m/s); acc_up_peak_m_s2 (largest |vertical acceleration|, m/s^2); bus_peak_a (largest motor
 current drawn from the battery, all motors together, A); armed; then per rotor i in
 motor order: omega{i}_rad_s, current_peak{i}_a (the largest motoring current: braking current
-is negative and not counted), wet{i} (0 air .. 1 water), depth{i}_m (hub).
+is negative and not counted), wet{i} (0 air .. 1 water), depth{i}_m (hub, under the local
+surface); surface_up_m (the local surface's elevation under the CG: 0 in the calm pool).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 from typing import IO
 
 from hauv.frames import euler_321
+from sim.model import Model
 from sim.simulator import Simulator
 
 
@@ -25,7 +27,7 @@ def columns(n_rotors: int) -> list[str]:
             "ve_m_s", "vu_m_s", "acc_up_peak_m_s2", "bus_peak_a", "armed"]
     for i in range(n_rotors):
         cols += [f"omega{i}_rad_s", f"current_peak{i}_a", f"wet{i}", f"depth{i}_m"]
-    return cols
+    return [*cols, "surface_up_m"]
 
 
 class TruthLog:
@@ -58,7 +60,7 @@ class TruthLog:
         s = sim.body.state
         roll, pitch, yaw = euler_321(*s[6:10])
         r = sim.rotors()
-        depths = sim.body.rotor_depths_m()
+        depths = sim.body.rotor_depths_m(t=sim.time_s)
         row = [f"{sim.time_s:.4f}", f"{s[0]:.4f}", f"{s[1]:.4f}", f"{-s[2]:.4f}",
                f"{math.degrees(roll):.3f}", f"{math.degrees(pitch):.3f}",
                f"{math.degrees(yaw):.3f}", f"{s[3]:.4f}", f"{s[4]:.4f}", f"{-s[5]:.4f}",
@@ -66,6 +68,7 @@ class TruthLog:
         for i in range(self._n):
             row += [f"{r.omega_rad_s[i]:.2f}", f"{peaks[i]:.3f}", f"{r.wet[i]:.3f}",
                     f"{depths[i]:.4f}"]
+        row.append(f"{sim.surface_up_m():.4f}")
         self._w.writerow(row)
         self._f.flush()  # a reader (the pytest plugin's truth()) sees every row at once
         self._acc_peak = self._bus_peak = 0.0
@@ -91,14 +94,27 @@ def read(path: str | Path) -> dict[str, list[float]]:
     return out
 
 
-def crossings(log: dict[str, list[float]]) -> list[tuple[float, float]]:
+def pad_reach_m(model: Model) -> float:
+    """How far from home (north or east, m) the CG of a vehicle over the pad can be: half the
+    deck and the rotors' reach (0: no pad)."""
+    return model.pad_half_m + model.wet_r_m if model.pad_half_m > 0.0 else 0.0
+
+
+def over_pad(n_m: float, e_m: float, pad_m: float) -> bool:
+    """Whether a CG at (n_m, e_m) is over the pad (pad_m: pad_reach_m)."""
+    return pad_m > 0.0 and abs(n_m) < pad_m and abs(e_m) < pad_m
+
+
+def crossings(log: dict[str, list[float]], pad_m: float = 0.0) -> list[tuple[float, float]]:
     """(start, end) times of each surface crossing: from the first rotor into the band (or the
-    rotors in different media) to the last one out."""
+    rotors in different media) to the last one out. Over the pad (pad_m: pad_reach_m of the
+    log's world; 0 counts everywhere) none: a rotor wetted there is a wave over the deck."""
     t, n = log["t_s"], sum(1 for k in log if k.startswith("wet"))
     out, start = [], None
     for k, tk in enumerate(t):
         wet = [log[f"wet{i}"][k] for i in range(n)]
-        mixed = any(0.0 < w < 1.0 for w in wet) or (max(wet) >= 1.0 and min(wet) <= 0.0)
+        mixed = not over_pad(log["n_m"][k], log["e_m"][k], pad_m) and (
+            any(0.0 < w < 1.0 for w in wet) or (max(wet) >= 1.0 and min(wet) <= 0.0))
         if mixed and start is None:
             start = tk
         elif not mixed and start is not None:

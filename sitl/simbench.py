@@ -2,7 +2,8 @@
 
 Measured side by side in one run and repeated; medians are printed with the machine.
   1. In-process: microseconds per frame of physics (rigid body, motors, battery), sensors and
-     the HIL codec, in four regimes (hover in air, cruise in water, across the surface, on the pad).
+     the HIL codec, in four regimes (hover in air, cruise in water, across the surface, on the
+     pad), and the two wet ones again in Hs 0.2 m, Tp 3 s waves; the wave sum alone.
   2. The floor: a ping-pong of one packed HIL_SENSOR and one HIL_ACTUATOR_CONTROLS between two
      processes, each parsing what it gets: no physics, no control.
   3. Lockstep: hauv-sim at --speedup 0 against the same trivial responder process.
@@ -24,6 +25,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 HOVER = 0.49994
+WAVES = {"wave_hs_m": 0.2, "wave_tp_s": 3.0}
 
 
 def cpu_name() -> str:
@@ -46,6 +48,10 @@ def _regimes() -> dict[str, dict]:
         "surface band": {"start": (5.0, 5.0, 0.0), "cmd": [0.2] * 8, "armed": True,
                          "pin_depth": True},
         "on the pad": {"start": None, "cmd": [0.0] * 8, "armed": False},
+        "under water, Hs 0.2 m waves": {"start": (5.0, 5.0, 1.5), "cmd": [0.02] * 8,
+                                        "armed": True, "pin_depth": True, "world": WAVES},
+        "surface band, Hs 0.2 m waves": {"start": (5.0, 5.0, 0.0), "cmd": [0.2] * 8,
+                                         "armed": True, "pin_depth": True, "world": WAVES},
     }
 
 
@@ -56,12 +62,12 @@ def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
     from sim.model import load_config
     from sim.simulator import Simulator
 
-    cfg = load_config()
     reply = mavlink.MAVLink_hil_actuator_controls_message(
         0, [HOVER] * 16, 128, 0).pack(mavlink.MAVLink(None, 1, 1))
     out: dict[str, dict[str, float]] = {}
     for name, r in _regimes().items():
         runs: dict[str, list[float]] = {"physics": [], "sensors": [], "codec": []}
+        cfg = load_config(overrides=r.get("world"))
         for _ in range(repeats):
             sim = Simulator(cfg, start_ned_m=r["start"], seed=1)
             hil = HilCodec()
@@ -85,6 +91,21 @@ def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
             runs["codec"].append((spent["sim encode"] + spent["sim decode"]) / steps * 1e6)
         out[name] = {k: statistics.median(v) for k, v in runs.items()}
     return out
+
+
+def time_wave_sum(calls: int, repeats: int) -> float:
+    """Median microseconds of one sea patch (the whole wave sum at a point: sim.sea)."""
+    from sim.model import load_config
+    from sim.sea import Sea, SeaParams
+
+    sea = Sea(SeaParams.from_values(load_config(overrides=WAVES).values), 1)
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(calls):
+            sea.patch(5.0, 5.0, 0.3, k * 0.02)
+        runs.append((time.perf_counter() - t0) / calls * 1e6)
+    return statistics.median(runs)
 
 
 # --- processes -------------------------------------------------------------------------------
@@ -227,6 +248,15 @@ def main(argv: list[str] | None = None) -> int:
     for name, c in core.items():
         print(f"  {name:<40} {c['physics']:7.1f}  {c['sensors']:7.1f}  {c['codec']:5.1f}   "
               f"{c['physics'] + c['sensors']:7.1f}")
+    from sim.sea import PATCH_S
+    patch_us, every = time_wave_sum(args.steps, args.repeats), round(PATCH_S * 400)
+    both = {k: c["physics"] + c["sensors"] for k, c in core.items()}
+    print(f"  the waves: one sum of the components {patch_us:.1f} us, one every {every} frames "
+          f"({patch_us / every:.1f} us a frame; summed every frame it would be {patch_us:.0f});"
+          " physics + sensors in waves over the pool's: " + ", ".join(
+              f"{w} {both[w + ', Hs 0.2 m waves'] - both[w]:+.1f} us "
+              f"({both[w + ', Hs 0.2 m waves'] / both[w]:.2f}x)"
+              for w in ("under water", "surface band")))
     floors, locks = [], []
     for _ in range(args.repeats):
         floors.append(echo_floor(int(args.seconds * 400), cpu))
