@@ -201,6 +201,9 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None
         track.step(sim)
         if ap.state is not None:
             track.estimate(sim, ap.state.pos_ne_m)
+        out = ap.last_output
+        if out is not None and out.armed:
+            track.held(sim, ap.wet, out.cut_scale)
         if watch is not None:
             watch(sim, armed)
         link.wall(sim.time_s)

@@ -32,13 +32,15 @@ from sitl.flight import Outcome, fly
 from sitl.launcher import LaunchError, Options, Sitl, free_udp_port
 
 
-def summary(truth_csv: Path, wall_s: float | None = None) -> str:
-    """What the truth log says of a flight; with wall_s, also its real-time factor."""
-    from sim.truthlog import crossings, read
+def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = None) -> str:
+    """What the truth log says of a flight; with wall_s, also its real-time factor. world: the
+    --world file it was flown in (its pad: a wave over the deck is no crossing)."""
+    from sim.model import load_config
+    from sim.truthlog import crossings, pad_reach_m, read
     log = read(truth_csv)
     t, up = log["t_s"], log["up_m"]
     nose = [-p for p in log["pitch_deg"]]
-    spans = crossings(log)
+    spans = crossings(log, pad_reach_m(load_config(world).model))
     under = [k for k, u in enumerate(up) if u < 0.0]
     cruise = [k for k, p in enumerate(nose) if p >= 65.0]
     lines = [f"flight: {t[-1]:.1f} s of sim time; crossings: "
@@ -255,7 +257,7 @@ def report(sitl: Sitl, done: Outcome, mission: str, plot: bool, wall_s: float) -
     """The summary (and the demo's plot) and the paths; 0 only if the mission completed.
     wall_s: from the start of both processes to the end of the flight."""
     sitl.stop()  # the truth log is complete once the sim has ended
-    print(summary(sitl.truth, wall_s))
+    print(summary(sitl.truth, wall_s, sitl.opt.world))
     print(f"mission: {done.progress} items, " + ("completed, landed and disarmed" if done
                                                  else "NOT completed"))
     png: Path | None = None

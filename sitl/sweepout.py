@@ -13,12 +13,12 @@ from sitl.campaign import RunRow, Vary
 
 FIGURES = ("dive_crossing_s", "breach_crossing_s", "dive_tilt_deg", "breach_tilt_deg",
            "max_depth_m", "peak_current_a", "dive_reversal_m", "breach_reversal_m",
-           "rotor_limit_ratio", "est_err_m")
+           "rotor_limit_ratio", "est_err_m", "dry_held_s")
 COLUMNS = ("run", "seed", "completed", "reason", *FIGURES, "sim_s", "wall_s")
 DECIMALS = {"dive_crossing_s": 4, "breach_crossing_s": 4, "dive_tilt_deg": 3,
             "breach_tilt_deg": 3, "max_depth_m": 4, "peak_current_a": 3, "sim_s": 4,
             "dive_reversal_m": 4, "breach_reversal_m": 4, "rotor_limit_ratio": 3,
-            "est_err_m": 3,
+            "est_err_m": 3, "dry_held_s": 4,
             "wall_s": 3}
 PERCENTILES = (50, 90, 99)
 

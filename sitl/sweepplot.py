@@ -63,7 +63,7 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
 
     vary = tuple(v for v in vary if v.hi > v.lo)  # a value set for every run: no axis
     n_rows = 2 + len(vary)
-    fig, axes = plt.subplots(n_rows, 3, figsize=(15, 7.6 + 3.4 * len(vary)), squeeze=False)
+    fig, axes = plt.subplots(n_rows, 4, figsize=(19, 7.6 + 3.4 * len(vary)), squeeze=False)
     a = axes[0]
     _hist(a[0], rows, ("dive_crossing_s", "breach_crossing_s"), (OK_DIVE, OK_BREACH),
           ("dive", "breach"), "crossing time, first rotor in to last out (s)")
@@ -73,6 +73,9 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
     a[1].set_title("crossing tilts")
     _hist(a[2], rows, ("max_depth_m",), (OK_DIVE,), ("deepest CG",), "depth (m)")
     a[2].set_title("deepest point")
+    _hist(a[3], rows, ("peak_current_a",), (OK_DIVE,), ("run's highest",),
+          "current of a rotor touching the water, around the crossings (A)")
+    a[3].set_title("crossing current peaks")
     b = axes[1]
     _hist(b[0], rows, ("dive_reversal_m", "breach_reversal_m"), (OK_DIVE, OK_BREACH),
           ("dive", "breach"), "largest move back the way it came, during the crossing (m)")
@@ -83,11 +86,15 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
     _hist(b[2], rows, ("est_err_m",), (OK_DIVE,), ("run's largest",),
           "horizontal error of the estimate under water (m)")
     b[2].set_title("dead reckoning")
+    _hist(b[3], rows, ("dry_held_s",), (OK_DIVE,), ("run's longest",),
+          "a rotor wholly in the air held below its air limit (s)")
+    b[3].set_title("the cut's lag behind the medium")
     for k, v in enumerate(vary, start=2):
         row = axes[k]
         _scatter(row[0], rows, v.name, "dive_crossing_s", OK_DIVE, "dive crossing (s)")
         _scatter(row[1], rows, v.name, "breach_crossing_s", OK_BREACH, "breach crossing (s)")
         _scatter(row[2], rows, v.name, "breach_tilt_deg", OK_BREACH, "breach tilt (deg)")
+        _scatter(row[3], rows, v.name, "peak_current_a", OK_DIVE, "peak current (A)")
     done = sum(r.completed for r in rows)
     fig.suptitle(f"{title}: {done}/{len(rows)} runs completed", fontsize=13)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.35 / fig.get_figheight()))  # the title

@@ -6,15 +6,22 @@ crossings (as sim.truthlog.crossing_peaks: the paper's spike, which the interfac
 to prevent).
 
 The dive is the first crossing that starts in the air, the breach the first that starts in
-the water (a breach that falls back counts: its attempt is the figure). Tilt is the angle
+the water (a breach that falls back and goes again is one crossing from its first try; one
+that falls back for good is the figure). Tilt is the angle
 between the body's z axis and the vertical, so a vehicle turned over reads 180 degrees.
-A crossing still open when the run ends counts up to that moment.
+A crossing still open when the run ends counts up to that moment. Over the launch pad there
+is none: the deck is solid, and a rotor wetted there is a wave washing over it. In waves a
+crest may touch the rotors and fall away before the vehicle goes through: a touch (a span that
+ends in the medium it began in) followed within TOUCH_GAP_S by another span is one crossing
+with it, from the first touch; a touch followed by none is a crossing of its own.
 
 Also per crossing its height reversal (a dive rising back, a breach falling back: the largest
 such move of the CG during it, m); over the run the highest rotor speed over its medium's limit
 of a rotor wholly in one medium (ratio; the band's rotors are the cut's business); and, where
 the run feeds the autopilot's estimate (estimate()), the largest horizontal error of its
-position under water (m): dead reckoning's.
+position under water (m): dead reckoning's; and where it feeds the autopilot's hold on each
+rotor (held()), the longest a rotor wholly in the air (its hub above the wetting band) was held
+below its air limit, cut, ramping back or taken for wet (s): the cut's lag behind the medium.
 """
 
 from __future__ import annotations
@@ -22,7 +29,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sim.truthlog import over_pad, pad_reach_m
+
 PEAK_MARGIN_S = 0.3  # currents this close to a crossing count (crossing_peaks' margin)
+TOUCH_GAP_S = 1.5  # a touch and a span this close are one crossing (half a 3 s wave)
 AIR_START, WATER_START = "dive", "breach"
 
 
@@ -53,6 +63,7 @@ class Figures:
     breach_reversal_m: float | None = None
     rotor_limit_ratio: float | None = None  # speed over its medium's limit, outside the band
     est_err_m: float | None = None  # the estimate's largest horizontal error under water
+    dry_held_s: float | None = None  # longest a rotor wholly in the air was held slow
 
 
 def tilt_deg(qw: float, qx: float, qy: float, qz: float) -> float:
@@ -75,6 +86,7 @@ class TruthTrack:
         self.max_depth_m = 0.0
         self.crossings: list[Crossing] = []
         self._span: tuple[float, str] | None = None  # (start s, kind) of the open crossing
+        self._touch: Crossing | None = None  # a span back where it began: one with the next?
         self._span_tilt = 0.0
         self._in_water = False  # where the rotors all were when last all in one medium
         self._prev_wet: tuple[float, ...] = ()
@@ -84,16 +96,22 @@ class TruthTrack:
         self.limit_ratio: float | None = None
         self.est_err_m: float | None = None
         self._limits: tuple[float, float] | None = None  # air, water rad/s
+        self._pad_m = 0.0  # the CG within this of home, north and east: over the pad
+        self._wet_now: tuple[float, ...] = ()  # each rotor's wet fraction, this frame
+        self._held_since: list[float | None] = []  # per rotor: dry and held slow since (s)
+        self.dry_held_s: float | None = None
 
     def step(self, sim) -> None:
         """One frame of a sim.simulator.Simulator, after its step."""
         s = sim.body.state
         r = sim.rotors()
-        self.feed(sim.time_s, s[2], tilt_deg(s[6], s[7], s[8], s[9]), r.wet,
-                  sim.motors.current_a)
+        self._wet_now = r.wet
         if self._limits is None:
             v = sim.cfg.values
             self._limits = (v["omega_max_air_rad_s"], v["omega_max_water_rad_s"])
+            self._pad_m = pad_reach_m(sim.model)
+        self.feed(sim.time_s, s[2], tilt_deg(s[6], s[7], s[8], s[9]), r.wet,
+                  sim.motors.current_a, over_pad(s[0], s[1], self._pad_m))
         air, water = self._limits
         worst = self.limit_ratio or 0.0
         for w, wet in zip(r.omega_rad_s, r.wet, strict=True):
@@ -112,14 +130,42 @@ class TruthTrack:
             if self.est_err_m is None or err > self.est_err_m:
                 self.est_err_m = err
 
-    def feed(self, t_s: float, depth_m: float, tilt: float, wet, current_a) -> None:
+    def held(self, sim, wet_est, cut_scale) -> None:
+        """The autopilot's hold on each rotor this frame, after step(): the medium it takes
+        each for (True water) and its cut's factor on the speed bound (motor order)."""
+        t = sim.time_s
+        band = sim.model.surface_band_m
+        depths = sim.body.rotor_depths_m(t=t)
+        since = self._held_since or [None] * len(depths)
+        worst = self.dry_held_s or 0.0
+        for i, (d, w) in enumerate(zip(depths, self._wet_now, strict=True)):
+            if w <= 0.0 and d < -band and (wet_est[i] or cut_scale[i] < 1.0):
+                if since[i] is None:
+                    since[i] = t
+                worst = max(worst, t - since[i])
+            else:
+                since[i] = None
+        self._held_since = since
+        self.dry_held_s = worst
+
+    def feed(self, t_s: float, depth_m: float, tilt: float, wet, current_a,
+             over_pad: bool = False) -> None:
         """One sample: sim time (s), CG depth (m, down positive), tilt (deg), each rotor's wet
-        fraction (0 air .. 1 water) and motor current (A)."""
+        fraction (0 air .. 1 water) and motor current (A), and whether it is over the pad."""
         self.t_s = t_s
         if depth_m > self.max_depth_m:
             self.max_depth_m = depth_m
         lo, hi = min(wet), max(wet)
-        mixed = (hi >= 1.0 and lo <= 0.0) or any(0.0 < w < 1.0 for w in wet)
+        mixed = not over_pad and ((hi >= 1.0 and lo <= 0.0) or any(0.0 < w < 1.0 for w in wet))
+        touch = self._touch
+        if touch is not None and (mixed or t_s - touch.end_s > TOUCH_GAP_S):
+            self._touch = None
+            if mixed and t_s - touch.end_s <= TOUCH_GAP_S and self._span is None:
+                self._span = (touch.start_s, touch.kind)  # the same crossing, from the touch
+                self._span_tilt, self._reversal = max(touch.tilt_deg, tilt), touch.reversal_m
+                self._ext = depth_m
+            else:
+                self.crossings.append(touch)
         if mixed:
             if self._span is None:
                 self._span = (t_s, WATER_START if self._in_water else AIR_START)
@@ -137,8 +183,11 @@ class TruthTrack:
         if not mixed:
             if self._span is not None:
                 start, kind = self._span
-                self.crossings.append(Crossing(start, t_s, kind, self._span_tilt,
-                                               reversal_m=self._reversal))
+                done = Crossing(start, t_s, kind, self._span_tilt, reversal_m=self._reversal)
+                if (lo >= 1.0) == (kind == WATER_START):  # back where it began: a touch
+                    self._touch = done
+                else:
+                    self.crossings.append(done)
                 self._span = None
             self._in_water = lo >= 1.0
         prev = self._prev_wet or wet
@@ -150,6 +199,8 @@ class TruthTrack:
     def all_crossings(self) -> list[Crossing]:
         """The crossings so far, an open one included (up to now)."""
         out = list(self.crossings)
+        if self._touch is not None:
+            out.append(self._touch)
         if self._span is not None:
             out.append(Crossing(self._span[0], self.t_s, self._span[1], self._span_tilt, True,
                                 self._reversal))
@@ -172,16 +223,19 @@ class TruthTrack:
             None if breach is None else breach.tilt_deg,
             self.max_depth_m, peak, tuple(spans),
             None if dive is None else dive.reversal_m,
-            None if breach is None else breach.reversal_m, self.limit_ratio, self.est_err_m)
+            None if breach is None else breach.reversal_m, self.limit_ratio, self.est_err_m,
+            self.dry_held_s)
 
 
-def from_log(log: dict[str, list[float]]) -> Figures:
-    """The same figures of a hauv-sim truth log (sim.truthlog.read), row by row."""
+def from_log(log: dict[str, list[float]], pad_m: float = 0.0) -> Figures:
+    """The same figures of a hauv-sim truth log (sim.truthlog.read), row by row; pad_m: as
+    pad_reach_m of the world the log was flown in (0: crossings over the pad count too)."""
     n = sum(1 for k in log if k.startswith("wet"))
     track = TruthTrack()
     for k, t in enumerate(log["t_s"]):
         track.feed(t, -log["up_m"][k], tilt_from_euler_deg(log["roll_deg"][k],
                                                            log["pitch_deg"][k]),
                    [log[f"wet{i}"][k] for i in range(n)],
-                   [log[f"current_peak{i}_a"][k] for i in range(n)])
+                   [log[f"current_peak{i}_a"][k] for i in range(n)],
+                   over_pad(log["n_m"][k], log["e_m"][k], pad_m))
     return track.figures()
