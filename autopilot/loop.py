@@ -28,6 +28,7 @@ from autopilot.estimation.gps_accel import GpsAccel
 from autopilot.estimation.height import HeightFilter, HeightParams
 from autopilot.estimation.horizontal import HorizontalFilter, HorizontalParams
 from autopilot.estimation.medium import MediumParams, RotorLoadMedium
+from autopilot.estimation.surface import SurfaceOffset, SurfaceParams
 from autopilot.messages import (
     AttitudeEstimate,
     EscTelemetry,
@@ -100,9 +101,11 @@ class Autopilot:
         self.hor_est = HorizontalFilter(HorizontalParams.from_values(v),
                                         (v["home_lat_deg"], v["home_lon_deg"]))
         self.load_medium = RotorLoadMedium(MediumParams.from_values(v))
+        self.surface = SurfaceOffset(SurfaceParams.from_values(v))
         self.cut = InterfaceCut(CutParams.from_values(v), n, [g.z_m < 0.0 for g in self.geom])
         self._tuned = ((self.att_est, AttitudeParams), (self.hgt_est, HeightParams),
                        (self.hor_est, HorizontalParams), (self.load_medium, MediumParams),
+                       (self.surface, SurfaceParams),
                        (self.cut, CutParams))  # each takes .p = cls.from_values(v) on a set
         self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
         self.pos_ctl = PositionController(HorizontalGains.from_values(v))
@@ -278,14 +281,20 @@ class Autopilot:
         return TickOutput((0.0,) * n, armed, height_m, (0.0,) * n, (1.0,) * n, Saturation(),
                           self.commander.mode.name)
 
-    def _media(self, rot: tuple[float, ...], hgt: HeightEstimate
+    def _media(self, dt: float, rot: tuple[float, ...], hgt: HeightEstimate
                ) -> tuple[tuple[float, ...], list[bool]]:
-        """Each rotor hub's estimated depth (m, > 0 under water) and whether it is wet, from
-        the attitude's rotation matrix (body to NED, row-major) and the height: by the pose, or
-        by its load (a rotor whose load says water is wet whatever the pose says)."""
+        """Each rotor hub's estimated depth under the local surface (m, > 0 under water) and
+        whether it is wet, from the attitude's rotation matrix (body to NED, row-major), the
+        height and the surface's offset the loads tell (estimation.surface), advanced by dt:
+        by the pose, or by its load (a rotor whose load says water is wet whatever the pose
+        says)."""
         _, _, _, _, _, _, r20, r21, r22 = rot
-        depth = tuple(-hgt.height_m + r20 * g.x_m + r21 * g.y_m + r22 * g.z_m for g in self.geom)
-        by_load = self.load_medium.latest.wet or (None,) * len(self.geom)
+        raw = [-hgt.height_m + r20 * g.x_m + r21 * g.y_m + r22 * g.z_m for g in self.geom]
+        load = self.load_medium.latest
+        n = len(self.geom)
+        off = self.surface.update(dt, raw, load.steady or (None,) * n)
+        depth = tuple(d + off for d in raw)
+        by_load = load.wet or (None,) * n
         return depth, [d > 0.0 or lw is True for d, lw in zip(depth, by_load, strict=True)]
 
     def _allocate(self, wrench: Wrench, rho: list[float], w_max: list[float]) -> Allocation:
@@ -328,7 +337,7 @@ class Autopilot:
         side = None if nav.height_m is None else media.WATER if nav.height_m < 0.0 else media.AIR
         self._across = None if side == medium else side  # rotors not all where it is going
         if not c.armed or nav is IDLE:
-            self.wet = self._media(rotation(*att.quat), hgt)[1]  # stopped: the pose tells
+            self.wet = self._media(dt, rotation(*att.quat), hgt)[1]  # stopped: the pose tells
             return self._idle(hgt.height_m, c.armed)
         if self.yaw_sp_rad is None:
             self.yaw_sp_rad = st.yaw_rad
@@ -382,7 +391,7 @@ class Autopilot:
 
         # per-rotor medium from the estimated pose, confirmed by each rotor's load, and the cut
         rot = rotation(*att.quat)
-        depth, wet = self._media(rot, hgt)
+        depth, wet = self._media(dt, rot, hgt)
         n = len(self.geom)
         r22 = rot[8]
         self.wet = wet

@@ -25,6 +25,8 @@ from typing import Any
 
 from autopilot.messages import EscTelemetry
 
+STEADY_S = 0.03  # two verdicts this close (three ESC reports at 100 Hz) make a steady one
+
 
 @dataclass(frozen=True, slots=True)
 class MediumParams:
@@ -45,10 +47,13 @@ class MediumParams:
 
 @dataclass(frozen=True, slots=True)
 class LoadMedium:
-    """Per rotor: the density its load implies (kg/m^3, None if too slow to tell), and wet."""
+    """Per rotor: the density its load implies (kg/m^3, None if too slow to tell), wet, and
+    steady: a verdict that agrees with the rotor's last one, given within STEADY_S (None
+    when not: a lone verdict may be a transient read wrong)."""
 
     rho_kg_m3: tuple[float | None, ...]
     wet: tuple[bool | None, ...]
+    steady: tuple[bool | None, ...] = ()
 
 
 class RotorLoadMedium:
@@ -56,6 +61,7 @@ class RotorLoadMedium:
         self.p = p
         self._last: EscTelemetry | None = None
         self.latest = LoadMedium((), ())
+        self._said: list[tuple[bool | None, float]] = []  # per rotor: last verdict, when (s)
 
     def update(self, esc: EscTelemetry) -> LoadMedium:
         last, self._last = self._last, esc
@@ -81,5 +87,14 @@ class RotorLoadMedium:
             r = load / (p.kq * 0.5 * (w * w + w0 * w0))
             rho.append(r)
             wet.append(r > p.rho_split)
-        self.latest = LoadMedium(tuple(rho), tuple(wet))
+        t = esc.time_s
+        if len(self._said) != len(wet):
+            self._said = [(None, t)] * len(wet)
+        steady: list[bool | None] = []
+        for i, w in enumerate(wet):
+            before, at = self._said[i]
+            steady.append(w if w is not None and w == before and t - at <= STEADY_S else None)
+            if w is not None:
+                self._said[i] = (w, t)
+        self.latest = LoadMedium(tuple(rho), tuple(wet), tuple(steady))
         return self.latest
