@@ -98,3 +98,17 @@ def test_dive_surface_and_breach_modes_in_waves():
     print(f"SURFACE held the CG {-hi:.2f}-{-lo:.2f} m deep; highest rotor speed over its "
           f"medium's limit {worst[0]:.3f}")
     assert worst[0] <= 1.0
+
+
+def test_the_autopilot_is_not_told_of_the_sea():
+    """The sea's parameters are the world's: no autopilot module reads one (it meets the waves
+    through its sensors only)."""
+    from pathlib import Path
+
+    import autopilot
+    import params
+    names = [n for n, d in params.load("world").items() if d.group == "sea"]
+    assert "wave_hs_m" in names and "current_n_m_s" in names
+    for path in Path(autopilot.__file__).parent.rglob("*.py"):
+        text = path.read_text()
+        assert not [n for n in names if n in text], path
