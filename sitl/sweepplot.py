@@ -74,7 +74,7 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
     _hist(a[2], rows, ("max_depth_m",), (OK_DIVE,), ("deepest CG",), "depth (m)")
     a[2].set_title("deepest point")
     _hist(a[3], rows, ("peak_current_a",), (OK_DIVE,), ("run's highest",),
-          "current of a rotor touching the water, around the crossings (A)")
+          "current of a wet rotor near a crossing (A)")
     a[3].set_title("crossing current peaks")
     b = axes[1]
     _hist(b[0], rows, ("dive_reversal_m", "breach_reversal_m"), (OK_DIVE, OK_BREACH),

@@ -11,9 +11,10 @@ that falls back for good is the figure). Tilt is the angle
 between the body's z axis and the vertical, so a vehicle turned over reads 180 degrees.
 A crossing still open when the run ends counts up to that moment. Over the launch pad there
 is none: the deck is solid, and a rotor wetted there is a wave washing over it. In waves a
-crest may touch the rotors and fall away before the vehicle goes through: a touch (a span that
-ends in the medium it began in) followed within TOUCH_GAP_S by another span is one crossing
-with it, from the first touch; a touch followed by none is a crossing of its own.
+crest may touch the rotors and fall away before the vehicle goes through, or a trough bare one
+just after: a touch (a span that ends in the medium it began in) within TOUCH_GAP_S after a
+crossing is the end of that crossing, and one followed within TOUCH_GAP_S by another span is
+one crossing with it, from the touch; a touch with neither is a crossing of its own.
 
 Also per crossing its height reversal (a dive rising back, a breach falling back: the largest
 such move of the CG during it, m); over the run the highest rotor speed over its medium's limit
@@ -184,10 +185,15 @@ class TruthTrack:
             if self._span is not None:
                 start, kind = self._span
                 done = Crossing(start, t_s, kind, self._span_tilt, reversal_m=self._reversal)
-                if (lo >= 1.0) == (kind == WATER_START):  # back where it began: a touch
-                    self._touch = done
-                else:
+                last = self.crossings[-1] if self.crossings else None
+                if (lo >= 1.0) != (kind == WATER_START):
                     self.crossings.append(done)
+                elif last is not None and start - last.end_s <= TOUCH_GAP_S:  # its last bob
+                    self.crossings[-1] = Crossing(
+                        last.start_s, t_s, last.kind, max(last.tilt_deg, done.tilt_deg),
+                        reversal_m=last.reversal_m)
+                else:  # back where it began, on its own: a touch
+                    self._touch = done
                 self._span = None
             self._in_water = lo >= 1.0
         prev = self._prev_wet or wet

@@ -76,19 +76,20 @@ def test_truth_figures_name_the_first_dive_and_breach_from_their_first_touch():
     samples = ([(0.0, -1.0, 1.0, dry)]
                + [(0.1, -0.05, 3.0, half), (0.2, -0.05, 2.0, dry)]  # a crest touches, falls
                + [(0.5, 0.0, 4.0, half), (0.8, 0.5, 2.0, wet)]  # and it goes through
-               + [(1.0, 1.3, 70.0, wet)]  # cruising pitched under water: not a crossing
-               + [(2.0, 0.2, 5.0, half), (2.1, 0.1, 179.0, half), (2.4, 0.4, 4.0, wet)]
-               + [(3.0, 0.2, 6.0, half), (3.8, -0.5, 7.0, dry)]  # fell back, then out
-               + [(6.0, -0.6, 1.0, dry), (7.0, -0.05, 2.0, half), (7.1, -0.3, 1.0, dry),
-                  (9.0, -0.5, 1.0, dry)]  # a touch and nothing after it
-               + [(10.0, 0.0, 2.0, half)])
+               + [(1.0, 0.4, 9.0, half), (1.05, 0.5, 1.0, wet)]  # a trough bares a rotor
+               + [(2.0, 1.3, 70.0, wet)]  # cruising pitched under water: not a crossing
+               + [(5.0, 0.2, 5.0, half), (5.1, 0.1, 179.0, half), (5.4, 0.4, 4.0, wet)]
+               + [(6.0, 0.2, 6.0, half), (6.8, -0.5, 7.0, dry)]  # fell back, then out
+               + [(9.0, -0.6, 1.0, dry), (10.0, -0.05, 2.0, half), (10.1, -0.3, 1.0, dry),
+                  (12.0, -0.5, 1.0, dry)]  # a touch and nothing after it
+               + [(14.0, 0.0, 2.0, half)])
     for ts, depth, tilt, w in samples:
         t.feed(ts, depth, tilt, w, cur)
     f = t.figures()
     kinds = [(c.kind, c.start_s, c.end_s, c.open) for c in f.crossings]
-    assert kinds == [("dive", 0.1, 0.8, False), ("breach", 2.0, 3.8, False),
-                     ("dive", 7.0, 7.1, False), ("dive", 10.0, 10.0, True)]
-    assert f.dive_crossing_s == pytest.approx(0.7) and f.dive_tilt_deg == 4.0
+    assert kinds == [("dive", 0.1, 1.05, False), ("breach", 5.0, 6.8, False),
+                     ("dive", 10.0, 10.1, False), ("dive", 14.0, 14.0, True)]
+    assert f.dive_crossing_s == pytest.approx(0.95) and f.dive_tilt_deg == 9.0
     assert f.breach_crossing_s == pytest.approx(1.8) and f.breach_tilt_deg == 179.0
     assert f.max_depth_m == 1.3 and f.peak_current_a == 2.0
     assert f.dive_reversal_m == 0.0 and f.breach_reversal_m == pytest.approx(0.3)  # fell back
