@@ -126,7 +126,7 @@ class Autopilot:
         self.attitude: AttitudeEstimate | None = None
         self.wet: list[bool] = [False] * n  # each rotor's medium as estimated
         self._probe_until = [-math.inf] * n  # back from the cut: held to water speed until
-        self._cut_air_side = [False] * n  # it entered its cut zone from the air
+        self._cut_air_side = [False] * n  # it entered its cut zone from the air, sinking
         self.last_fix: GpsFix | None = None
         self.gps_dropped = 0  # fixes stamped off the frames' clock
         self.battery = (math.nan, math.nan)  # bus voltage (V) and current (A) from the ESCs
@@ -300,21 +300,22 @@ class Autopilot:
         return depth, [d > 0.0 or lw is True for d, lw in zip(depth, by_load, strict=True)]
 
     def _probe_media(self, t: float, depth: tuple[float, ...], in_zone: tuple[bool, ...],
-                     w_max: list[float]) -> None:
-        """A rotor the cut took in the air (heading for the water) that comes back out of its
+                     sinking: bool, w_max: list[float]) -> None:
+        """A rotor the cut took in the air, sinking towards the water, that comes back out of its
         zone on the air side turns at no more than the water's speed for EST_PROBE_S (unless
         its load says air first, or the pose puts it under water): stopped, it could not feel
         the water, and the surface its depth counts from is an estimate (a crest it cannot see
         may have come over it); in the water its load says so within two ESC reports, and it
-        is then wet. A rotor that came up out of the water knows where it left it. w_max: the
-        speed bounds (rad/s) at time t (s), capped in place."""
+        is then wet. A rotor that came up out of the water knows where it left it. sinking:
+        the vehicle's climb is downwards now. w_max: the speed bounds (rad/s) at time t (s),
+        capped in place."""
         until, air_side = self._probe_until, self._cut_air_side
         verdict = self.load_medium.latest.wet or (None,) * len(until)
         cap, probe_s = self.v["omega_max_water_rad_s"], self.v["EST_PROBE_S"]
         for i, (d, z, lw) in enumerate(zip(depth, in_zone, verdict, strict=True)):
             if z:
-                if until[i] != math.inf:  # it enters its zone: from which side
-                    air_side[i] = d <= 0.0
+                if until[i] != math.inf:  # it enters its zone: from the air, going down?
+                    air_side[i] = d <= 0.0 and sinking
                     until[i] = math.inf
                 continue
             if until[i] == math.inf:  # it has just left its zone
@@ -426,7 +427,7 @@ class Autopilot:
         cut = self.cut.update(imu.time_s, depth, [-hgt.climb_m_s] * n)
         w_max = [(v["omega_max_water_rad_s"] if w else v["omega_max_air_rad_s"]) * s
                  for w, s in zip(wet, cut.scale, strict=True)]
-        self._probe_media(imu.time_s, depth, cut.in_zone, w_max)
+        self._probe_media(imu.time_s, depth, cut.in_zone, hgt.climb_m_s < 0.0, w_max)
 
         # collective thrust: weight less buoyancy, plus the demanded acceleration, along the tilt
         weight = net_weight_n(v, immersed)

@@ -83,7 +83,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("log", help="a truth log (hauv-sim --log FILE)")
     ap.add_argument("-o", "--output", default=None, help="PNG to write (default: LOG.png)")
     ap.add_argument("--title", default="")
+    ap.add_argument("--window", default=None, metavar="T0:T1",
+                    help="only the rows from T0 to T1 s of sim time (e.g. 7:10, a crossing)")
     args = ap.parse_args(argv)
+    window = None
+    if args.window is not None:
+        a, colon, b = args.window.partition(":")
+        try:
+            window = (float(a), float(b))
+        except ValueError:
+            window = None
+        if not colon or window is None or not window[0] < window[1]:
+            print(f"hauv-sim plot: --window {args.window}: expected T0:T1 with T0 < T1 (s)",
+                  file=sys.stderr)
+            return 2
     try:
         import matplotlib  # noqa: F401
     except ImportError:
@@ -94,8 +107,12 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"hauv-sim plot: {exc}", file=sys.stderr)
         return 2
+    if window is not None:
+        keep = [k for k, t in enumerate(log["t_s"]) if window[0] <= t <= window[1]]
+        log = {name: [col[k] for k in keep] for name, col in log.items()}
     if not log["t_s"]:
-        print(f"hauv-sim plot: {args.log}: no rows", file=sys.stderr)
+        print(f"hauv-sim plot: {args.log}: no rows" + (" in the window" if window else ""),
+              file=sys.stderr)
         return 2
     out = args.output or str(Path(args.log).with_suffix(".png"))
     try:
