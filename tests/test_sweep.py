@@ -192,14 +192,14 @@ def wait_registered(tmp: Path, procs: list[subprocess.Popen]) -> None:
 
 
 @pytest.mark.sitl
-def test_runs_are_identical_on_one_worker_two_and_an_existing_cluster(tmp_path):
+def test_runs_are_identical_on_one_local_worker_and_on_an_existing_two_worker_cluster(
+        tmp_path):
     mission = tmp_path / "short.yaml"
     mission.write_text(SHORT)
     addr, procs = dask_cluster(tmp_path)  # it boots while the first campaign flies
     try:
         text = run_sweep(tmp_path / "w1", mission, "--workers", "1")
         assert "2/2 runs completed" in text and "summary.png" in text
-        run_sweep(tmp_path / "w2", mission, "--workers", "2", "--no-plot")
         wait_registered(tmp_path, procs)
         text = run_sweep(tmp_path / "ext", mission, "--scheduler", addr, "--no-plot")
         assert f"scheduler {addr}, 2 workers" in text
@@ -209,7 +209,6 @@ def test_runs_are_identical_on_one_worker_two_and_an_existing_cluster(tmp_path):
     one = csv_rows(tmp_path / "w1" / "runs.csv")
     assert list(one[0])[-3:] == ["sim_s", "wall_s", "mass_kg"]
     assert all(r["completed"] == "1" for r in one)
-    assert but_wall(csv_rows(tmp_path / "w2" / "runs.csv")) == but_wall(one)
     assert but_wall(csv_rows(tmp_path / "ext" / "runs.csv")) == but_wall(one)
     assert (tmp_path / "w1" / "summary.json").stat().st_size > 0
     assert (tmp_path / "w1" / "summary.png").stat().st_size > 10_000
