@@ -12,6 +12,7 @@ import pytest
 import missions
 from autopilot.loop import Autopilot, load_values
 from sim.model import load_config
+from sim.plot import main as plot_main
 from sim.plot import plot
 from sim.simulator import Simulator
 from sim.truthlog import TruthLog, read
@@ -49,6 +50,13 @@ def test_the_five_stages_in_waves_with_the_log_and_plot(tmp_path):
     png = tmp_path / "truth.png"
     plot(truth, png, "five stages in Hs 0.2 m, Tp 3 s")
     assert png.stat().st_size > 10_000
+    dive = f.crossings[0]  # hauv-sim plot --window: the dive alone
+    zoom = tmp_path / "dive.png"
+    assert plot_main([str(tmp_path / "truth.csv"), "--window",
+                      f"{dive.start_s - 1:.2f}:{dive.end_s + 1:.2f}", "-o", str(zoom)]) == 0
+    assert zoom.stat().st_size > 10_000
+    for bad in ("9:7", "a:b", "5", "900:901"):
+        assert plot_main([str(tmp_path / "truth.csv"), "--window", bad, "-o", str(zoom)]) == 2
 
 
 def test_dive_surface_and_breach_modes_in_waves():
