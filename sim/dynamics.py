@@ -81,7 +81,8 @@ class RigidBody:
         self._tz = 0.0
         self._h = 0.0
         self.immersion = 0.0  # immersed hull volume fraction at the last derivative evaluation
-        self.patch: Patch | None = None  # the sea near the vehicle (None: the calm pool)
+        self._patch: Patch | None = None  # the sea near the vehicle (None: the calm pool)
+        self._sea: tuple[float, ...] | None = None  # the patch as plain coefficients
         self.crest_m = 0.0  # the highest crest the sea can raise (m): widens the air fast path
         # constants of the free-flight derivative
         self._inv_mass = 1.0 / model.mass_kg
@@ -90,6 +91,24 @@ class RigidBody:
         self._damp_air = model.ang_damp_air_nms if effects.angular_damping else 0.0
         self._inertia = (model.ixx_kg_m2, model.iyy_kg_m2, model.izz_kg_m2)
 
+    @property
+    def patch(self) -> Patch | None:
+        """The sea near the vehicle (sim.sea; None: the calm pool), set by the simulator."""
+        return self._patch
+
+    @patch.setter
+    def patch(self, pt: Patch | None) -> None:
+        self._patch = pt
+        if pt is None:
+            self._sea = None
+            return
+        # eta = a0 + gn n + ge e + et t, the flow u0 + a t: the hot path reads floats
+        gn, ge, et = pt.deta_dn, pt.deta_de, pt.deta_dt_m_s
+        (un, ue, ud), (an, ae, ad) = pt.flow_ned_m_s, pt.flow_acc_ned_m_s2
+        t0 = pt.t0_s
+        self._sea = (pt.eta_m - gn * pt.n0_m - ge * pt.e0_m - et * t0, gn, ge, et,
+                     un - an * t0, ue - ae * t0, ud - ad * t0, an, ae, ad)
+
     # --- per-rotor medium -----------------------------------------------------------------
     def local_frame(self, s: list[float], rot: tuple[float, ...], t: float
                     ) -> tuple[float, float, float, float]:
@@ -97,11 +116,11 @@ class RigidBody:
         point's depth under it): a point at body FRD (x, y, z) is under it by d + c20 x + c21 y
         + c22 z. In the calm pool: (d, r20, r21, r22)."""
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
-        pt = self.patch
-        if pt is None:
+        sea = self._sea
+        if sea is None:
             return s[2], r20, r21, r22
-        gn, ge = pt.deta_dn, pt.deta_de
-        return (s[2] + pt.eta_at(s[0], s[1], t), r20 + gn * r00 + ge * r10,
+        a0, gn, ge, et = sea[:4]
+        return (s[2] + a0 + gn * s[0] + ge * s[1] + et * t, r20 + gn * r00 + ge * r10,
                 r21 + gn * r01 + ge * r11, r22 + gn * r02 + ge * r12)
 
     def rotor_depths_m(self, s: list[float] | None = None, t: float | None = None
@@ -243,13 +262,16 @@ class RigidBody:
         g = m.g_m_s2
         rho_a, rho_w = m.rho_air_kg_m3, m.rho_water_kg_m3
         reach = m.reach_m
-        pt = self.patch
-        if pt is None:  # the calm pool: the water at rest, its surface at d = 0
+        sea = self._sea
+        if sea is None:  # the calm pool: the water at rest, its surface at d = 0
             dl, l20, l21, l22 = d, r20, r21, r22
-            un = ue = ud = 0.0
+            un = ue = ud = an_w = ae_w = ad_w = 0.0
         else:
-            dl, l20, l21, l22 = self.local_frame(s, rot, t)
-            un, ue, ud = pt.flow_at(t)
+            a0, gn, ge, et, un, ue, ud, an_w, ae_w, ad_w = sea
+            dl = d + a0 + gn * n + ge * e + et * t
+            l20, l21, l22 = (r20 + gn * r00 + ge * r10, r21 + gn * r01 + ge * r11,
+                             r22 + gn * r02 + ge * r12)
+            un, ue, ud = un + an_w * t, ue + ae_w * t, ud + ad_w * t
 
         # rotors, hull buoyancy: fast paths when everything is clear of the surface band
         tx = ty = 0.0
@@ -303,9 +325,8 @@ class RigidBody:
         f_n = r02 * fz
         f_e = r12 * fz
         f_d = r22 * fz + m.mass_kg * g - buoy
-        if pt is not None:  # through the water: its velocity; its acceleration's pressure
+        if sea is not None:  # through the water: its velocity; its acceleration's pressure
             wn, we, wd = vn - frac * un, ve - frac * ue, vd - frac * ud
-            an_w, ae_w, ad_w = pt.flow_acc_ned_m_s2
             rho_v = buoy / g
             f_n += rho_v * an_w
             f_e += rho_v * ae_w
@@ -356,9 +377,8 @@ class RigidBody:
             ma = m.added_mass_kg
             max_, may, maz = frac * ma[0], frac * ma[1], frac * ma[2]
             mx, my, mz = mass + max_, mass + may, mass + maz
-            if pt is not None:
+            if sea is not None:
                 rn, re, rd = vn - un, ve - ue, vd - ud
-                an_w, ae_w, ad_w = pt.flow_acc_ned_m_s2
                 f_bx = r00 * f_n + r10 * f_e + r20 * f_d + max_ * (
                     r00 * an_w + r10 * ae_w + r20 * ad_w)
                 f_by = r01 * f_n + r11 * f_e + r21 * f_d + may * (

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-PATCH_S = 0.02  # how long a patch serves (s): the time extrapolation errs by omega^2 a dt^2 / 2
+PATCH_S = 0.05  # how long a patch serves (s): the time extrapolation errs by omega^2 a dt^2 / 2
 BAND_LO, BAND_HI = 0.6, 3.0  # component frequencies, in multiples of the peak's
 SEA_STREAM = 0x5EA  # the sea's draw is its own stream of the seed: the sensor noise is unchanged
 

@@ -64,12 +64,12 @@ def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
 
     reply = mavlink.MAVLink_hil_actuator_controls_message(
         0, [HOVER] * 16, 128, 0).pack(mavlink.MAVLink(None, 1, 1))
-    out: dict[str, dict[str, float]] = {}
-    for name, r in _regimes().items():
-        runs: dict[str, list[float]] = {"physics": [], "sensors": [], "codec": []}
-        cfg = load_config(overrides=r.get("world"))
-        for _ in range(repeats):
-            sim = Simulator(cfg, start_ned_m=r["start"], seed=1)
+    regimes = _regimes()
+    runs = {name: {"physics": [], "sensors": [], "codec": []} for name in regimes}
+    cfgs = {name: load_config(overrides=r.get("world")) for name, r in regimes.items()}
+    for _ in range(repeats):  # the regimes interleaved: the machine's drift meets them all
+        for name, r in regimes.items():
+            sim = Simulator(cfgs[name], start_ned_m=r["start"], seed=1)
             hil = HilCodec()
             for _ in range(50):
                 sim.step(r["cmd"], r["armed"])
@@ -86,11 +86,11 @@ def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
                 sim.step(r["cmd"], r["armed"])
                 hil.frame(sim.output)
                 hil.decode(reply)
-            runs["physics"].append(spent["physics"] / steps * 1e6)
-            runs["sensors"].append(spent["sensors"] / steps * 1e6)
-            runs["codec"].append((spent["sim encode"] + spent["sim decode"]) / steps * 1e6)
-        out[name] = {k: statistics.median(v) for k, v in runs.items()}
-    return out
+            got = runs[name]
+            got["physics"].append(spent["physics"] / steps * 1e6)
+            got["sensors"].append(spent["sensors"] / steps * 1e6)
+            got["codec"].append((spent["sim encode"] + spent["sim decode"]) / steps * 1e6)
+    return {name: {k: statistics.median(v) for k, v in got.items()} for name, got in runs.items()}
 
 
 def time_wave_sum(calls: int, repeats: int) -> float:
