@@ -61,7 +61,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of params/autopilot.yaml (or any declared name)")
     ap.add_argument("--world", default=None, metavar="FILE",
-                    help="YAML overrides of params/world.yaml (home, water depth, pad), the "
+                    help="YAML overrides of params/world.yaml (home, water depth, pad, sea), the "
                          "same file as hauv-sim's --world")
     ap.add_argument("--ground-truth", action="store_true",
                     help="fly on the simulator's HIL_STATE_QUATERNION instead of the estimator "

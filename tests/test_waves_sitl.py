@@ -25,9 +25,10 @@ WAVES = {"wave_hs_m": 0.2, "wave_tp_s": 3.0}
 
 
 def test_the_five_stages_in_waves_with_the_log_and_plot(tmp_path):
-    """Seed 0 run 11 of the waves campaign (CAMPAIGNS.md): a crest met the lower layer on one
-    side first and the vehicle hung nose down for 1.6 s at the surface; with the surface placed
-    where the rotors' steady loads find it, 0.75 s (still 22 degrees: Known limits)."""
+    """Seed 0 run 11 of the waves campaign (CAMPAIGNS.md G): a crest met the lower layer on
+    one side first and the vehicle hung nose down 25 degrees for 1.6 s at the surface; now
+    (the surface placed by the rotors' loads, a rotor let go by the cut held to the water's
+    speed at first) about 1.2 s and 5 degrees."""
     log = TruthLog(tmp_path / "truth.csv", 8)
     vary = tuple(Vary(n, x, x, "world") for n, x in WAVES.items())
     try:
