@@ -99,15 +99,7 @@ class RigidBody:
     @patch.setter
     def patch(self, pt: Patch | None) -> None:
         self._patch = pt
-        if pt is None:
-            self._sea = None
-            return
-        # eta = a0 + gn n + ge e + et t, the flow u0 + a t: the hot path reads floats
-        gn, ge, et = pt.deta_dn, pt.deta_de, pt.deta_dt_m_s
-        (un, ue, ud), (an, ae, ad) = pt.flow_ned_m_s, pt.flow_acc_ned_m_s2
-        t0 = pt.t0_s
-        self._sea = (pt.eta_m - gn * pt.n0_m - ge * pt.e0_m - et * t0, gn, ge, et,
-                     un - an * t0, ue - ae * t0, ud - ad * t0, an, ae, ad)
+        self._sea = None if pt is None else pt.plane()  # the hot path reads floats
 
     # --- per-rotor medium -----------------------------------------------------------------
     def local_frame(self, s: list[float], rot: tuple[float, ...], t: float
@@ -265,7 +257,6 @@ class RigidBody:
         sea = self._sea
         if sea is None:  # the calm pool: the water at rest, its surface at d = 0
             dl, l20, l21, l22 = d, r20, r21, r22
-            un = ue = ud = an_w = ae_w = ad_w = 0.0
         else:
             a0, gn, ge, et, un, ue, ud, an_w, ae_w, ad_w = sea
             dl = d + a0 + gn * n + ge * e + et * t
@@ -377,19 +368,16 @@ class RigidBody:
             ma = m.added_mass_kg
             max_, may, maz = frac * ma[0], frac * ma[1], frac * ma[2]
             mx, my, mz = mass + max_, mass + may, mass + maz
+            f_bx = r00 * f_n + r10 * f_e + r20 * f_d
+            f_by = r01 * f_n + r11 * f_e + r21 * f_d
+            f_bz = r02 * f_n + r12 * f_e + r22 * f_d
             if sea is not None:
                 rn, re, rd = vn - un, ve - ue, vd - ud
-                f_bx = r00 * f_n + r10 * f_e + r20 * f_d + max_ * (
-                    r00 * an_w + r10 * ae_w + r20 * ad_w)
-                f_by = r01 * f_n + r11 * f_e + r21 * f_d + may * (
-                    r01 * an_w + r11 * ae_w + r21 * ad_w)
-                f_bz = r02 * f_n + r12 * f_e + r22 * f_d + maz * (
-                    r02 * an_w + r12 * ae_w + r22 * ad_w)
+                f_bx += max_ * (r00 * an_w + r10 * ae_w + r20 * ad_w)
+                f_by += may * (r01 * an_w + r11 * ae_w + r21 * ad_w)
+                f_bz += maz * (r02 * an_w + r12 * ae_w + r22 * ad_w)
             else:
                 rn, re, rd = vn, ve, vd
-                f_bx = r00 * f_n + r10 * f_e + r20 * f_d
-                f_by = r01 * f_n + r11 * f_e + r21 * f_d
-                f_bz = r02 * f_n + r12 * f_e + r22 * f_d
             ub = r00 * rn + r10 * re + r20 * rd
             vb = r01 * rn + r11 * re + r21 * rd
             wb = r02 * rn + r12 * re + r22 * rd

@@ -82,6 +82,15 @@ class Patch:
         (un, ue, ud), (an, ae, ad) = self.flow_ned_m_s, self.flow_acc_ned_m_s2
         return (un + an * dt, ue + ae * dt, ud + ad * dt)
 
+    def plane(self) -> tuple[float, ...]:
+        """The patch as plain coefficients for a hot path: (a0, gn, ge, et, u0n, u0e, u0d, an,
+        ae, ad) with eta = a0 + gn n + ge e + et t and the flow (u0 + a t) NED."""
+        gn, ge, et = self.deta_dn, self.deta_de, self.deta_dt_m_s
+        (un, ue, ud), (an, ae, ad) = self.flow_ned_m_s, self.flow_acc_ned_m_s2
+        t0 = self.t0_s
+        return (self.eta_m - gn * self.n0_m - ge * self.e0_m - et * t0, gn, ge, et,
+                un - an * t0, ue - ae * t0, ud - ad * t0, an, ae, ad)
+
     def head_at(self, t_s: float) -> float:
         """The dynamic pressure head (m of water) at the patch's point at time t_s."""
         return self.head_m + self.dhead_dt_m_s * (t_s - self.t0_s)
@@ -132,21 +141,21 @@ class Sea:
             amp *= (p.hs_m / 4.0) / math.sqrt(float(np.sum(amp**2)) / 2.0)
         theta = np.radians(p.dir_deg + p.spread_deg * rng.standard_normal(n))
         phase = rng.uniform(0.0, 2.0 * math.pi, n)
-        k = wavenumber(omega, p.depth_m, p.g_m_s2) if n else np.zeros(0)
+        k = wavenumber(omega, p.depth_m, p.g_m_s2)
         self.amp_m, self.omega_rad_s, self.k_rad_m, self.phase_rad = amp, omega, k, phase
         self.crest_bound_m = float(np.sum(amp))  # no crest or trough goes beyond it
         self.kn, self.ke = k * np.cos(theta), k * np.sin(theta)
         self._deep = np.exp(-2.0 * k * p.depth_m)
         # (e^{-kd} +- e^{-k(2h-d)}) / (1 -+ e^{-2kh}): the cosh and sinh ratios of the depth
         # decay, in a form that neither overflows nor loses a deep pool
-        self._inv_sinh = 1.0 / (1.0 - self._deep) if n else np.zeros(0)
+        self._inv_sinh = 1.0 / (1.0 - self._deep)
         self._inv_cosh = 1.0 / (1.0 + self._deep)
         ct = np.cos(theta)
         st = np.sin(theta)
         aw, aw2, z = amp * omega, amp * omega * omega, np.zeros(n)
         # rows: eta, deta/dn, deta/de, deta/dt, u_n, u_e, u_up, a_n, a_e, a_up, head, dhead/dt;
-        # columns: the blocks of _basis() (cos, sin, ch cos, ch sin, sh sin, sh cos, kp cos,
-        # kp sin), one patch is one product
+        # columns: the blocks patch() stacks (cos, sin, ch cos, ch sin, sh sin, sh cos, kp cos,
+        # kp sin), so one patch is one product
         rows = [
             (amp, z, z, z, z, z, z, z), (z, -amp * self.kn, z, z, z, z, z, z),
             (z, -amp * self.ke, z, z, z, z, z, z), (z, aw, z, z, z, z, z, z),
@@ -154,7 +163,7 @@ class Sea:
             (z, z, z, z, aw, z, z, z), (z, z, z, aw2 * ct, z, z, z, z),
             (z, z, z, aw2 * st, z, z, z, z), (z, z, z, z, z, -aw2, z, z),
             (z, z, z, z, z, z, amp, z), (z, z, z, z, z, z, z, aw)]
-        self._coef = np.array([np.concatenate(r) for r in rows]) if n else np.zeros((12, 0))
+        self._coef = np.array([np.concatenate(r) for r in rows])
 
     def elevation_m(self, n_m: float, e_m: float, t_s: float) -> float:
         """The surface's elevation (m, up) at (n_m, e_m) at time t_s: the whole sum."""
