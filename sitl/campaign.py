@@ -36,6 +36,8 @@ SIM_ADDR = ("127.0.0.1", 4560)  # the addresses the links see (no socket is open
 GCS_ADDR = ("127.0.0.1", 14550)
 FILES = ("vehicle", "world", "autopilot")  # params/: the first two are the sim's
 Watch = Callable[[Any, bool], None]  # (sim.simulator.Simulator after a frame, armed)
+Until = Callable[[TruthTrack], bool]  # the run's figures so far: end the run here?
+UNTIL_REASON = "ended where asked"
 
 
 @dataclass(frozen=True)
@@ -131,17 +133,18 @@ def mission_items(text: str, name: str, site):
         return mf.read_items(path, site)
 
 
-def fly(spec: RunSpec, watch: Watch | None = None) -> RunRow:
+def fly(spec: RunSpec, watch: Watch | None = None, until: Until | None = None) -> RunRow:
     """Fly one run to the landing, a failure or the sim-time limit; never raises for the
     flight's sake (a failure is the row's reason). watch(sim, armed) after every frame (a
-    truth log)."""
+    truth log); until(track) after every frame: once true the run ends there, not completed,
+    its reason UNTIL_REASON (a test that needs only part of a flight)."""
     t0 = time.perf_counter()
     d = draw(spec)
     track = TruthTrack()
     sim_s = 0.0
     completed, reason = False, ""
     try:
-        completed, reason, sim_s = _fly(spec, d, track, watch)
+        completed, reason, sim_s = _fly(spec, d, track, watch, until)
     except RunError as exc:
         reason, sim_s = str(exc), track.t_s
     except Exception as exc:  # noqa: BLE001 - a run that raises is a failed row
@@ -154,8 +157,8 @@ def fly(spec: RunSpec, watch: Watch | None = None) -> RunRow:
                   time.perf_counter() - t0, d.values)
 
 
-def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None
-         ) -> tuple[bool, str, float]:
+def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
+         until: Until | None = None) -> tuple[bool, str, float]:
     from autopilot import paramtable
     from autopilot.link.gcs_link import GcsLink
     from autopilot.link.sim_link import SimLink
@@ -210,6 +213,8 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None
         done = script.step(sim.time_s)
         if done is not None:
             return done[0], done[1], sim.time_s
+        if until is not None and until(track):
+            return False, UNTIL_REASON, sim.time_s
         if sim.time_s >= limit:
             return False, f"sim-time limit {limit:g} s reached: {gcs.where()}", sim.time_s
 

@@ -20,16 +20,18 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import missions
 import params
-from gcs.actions import read_mission
-from gcs.client import GcsError
-from hauv import mission as msn
 from hauv.ports import Ports
-from hauv.signing import load_key
-from sitl.flight import Outcome, fly
 from sitl.launcher import LaunchError, Options, Sitl, free_udp_port
+
+if TYPE_CHECKING:
+    from sitl.flight import Outcome
+
+# The ground station's modules (pymavlink's mavutil, numpy) load only when a mission is flown:
+# a plain SITL and a refused flag start in a tenth of the time.
 
 
 def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = None) -> str:
@@ -152,7 +154,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.mission and not Path(args.mission).is_file():
         print(f"hauv-sitl: {args.mission}: no such file", file=sys.stderr)
         return 2
+    errors: tuple[type[Exception], ...] = (LaunchError,)
     if args.mission:  # read and checked before anything starts, against the world's home
+        from gcs.actions import read_mission
+        from gcs.client import GcsError
+        from hauv import mission as msn
+        errors = (LaunchError, GcsError)
         try:
             world = {n: d.value for n, d in params.load("world").items()}
             world.update(params.load_file(args.world) if args.world else {})
@@ -160,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         except (GcsError, params.ParamError) as exc:
             print(f"hauv-sitl: {exc}", file=sys.stderr)
             return 2
+    from hauv.signing import load_key
     try:
         key = load_key(args.signing_key) if args.signing_key else None
     except ValueError as exc:
@@ -203,6 +211,7 @@ def main(argv: list[str] | None = None) -> int:
             if not args.demo:
                 print(banner(sitl, speedup), flush=True)
             if args.mission:
+                from sitl.flight import fly
                 done = fly(sitl, args.mission, gcs_port, auto, args.timeout,  # type: ignore[arg-type]
                            key)
                 if auto:
@@ -211,7 +220,7 @@ def main(argv: list[str] | None = None) -> int:
             while not sitl.sim_done:
                 sitl.run_for(0.2)
                 sitl.check()
-    except (LaunchError, GcsError) as exc:
+    except errors as exc:
         print(f"hauv-sitl: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

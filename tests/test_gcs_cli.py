@@ -18,6 +18,7 @@ from gcs.client import GcsError
 from hauv import mission as msn
 from hauv import missionfile as mf
 from sitl.launcher import free_udp_port
+from tests.helpers.gcsmain import gcs_main
 from tests.helpers.sitlproc import Sitl
 
 pytestmark = [pytest.mark.sitl,  # one worker flies the module's SITL for all its tests
@@ -68,17 +69,6 @@ def gcs(sitl, *args: str) -> subprocess.CompletedProcess:
     Python start for each of the many commands here); its exit code, stdout and stderr.
     Every wait in it is bounded by its own --timeout or --wait."""
     return gcs_main("--connect", f"udpin:127.0.0.1:{sitl.ports.gcs}", *args)
-
-
-def gcs_main(*argv: str) -> subprocess.CompletedProcess:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = gcs_cli.main(argv)
-        except SystemExit as exc:  # argparse's refusals
-            code = exc.code if isinstance(exc.code, int) else 2
-    return subprocess.CompletedProcess(["hauv-gcs", *argv], code, out.getvalue(),
-                                       err.getvalue())
 
 
 def ok(r: subprocess.CompletedProcess) -> str:

@@ -24,6 +24,7 @@ from hauv import signing
 from sim.model import load_config
 from sim.simulator import Simulator
 from tests.helpers.flight import run
+from tests.helpers.gcsmain import gcs_main
 from tests.helpers.sitlproc import Sitl
 
 PASSPHRASE = "hauv-test-passphrase"
@@ -324,10 +325,17 @@ def test_sitl_and_hauv_gcs_with_and_without_the_key(tmp_path):
         sitl.lines.expect(r"uploaded 3 items", 30)  # the launcher's own client signs
 
         def gcs(*args: str, key=None) -> subprocess.CompletedProcess:
+            """hauv-gcs against the SITL; in this process but the first signed write."""
             flags = ["--signing-key", str(key)] if key else []
-            return subprocess.run([sys.executable, "-m", "gcs.cli", "--connect",
-                                   f"udpin:127.0.0.1:{sitl.ports.gcs}", "--timeout", "3",
-                                   *flags, *args], capture_output=True, text=True, timeout=60)
+            argv = ["--connect", f"udpin:127.0.0.1:{sitl.ports.gcs}", "--timeout", "3",
+                    *flags, *args]
+            if args[:2] == ("param", "set") and key is not None and not processes:
+                processes.append(args)  # the console script's own process, once
+                return subprocess.run([sys.executable, "-m", "gcs.cli", *argv],
+                                      capture_output=True, text=True, timeout=60)
+            return gcs_main(*argv)
+
+        processes: list[tuple[str, ...]] = []
 
         def fails(r, code: int, text: str) -> None:
             assert r.returncode == code and text in r.stderr, (r.returncode, r.stderr)

@@ -22,6 +22,10 @@ sweep missions/naviator.yaml --seed S` reproduces it as that run's row.
   wet and rising, was cut from the band (11 cm under the surface) while the top layer was
   still in its zone: nothing lifted the vehicle, it fell back and bobbed until the crossing
   failsafe sent it under water for good. A wet rotor rising is now cut from CUT_EXIT_M.
+
+Each is flown to BREACH_AFTER_S after its breach ends (climbing out in the air, every figure
+of the surface known), except seed 7's, which also went wrong at the landing: it flies to the
+end and must complete the mission.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from __future__ import annotations
 import pytest
 
 import missions
-from sitl.campaign import RunSpec, Vary, fly
+from sitl.campaign import UNTIL_REASON, RunSpec, Vary, fly
 from sitl.flightdraws import FLIGHT
 
 pytestmark = pytest.mark.sitl
@@ -42,15 +46,27 @@ VARIED = (Vary("mass_kg", 1.8, 2.2, "vehicle"), Vary("column_gap_m", 0.144, 0.21
           Vary("CUT_BAND_M", 0.04, 0.12, "autopilot"),
           Vary("mission_depth_m", 0.5, 2.5, FLIGHT), Vary("mission_bearing_deg", 0, 360, FLIGHT),
           Vary("start_yaw_deg", -180, 180, FLIGHT), Vary("FENCE_DEPTH_M", 2.9, 2.9, "autopilot"))
+BREACH_AFTER_S = 3.0  # flown this long after the breach ends: in the air, climbing away
 
 
-@pytest.mark.parametrize(("seed", "run", "vary"), [
-    (1, 0, ()), (1, 15, ()), (11, 0, WIDE_BAND_SHORT_GAP), (7, 1, NOISY_BARO),
-    (1, 36, VARIED)])
-def test_a_run_that_once_failed_at_the_surface_crosses_cleanly(seed, run, vary):
-    row = fly(RunSpec(NAVIATOR, "naviator.yaml", seed, run, vary))
+def past_the_breach(track) -> bool:
+    """The breach has ended BREACH_AFTER_S ago (its last bob merged into it by then)."""
+    done = [c for c in track.crossings if c.kind == "breach"]
+    return bool(done) and track.t_s - done[-1].end_s >= BREACH_AFTER_S
+
+
+@pytest.mark.parametrize(("seed", "run", "vary", "to_the_end"), [
+    (1, 0, (), False), (1, 15, (), False), (11, 0, WIDE_BAND_SHORT_GAP, False),
+    (7, 1, NOISY_BARO, True), (1, 36, VARIED, False)])
+def test_a_run_that_once_failed_at_the_surface_crosses_cleanly(seed, run, vary, to_the_end):
+    row = fly(RunSpec(NAVIATOR, "naviator.yaml", seed, run, vary),
+              until=None if to_the_end else past_the_breach)
     f = row.figures
-    assert row.completed, row.reason
+    if to_the_end:
+        assert row.completed, row.reason
+    else:
+        assert row.reason == UNTIL_REASON, row.reason  # no failsafe, no refusal before it
+        assert f.max_depth_m > 0.4 and row.sim_s < 70.0, row
     assert [c.kind for c in f.crossings] == ["dive", "breach"], f.crossings
     for c in f.crossings:
         assert c.end_s - c.start_s <= 1.5, c
