@@ -355,7 +355,7 @@ class Vehicle:
         if held is not None and held.param_id == name and math.isclose(
                 held.param_value, value, rel_tol=1e-6, abs_tol=1e-7):
             return held.param_value
-        self.pump(0.1)  # a refusal: the value in force, PARAM_ERROR and the reason, in turn
+        self.pump(0.1)  # a refusal: the reason, PARAM_ERROR and the value in force, in turn
         why = [t for t in self.texts[seen:] if "Param" in t or "Signing" in t]
         reason = f": {why[-1]}" if why else ""
         error = self.last.get("PARAM_ERROR")

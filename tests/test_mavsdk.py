@@ -193,6 +193,10 @@ def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
     assert out["refused"] is not None and out["kp_kept"] == pytest.approx(1.1)
     # PARAM_ERROR: a specific error at once, not five resends and a timeout
     assert "VALUE_OUT_OF_RANGE" in out["refused"] and out["refused_s"] < 1.0
+    # nor one resend: the echo of the value in force, before the error, made MAVSDK send the
+    # set again, and the second refusal's error failed the read after it now and then
+    server_log = (tmp_path / "mavsdk_server.log").read_text()
+    assert "sending again" not in server_log, server_log[-2000:]
     assert out["up_m"] > 1.3 and all(abs(h - 1.5) < 0.3 for h in out["goto_up_m"])
     assert abs(out["landed_m"]) < 0.5  # on the pool floor would be -3 m
     log = sitl.log("autopilot")

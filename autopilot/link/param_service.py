@@ -5,7 +5,8 @@ in force at once everywhere, and is kept in the state dir; or it is refused with
 echoed PARAM_VALUE carries the value in force either way (a new value to every ground station, a
 refusal to its sender only), as PX4 and ArduPilot answer. A refusal, and a read or set of a name
 we do not have, is also answered with PARAM_ERROR (DOES_NOT_EXIST, VALUE_OUT_OF_RANGE, or
-PERMISSION_DENIED for an unsigned write to a signing vehicle), so a client can tell at once.
+PERMISSION_DENIED for an unsigned write to a signing vehicle), so a client can tell at once;
+for a refused set the error comes before the echo.
 """
 
 from __future__ import annotations
@@ -47,12 +48,15 @@ class ParamService:
             m.get_srcSystem(), m.get_srcComponent(), name.encode()[:16], index, error), to=addr)
 
     def in_force(self, m, addr, error: int = mavlink.MAV_PARAM_ERROR_PERMISSION_DENIED) -> None:
-        """The value in force and PARAM_ERROR to the sender of a refused set m."""
+        """PARAM_ERROR, then the value in force, to the sender of a refused set m. The error
+        first: MAVSDK resends a set at once on a PARAM_VALUE that differs from it, and the
+        resend's own error, arriving after the first had ended the set, failed the next read
+        of the same name."""
         name = param_name(m.param_id)
         if name in self.table.decls:
             i = self.table.index(name)
-            self._send(self.value_message(i), to=addr)
             self.error(m, name, i, error, addr)
+            self._send(self.value_message(i), to=addr)
         else:
             self.error(m, name, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST, addr)
 
