@@ -14,6 +14,9 @@ from autopilot.mixing.effectiveness import effectiveness
 from autopilot.mixing.geometry import x8_geometry
 from tests.helpers.allocation_corpus import load as load_corpus
 
+# one worker replays the corpus for the module (a replay is 2-3 s of CPU)
+pytestmark = pytest.mark.xdist_group("test_allocation")
+
 V = {name: d.value for name, d in params.load("vehicle").items()}
 KT, KQ = V["k_t_m4"], V["k_q_m5"]
 RHO_A, RHO_W = V["rho_air_kg_m3"], V["rho_water_kg_m3"]
