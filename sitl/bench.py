@@ -22,6 +22,7 @@ Both lockstep processes are pinned to one CPU by default (--no-pin: the schedule
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
 import statistics
@@ -79,16 +80,16 @@ def full_stack(w: Where, k: int, text: str = BENCH_MISSION, name: str = "stack"
                ) -> tuple[float, float]:
     """(real-time factor, frames per second) of one lockstep flight of a mission (YAML text;
     BENCH_MISSION by default), from the upload to the sim's end."""
-    from sitl.flight import fly
+    from sitl.flight import fly, ground_station
     mission = w.tmp / f"{name}.yaml"
     mission.write_text(text)
     opt = w.options(f"{name}{k}")
-    port = free_udp_port()
+    gcs, port = ground_station()
     opt.outs.append(f"udp:127.0.0.1:{port}")
     opt.stop_on_disarm_s, opt.duration_s = 0.5, 600.0
-    with Sitl(opt) as sitl:
+    with contextlib.closing(gcs), Sitl(opt) as sitl:
         t0 = time.monotonic()
-        if not fly(sitl, str(mission), port, True, 300.0):
+        if not fly(sitl, str(mission), gcs, True, 300.0):
             raise RuntimeError("the benchmark mission did not complete")
         while not sitl.sim_done:
             sitl.run_for(0.05)
@@ -195,15 +196,15 @@ def transitions(w: Where, cut: int) -> dict:
     """The demo mission, cut on or off: whether it completed, and its crossing_figures."""
     import missions
     from sim.truthlog import read
-    from sitl.flight import fly
+    from sitl.flight import fly, ground_station
     opt = w.options(f"cut{cut}")
     opt.params = str(w.tmp / f"cut{cut}.yaml")
     Path(opt.params).write_text(f"CUT_ENABLE: {cut}\n")
-    port = free_udp_port()
+    gcs, port = ground_station()
     opt.outs.append(f"udp:127.0.0.1:{port}")
     opt.stop_on_disarm_s, opt.duration_s, opt.seed = 0.5, 150.0, 3  # the demo takes ~70 s
-    with Sitl(opt) as sitl:
-        done = fly(sitl, str(missions.path("naviator")), port, True, 400.0)
+    with contextlib.closing(gcs), Sitl(opt) as sitl:
+        done = fly(sitl, str(missions.path("naviator")), gcs, True, 400.0)
         while not sitl.sim_done:
             sitl.run_for(0.05)
     return {"done": bool(done), **crossing_figures(read(sitl.truth))}

@@ -191,8 +191,10 @@ def main(argv: list[str] | None = None) -> int:
                   state_dir=args.state_dir, params=args.params, world=args.world,
                   duration_s=args.duration, signing_key=args.signing_key,
                   default_outs=not auto, sysid=args.sysid)
-    gcs_port = free_udp_port() if args.mission else None
-    if gcs_port is not None:  # our own ground station, for the upload and the flight
+    gcs = None
+    if args.mission:  # our own ground station, for the upload and the flight
+        from sitl.flight import ground_station
+        gcs, gcs_port = ground_station(key)
         opt.outs.append(f"udp:127.0.0.1:{gcs_port}")
     if auto:
         opt.stop_on_disarm_s = 1.0
@@ -210,10 +212,9 @@ def main(argv: list[str] | None = None) -> int:
         with sitl:
             if not args.demo:
                 print(banner(sitl, speedup), flush=True)
-            if args.mission:
+            if gcs is not None:
                 from sitl.flight import fly
-                done = fly(sitl, args.mission, gcs_port, auto, args.timeout,  # type: ignore[arg-type]
-                           key)
+                done = fly(sitl, args.mission, gcs, auto, args.timeout)
                 if auto:
                     return report(sitl, done, args.mission, plot=args.demo,
                                   wall_s=time.monotonic() - started)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from gcs.actions import read_mission, site
 from gcs.client import GcsError, Vehicle
+from hauv.ports import HOST
 from sitl.launcher import Sitl
 
 
@@ -28,17 +29,25 @@ class Outcome:
         return f"{self.total if self.completed else self.current}/{self.total}"
 
 
-def fly(sitl: Sitl, mission: str, gcs_port: int, auto: bool, timeout_s: float,
-        key: bytes | None = None) -> Outcome:
-    """Upload the mission over MAVLink as a ground station (signed with key, if given);
-    with auto, start it and wait for the landing. Truthy if it completed."""
+def ground_station(key: bytes | None = None) -> tuple[Vehicle, int]:
+    """The flight's own ground station (signing with key, if given) and its port: bound now,
+    on a loopback port the kernel picks, before the autopilot is told to send there (a port
+    found free and bound later can be taken meanwhile by any other socket on the machine)."""
+    v = Vehicle(f"udpin:{HOST}:0", timeout_s=15.0, key=key)
+    port = v.conn.port.getsockname()[1]
+    v.url = f"udpin:{HOST}:{port}"
+    return v, port
+
+
+def fly(sitl: Sitl, mission: str, v: Vehicle, auto: bool, timeout_s: float) -> Outcome:
+    """Upload the mission over MAVLink as the ground station v (ground_station(); closed
+    here); with auto, start it and wait for the landing. Truthy if it completed."""
     from pymavlink.dialects.v20 import development as mav
 
     def alive() -> None:
         sitl.run_for(0.0)  # keep the tlog going
         sitl.check()
 
-    v = Vehicle(f"udpin:127.0.0.1:{gcs_port}", timeout_s=15.0, key=key)
     try:
         v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
                each=alive, every_s=0.1)

@@ -233,8 +233,40 @@ def last_line(text: str) -> str:
     return lines[-1] if lines else "(no output)"
 
 
+PICK_LO = 20000  # free ports are drawn from here up to the kernel's ephemeral range
+
+
+def _ephemeral_lo() -> int:
+    """The first port of the kernel's ephemeral range (Linux; 32768 where it cannot be read)."""
+    try:
+        return int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 32768
+
+
+_PICKED: set[int] = set()
+
+
 def free_udp_port() -> int:
-    """A loopback UDP port free now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+    """A loopback UDP port free now, below the kernel's ephemeral range and above the
+    instances' plan, not handed out before by this process. Below the ephemeral range, so
+    that no socket the kernel numbers itself (any socket that sends without binding) takes it
+    before the process it is meant for binds it; a port the kernel picked (bind to 0) was
+    taken so once, while an autopilot started."""
+    import random
+    hi = max(PICK_LO + 1000, _ephemeral_lo())
+    rng = random.Random(os.getpid() ^ time.monotonic_ns())
+    for _ in range(200):
+        port = rng.randrange(PICK_LO, hi)
+        if port in _PICKED:
+            continue
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+        _PICKED.add(port)
+        return port
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:  # a crowded range: the kernel's
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]

@@ -143,14 +143,9 @@ def responder(port: int, idle_s: float) -> None:
     print(f"{frames} {t_last - t_first:.6f}", flush=True)
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _start_responder(cpu: int | None, idle_s: float) -> tuple[subprocess.Popen, int]:
-    port = _free_port()
+    from sitl.launcher import free_udp_port
+    port = free_udp_port()
     proc = subprocess.Popen([sys.executable, "-m", "sitl.simbench", "--role", "responder",
                              "--port", str(port), "--idle", str(idle_s)],
                             stdout=subprocess.PIPE, text=True)

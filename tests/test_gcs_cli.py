@@ -238,7 +238,7 @@ def test_a_wait_ends_when_the_vehicle_leaves_the_mode_it_was_flying():
 @pytest.mark.parametrize("args", [["status"], ["watch"], ["mission", "show"],
                                   ["mission", "clear"], ["param", "list"]])
 def test_no_vehicle_times_out_with_a_reason(args):
-    port = free_udp_port()  # an ephemeral port: no SITL instance sends there
+    port = free_udp_port()  # off the instances' plan: no SITL instance sends there
     r = gcs_main("--connect", f"udpin:127.0.0.1:{port}", "--timeout", "1", *args)
     fails(r, 3, f"timed out waiting for a heartbeat from a vehicle on udpin:127.0.0.1:{port}")
 
