@@ -253,6 +253,16 @@ def free_udp_port() -> int:
     that no socket the kernel numbers itself (any socket that sends without binding) takes it
     before the process it is meant for binds it; a port the kernel picked (bind to 0) was
     taken so once, while an autopilot started."""
+    return _free_port(socket.SOCK_DGRAM)
+
+
+def free_tcp_port() -> int:
+    """The same for TCP (a server another process starts: a Dask scheduler, mavsdk_server):
+    every outgoing connection takes an ephemeral port."""
+    return _free_port(socket.SOCK_STREAM)
+
+
+def _free_port(kind: int) -> int:
     import random
     hi = max(PICK_LO + 1000, _ephemeral_lo())
     rng = random.Random(os.getpid() ^ time.monotonic_ns())
@@ -260,13 +270,13 @@ def free_udp_port() -> int:
         port = rng.randrange(PICK_LO, hi)
         if port in _PICKED:
             continue
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        with socket.socket(socket.AF_INET, kind) as s:
             try:
                 s.bind(("127.0.0.1", port))
             except OSError:
                 continue
         _PICKED.add(port)
         return port
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:  # a crowded range: the kernel's
+    with socket.socket(socket.AF_INET, kind) as s:  # a crowded range: the kernel's pick
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]

@@ -15,7 +15,8 @@ import pytest
 
 from autopilot.loop import load_values
 from hauv import mission as msn
-from tests.helpers.sitlproc import Sitl, end, free_tcp_port
+from sitl.launcher import free_tcp_port
+from tests.helpers.sitlproc import Sitl, end
 
 pytestmark = [pytest.mark.sitl, pytest.mark.clients,
               pytest.mark.skipif(importlib.util.find_spec("mavsdk_grpc") is None,

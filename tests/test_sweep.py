@@ -17,8 +17,9 @@ import pytest
 
 from sitl import sweep
 from sitl.campaign import RunSpec, Vary, draw, fly
+from sitl.launcher import free_tcp_port
 from sitl.truthtrack import TruthTrack, from_log
-from tests.helpers.sitlproc import end, free_instance, free_tcp_port
+from tests.helpers.sitlproc import end, free_instance
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = """mission:

@@ -54,10 +54,6 @@ def free_instance() -> int:
     raise RuntimeError(f"no free SITL instance among {mine}")
 
 
-def free_tcp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def stop(p: subprocess.Popen, grace_s: float = 15.0) -> tuple[int, bool]:
