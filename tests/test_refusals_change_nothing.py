@@ -7,10 +7,12 @@ from __future__ import annotations
 import math
 import socket
 import threading
+import time
 
 from pymavlink.dialects.v20 import development as mav
 
 from autopilot.link import gcs_link
+from autopilot.link.gcs_link import MAX_DATAGRAM_B
 from autopilot.link.sim_link import BATCH, serve
 from tests.helpers.flight import GCS_ADDR, Flight
 
@@ -171,3 +173,48 @@ def test_unsigned_writes_from_a_crowd_are_refused_without_an_unbounded_record():
     assert f.link.signing.warned <= signing.WARNED_MAX
     texts = [t for _, t in f.texts() if "Signing: unsigned PARAM_SET refused" in t]
     assert signing.WARNED_MAX // 2 <= len(texts) <= signing.WARNED_MAX  # then they wait
+
+
+def test_slow_handlers_on_one_socket_give_the_other_its_turn_within_a_round():
+    """A flood whose datagrams each take 2 ms (a big one to parse): the other socket's frame
+    waits at most ROUND_S of them, not BATCH."""
+    flood, quiet = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        for s in (flood, quiet):
+            s.bind(("127.0.0.1", 0))
+        n = 2 * BATCH
+        for k in range(n):
+            sender.sendto(b"%d" % k, flood.getsockname())
+        sender.sendto(b"frame", quiet.getsockname())
+        order: list[bytes] = []
+        done = threading.Event()
+
+        def take(data: bytes, _addr) -> None:
+            if data != b"frame":
+                time.sleep(0.002)
+            order.append(data)
+            if len(order) == n + 1:
+                done.set()
+        th = threading.Thread(target=serve, args=([(flood, take), (quiet, take)],
+                                                  done.is_set))
+        th.start()
+        th.join(timeout=20.0)
+        assert not th.is_alive()
+        assert order.index(b"frame") < BATCH // 4, order.index(b"frame")  # a round's time
+    finally:
+        for s in (flood, quiet, sender):
+            s.close()
+
+
+def test_a_datagram_is_read_up_to_its_cap_and_the_rest_dropped():
+    f = Flight()
+    f.boot()
+    beat = f.g.heartbeat_encode(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0).pack(f.g)
+    pad = beat * (MAX_DATAGRAM_B // len(beat) + 1)  # whole frames, just past the cap
+    bad = f.link.bad_datagrams
+    f.link.handle(f.g.param_set_encode(1, 1, b"HGT_KP", 1.5, 9).pack(f.g) + pad
+                  + f.g.param_set_encode(1, 1, b"HGT_KP", 2.0, 9).pack(f.g), ("127.0.0.1", 2000))
+    assert f.link.bad_datagrams == bad + 1 and f.ap.v["HGT_KP"] == 1.5  # the first set only
+    f.link.handle(f.g.param_set_encode(1, 1, b"HGT_KP", 2.0, 9).pack(f.g), ("127.0.0.1", 2000))
+    assert f.ap.v["HGT_KP"] == 2.0  # the second, in a datagram of its own

@@ -36,6 +36,9 @@ from hauv.datagram import DatagramParser
 
 COMPID = 1  # the autopilot; the system id is MAV_SYS_ID, read at start
 PEER_TIMEOUT_S = 10.0  # forget a ground station silent this long (wall clock)
+# a datagram is read up to this many bytes (about 29 MAVLink 2 frames of 280), the rest dropped
+# as a short receive buffer drops it: a 60 kB one took the link 100 ms to parse, between frames
+MAX_DATAGRAM_B = 8192
 MAX_PEERS = 16  # ground stations answered at once besides --out (a flood of senders is capped)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
@@ -219,14 +222,17 @@ class GcsLink:
 
     # receiving
     def handle(self, data: bytes, addr: tuple) -> None:
-        """One datagram from a ground station."""
+        """One datagram from a ground station (its first MAX_DATAGRAM_B bytes)."""
+        cut = len(data) > MAX_DATAGRAM_B
+        if cut:
+            data = data[:MAX_DATAGRAM_B]
         msgs = self._parser.messages(data)
         if msgs is None:
             msgs = []
-            self.bad_datagrams += 1
+            cut = True
         leftover = self._parser.leftover  # a frame cut short: a datagram holds whole ones
         good = [m for m in msgs if m.get_type() != "BAD_DATA"]
-        if len(good) < len(msgs) or leftover:
+        if cut or len(good) < len(msgs) or leftover:
             self.bad_datagrams += 1
         msgs = good
         if msgs and self.mirror is not None:  # the uplink, for a two-way tlog

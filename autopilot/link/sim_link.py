@@ -41,7 +41,8 @@ ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 # beyond any IMU's full scale (200 g, 100 rad/s, 100 gauss), each axis: not a reading. The
 # sim's IMU does not saturate; a rigid touchdown peaks near 60 g.
 PLAUSIBLE = (2000.0,) * 3 + (100.0,) * 3 + (100.0,) * 3
-BATCH = 64  # datagrams read from one socket before the others get a turn
+BATCH = 64  # datagrams read from one socket before the others get a turn ...
+ROUND_S = 0.005  # ... or this much of its handlers' time (s), whichever comes first
 CONTROLS_LEN = 16  # HIL_ACTUATOR_CONTROLS' controls field
 TRUTH_ID = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
 
@@ -58,8 +59,9 @@ def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
           should_stop: Callable[[], bool], idle: Callable[[], None] | None = None) -> None:
     """Read datagrams from every socket as they come and hand each to its handler, and call
     idle() after each batch and at least every 0.05 s; a socket error other than a refused
-    port (ICMP) ends the loop. At most BATCH datagrams from one socket per round: a flood on
-    one (the GCS port) cannot starve another (the sim's frames) or the heartbeat."""
+    port (ICMP) ends the loop. At most BATCH datagrams, or ROUND_S of their handling, from one
+    socket per round: a flood on one (the GCS port) cannot starve another (the sim's frames)
+    or the heartbeat."""
     sel = selectors.DefaultSelector()
     for sock, handler in socks:
         sock.setblocking(False)
@@ -68,6 +70,7 @@ def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
         while not should_stop():
             for key, _ in sel.select(0.05):
                 sock = key.fileobj
+                until = time.perf_counter() + ROUND_S
                 for _ in range(BATCH):  # lockstep keeps one in flight, a GCS may burst
                     try:
                         data, addr = sock.recvfrom(65535)  # type: ignore[union-attr]
@@ -81,6 +84,8 @@ def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
                         key.data(data, addr)
                     except Exception as exc:  # noqa: BLE001 - one bad datagram never ends it
                         _report(exc)
+                    if time.perf_counter() >= until:
+                        break
             if idle is not None:
                 try:
                     idle()
