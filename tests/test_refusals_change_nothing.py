@@ -131,31 +131,46 @@ def test_a_crowd_of_senders_is_capped_and_the_configured_station_kept():
     assert ("127.0.0.1", 1399) in f.link.peers  # the newest are answered, the stalest dropped
 
 
-def test_a_flood_on_one_socket_does_not_starve_another():
+def frame_turn(n: int, each_s: float = 0.0) -> int:
+    """serve() on two sockets: n datagrams queued on one (each taking each_s to handle), then
+    one on the other; how many of the flood were handled before that one."""
     flood, quiet = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
     sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
         for s in (flood, quiet):
             s.bind(("127.0.0.1", 0))
-        for k in range(4 * BATCH):
+        for k in range(n):
             sender.sendto(b"%d" % k, flood.getsockname())
         sender.sendto(b"frame", quiet.getsockname())
         order: list[bytes] = []
         done = threading.Event()
 
         def take(data: bytes, _addr) -> None:
+            if each_s and data != b"frame":
+                time.sleep(each_s)
             order.append(data)
-            if len(order) == 4 * BATCH + 1:
+            if len(order) == n + 1:
                 done.set()
         th = threading.Thread(target=serve, args=([(flood, take), (quiet, take)],
                                                   done.is_set))
         th.start()
-        th.join(timeout=10.0)
+        th.join(timeout=20.0)
         assert not th.is_alive()
-        assert order.index(b"frame") <= BATCH  # its turn came after one batch of the flood
+        return order.index(b"frame")
     finally:
         for s in (flood, quiet, sender):
             s.close()
+
+
+def test_a_flood_on_one_socket_does_not_starve_another():
+    assert frame_turn(4 * BATCH) <= BATCH  # its turn came after one batch of the flood
+
+
+def test_slow_handlers_on_one_socket_give_the_other_its_turn_within_a_round():
+    """Datagrams that each take 2 ms (a big one to parse): the other socket's waits a round's
+    time of them (ROUND_S), not a batch."""
+    turn = frame_turn(2 * BATCH, 0.002)
+    assert turn < BATCH // 4, turn
 
 
 def test_unsigned_writes_from_a_crowd_are_refused_without_an_unbounded_record():
@@ -173,38 +188,6 @@ def test_unsigned_writes_from_a_crowd_are_refused_without_an_unbounded_record():
     assert f.link.signing.warned <= signing.WARNED_MAX
     texts = [t for _, t in f.texts() if "Signing: unsigned PARAM_SET refused" in t]
     assert signing.WARNED_MAX // 2 <= len(texts) <= signing.WARNED_MAX  # then they wait
-
-
-def test_slow_handlers_on_one_socket_give_the_other_its_turn_within_a_round():
-    """A flood whose datagrams each take 2 ms (a big one to parse): the other socket's frame
-    waits at most ROUND_S of them, not BATCH."""
-    flood, quiet = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
-    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        for s in (flood, quiet):
-            s.bind(("127.0.0.1", 0))
-        n = 2 * BATCH
-        for k in range(n):
-            sender.sendto(b"%d" % k, flood.getsockname())
-        sender.sendto(b"frame", quiet.getsockname())
-        order: list[bytes] = []
-        done = threading.Event()
-
-        def take(data: bytes, _addr) -> None:
-            if data != b"frame":
-                time.sleep(0.002)
-            order.append(data)
-            if len(order) == n + 1:
-                done.set()
-        th = threading.Thread(target=serve, args=([(flood, take), (quiet, take)],
-                                                  done.is_set))
-        th.start()
-        th.join(timeout=20.0)
-        assert not th.is_alive()
-        assert order.index(b"frame") < BATCH // 4, order.index(b"frame")  # a round's time
-    finally:
-        for s in (flood, quiet, sender):
-            s.close()
 
 
 def test_a_datagram_is_read_up_to_its_cap_and_the_rest_dropped():
