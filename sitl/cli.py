@@ -228,6 +228,9 @@ def main(argv: list[str] | None = None) -> int:
         print("hauv-sitl: stopped; both processes ended", file=sys.stderr)
         print(f"tlog:  {sitl.tlog}\ntruth: {sitl.truth}\nlogs:  {sitl.ap_log}, {sitl.sim_log}")
         return 130 if auto else 0
+    finally:
+        if gcs is not None:
+            gcs.close()
     return 0
 
 

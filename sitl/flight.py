@@ -40,41 +40,38 @@ def ground_station(key: bytes | None = None) -> tuple[Vehicle, int]:
 
 
 def fly(sitl: Sitl, mission: str, v: Vehicle, auto: bool, timeout_s: float) -> Outcome:
-    """Upload the mission over MAVLink as the ground station v (ground_station(); closed
-    here); with auto, start it and wait for the landing. Truthy if it completed."""
+    """Upload the mission over MAVLink as the ground station v (ground_station(); the caller
+    closes it); with auto, start it and wait for the landing. Truthy if it completed."""
     from pymavlink.dialects.v20 import development as mav
 
     def alive() -> None:
         sitl.run_for(0.0)  # keep the tlog going
         sitl.check()
 
-    try:
-        v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
-               each=alive, every_s=0.1)
-        wire = read_mission(mission, site(v))  # against the vehicle's own home
-        v.mission_upload(wire.items, seq0_current=wire.seq0_current)
-        flown = len(wire.flown()[0])
-        print(f"hauv-sitl: uploaded {flown} items from {mission}", flush=True)
-        if not auto:
-            return Outcome(False, 0, len(wire.items))
-        end = time.monotonic() + 20.0
-        while True:  # the estimator needs its boot calibration before the arming
-            v.wait(lambda: "SYS_STATUS" in v.last, "SYS_STATUS", each=alive, every_s=0.1)
-            try:
-                v.command(mav.MAV_CMD_MISSION_START)
-                break
-            except GcsError:
-                if time.monotonic() > end:
-                    raise
-                v.pump(0.3)
-                alive()
-        print("hauv-sitl: mission started", flush=True)
-        v.wait(lambda: v.armed, "the armed heartbeat", each=alive, every_s=0.1)
-        v.wait(lambda: not v.armed or sitl.sim_done, "the landing", timeout_s=timeout_s,
-               each=alive, every_s=0.1)
-        flying = v.armed  # the sim reached its --duration with the vehicle still flying
-        cur = v.request(mav.MAVLINK_MSG_ID_MISSION_CURRENT, "MISSION_CURRENT")  # complete?
-        return Outcome(not flying and cur.mission_state == mav.MISSION_STATE_COMPLETE, cur.seq,
-                       cur.total)
-    finally:
-        v.close()
+    v.wait(lambda: "HEARTBEAT" in v.last and "ATTITUDE" in v.last, "the vehicle's telemetry",
+           each=alive, every_s=0.1)
+    wire = read_mission(mission, site(v))  # against the vehicle's own home
+    v.mission_upload(wire.items, seq0_current=wire.seq0_current)
+    flown = len(wire.flown()[0])
+    print(f"hauv-sitl: uploaded {flown} items from {mission}", flush=True)
+    if not auto:
+        return Outcome(False, 0, len(wire.items))
+    end = time.monotonic() + 20.0
+    while True:  # the estimator needs its boot calibration before the arming
+        v.wait(lambda: "SYS_STATUS" in v.last, "SYS_STATUS", each=alive, every_s=0.1)
+        try:
+            v.command(mav.MAV_CMD_MISSION_START)
+            break
+        except GcsError:
+            if time.monotonic() > end:
+                raise
+            v.pump(0.3)
+            alive()
+    print("hauv-sitl: mission started", flush=True)
+    v.wait(lambda: v.armed, "the armed heartbeat", each=alive, every_s=0.1)
+    v.wait(lambda: not v.armed or sitl.sim_done, "the landing", timeout_s=timeout_s,
+           each=alive, every_s=0.1)
+    flying = v.armed  # the sim reached its --duration with the vehicle still flying
+    cur = v.request(mav.MAVLINK_MSG_ID_MISSION_CURRENT, "MISSION_CURRENT")  # complete?
+    return Outcome(not flying and cur.mission_state == mav.MISSION_STATE_COMPLETE, cur.seq,
+                   cur.total)

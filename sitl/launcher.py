@@ -9,6 +9,7 @@ after a grace period.
 from __future__ import annotations
 
 import os
+import random
 import select
 import signal
 import socket
@@ -263,7 +264,6 @@ def free_tcp_port() -> int:
 
 
 def _free_port(kind: int) -> int:
-    import random
     hi = max(PICK_LO + 1000, _ephemeral_lo())
     rng = random.Random(os.getpid() ^ time.monotonic_ns())
     for _ in range(200):

@@ -324,24 +324,22 @@ def test_sitl_and_hauv_gcs_with_and_without_the_key(tmp_path):
     try:
         sitl.lines.expect(r"uploaded 3 items", 30)  # the launcher's own client signs
 
-        def gcs(*args: str, key=None) -> subprocess.CompletedProcess:
-            """hauv-gcs against the SITL; in this process but the first signed write."""
+        def gcs(*args: str, key=None, process: bool = False) -> subprocess.CompletedProcess:
+            """hauv-gcs against the SITL: its main() in this process, or (process) the
+            console script's own process."""
             flags = ["--signing-key", str(key)] if key else []
             argv = ["--connect", f"udpin:127.0.0.1:{sitl.ports.gcs}", "--timeout", "3",
                     *flags, *args]
-            if args[:2] == ("param", "set") and key is not None and not processes:
-                processes.append(args)  # the console script's own process, once
+            if process:
                 return subprocess.run([sys.executable, "-m", "gcs.cli", *argv],
                                       capture_output=True, text=True, timeout=60)
             return gcs_main(*argv)
-
-        processes: list[tuple[str, ...]] = []
 
         def fails(r, code: int, text: str) -> None:
             assert r.returncode == code and text in r.stderr, (r.returncode, r.stderr)
             assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
 
-        r = gcs("param", "set", "CUT_BAND_M", "0.1", key=keyfile)
+        r = gcs("param", "set", "CUT_BAND_M", "0.1", key=keyfile, process=True)
         assert r.returncode == 0 and "CUT_BAND_M 0.1" in r.stdout, r.stderr
         fails(gcs("param", "set", "CUT_BAND_M", "0.12"), 1,
               "CUT_BAND_M refused (still 0.1): MAV_PARAM_ERROR_PERMISSION_DENIED: Signing: "

@@ -223,16 +223,15 @@ class GcsLink:
     # receiving
     def handle(self, data: bytes, addr: tuple) -> None:
         """One datagram from a ground station (its first MAX_DATAGRAM_B bytes)."""
-        cut = len(data) > MAX_DATAGRAM_B
-        if cut:
+        bad = len(data) > MAX_DATAGRAM_B
+        if bad:
             data = data[:MAX_DATAGRAM_B]
         msgs = self._parser.messages(data)
         if msgs is None:
-            msgs = []
-            cut = True
+            msgs, bad = [], True
         leftover = self._parser.leftover  # a frame cut short: a datagram holds whole ones
         good = [m for m in msgs if m.get_type() != "BAD_DATA"]
-        if cut or len(good) < len(msgs) or leftover:
+        if bad or len(good) < len(msgs) or leftover:
             self.bad_datagrams += 1
         msgs = good
         if msgs and self.mirror is not None:  # the uplink, for a two-way tlog

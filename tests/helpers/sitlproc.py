@@ -54,8 +54,6 @@ def free_instance() -> int:
     raise RuntimeError(f"no free SITL instance among {mine}")
 
 
-
-
 def stop(p: subprocess.Popen, grace_s: float = 15.0) -> tuple[int, bool]:
     """SIGTERM, then SIGKILL after grace_s, by PID: (exit code, whether it ended by itself)."""
     if p.poll() is None:
