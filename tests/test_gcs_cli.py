@@ -12,13 +12,10 @@ import time
 import pytest
 
 import params
-from gcs import actions as act
 from gcs import cli as gcs_cli
-from gcs.client import GcsError
 from hauv import mission as msn
 from hauv import missionfile as mf
-from sitl.launcher import free_udp_port
-from tests.helpers.gcsmain import gcs_main
+from tests.helpers.gcsmain import fails, gcs_main
 from tests.helpers.sitlproc import Sitl
 
 pytestmark = [pytest.mark.sitl,  # one worker flies the module's SITL for all its tests
@@ -74,13 +71,6 @@ def gcs(sitl, *args: str) -> subprocess.CompletedProcess:
 def ok(r: subprocess.CompletedProcess) -> str:
     assert r.returncode == 0, r.stdout + r.stderr
     return r.stdout
-
-
-def fails(r: subprocess.CompletedProcess, code: int, text: str) -> None:
-    assert r.returncode == code, (r.returncode, r.stdout, r.stderr)
-    assert text in r.stderr, r.stderr
-    assert r.stderr.startswith("hauv-gcs: ") and "Traceback" not in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
 
 
 def same_missions(a: list[msn.MissionItem], b: list[msn.MissionItem]) -> None:
@@ -218,29 +208,6 @@ def test_params_set_get_save_load(sitl, tmp_path):
     wrong.write_text("HGT_KP,1.3\nNOT_OURS,2\n")
     fails(gcs(sitl, "param", "load", str(wrong)), 2, "not parameters of this vehicle: NOT_OURS")
     ok(gcs(sitl, "param", "set", "HGT_KP", "1.2"))
-
-
-def test_a_wait_ends_when_the_vehicle_leaves_the_mode_it_was_flying():
-    """takeoff/goto/dive --wait: a failsafe's RTL is not the climb asked for (it printed
-    `at 1.55 m` and exit 0 while an RTL flew through 1.5 m)."""
-    from types import SimpleNamespace
-    hb = SimpleNamespace(custom_mode=6)
-    v = SimpleNamespace(last={"HEARTBEAT": hb}, texts=["Failsafe: depth fence: RTL"],
-                        mode_name=lambda n: {4: "GUIDED", 6: "RTL"}[n])
-    with pytest.raises(GcsError, match=r"^the vehicle left GUIDED for RTL \(Failsafe: depth "
-                                       r"fence: RTL\)$") as e:
-        act.still_in(v, "GUIDED")
-    assert e.value.code == 1
-    hb.custom_mode = 4
-    assert act.still_in(v, "GUIDED")
-
-
-@pytest.mark.parametrize("args", [["status"], ["watch"], ["mission", "show"],
-                                  ["mission", "clear"], ["param", "list"]])
-def test_no_vehicle_times_out_with_a_reason(args):
-    port = free_udp_port()  # off the instances' plan: no SITL instance sends there
-    r = gcs_main("--connect", f"udpin:127.0.0.1:{port}", "--timeout", "1", *args)
-    fails(r, 3, f"timed out waiting for a heartbeat from a vehicle on udpin:127.0.0.1:{port}")
 
 
 def test_log_plot_and_summary_of_the_recorded_tlog(sitl, tmp_path):

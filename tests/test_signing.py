@@ -24,7 +24,7 @@ from hauv import signing
 from sim.model import load_config
 from sim.simulator import Simulator
 from tests.helpers.flight import run
-from tests.helpers.gcsmain import gcs_main
+from tests.helpers.gcsmain import fails, gcs_main
 from tests.helpers.sitlproc import Sitl
 
 PASSPHRASE = "hauv-test-passphrase"
@@ -334,10 +334,6 @@ def test_sitl_and_hauv_gcs_with_and_without_the_key(tmp_path):
                 return subprocess.run([sys.executable, "-m", "gcs.cli", *argv],
                                       capture_output=True, text=True, timeout=60)
             return gcs_main(*argv)
-
-        def fails(r, code: int, text: str) -> None:
-            assert r.returncode == code and text in r.stderr, (r.returncode, r.stderr)
-            assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
 
         r = gcs("param", "set", "CUT_BAND_M", "0.1", key=keyfile, process=True)
         assert r.returncode == 0 and "CUT_BAND_M 0.1" in r.stdout, r.stderr

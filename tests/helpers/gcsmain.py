@@ -21,3 +21,12 @@ def gcs_main(*argv: str) -> subprocess.CompletedProcess:
             code = exc.code if isinstance(exc.code, int) else 2
     return subprocess.CompletedProcess(["hauv-gcs", *argv], code, out.getvalue(),
                                        err.getvalue())
+
+
+def fails(r: subprocess.CompletedProcess, code: int, text: str) -> None:
+    """hauv-gcs refused as a user should see it: exit code `code`, one line on stderr that
+    starts `hauv-gcs: ` and holds `text`, no traceback."""
+    assert r.returncode == code, (r.returncode, r.stdout, r.stderr)
+    assert text in r.stderr, r.stderr
+    assert r.stderr.startswith("hauv-gcs: ") and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
