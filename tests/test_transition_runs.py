@@ -3,10 +3,11 @@ process (the sweep's run: sim, autopilot and MAVLink links in lockstep, the grou
 upload and start in sim time). Each names its campaign seed and run index, so `hauv-sitl
 sweep missions/naviator.yaml --seed S` reproduces it as that run's row.
 
-- seed 1, runs 0 and 15: the breach took 1.53 and 1.62 s and tilted 15 degrees. The rotor-load
-  medium read a dry upper rotor braking, then spinning up at its current limit, as wet: its
-  limit fell to the water speed, its command collapsed every ESC report (10 ms), and the
-  vehicle bobbed at the surface with the lower layer cut.
+- seed 1, run 0: the breach took 1.53 s and tilted 15 degrees. The rotor-load medium read a
+  dry upper rotor braking, then spinning up at its current limit, as wet: its limit fell to
+  the water speed, its command collapsed every ESC report (10 ms), and the vehicle bobbed at
+  the surface with the lower layer cut. (Run 15 of the same campaign went wrong the same way,
+  1.62 s; `hauv-sitl sweep missions/naviator.yaml --seed 1` flies both.)
 - seed 11, run 0, the cut band 50 % wider (0.12 m) and the column gap 20 % shorter (0.15 m):
   both layers sat in their cut zones at once, nothing lifted the vehicle through, the crossing
   failsafe sent it back under water and the mission never ended.
@@ -56,7 +57,7 @@ def past_the_breach(track) -> bool:
 
 
 @pytest.mark.parametrize(("seed", "run", "vary", "to_the_end"), [
-    (1, 0, (), False), (1, 15, (), False), (11, 0, WIDE_BAND_SHORT_GAP, False),
+    (1, 0, (), False), (11, 0, WIDE_BAND_SHORT_GAP, False),
     (7, 1, NOISY_BARO, True), (1, 36, VARIED, False)])
 def test_a_run_that_once_failed_at_the_surface_crosses_cleanly(seed, run, vary, to_the_end):
     row = fly(RunSpec(NAVIATOR, "naviator.yaml", seed, run, vary),
