@@ -1,7 +1,9 @@
 """MAVSDK (mavsdk-grpc with its bundled mavsdk_server) against `hauv-sitl` on the API port, as a
 user's script drives it: it connects, reads the version, uploads a mission_raw with a depth
 and downloads it exactly, gets and sets a parameter, arms, takes off and lands with the action
-API, and sees the vehicle disarm on the pad."""
+API, and sees the vehicle disarm on the pad. Both sessions fly lockstep as fast as it goes
+(MAVSDK's waits are on the wall clock, which a faster sim only shortens), as PX4's faster
+than real-time SITL is driven."""
 
 import asyncio
 import importlib.util
@@ -174,7 +176,7 @@ def test_mavsdk_mission_plugin_flies_a_plan_with_a_dive(tmp_path):
 
 
 def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
-    out, sitl = with_mavsdk(tmp_path, session)
+    out, sitl = with_mavsdk(tmp_path, session, speedup=0)
     v = out["version"]
     assert (v.flight_sw_major, v.flight_sw_minor, v.flight_sw_patch) == (0, 1, 0)
     site = msn.site_from_values(load_values())  # the pad: both the origin and, at boot, home
