@@ -97,6 +97,11 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
         _scatter(row[3], rows, v.name, "peak_current_a", OK_DIVE, "peak current (A)")
     done = sum(r.completed for r in rows)
     fig.suptitle(f"{title}: {done}/{len(rows)} runs completed", fontsize=13)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.35 / fig.get_figheight()))  # the title
+    # fixed margins (inches) rather than tight_layout, which measured every tick label of the
+    # twelve-plus axes and took half of the plot's time (2.2 of 4.7 s): same layout, every
+    # label inside
+    w, h = fig.get_figwidth(), fig.get_figheight()
+    fig.subplots_adjust(left=0.85 / w, right=1.0 - 0.15 / w, bottom=0.6 / h,
+                        top=1.0 - 0.75 / h, wspace=0.25, hspace=0.5 * 7.6 / h)
     fig.savefig(path, dpi=90)
     plt.close(fig)
