@@ -73,7 +73,9 @@ def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:
     ax.set_xlabel("time (s)")
     ax.legend(loc="upper left", fontsize=8)
     fig.suptitle(title or "hauv-sitl: ground truth (blue: under water; orange: crossing)")
-    fig.tight_layout()
+    # fixed margins (inches): tight_layout measured every tick label, a third of the plot's time
+    fig.subplots_adjust(left=1.1 / 11, right=1.0 - 0.2 / 11, bottom=0.6 / 13, top=1.0 - 0.5 / 13,
+                        hspace=0.12)
     fig.savefig(png, dpi=90)
     plt.close(fig)
 
