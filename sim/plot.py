@@ -74,7 +74,8 @@ def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:
     ax.legend(loc="upper left", fontsize=8)
     fig.suptitle(title or "hauv-sitl: ground truth (blue: under water; orange: crossing)")
     # fixed margins (inches): tight_layout measured every tick label, a third of the plot's time
-    fig.subplots_adjust(left=1.1 / 11, right=1.0 - 0.2 / 11, bottom=0.6 / 13, top=1.0 - 0.5 / 13,
+    w, h = fig.get_figwidth(), fig.get_figheight()
+    fig.subplots_adjust(left=1.1 / w, right=1.0 - 0.2 / w, bottom=0.6 / h, top=1.0 - 0.5 / h,
                         hspace=0.12)
     fig.savefig(png, dpi=90)
     plt.close(fig)

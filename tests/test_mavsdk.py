@@ -105,9 +105,10 @@ async def session(grpc_port: int) -> dict:
     return out
 
 
-def with_mavsdk(tmp_path, script, speedup: float = 1.0) -> tuple[dict, Sitl]:
-    """Run script(grpc_port) against hauv-sitl through a mavsdk_server of our own."""
-    sitl = Sitl(tmp_path / "logs", speedup=speedup)
+def with_mavsdk(tmp_path, script) -> tuple[dict, Sitl]:
+    """Run script(grpc_port) against hauv-sitl (lockstep, as fast as it goes) through a
+    mavsdk_server of our own."""
+    sitl = Sitl(tmp_path / "logs", speedup=0)
     grpc_port = free_tcp_port()
     server = subprocess.Popen([str(server_binary()), "-p", str(grpc_port),
                                f"udpin://127.0.0.1:{sitl.ports.api}"],
@@ -164,7 +165,7 @@ async def plan_session(grpc_port: int) -> dict:
 
 
 def test_mavsdk_mission_plugin_flies_a_plan_with_a_dive(tmp_path):
-    out, sitl = with_mavsdk(tmp_path, plan_session, speedup=0)
+    out, sitl = with_mavsdk(tmp_path, plan_session)
     assert len(out["back"]) == len(out["sent"])
     for a, b in zip(out["sent"], out["back"], strict=True):
         assert round(a.latitude_deg * 1e7) == round(b.latitude_deg * 1e7)
@@ -176,7 +177,7 @@ def test_mavsdk_mission_plugin_flies_a_plan_with_a_dive(tmp_path):
 
 
 def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
-    out, sitl = with_mavsdk(tmp_path, session, speedup=0)
+    out, sitl = with_mavsdk(tmp_path, session)
     v = out["version"]
     assert (v.flight_sw_major, v.flight_sw_minor, v.flight_sw_patch) == (0, 1, 0)
     site = msn.site_from_values(load_values())  # the pad: both the origin and, at boot, home
