@@ -43,13 +43,10 @@ def sitl(tmp_path_factory):
 
 def ready(s: Sitl) -> None:
     """Wait, as a user would, until SYS_STATUS says the vehicle would arm."""
-    from pymavlink.dialects.v20 import development as mav
-
     from tests.helpers.udpgcs import Gcs
     g = Gcs(s.ports.gcs)
     try:
-        g.wait(lambda: g.last["SYS_STATUS"].onboard_control_sensors_health
-               & mav.MAV_SYS_STATUS_PREARM_CHECK, 20, "the pre-arm checks")
+        g.wait_armable()
     finally:
         g.conn.close()
 

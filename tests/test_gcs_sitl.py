@@ -117,6 +117,7 @@ def test_a_mission_uploaded_over_mavlink_is_what_auto_flies(sitl):
     assert upload(gcs, bad) == mav.MAV_MISSION_UNSUPPORTED
     assert upload(gcs, items) == mav.MAV_MISSION_ACCEPTED
     gcs.wait(lambda: gcs.last["MISSION_CURRENT"].total == len(items), 5, "the new total")
+    gcs.wait_armable()  # the estimator settles in sim time, which a loaded machine slows
     gcs.command(mav.MAV_CMD_MISSION_START)
     t0 = gcs.t()
     deepest = [0.0]

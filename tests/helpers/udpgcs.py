@@ -82,6 +82,12 @@ class Gcs:
         self.wait(lambda: self.t() >= t_end, 60.0, "sticks",
                   each=lambda: self.conn.mav.manual_control_send(1, x, y, z, r, 0))
 
+    def wait_armable(self, timeout_s: float = 20.0) -> None:
+        """Until SYS_STATUS says the vehicle would arm (its PREARM_CHECK bit healthy, MAVSDK's
+        is_armable), as a ground station waits before it arms or starts a mission."""
+        self.wait(lambda: self.last["SYS_STATUS"].onboard_control_sensors_health
+                  & mav.MAV_SYS_STATUS_PREARM_CHECK, timeout_s, "the pre-arm checks")
+
     def armed(self) -> bool:
         return bool(self.last["HEARTBEAT"].base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
 
