@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 
 import pytest
-from scipy.integrate import solve_ivp
 
 import params
 from hauv.frames import euler_321
@@ -129,6 +128,8 @@ def paper_rhs(rho: float, g: float, w: tuple[float, float, float, float]):
 
 def compare(speeds, rho: float, g: float, start_d: float, seconds: float,
             pitch0_rad: float = 0.0, depth_range=None) -> None:
+    from scipy.integrate import solve_ivp  # here, not at collection (each xdist worker's)
+
     wmax = M.omega_max_air_rad_s
     sim = Simulator(CFG, start_ned_m=(*NE, start_d), seed=5, rate_hz=RATE, effects=PAPER_FX,
                     pitch_rad=pitch0_rad)

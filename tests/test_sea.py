@@ -9,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy import signal
 
 from sim.model import load_config
 from sim.sea import Sea, SeaParams, jonswap, wavenumber
@@ -35,6 +34,8 @@ def spectral_moments(hs: float, tp: float, gamma: float = 3.3) -> tuple[float, f
 def test_a_long_record_has_the_requested_hs_and_tp(hs, tp, seed):
     s = Sea(SeaParams.from_values(load_config(overrides={"wave_hs_m": hs, "wave_tp_s": tp})
                                   .values), seed)
+    from scipy import signal  # here, not at collection: 1.5 s of CPU for each xdist worker
+
     fs = 8.0
     t = np.arange(0.0, 3600.0, 1.0 / fs)
     eta = s.elevation_series_m(2.0, -1.0, t)
