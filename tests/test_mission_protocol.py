@@ -14,6 +14,7 @@ from autopilot.link.missions import RETRIES
 from autopilot.loop import Autopilot, load_values
 from hauv import mission as msn
 from hauv import missionfile as mf
+from tests.helpers.flight import Flight
 from tests.helpers.gcsclient import replies
 
 
@@ -258,3 +259,27 @@ def test_the_last_item_again_gets_the_same_ack(link):
     assert not any(m.get_type() == "MISSION_REQUEST_INT" for m in again)
     assert not acks(cl.send(cl.item(1, DEMO[1])))  # any other item: not part of an upload
     assert len(ap.commander.mission) == 3
+
+
+def test_a_mission_that_ends_in_a_landing_says_so_before_the_disarm():
+    """The landing that ends a mission: its last item reached and the mission complete go out
+    before the HEARTBEAT that says disarmed (a ground station that stops listening at the
+    disarm, as a test waiting for the landing does, has heard them)."""
+    f = Flight()
+    f.boot()
+    mission = msn.validate([msn.MissionItem(msn.NAV_TAKEOFF, alt_m=1.0),
+                            msn.MissionItem(msn.NAV_LAND)], f.c.site)
+    assert f.c.set_mission(mission).ok and f.c.start_mission(f.ap.state).ok
+    assert f.run(10.0, lambda: f.c.armed)
+    assert f.run(30.0, lambda: not f.c.armed)
+    f.run(0.1)
+    armed = mav.MAV_MODE_FLAG_SAFETY_ARMED
+    kinds = [(m.get_type(), m) for m in f.sent]
+    last_armed = max(i for i, (k, m) in enumerate(kinds)
+                     if k == "HEARTBEAT" and m.base_mode & armed)
+    disarm = next(i for i, (k, m) in enumerate(kinds) if i > last_armed and k == "HEARTBEAT")
+    reached = [i for i, (k, m) in enumerate(kinds) if k == "MISSION_ITEM_REACHED" and m.seq == 1]
+    complete = [i for i, (k, m) in enumerate(kinds) if k == "MISSION_CURRENT"
+                and m.mission_state == mav.MISSION_STATE_COMPLETE]
+    assert reached and complete, (reached, complete)
+    assert reached[0] < disarm and complete[0] < disarm, (reached, complete, disarm)

@@ -189,6 +189,20 @@ class GcsLink:
             return
         heard = self._gcs_heard
         ap.gcs_silent_s = None if heard is None else self.clock() - heard
+        # the mission's news before the state's: a landing that ends the mission says its
+        # last item reached and the mission complete, then disarmed (a ground station that
+        # stops listening at the disarm has heard them)
+        progress = telemetry.mission_progress(ap)
+        if progress[:3] != self._seen_mission:  # a new item, mission or state shows at once
+            self._seen_mission = progress[:3]
+            self._send(telemetry.mission_current(ap, progress))
+        runner = c.runner
+        if runner is not None and runner.reached_total != self._reached_sent:
+            new = min(runner.reached_total - self._reached_sent, len(runner.reached))
+            for seq in list(runner.reached)[-new:] if new > 0 else []:
+                self._send(mavlink.MAVLink_mission_item_reached_message(
+                    seq + c.mission.wire_offset))
+            self._reached_sent = runner.reached_total
         if self._seen_state != (c.armed, c.mode.number, self._status()):
             self.heartbeat()  # an arm, disarm, mode change or failsafe shows at once
             for msg in telemetry.current_mode(ap):
@@ -203,17 +217,6 @@ class GcsLink:
                 self._send(msg)
         for msg in self.streams.due(ap, ap.state.time_s):
             self._send(msg)
-        progress = telemetry.mission_progress(ap)
-        if progress[:3] != self._seen_mission:  # a new item, mission or state shows at once
-            self._seen_mission = progress[:3]
-            self._send(telemetry.mission_current(ap, progress))
-        runner = c.runner
-        if runner is not None and runner.reached_total != self._reached_sent:
-            new = min(runner.reached_total - self._reached_sent, len(runner.reached))
-            for seq in list(runner.reached)[-new:] if new > 0 else []:
-                self._send(mavlink.MAVLink_mission_item_reached_message(
-                    seq + c.mission.wire_offset))
-            self._reached_sent = runner.reached_total
 
     def autopilot_version(self):
         return mavlink.MAVLink_autopilot_version_message(
