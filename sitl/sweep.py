@@ -5,7 +5,7 @@ worker process per core, or on an existing one (`--scheduler tcp://HOST:8786`, s
 `dask scheduler` and `dask worker`). Same (mission, seed, runs, vary): the same runs.csv,
 but for wall_s, whatever the cluster. A run that raises or reaches its sim-time limit is a
 failed row with its reason; Ctrl-C ends the workers started here and keeps the rows finished
-so far.
+so far (a second Ctrl-C, while they are written, waits for them and skips the plot).
 
 Writes DIR/runs.csv, DIR/summary.json and DIR/summary.png (default DIR:
 ./hauv-sweeps/<timestamp>/) and prints the summary and the paths. `--rerun K` flies run K
@@ -24,10 +24,15 @@ import shlex
 import signal
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sitl.campaign import FILES, RunRow, RunSpec, Vary
 from sitl.flightdraws import DRAWS, FLIGHT
+
+if TYPE_CHECKING:
+    from sitl.sweepout import Campaign
 
 
 class UsageError(ValueError):
@@ -220,26 +225,63 @@ def campaign(specs: list[RunSpec], vary: tuple[Vary, ...], workers: int, schedul
         interrupted = True
         print(f"hauv-sitl sweep: stopped; {len(rows)} runs finished are kept", file=sys.stderr)
     finally:
-        engine.close()
-    wall = time.monotonic() - t0
-    out.mkdir(parents=True, exist_ok=True)
+        with held_signals(f"hauv-sitl sweep: ending the workers, then writing the {len(rows)} "
+                          "rows: a stop now waits for them") as late:
+            engine.close()
     s = specs[0]
     c = so.Campaign(s.mission_name, len(specs), s.campaign_seed, vary, s.sim_limit_s, command)
-    doc = so.summary(rows, c, wall, label, interrupted)
-    so.write_csv(out / "runs.csv", rows, vary)
-    so.write_json(out / "summary.json", doc)
-    png: Path | None = out / "summary.png"
-    try:
-        if plot:
+    return write_outputs(rows, c, time.monotonic() - t0, label, interrupted or bool(late), out,
+                         plot and not late)  # stopped twice: no plot
+
+
+def write_outputs(rows: list[RunRow], c: Campaign, wall_s: float, label: str,
+                  interrupted: bool, out: Path, plot: bool = True) -> int:
+    """runs.csv and summary.json in out (a Ctrl-C or SIGTERM meanwhile waits until they are
+    written, then skips the plot), summary.png (a Ctrl-C while it is drawn skips it), and
+    the summary printed: 130 if the campaign or the writing was stopped, else 0."""
+    from sitl import sweepout as so
+    out.mkdir(parents=True, exist_ok=True)
+    with held_signals(f"hauv-sitl sweep: writing the {len(rows)} rows first") as late:
+        doc = so.summary(rows, c, wall_s, label, interrupted)
+        so.write_csv(out / "runs.csv", rows, c.vary)
+        so.write_json(out / "summary.json", doc)
+    stopped = interrupted or bool(late)
+    png: Path | None = None
+    if plot and not late:
+        try:
             from sitl.sweepplot import plot as draw_png
-            draw_png(rows, vary, png, f"{s.mission_name}, seed {s.campaign_seed}")
-        else:
-            png = None
-    except ImportError:
-        png = None
-        print('hauv-sitl sweep: no plot without matplotlib: pip install -e ".[plot]"',
-              file=sys.stderr)
+            draw_png(rows, c.vary, out / "summary.png", f"{c.mission}, seed {c.seed}")
+            png = out / "summary.png"
+        except ImportError:
+            print('hauv-sitl sweep: no plot without matplotlib: pip install -e ".[plot]"',
+                  file=sys.stderr)
+        except KeyboardInterrupt:
+            stopped = True
+            print("hauv-sitl sweep: stopped while drawing summary.png: not drawn (runs.csv "
+                  "and summary.json are written)", file=sys.stderr)
     print(so.text(doc))
     print(f"runs:    {out / 'runs.csv'}\nsummary: {out / 'summary.json'}"
           + (f"\nplot:    {png}" if png else ""))
-    return 130 if interrupted else 0
+    return 130 if stopped else 0
+
+
+@contextlib.contextmanager
+def held_signals(note: str) -> Iterator[list[int]]:
+    """SIGINT and SIGTERM held while the body runs (note said on the first): the list of
+    those that came, for the caller to stop after. Outside the main thread: nothing held."""
+    import threading
+    got: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield got
+        return
+
+    def hold(signum: int, _frame: object) -> None:
+        if not got:
+            print(note, file=sys.stderr, flush=True)
+        got.append(signum)
+    old = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield got
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)

@@ -111,7 +111,8 @@ def test_flight_draws_turn_the_mission_and_set_its_depth():
     assert shape(items, site, {}) == items
 
 
-def test_a_stopped_campaign_is_read_back_to_resume_it(tmp_path):
+def two_rows():
+    """A campaign of five runs varying the mass, and two rows of it (one failed)."""
     from sitl import sweepout as so
     from sitl.campaign import RunRow
     from sitl.truthtrack import Figures
@@ -122,12 +123,47 @@ def test_a_stopped_campaign_is_read_back_to_resume_it(tmp_path):
             RunRow(3, 12, False, 'sim-time limit 150 s reached: "a, b"',
                    Figures(0.37, None, 1.0, None, 0.04, None), 150.0, 21.0,
                    (("mass_kg", 2.1),))]
+    return c, rows
+
+
+def test_a_stopped_campaign_is_read_back_to_resume_it(tmp_path):
+    from sitl import sweepout as so
+    c, rows = two_rows()
     so.write_csv(tmp_path / "runs.csv", rows, c.vary)
     so.write_json(tmp_path / "summary.json", so.summary(rows, c, 30.0, "2 workers", True))
     back, wall_s = so.read_rows(tmp_path, c)
     assert back == rows and wall_s == 30.0
     with pytest.raises(ValueError, match="another campaign"):
-        so.read_rows(tmp_path, so.Campaign("m.yaml", 5, 4, (mass,), 150.0, ""))
+        so.read_rows(tmp_path, so.Campaign("m.yaml", 5, 4, (c.vary[0],), 150.0, ""))
+
+
+def test_a_second_stop_while_the_outputs_are_written_loses_no_row(tmp_path, monkeypatch,
+                                                                  capsys):
+    """Ctrl-C (or SIGTERM) while runs.csv is written waits for it and skips the plot; while
+    the plot is drawn, skips the plot: the rows and the summary are written, exit 130."""
+    import sitl.sweepplot
+    from sitl import sweepout as so
+    c, rows = two_rows()
+    write_csv = so.write_csv
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        out = tmp_path / sig.name
+
+        def stopped_midway(*args, sig=sig):
+            os.kill(os.getpid(), sig)  # delivered here, in the middle of the writing
+            write_csv(*args)
+        monkeypatch.setattr(so, "write_csv", stopped_midway)
+        assert sweep.write_outputs(rows, c, 30.0, "1 local worker", True, out) == 130
+        assert "writing the 2 rows first" in capsys.readouterr().err
+        assert so.read_rows(out, c) == (rows, 30.0) and not (out / "summary.png").exists()
+    monkeypatch.setattr(so, "write_csv", write_csv)
+
+    def ctrl_c(*_args):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(sitl.sweepplot, "plot", ctrl_c)
+    out = tmp_path / "plot"
+    assert sweep.write_outputs(rows, c, 30.0, "1 local worker", False, out) == 130
+    assert "stopped while drawing summary.png: not drawn" in capsys.readouterr().err
+    assert so.read_rows(out, c) == (rows, 30.0) and not (out / "summary.png").exists()
 
 
 def csv_rows(path: Path) -> list[dict[str, str]]:
