@@ -36,17 +36,20 @@ if TYPE_CHECKING:
 
 def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = None) -> str:
     """What the truth log says of a flight; with wall_s, also its real-time factor. world: the
-    --world file it was flown in (its pad: a wave over the deck is no crossing)."""
+    --world file it was flown in (its pad: a wave over the deck is no crossing). Crossings as
+    a sweep's runs.csv counts them (sitl.truthtrack: a wave's touch merged into its crossing)."""
     from sim.model import load_config
-    from sim.truthlog import crossings, pad_reach_m, read
+    from sim.truthlog import pad_reach_m, read
+    from sitl.truthtrack import from_log
     log = read(truth_csv)
     t, up = log["t_s"], log["up_m"]
     nose = [-p for p in log["pitch_deg"]]
-    spans = crossings(log, pad_reach_m(load_config(world).model))
+    spans = from_log(log, pad_reach_m(load_config(world).model)).crossings  # as a sweep's
     under = [k for k, u in enumerate(up) if u < 0.0]
     cruise = [k for k, p in enumerate(nose) if p >= 65.0]
     lines = [f"flight: {t[-1]:.1f} s of sim time; crossings: "
-             + (", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in spans) or "none")]
+             + (", ".join(f"{c.kind} {c.end_s - c.start_s:.2f} s at {c.start_s:.1f} s (tilt "
+                          f"{c.tilt_deg:.1f} deg)" for c in spans) or "none")]
     if under:
         lines.append(f"under water {len(under) * (t[1] - t[0]):.1f} s, deepest "
                      f"{-min(up):.2f} m")

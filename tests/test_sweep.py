@@ -96,6 +96,26 @@ def test_truth_figures_name_the_first_dive_and_breach_from_their_first_touch():
     assert f.dive_reversal_m == 0.0 and f.breach_reversal_m == pytest.approx(0.3)  # fell back
 
 
+def test_the_runs_own_summary_counts_crossings_as_the_sweep_does(tmp_path):
+    """hauv-sitl's summary of a truth log: a crest's touch and the dive 0.3 s after it are
+    one crossing from the touch (the truth log's raw spans are two), as runs.csv says."""
+    from sim.truthlog import columns, crossings, read
+    from sitl.cli import summary
+    path = tmp_path / "t-truth.csv"
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(columns(8))
+        dry, wet, half = [0.0] * 8, [1.0] * 8, [1.0] * 4 + [0.0] * 4
+        for t, up, tilt, media in ((0.0, 1.0, 1.0, dry), (0.1, 0.05, 3.0, half),  # a touch
+                                   (0.2, 0.05, 2.0, dry), (0.5, 0.0, 4.0, [0.5] * 8),  # dive
+                                   (0.8, -0.5, 2.0, wet), (1.0, -0.6, 1.0, wet)):
+            rotors = [x for k in range(8) for x in (100.0, 1.0, media[k], -up)]
+            w.writerow([t, 5.0, 0.0, up, tilt, 0.0, 0.0, 0, 0, 0, 0, 0, 1, *rotors, 0.0])
+    assert len(crossings(read(path))) == 2
+    line = summary(path).splitlines()[0]
+    assert line.endswith("crossings: dive 0.70 s at 0.1 s (tilt 4.0 deg)"), line
+
+
 def test_flight_draws_turn_the_mission_and_set_its_depth():
     from hauv import mission as msn
     from hauv import missionfile as mf
