@@ -13,6 +13,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -30,6 +31,26 @@ def _free(port: int, kind: int = socket.SOCK_DGRAM) -> bool:
 
 
 _HANDED_OUT: set[int] = set()
+_LEASES: dict[int, int] = {}  # instance -> the fd of its lock file, held while this lives
+
+
+def _lease(n: int) -> bool:
+    """Whether this process now holds instance n against every other test process on this
+    machine, another pytest session's too (an flock on a file in the temp folder, which the
+    kernel releases when the process ends); True where there is no flock (not POSIX)."""
+    try:
+        import fcntl
+    except ImportError:
+        return True
+    fd = os.open(Path(tempfile.gettempdir()) / f"hauv-sitl-test-instance-{n}.lock",
+                 os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return False
+    _LEASES[n] = fd
+    return True
 
 
 def _mine() -> list[int]:
@@ -42,14 +63,17 @@ def _mine() -> list[int]:
 
 
 def free_instance() -> int:
-    """An instance number whose sim, GCS and API ports are all free now, and which this
-    process has not handed out before: a running SITL sends to its GCS and API ports without
-    binding them, so a free port alone does not mean that nothing sends there."""
+    """An instance number whose sim, GCS and API ports are all free now, which this process
+    has not handed out before and no other test process holds: a running SITL sends to its
+    GCS and API ports without binding them, so a free port alone does not mean that nothing
+    sends there, and another pytest session may be about to bind it."""
     mine = _mine()
     for n in random.Random(os.getpid() ^ time.monotonic_ns()).sample(mine, len(mine)):
+        if n in _HANDED_OUT or not _lease(n):
+            continue
+        _HANDED_OUT.add(n)
         p = Ports(n)
-        if n not in _HANDED_OUT and all(_free(x) for x in (p.sim, p.gcs, p.api)):
-            _HANDED_OUT.add(n)
+        if all(_free(x) for x in (p.sim, p.gcs, p.api)):
             return n
     raise RuntimeError(f"no free SITL instance among {mine}")
 
