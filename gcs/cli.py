@@ -184,11 +184,10 @@ def cmd_status(v: Vehicle, a) -> None:
 
 
 def cmd_watch(v: Vehicle, a) -> None:
-    end = time.monotonic() + (a.seconds if a.seconds else math.inf)
     v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
+    end = time.monotonic() + (a.seconds if a.seconds else math.inf)  # from the first block
     try:
-        while time.monotonic() < end:
-            v.pump(a.every)
+        while True:
             text = status_text(v)
             quiet = time.monotonic() - v.heard_at
             if quiet > LINK_LOST_S:  # the last block would otherwise look live
@@ -198,6 +197,10 @@ def cmd_watch(v: Vehicle, a) -> None:
                 print("\x1b[H\x1b[2J" + text, flush=True)
             else:
                 print(text + "\n", flush=True)
+            left = end - time.monotonic()
+            if left <= 0.0:
+                return
+            v.pump(min(a.every, left))
     except KeyboardInterrupt:
         pass
 
@@ -367,7 +370,8 @@ def parser() -> argparse.ArgumentParser:
     add("status", cmd_status, "one look at the vehicle")
     p = add("watch", cmd_watch, "a live view (Ctrl-C ends it)")
     p.add_argument("--every", type=float, default=0.5, metavar="S")
-    p.add_argument("--seconds", type=float, default=0.0, metavar="S", help="stop after S s")
+    p.add_argument("--seconds", type=float, default=0.0, metavar="S",
+                   help="stop after S s (from the first block; 0: until Ctrl-C)")
     add("arm", cmd_arm, "arm the motors")
     p = add("disarm", cmd_disarm, "disarm (only on the ground, unless --force)")
     p.add_argument("--force", action="store_true", help="stop the rotors in flight")
