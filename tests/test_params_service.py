@@ -3,6 +3,7 @@
 
 import math
 import socket
+import time
 
 import pytest
 from pymavlink.dialects.v20 import development as mav
@@ -58,10 +59,16 @@ def test_list_read_set_refuse_and_persist(tmp_path):
 
 
 def param(gcs: Gcs, name: str) -> float:
-    """PARAM_REQUEST_READ by name, resent until answered."""
+    """PARAM_REQUEST_READ by name, sent again every 0.5 s until answered."""
     gcs.last.pop("PARAM_VALUE", None)
+    due = [0.0]
+
+    def ask() -> None:
+        if time.monotonic() >= due[0]:
+            due[0] = time.monotonic() + 0.5
+            gcs.conn.mav.param_request_read_send(1, 1, name.encode(), -1)
     gcs.wait(lambda: gcs.last["PARAM_VALUE"].param_id == name, 5, f"the value of {name}",
-             each=lambda: gcs.conn.mav.param_request_read_send(1, 1, name.encode(), -1))
+             each=ask)
     return gcs.last["PARAM_VALUE"].param_value
 
 
@@ -86,8 +93,9 @@ def test_a_restart_finds_the_set_values(tmp_path):
         assert upload(gcs, [*items[:1], msn.MissionItem(31000)]) == mav.MAV_MISSION_UNSUPPORTED
         assert param(gcs, "CUT_BAND_M") != 0.1
         gcs.conn.mav.param_set_send(1, 1, b"CUT_BAND_M", 0.1, mav.MAV_PARAM_TYPE_REAL32)
-        gcs.wait(lambda: gcs.last["PARAM_VALUE"].param_id == "CUT_BAND_M", 5, "the echo")
-        assert abs(gcs.last["PARAM_VALUE"].param_value - 0.1) < 1e-7
+        # the echo of the new value (a late answer to a read before the set says the old one)
+        gcs.wait(lambda: gcs.last["PARAM_VALUE"].param_id == "CUT_BAND_M"
+                 and abs(gcs.last["PARAM_VALUE"].param_value - 0.1) < 1e-7, 5, "the echo")
         before = param(gcs, "RATE_KP")
         gcs.conn.mav.param_set_send(1, 1, b"RATE_KP", -5.0, mav.MAV_PARAM_TYPE_REAL32)
         gcs.wait(lambda: any("RATE_KP" in t for t in gcs.texts), 5, "the refusal")
