@@ -26,6 +26,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 HOVER = 0.49994
 WAVES = {"wave_hs_m": 0.2, "wave_tp_s": 3.0}
+FIRST_WAIT_S = 60.0  # the trivial responder's wait for its first datagram (a peer starting)
 
 
 def cpu_name() -> str:
@@ -117,11 +118,12 @@ def _pin(pid: int, cpu: int | None) -> None:
 def responder(port: int, idle_s: float) -> None:
     """Trivial autopilot: parse each datagram, answer HIL_SENSOR with constant controls.
 
-    Prints "frames seconds" (first to last reply) when idle for idle_s.
+    Prints "frames seconds" (first to last reply) when idle for idle_s after the first
+    datagram (before it, up to FIRST_WAIT_S: its peer is a process still starting).
     """
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", port))
-    sock.settimeout(idle_s)
+    sock.settimeout(FIRST_WAIT_S)
     mav = mavlink.MAVLink(None, 1, 1)
     mav.robust_parsing = True
     ctl = mavlink.MAVLink_hil_actuator_controls_message(0, [HOVER] * 16, 128, 0)
@@ -132,6 +134,7 @@ def responder(port: int, idle_s: float) -> None:
             data, addr = sock.recvfrom(65535)
         except TimeoutError:
             break
+        sock.settimeout(idle_s)
         for m in mav.parse_buffer(data) or []:
             if m.get_msgId() == mavlink.MAVLINK_MSG_ID_HIL_SENSOR:
                 ctl.time_usec = m.time_usec
