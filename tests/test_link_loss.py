@@ -168,7 +168,11 @@ def test_a_free_running_sim_flies_the_stop_and_control_resumes(tmp_path):
         gcs.pump(0.5)
         t_cut = gcs.t()
         cut.cut = True
-        gcs.pump(0.6)  # stopped after FS_SIM_TIMEOUT_S: about 0.3 s of falling, 0.4 m
+        # stopped after FS_SIM_TIMEOUT_S (wall clock: a loaded machine takes longer to see
+        # it), then 0.25 s of the stop flown, falling: about 0.4 m
+        gcs.wait(lambda: any("simulator link lost" in m.text for m in gcs.all["STATUSTEXT"]),
+                 3.0, "the link lost")
+        gcs.pump(0.25)
         cut.cut = False
         gcs.wait(lambda: any("simulator link back" in m.text for m in gcs.all["STATUSTEXT"]),
                  3.0, "the link back")
