@@ -261,9 +261,9 @@ class Vehicle:
             try:
                 self.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
                 self.wait(lambda: total[0] > 0 and len(got) >= total[0], "AVAILABLE_MODES",
-                          each=lambda: self.conn.mav.command_long_send(  # again, if one is lost
+                          each=self._again(lambda: self.conn.mav.command_long_send(
                               *self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0,
-                              mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0, 0, 0, 0, 0, 0),
+                              mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0, 0, 0, 0, 0, 0)),
                           every_s=max(RESEND_S, self.resend_s))
             finally:
                 self.listeners.remove(take)
@@ -475,9 +475,23 @@ class Vehicle:
         self.last.pop(name, None)
         self.command(mav.MAV_CMD_REQUEST_MESSAGE, msg_id)
         self.wait(lambda: name in self.last, name, timeout_s=timeout_s,
-                  each=lambda: name in self.last or self.conn.mav.command_long_send(
-                      *self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0, msg_id, 0, 0, 0, 0, 0, 0))
+                  each=self._again(lambda: self.conn.mav.command_long_send(
+                      *self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0, msg_id, 0, 0, 0, 0, 0, 0)),
+                  every_s=self.resend_s)
         return self.last[name]
+
+    @staticmethod
+    def _again(send: Callable[[], None]) -> Callable[[], None]:
+        """A wait's `each` for what an acked command asked for: nothing at once (the command
+        was the first ask, and its ack may come before what it asked for), send() on every
+        later call, once a resend interval has gone by without it."""
+        calls = [0]
+
+        def again() -> None:
+            calls[0] += 1
+            if calls[0] > 1:
+                send()
+        return again
 
     def home(self) -> tuple[float, float, float]:
         """Home (where RTL lands): latitude, longitude (deg) and altitude (m AMSL)."""
