@@ -6,6 +6,7 @@ mission protocol. The CLI (gcs/cli.py) is a thin shell over it; every wait is bo
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time
@@ -198,15 +199,32 @@ class Vehicle:
         """Wait for the vehicle's heartbeat; from then on it knows where to answer. Once
         anything has come from it (or, before a system is known, from any autopilot), the
         heartbeat is asked for rather than waited for: up to a second sooner."""
+        asked, acked = [0], [0]
+
         def hello() -> None:
             self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
             to = self.target if self.last else self._heard if self.target is None else None
             if to is not None:
                 self.conn.mav.command_long_send(*to, mav.MAV_CMD_REQUEST_MESSAGE, 0,
                                                 mav.MAVLINK_MSG_ID_HEARTBEAT, 0, 0, 0, 0, 0, 0)
+                asked[0] += 1
+
+        def take(m) -> None:
+            if m.get_type() == "COMMAND_ACK" and m.command == mav.MAV_CMD_REQUEST_MESSAGE:
+                acked[0] += 1
         who = "a vehicle" if self.target is None else f"system {self.target[0]}"
-        self.wait(lambda: "HEARTBEAT" in self.last, f"a heartbeat from {who}", each=hello,
-                  every_s=0.05)
+        self.listeners.append(take)
+        try:
+            self.wait(lambda: "HEARTBEAT" in self.last, f"a heartbeat from {who}", each=hello,
+                      every_s=0.05)
+            # their acks follow the heartbeat: taken here, so that none is taken for the ack
+            # of a later REQUEST_MESSAGE (an ack names the command, not the message asked for)
+            with contextlib.suppress(GcsError):
+                self.wait(lambda: acked[0] >= asked[0], "the acks of the heartbeat requests",
+                          timeout_s=self.resend_s)
+        finally:
+            self.listeners.remove(take)
+        self.last.pop("COMMAND_ACK", None)
 
     @property
     def ids(self) -> tuple[int, int]:

@@ -157,6 +157,32 @@ def test_land_and_watch(sitl):
     assert out.count("mode ") >= 2 and "disarmed" in out
 
 
+def test_each_request_is_asked_once(sitl, monkeypatch):
+    """A command asks once for what it needs, and the acks of the heartbeat requests the
+    connection sent are taken there, not left to pass for the next REQUEST_MESSAGE's (an ack
+    names the command only: a refusal of that one would go unseen)."""
+    from pymavlink.dialects.v20 import development as mav
+
+    from gcs.client import Vehicle
+    v = Vehicle(f"udpin:127.0.0.1:{sitl.ports.gcs}")
+    try:
+        v.connect()
+        v.pump(0.2)
+        assert "COMMAND_ACK" not in v.last, v.last["COMMAND_ACK"]
+    finally:
+        v.close()
+    sent = []
+    send = mav.MAVLink.command_long_send
+
+    def counted(self, *args, **kw):
+        sent.append((args[2], args[4]))  # command, param1
+        return send(self, *args, **kw)
+    monkeypatch.setattr(mav.MAVLink, "command_long_send", counted)
+    ok(gcs(sitl, "mode", "GUIDED"))
+    modes = (mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES)
+    assert sent.count(modes) == 1, sent
+
+
 def test_mission_show_clear_start_and_refusals(sitl, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("mission:\n  - takeoff: {alt: 1}\n  - waypoint: {north: 4, alt: 1, x: 2}\n")
