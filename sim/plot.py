@@ -3,8 +3,10 @@ extra (`pip install -e ".[plot]"`, matplotlib).
 
 Panels against sim time: north and east; height above the mean surface (negative: depth), and
 in waves the local surface's elevation under the CG; pitch;
-each rotor's speed; each rotor's wet state; motor current peaks. Time under water is shaded
-blue, surface crossings (a rotor in the band) orange.
+each rotor's speed; each rotor's wet state; motor current peaks, the rotors touching the water
+apart from the dry ones (a dry rotor spinning up to carry a cut one's thrust draws the ESC's
+limit; the cut is for the wet one). Time under water is shaded blue, surface crossings (a rotor
+in the band) orange.
 """
 
 from __future__ import annotations
@@ -12,19 +14,55 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hauv.series import spans
-from sim.truthlog import read
+from sim.truthlog import (
+    CURRENT_PEAK,
+    OMEGA,
+    WET,
+    crossing_peaks,
+    crossings,
+    read,
+    rotor_column,
+    rotor_count,
+)
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+
+def current_split(log: dict[str, list[float]]) -> tuple[list[float], list[float]]:
+    """Per row, the largest current peak (A) of the rotors touching the water (wet in this
+    row or the one before, as crossing_peaks counts them) and of the dry ones (0: none)."""
+    n = rotor_count(log)
+    wet = [log[rotor_column(WET, i)] for i in range(n)]
+    peak = [log[rotor_column(CURRENT_PEAK, i)] for i in range(n)]
+    touching, dry = [], []
+    for k in range(len(log["t_s"])):
+        w = [wet[i][k] > 0.0 or (k > 0 and wet[i][k - 1] > 0.0) for i in range(n)]
+        touching.append(max([0.0, *(peak[i][k] for i in range(n) if w[i])]))
+        dry.append(max([0.0, *(peak[i][k] for i in range(n) if not w[i])]))
+    return touching, dry
 
 
 def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:
+    """Draw the log to png (its format from the extension)."""
+    import matplotlib.pyplot as plt
+    fig = figure(log, title)
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def figure(log: dict[str, list[float]], title: str = "") -> Figure:
+    """The log's panels, as a matplotlib figure (the caller closes it)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     t = log["t_s"]
-    n = sum(1 for k in log if k.startswith("omega"))
-    wet = [log[f"wet{i}"] for i in range(n)]
+    n = rotor_count(log)
+    wet = [log[rotor_column(WET, i)] for i in range(n)]
     under = [u < 0.0 for u in log["up_m"]]
     crossing = [any(0.0 < w[k] < 1.0 for w in wet) for k in range(len(t))]
     fig, axes = plt.subplots(6, 1, figsize=(11, 13), sharex=True,
@@ -55,7 +93,7 @@ def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:
     ax.legend(loc="upper left", fontsize=8)
     ax = axes[3]
     for i in range(n):
-        ax.plot(t, log[f"omega{i}_rad_s"], lw=0.8, label=f"rotor {i + 1}")
+        ax.plot(t, log[rotor_column(OMEGA, i)], lw=0.8, label=f"rotor {i + 1}")
     ax.set_yscale("symlog", linthresh=30.0)
     ax.set_ylabel("rotor speed\n(rad/s)")
     ax.legend(loc="upper left", fontsize=7, ncol=4)
@@ -66,10 +104,16 @@ def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:
                   fontsize=7)
     ax.set_ylabel("wet state\n(rotor; 0 air, 1 water)")
     ax = axes[5]
-    for i in range(n):
-        ax.plot(t, log[f"current_peak{i}_a"], lw=0.8)
-    ax.plot(t, log["acc_up_peak_m_s2"], color="k", lw=1.0, label="|vertical accel| (m/s²)")
-    ax.set_ylabel("motor current (A)\npeak per row")
+    touching, dry = current_split(log)
+    wet_peak_a = crossing_peaks(log, crossings(log))[0]
+    ax.plot(t, log["acc_up_peak_m_s2"], color="k", lw=0.8, ls=":",
+            label="|vertical accel| (m/s²)")
+    ax.plot(t, dry, color="tab:gray", lw=0.8,
+            label="dry rotors (spin up to carry the cut ones' thrust)")
+    ax.plot(t, touching, color="tab:blue", lw=1.4,
+            label=f"rotors touching the water (the cut: at most {wet_peak_a:.1f} A "
+                  "around the crossings)")
+    ax.set_ylabel("motor current (A)\nlargest per row")
     ax.set_xlabel("time (s)")
     ax.legend(loc="upper left", fontsize=8)
     fig.suptitle(title or "hauv-sitl: ground truth (blue: under water; orange: crossing)")
@@ -77,8 +121,7 @@ def plot(log: dict[str, list[float]], png: str | Path, title: str = "") -> None:
     w, h = fig.get_figwidth(), fig.get_figheight()
     fig.subplots_adjust(left=1.1 / w, right=1.0 - 0.2 / w, bottom=0.6 / h, top=1.0 - 0.5 / h,
                         hspace=0.12)
-    fig.savefig(png, dpi=90)
-    plt.close(fig)
+    return fig
 
 
 def main(argv: list[str] | None = None) -> int:

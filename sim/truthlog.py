@@ -4,30 +4,62 @@ between rows is not lost). `read` loads it back as columns.
 
 Columns: t_s; n_m, e_m, up_m (CG above the surface); roll_deg, pitch_deg, yaw_deg; vn, ve, vu
 (m/s); acc_up_peak_m_s2 (largest |vertical acceleration|, m/s^2); bus_peak_a (largest motor
-current drawn from the battery, all motors together, A); armed; then per rotor i in
-motor order: omega{i}_rad_s, current_peak{i}_a (the largest motoring current: braking current
-is negative and not counted), wet{i} (0 air .. 1 water), depth{i}_m (hub, under the local
-surface); surface_up_m (the local surface's elevation under the CG: 0 in the calm pool).
+current drawn from the battery, all motors together, A); armed; then per motor N = 1, 2, ...
+(motor order, numbered from 1 as ArduPilot's and QGroundControl's motors are): omegaN_rad_s,
+current_peakN_a (the largest motoring current: braking current is negative and not counted),
+wetN (0 air .. 1 water), depthN_m (hub, under the local surface); surface_up_m (the local
+surface's elevation under the CG: 0 in the calm pool). `read` also takes a log of the
+releases that numbered the motors from 0, renamed to these columns.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import re
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING
 
 from hauv.frames import euler_321
-from sim.model import Model
-from sim.simulator import Simulator
+
+if TYPE_CHECKING:
+    from sim.model import Model
+    from sim.simulator import Simulator
+
+
+OMEGA, CURRENT_PEAK, WET, DEPTH = "omega{}_rad_s", "current_peak{}_a", "wet{}", "depth{}_m"
+ROTOR_FIELDS = (OMEGA, CURRENT_PEAK, WET, DEPTH)
+_ROTOR_COLUMN = re.compile(r"^(omega|current_peak|wet|depth)(\d+)(_rad_s|_a|_m|)$")
+
+
+def rotor_column(field: str, i: int) -> str:
+    """The column of motor index i (0-based, as the wire counts) for field (OMEGA,
+    CURRENT_PEAK, WET or DEPTH): named with the motor's number, i + 1."""
+    return field.format(i + 1)
+
+
+def rotor_count(log: dict[str, list[float]] | dict[str, float]) -> int:
+    """How many rotors a log (or one of its rows) has columns for."""
+    return sum(1 for k in log if k.startswith("wet"))
 
 
 def columns(n_rotors: int) -> list[str]:
     cols = ["t_s", "n_m", "e_m", "up_m", "roll_deg", "pitch_deg", "yaw_deg", "vn_m_s",
             "ve_m_s", "vu_m_s", "acc_up_peak_m_s2", "bus_peak_a", "armed"]
     for i in range(n_rotors):
-        cols += [f"omega{i}_rad_s", f"current_peak{i}_a", f"wet{i}", f"depth{i}_m"]
+        cols += [rotor_column(f, i) for f in ROTOR_FIELDS]
     return [*cols, "surface_up_m"]
+
+
+def renumbered(head: list[str]) -> list[str]:
+    """A header whose motor columns count from 0 (wet0, ...) renamed to count from 1."""
+    if "wet0" not in head:
+        return head
+    out = []
+    for h in head:
+        m = _ROTOR_COLUMN.match(h)
+        out.append(f"{m[1]}{int(m[2]) + 1}{m[3]}" if m else h)
+    return out
 
 
 class TruthLog:
@@ -84,7 +116,7 @@ def read(path: str | Path) -> dict[str, list[float]]:
         rows = list(csv.reader(f))
     if not rows or rows[0][:4] != ["t_s", "n_m", "e_m", "up_m"]:
         raise ValueError(f"{path}: not a hauv-sim truth log")
-    head = rows[0]
+    head = renumbered(rows[0])
     out: dict[str, list[float]] = {h: [] for h in head}
     for row in rows[1:]:
         if len(row) != len(head):
@@ -109,10 +141,11 @@ def crossings(log: dict[str, list[float]], pad_m: float = 0.0) -> list[tuple[flo
     """(start, end) times of each surface crossing: from the first rotor into the band (or the
     rotors in different media) to the last one out. Over the pad (pad_m: pad_reach_m of the
     log's world; 0 counts everywhere) none: a rotor wetted there is a wave over the deck."""
-    t, n = log["t_s"], sum(1 for k in log if k.startswith("wet"))
+    t = log["t_s"]
+    wet_cols = [log[rotor_column(WET, i)] for i in range(rotor_count(log))]
     out, start = [], None
     for k, tk in enumerate(t):
-        wet = [log[f"wet{i}"][k] for i in range(n)]
+        wet = [w[k] for w in wet_cols]
         mixed = not over_pad(log["n_m"][k], log["e_m"][k], pad_m) and (
             any(0.0 < w < 1.0 for w in wet) or (max(wet) >= 1.0 and min(wet) <= 0.0))
         if mixed and start is None:
@@ -130,13 +163,14 @@ def crossing_peaks(log: dict[str, list[float]], spans: list[tuple[float, float]]
     25 A ESC limit either way), the largest current of all motors together (A), and the
     largest |vertical acceleration| (m/s^2)."""
     t = log["t_s"]
-    n = sum(1 for k in log if k.startswith("wet"))
+    n = rotor_count(log)
+    wet = [log[rotor_column(WET, i)] for i in range(n)]
+    peak = [log[rotor_column(CURRENT_PEAK, i)] for i in range(n)]
     cur = acc = bus = 0.0
     for k, tk in enumerate(t):
         if any(a - margin_s <= tk <= b + margin_s for a, b in spans):
-            wet_now = [i for i in range(n) if log[f"wet{i}"][k] > 0.0
-                       or (k > 0 and log[f"wet{i}"][k - 1] > 0.0)]
-            cur = max(cur, *(log[f"current_peak{i}_a"][k] for i in wet_now), 0.0)
+            wet_now = [i for i in range(n) if wet[i][k] > 0.0 or (k > 0 and wet[i][k - 1] > 0.0)]
+            cur = max(cur, *(peak[i][k] for i in wet_now), 0.0)
             acc = max(acc, log["acc_up_peak_m_s2"][k])
             bus = max(bus, log["bus_peak_a"][k])
     return cur, bus, acc

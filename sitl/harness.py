@@ -22,6 +22,7 @@ from gcs import actions as act
 from gcs.client import GcsError, Vehicle
 from hauv import mission as msn
 from hauv.ports import HOST
+from sim.truthlog import OMEGA, WET, rotor_column, rotor_count
 from sitl.launcher import LaunchError, Options, Sitl, free_udp_port
 
 WET_FRACTION = 0.5  # a rotor counts as wet in truth() from this much of its disc under water
@@ -220,11 +221,11 @@ class HauvSitl:
         if row is None:
             self.check()
             raise SitlError(f"no ground truth yet in {self.sitl.truth}")
-        n = sum(1 for k in row if k.startswith("omega"))
+        n = rotor_count(row)
         return Truth(row["t_s"], row["n_m"], row["e_m"], row["up_m"], row["roll_deg"],
                      row["pitch_deg"], row["yaw_deg"],
-                     tuple(row[f"wet{i}"] >= WET_FRACTION for i in range(n)),
-                     tuple(row[f"omega{i}_rad_s"] for i in range(n)))
+                     tuple(row[rotor_column(WET, i)] >= WET_FRACTION for i in range(n)),
+                     tuple(row[rotor_column(OMEGA, i)] for i in range(n)))
 
     def report(self) -> str:
         """The log paths and the last lines of both processes' logs (for a failed test)."""

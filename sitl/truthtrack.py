@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim.truthlog import over_pad, pad_reach_m
+from sim.truthlog import CURRENT_PEAK, WET, over_pad, pad_reach_m, rotor_column, rotor_count
 
 PEAK_MARGIN_S = 0.3  # currents this close to a crossing count (crossing_peaks' margin)
 TOUCH_GAP_S = 1.5  # a touch and a span this close are one crossing (half a 3 s wave)
@@ -236,12 +236,13 @@ class TruthTrack:
 def from_log(log: dict[str, list[float]], pad_m: float = 0.0) -> Figures:
     """The same figures of a hauv-sim truth log (sim.truthlog.read), row by row; pad_m: as
     pad_reach_m of the world the log was flown in (0: crossings over the pad count too)."""
-    n = sum(1 for k in log if k.startswith("wet"))
+    n = rotor_count(log)
+    wet = [log[rotor_column(WET, i)] for i in range(n)]
+    peak = [log[rotor_column(CURRENT_PEAK, i)] for i in range(n)]
     track = TruthTrack()
     for k, t in enumerate(log["t_s"]):
         track.feed(t, -log["up_m"][k], tilt_from_euler_deg(log["roll_deg"][k],
                                                            log["pitch_deg"][k]),
-                   [log[f"wet{i}"][k] for i in range(n)],
-                   [log[f"current_peak{i}_a"][k] for i in range(n)],
+                   [w[k] for w in wet], [p[k] for p in peak],
                    over_pad(log["n_m"][k], log["e_m"][k], pad_m))
     return track.figures()

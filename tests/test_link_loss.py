@@ -153,7 +153,7 @@ def test_a_free_running_sim_flies_the_stop_and_control_resumes(tmp_path):
     """Free-running (--no-lockstep), the sim's physics goes on through the cut: the stop
     command it gets stops the rotors (the truth log) and the vehicle falls; once frames
     return the autopilot drives the rotors again."""
-    from sim.truthlog import read
+    from sim.truthlog import OMEGA, read, rotor_column, rotor_count
     gcs_port = free_udp_port()
     gcs = Gcs(gcs_port, keep=("STATUSTEXT",))
     ap, sim_port = start(gcs_port, "--height", "3.0")
@@ -187,15 +187,16 @@ def test_a_free_running_sim_flies_the_stop_and_control_resumes(tmp_path):
         gcs.conn.close()
     log = read(truth)
     t = log["t_s"]
+    omega = [log[rotor_column(OMEGA, k)] for k in range(rotor_count(log))]
     during = [i for i, x in enumerate(t) if t_cut < x < t_back]
     stopped = [i for i in during if log["armed"][i] == 0
-               and max(log[f"omega{k}_rad_s"][i] for k in range(8)) < 20.0]
+               and max(w[i] for w in omega) < 20.0]
     lowest = min(log["up_m"][i] for i in during)
     after = [i for i, x in enumerate(t) if t_back + 0.2 < x < t_back + 1.0]
     flying = [i for i in after if log["armed"][i] == 1
-              and min(log[f"omega{k}_rad_s"][i] for k in range(8)) > 100.0]
+              and min(w[i] for w in omega) > 100.0]
     print(f"free-running sim: rotors stopped at {len(stopped)} of {len(during)} logged frames "
           f"between the cut and the link back (lowest {lowest:.2f} m), driven again at "
           f"{len(flying)} of {len(after)} in the second after")
-    assert stopped, [(t[i], log["armed"][i], log["omega0_rad_s"][i]) for i in during[::5]]
+    assert stopped, [(t[i], log["armed"][i], omega[0][i]) for i in during[::5]]
     assert flying  # control resumed (FS_SIM_ACTION 0); the fall it must arrest is physics

@@ -17,7 +17,16 @@ import pytest
 from pymavlink import mavutil
 
 import missions
-from sim.truthlog import crossing_peaks, crossings, read
+from sim.truthlog import (
+    DEPTH,
+    OMEGA,
+    WET,
+    crossing_peaks,
+    crossings,
+    read,
+    rotor_column,
+    rotor_count,
+)
 from sitl.launcher import free_udp_port
 
 pytestmark = [pytest.mark.sitl,  # one worker flies the module's SITL for all its tests
@@ -133,11 +142,10 @@ def test_the_papers_five_stages_over_udp(with_cut):
     # back in the air, climbed after the breach, and landed on the pad at the end
     assert max(up[leave:]) > 1.4 and abs(up[-1] - 0.228) < 0.02
     # no rotor beyond its medium's limit outside the band
-    n = sum(1 for k in log if k.startswith("wet"))
     over = 0
-    for k in range(len(t)):
-        for i in range(n):
-            w, d, om = log[f"wet{i}"][k], log[f"depth{i}_m"][k], log[f"omega{i}_rad_s"][k]
+    for i in range(rotor_count(log)):
+        wet, depth, omega = (log[rotor_column(f, i)] for f in (WET, DEPTH, OMEGA))
+        for w, d, om in zip(wet, depth, omega):
             if abs(d) > BAND_M and om > (OMEGA_WATER if w >= 1.0 else OMEGA_AIR) * 1.02:
                 over += 1
     assert over == 0
