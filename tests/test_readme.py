@@ -1,0 +1,71 @@
+"""The README as a new user reads it: the quick start first, the speed said once, and every
+flag of hauv-sitl, hauv-sim and hauv-gcs in its section (a flag added to a command and not to
+its page fails here)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import re
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def sections() -> dict[str, str]:
+    """{'## heading': the text up to the next ## heading} of README.md."""
+    out: dict[str, str] = {}
+    head = ""
+    for line in README.read_text().splitlines():
+        if line.startswith("## "):
+            head = line
+            out[head] = ""
+        elif head:
+            out[head] += line + "\n"
+    return out
+
+
+def section(prefix: str) -> str:
+    found = [text for head, text in sections().items() if head.startswith(prefix)]
+    assert len(found) == 1, f"one README section starting {prefix!r}, found {len(found)}"
+    return found[0]
+
+
+def flags(ap: argparse.ArgumentParser) -> set[str]:
+    """The long options of a parser (not its subcommands'), --help aside."""
+    return {o for a in ap._actions for o in a.option_strings
+            if o.startswith("--") and o != "--help"}
+
+
+def test_the_quick_start_comes_first_and_speed_is_said_once():
+    text = README.read_text()
+    heads = [line for line in text.splitlines() if line.startswith("## ")]
+    assert heads[0] == "## Quick start", heads[:3]
+    assert text.index("## Quick start") < 1200  # right under the first paragraph and picture
+    quick = section("## Quick start")
+    assert "pytest" in quick and "hauv-sitl --demo" in quick
+    # real-time factors and demo durations stand in one paragraph, the one that says where
+    # they were measured
+    said = [m.group(0) for m in re.finditer(r"\b\d+(\.\d+)?(-\d+)?x real time", text)]
+    assert len(said) == 1 and said[0] in quick, said
+
+
+@pytest.mark.parametrize(("prefix", "module"), [("## hauv-sim", "sim.cli"),
+                                                ("## hauv-sitl", "sitl.cli"),
+                                                ("## hauv-gcs", "gcs.cli")])
+def test_every_flag_of_a_command_is_in_its_section(prefix, module):
+    page = section(prefix)
+    synopsis = page.split("```")[1] if "```" in page else ""  # the section's first block
+    rows = [line for line in page.splitlines() if line.startswith("| `--")]  # its flag table
+    shown = set(re.findall(r"--[a-z][a-z0-9-]*", synopsis + "".join(r.split("|")[1] for r in rows)))
+    missing = sorted(flags(importlib.import_module(module).parser()) - shown)
+    assert not missing, f"README {prefix!r} does not show {missing}"
+
+
+def test_the_sentences_a_new_user_tripped_on():
+    text = " ".join(README.read_text().split())
+    assert "The `development` dialect (common plus the standard modes)." not in text
+    # the pytest plugin without this project's test extras
+    assert "pip install pytest" in section("## Testing with pytest")
