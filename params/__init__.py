@@ -8,8 +8,10 @@ bounds are refused with a ParamError that names them; nothing is half-applied.
 from __future__ import annotations
 
 import copy
+import difflib
 import functools
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -17,7 +19,8 @@ from typing import Any
 
 import yaml
 
-__all__ = ["Declaration", "ParamError", "apply_overrides", "load", "load_file", "load_table"]
+__all__ = ["Declaration", "ParamError", "apply_overrides", "did_you_mean", "load", "load_file",
+           "load_table"]
 
 _FIELDS = {"value", "unit", "min", "max", "source", "doc"}
 
@@ -130,27 +133,124 @@ def load_table(name: str, table: str) -> list[dict[str, Any]]:
     return copy.deepcopy(_packaged(name)[1][table])
 
 
-def load_file(path: Path | str) -> dict[str, Any]:
-    """Read an override file: a flat or grouped mapping of name -> value or {value: ...}."""
+def did_you_mean(name: str, names: Iterable[str]) -> str:
+    """"; did you mean A, B?" with the declared names closest to a mistyped one (difflib's),
+    or "" when none is close: the one hint every command gives for an unknown name."""
+    near = difflib.get_close_matches(str(name), list(names), n=3)
+    return f"; did you mean {', '.join(near)}?" if near else ""
+
+
+def _packaged_names() -> dict[str, str]:
+    """Every declared name -> the packaged file declaring it (params/NAME.yaml)."""
+    out: dict[str, str] = {}
+    for f in sorted(resources.files(__name__).iterdir(), key=lambda x: x.name):
+        if f.name.endswith(".yaml"):
+            stem = f.name.removesuffix(".yaml")
+            out.update(dict.fromkeys(_packaged(stem)[0], stem))
+    return out
+
+
+def _key_lines(text: str) -> list[list[int]] | None:
+    """The line of each key of a mapping document, top level then each value's own keys
+    (None where the document is no mapping or cannot be composed)."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        root = yaml.compose(text, Loader=_LOADER)
+    except yaml.YAMLError:
+        return None
+    if not isinstance(root, yaml.MappingNode):
+        return None
+    return [[k.start_mark.line + 1,
+             *([kk.start_mark.line + 1 for kk, _ in v.value] if isinstance(v, yaml.MappingNode)
+               else [])] for k, v in root.value]
+
+
+def _duplicate(path: Path | str, text: str) -> str | None:
+    """`FILE:LINE: NAME is set twice (first on line K)` for a key repeated in one mapping
+    (PyYAML keeps the last silently), else None."""
+    try:
+        root = yaml.compose(text, Loader=_LOADER)
+    except yaml.YAMLError:
+        return None
+    todo = [root] if isinstance(root, yaml.MappingNode) else []
+    while todo:
+        node = todo.pop()
+        seen: dict[str, int] = {}
+        for k, v in node.value:
+            line = k.start_mark.line + 1
+            if getattr(k, "value", None) in seen:
+                return (f"{path}:{line}: {k.value} is set twice (first on line "
+                        f"{seen[k.value]})")
+            seen[getattr(k, "value", "")] = line
+            if isinstance(v, yaml.MappingNode):
+                todo.append(v)
+    return None
+
+
+def load_file(path: Path | str, files: Iterable[str] | None = None) -> dict[str, Any]:
+    """Read an override file: a flat or grouped mapping of name -> value or {value: ...}.
+
+    files: the packaged files (e.g. ("vehicle", "world")) whose declarations every name and
+    value is checked against here. A ParamError says where, `FILE:LINE: reason` (every
+    problem, one line): not YAML, no mapping, a name set twice, unknown (with the close
+    declared names), of the wrong type or out of bounds."""
+    try:
+        raw = Path(path).read_bytes()
     except OSError as exc:
         raise ParamError(f"{path}: cannot read: {exc.strerror}") from None
-    doc = _read_yaml(path, text)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise ParamError(f"{path}:{line}: not a YAML text file (not UTF-8 text)") from None
+    try:
+        doc = _read_yaml(path, text)
+    except ParamError as exc:
+        if "expected a mapping" not in str(exc):
+            raise
+        raise ParamError(f"{path}:1: expected a mapping of NAME: value at the top level"
+                         ) from None
+    if (twice := _duplicate(path, text)) is not None:
+        raise ParamError(twice)
+    lines = _key_lines(text) or []
     flat: dict[str, Any] = {}
-    for key, body in doc.items():
+    where: dict[str, str] = {}
+    errors: list[str] = []
+    for i, (key, body) in enumerate(doc.items()):
+        at = lines[i] if i < len(lines) else []
         if isinstance(body, dict) and "value" not in body:
-            items = body.items()  # a group
+            items = [(name, at[1 + j] if 1 + j < len(at) else None)
+                     for j, name in enumerate(body)]  # a group
+            values = list(body.values())
         else:
-            items = [(key, body)]
-        for name, val in items:
+            items, values = [(key, at[0] if at else None)], [body]
+        for (name, line), val in zip(items, values, strict=True):
+            here = f"{path}:{line}" if line is not None else str(path)
             if isinstance(val, dict):
                 if "value" not in val:
-                    raise ParamError(f"{path}: {name}: give a number or {{value: number}}")
+                    errors.append(f"{here}: {name}: give a number or {{value: number}}")
+                    continue
                 val = val["value"]
             if name in flat:
-                raise ParamError(f"{path}: {name} is set twice")
-            flat[name] = val
+                raise ParamError(f"{here}: {name} is set twice (first at {where[name]})")
+            flat[name], where[name] = val, here
+    if files is not None:
+        files = tuple(files)
+        decls = {n: d for f in files for n, d in load(f).items()}
+        for name, val in flat.items():
+            d = decls.get(name)
+            if d is None:
+                elsewhere = _packaged_names().get(name)
+                errors.append(f"{where[name]}: {name}: not a declared parameter of "
+                              + " or ".join(f"params/{f}.yaml" for f in files)
+                              + (f" (params/{elsewhere}.yaml declares it: not read here)"
+                                 if elsewhere else did_you_mean(name, decls)))
+                continue
+            try:
+                d.checked(val)
+            except ParamError as exc:
+                errors.append(f"{where[name]}: {exc}")
+    if errors:
+        raise ParamError("; ".join(errors))
     return flat
 
 
@@ -162,7 +262,7 @@ def apply_overrides(decls: dict[str, Declaration], values: dict[str, Any],
     for name, val in values.items():
         d = decls.get(name)
         if d is None:
-            errors.append(f"{name}: not a declared parameter")
+            errors.append(f"{name}: not a declared parameter{did_you_mean(name, decls)}")
             continue
         try:
             out[name] = replace(d, value=d.checked(val), source=origin)

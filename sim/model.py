@@ -227,12 +227,13 @@ def load_config(world_file: Path | str | None = None,
     """Declared defaults, then the optional world and vehicle override files, then `overrides`.
 
     Either file may set any declared name (vehicle or world); unknown names or values out of
-    bounds raise ParamError naming each one.
+    bounds raise ParamError naming each one where it is (`FILE:LINE: reason`).
     """
     decls = {**params.load("vehicle"), **params.load("world")}
     for path in (world_file, vehicle_file):
         if path is not None:
-            decls = params.apply_overrides(decls, params.load_file(path), origin=str(path))
+            values = params.load_file(path, ("vehicle", "world"))  # FILE:LINE: reason
+            decls = params.apply_overrides(decls, values, origin=str(path))
     if overrides:
         decls = params.apply_overrides(decls, overrides, origin="override")
     values = {name: d.value for name, d in decls.items()}
