@@ -8,6 +8,7 @@ import math
 import signal
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from hauv.lifetime import end_with_parent
 from hauv.ports import HOST, SIM_BASE
@@ -43,8 +44,27 @@ def _finite(lo: float, hi: float, name: str):
     return parse
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        """A bad flag in one line that names it (argparse's says `argument --seed: ...`)."""
+        self.exit(2, f"{self.prog}: {message} (see --help)\n")
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= v <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"must be 0 to {SEED_MAX}, got {text}")
+    return v
+
+
+SEED_MAX = 2 ** 32 - 1  # numpy's generators take no negative seed
+
+
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="hauv-sim",
         description="Hybrid air-water octo-quad physics on PX4's HIL MAVLink link. Sends "
                     "HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION, DEBUG_FLOAT_ARRAY 'ESC' (rotor "
@@ -72,8 +92,8 @@ def parser() -> argparse.ArgumentParser:
                     help="frame (lockstep) rate: one HIL_SENSOR per frame (default 400)")
     ap.add_argument("--substeps", type=int, choices=range(1, 65), default=1, metavar="N",
                     help="physics steps per frame (default 1); sensors run at the frame rate")
-    ap.add_argument("--seed", type=int, default=0, metavar="N",
-                    help="sensor noise seed (default 0)")
+    ap.add_argument("--seed", type=_seed, default=0, metavar="N",
+                    help=f"sensor noise seed, 0 to {SEED_MAX} (default 0)")
     ap.add_argument("--world", default=None, metavar="FILE",
                     help="YAML overrides of params/world.yaml (any declared name: value)")
     ap.add_argument("--vehicle", default=None, metavar="FILE",
