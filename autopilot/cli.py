@@ -6,14 +6,25 @@ import argparse
 import math
 import signal
 import sys
+import time
+from collections.abc import Callable
+from typing import NoReturn
 
 from hauv.lifetime import end_with_parent, orphaned
 from hauv.ports import API_BASE, GCS_BASE, HOST, SIM_BASE, STRIDE
 from params import ParamError
 
+SIM_TIMEOUT_S = 20.0  # --height and --auto: no simulator within this much wall time is an error
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        """A bad flag in one line that names it (argparse's says `argument --sim: ...`)."""
+        self.exit(2, f"{self.prog}: {message} (see --help)\n")
+
 
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="hauv-autopilot",
         description="The hybrid air-water autopilot on PX4's HIL link: air and water modes, "
                     "dives and breaches through the surface with the interface throttle cut, "
@@ -74,43 +85,85 @@ def parser() -> argparse.ArgumentParser:
                     help="load a mission (YAML or QGC WPL 110, see hauv/missionfile.py)")
     ap.add_argument("--auto", action="store_true",
                     help="with --mission: once booted, arm and fly it in AUTO")
+    ap.add_argument("--sim-timeout", type=float, default=None, metavar="S",
+                    help="exit 1 if no simulator frame has come within S seconds of wall time "
+                         f"(default: {SIM_TIMEOUT_S:g} with --height or --auto, which need one; "
+                         "else 0). 0: wait for ever, as PX4's and ArduPilot's SITL wait, saying "
+                         "so every 10 s")
     return ap
+
+
+class SimWait:
+    """Until the simulator's first frame, on the wall clock: say so after SAY_S and again every
+    AGAIN_S (hauv-sim says the same of the autopilot), and with a limit (> 0) give up once it
+    has passed. Pure: the time and whether a frame has come are passed in."""
+
+    SAY_S, AGAIN_S = 2.0, 10.0
+
+    def __init__(self, url: str, limit_s: float, t0_s: float, why: str = "") -> None:
+        self.url, self.limit_s, self.t0_s, self.why = url, limit_s, t0_s, why
+        self._say_s = t0_s + self.SAY_S
+        self.gave_up = False
+
+    def __call__(self, now_s: float, heard: bool) -> str | None:
+        """The line to print now, if any; gave_up is set with the last one."""
+        if heard or self.gave_up:
+            return None
+        waited = now_s - self.t0_s
+        if self.limit_s > 0 and waited >= self.limit_s:
+            self.gave_up = True
+            return (f"no simulator on {self.url} within {self.limit_s:g} s (--sim-timeout)"
+                    + (f"; {self.why}" if self.why else "")
+                    + ": start hauv-sim, or give --sim-timeout 0 to wait for ever")
+        if now_s >= self._say_s:
+            self._say_s = now_s + self.AGAIN_S
+            return f"no HIL_SENSOR for {waited:.0f} s: waiting for the simulator on {self.url}"
+        return None
 
 
 class StartUp:
     """What the command line asked for, done on the first tick the pre-arm checks pass (or,
-    WAIT_S of sim time after the estimator is ready, refused with the reason); and the
-    commander's messages printed as they come."""
+    WAIT_S after the first frame in wall time or after the estimator is ready in sim time,
+    whichever comes first, refused with the reason); and the commander's messages printed as
+    they come. clock: monotonic wall seconds."""
 
     WAIT_S = 20.0
 
-    def __init__(self, ap, height_m: float | None, auto: bool) -> None:
-        self.ap, self.height_m, self.auto = ap, height_m, auto
+    def __init__(self, ap, height_m: float | None, auto: bool,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.ap, self.height_m, self.auto, self.clock = ap, height_m, auto, clock
         self.done = height_m is None and not auto
         self._ready_s: float | None = None
+        self._first_wall_s: float | None = None
         self._ticks = 0
         ap.commander.listeners.append(self.say)
 
     def __call__(self, _out) -> None:
         c, st = self.ap.commander, self.ap.state
-        if not self.done and c.ready and st is not None:
-            if self._ready_s is None:
-                self._ready_s = st.time_s
-            self._ticks += 1
-            if self._ticks % 10:  # the checks every 10th frame: they are not free
-                return
-            if c.prearm_failures() and st.time_s - self._ready_s < self.WAIT_S:
-                return
-            self.done = True
-            if self.auto:
-                r = c.start_mission(st)
-            else:
-                r = c.arm(st)
-                if r.ok and self.height_m is not None:
-                    r = (c.takeoff(self.height_m, st) if self.height_m > 0.3
-                         else c.goto(math.nan, math.nan, self.height_m, st))
-            if not r.ok:
-                print(f"hauv-autopilot: {r.reason}", file=sys.stderr, flush=True)
+        if self.done or st is None:
+            return
+        if self._first_wall_s is None:
+            self._first_wall_s = self.clock()
+        self._ticks += 1
+        if self._ticks % 10:  # the checks every 10th frame: they are not free
+            return
+        late = self.clock() - self._first_wall_s >= self.WAIT_S  # a slow sim: wall time
+        if not c.ready and not late:
+            return
+        if c.ready and self._ready_s is None:
+            self._ready_s = st.time_s
+        if not late and c.prearm_failures() and st.time_s - self._ready_s < self.WAIT_S:
+            return
+        self.done = True
+        if self.auto:
+            r = c.start_mission(st)
+        else:
+            r = c.arm(st)
+            if r.ok and self.height_m is not None:
+                r = (c.takeoff(self.height_m, st) if self.height_m > 0.3
+                     else c.goto(math.nan, math.nan, self.height_m, st))
+        if not r.ok:
+            print(f"hauv-autopilot: {r.reason}", file=sys.stderr, flush=True)
 
     def say(self, text: str, _severity: int = 6) -> None:
         st = self.ap.state
@@ -119,12 +172,14 @@ class StartUp:
 
 
 def main(argv: list[str] | None = None) -> int:
+    t0_s = time.monotonic()  # the simulator's wait counts from here, imports included
     args = parser().parse_args(sys.argv[1:] if argv is None else argv)
     import params
     from autopilot import paramtable
     from autopilot.link.gcs_link import GcsLink, parse_udp
     from autopilot.link.sim_link import SimLink, parse_udpin
     from autopilot.loop import Autopilot
+    from autopilot.prearm import outside_fences
     from autopilot.statedir import StateDir
     from hauv import missionfile
     from hauv.ports import MAX_INSTANCE, Ports
@@ -137,17 +192,42 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--instance must be 0 to {MAX_INSTANCE}")
         ports = Ports(args.instance)
         sim_url = args.sim or f"udpin:{HOST}:{ports.sim}"
+        sim_at = _flag("--sim", sim_url, parse_udpin)
         if args.auto and not args.mission:
             raise ValueError("--auto needs --mission FILE")
+        sim_timeout_s = (args.sim_timeout if args.sim_timeout is not None
+                         else SIM_TIMEOUT_S if args.height is not None or args.auto else 0.0)
+        if not (math.isfinite(sim_timeout_s) and 0 <= sim_timeout_s <= 1e6):
+            raise ValueError("--sim-timeout must be 0 (for ever) to 1e6 s")
+        log_out = None if args.log_out is None else _flag("--log-out", args.log_out, parse_udp)
+        outs = [*([] if args.no_default_outs else [(HOST, ports.gcs), (HOST, ports.api)]),
+                *(_flag("--out", u, parse_udp) for u in args.out), *([log_out] if log_out else [])]
+        gcs_at = _flag("--gcs-bind", args.gcs_bind, lambda u: parse_udpin(u, any_port=True))
         key = load_key(args.signing_key) if args.signing_key else None
         if args.sysid is not None and not 1 <= args.sysid <= 250:
             raise ValueError("--sysid must be 1 to 250")
         overrides: dict = {"MAV_SYS_ID": args.instance + 1 if args.sysid is None else args.sysid}
-        overrides.update(params.load_file(args.world) if args.world else {})
-        overrides.update(params.load_file(args.params) if args.params else {})
-        state = StateDir(args.state_dir) if args.state_dir else None
+        # each file checked against what it may set, FILE:LINE: reason (the world: the same
+        # names as hauv-sim's --world)
+        overrides.update(params.load_file(args.world, ("vehicle", "world")) if args.world
+                         else {})
+        overrides.update(params.load_file(args.params, paramtable.FILES) if args.params
+                         else {})
+        try:
+            state = StateDir(args.state_dir) if args.state_dir else None
+        except OSError as exc:
+            raise ValueError(f"--state-dir {args.state_dir}: cannot use: "
+                             f"{exc.strerror}") from None
         saved = state.load_params() if state else {}
         ap = Autopilot(paramtable.load(overrides, saved), ground_truth=args.ground_truth)
+        if args.height is not None:  # refused now, not after the wait for a simulator
+            h = args.height
+            why = (outside_fences(h, ap.v)
+                   or ("the takeoff climbs 0.3 to 100 m above the surface" if h > 100 else None)
+                   or (f"below the pool floor ({ap.commander.site.max_depth_m:g} m deep)"
+                       if h < -ap.commander.site.max_depth_m else None))
+            if why is not None:
+                raise ValueError(f"--height {h:g}: {why}")
         if args.mission:
             r = ap.commander.set_mission(missionfile.load(args.mission, ap.commander.site))
             if not r.ok:
@@ -167,17 +247,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"hauv-autopilot: mission of {len(kept)} items from {state.mission_file}",
                       file=sys.stderr)
         try:
-            link = SimLink(ap, parse_udpin(sim_url))
+            link = SimLink(ap, sim_at)
         except OSError as exc:
             raise ValueError(f"cannot listen for the simulator on {sim_url}: "
                              f"{exc.strerror}") from None
         link.after_tick.append(StartUp(ap, args.height, args.auto))
-        log_out = None if args.log_out is None else parse_udp(args.log_out)
-        outs = [*([] if args.no_default_outs else [(HOST, ports.gcs), (HOST, ports.api)]),
-                *(parse_udp(u) for u in args.out), *([log_out] if log_out else [])]
         try:
-            gcs = GcsLink(ap, outs, parse_udpin(args.gcs_bind, any_port=True), state=state,
-                          key=key)
+            gcs = GcsLink(ap, outs, gcs_at, state=state, key=key)
         except OSError as exc:
             link.close()
             raise ValueError(f"cannot listen for ground stations on {args.gcs_bind}: "
@@ -196,10 +272,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.parent is not None:
         end_with_parent(args.parent)
 
+    wait = SimWait(sim_url, sim_timeout_s, t0_s,
+                   "--height needs one" if args.height is not None
+                   else "--auto needs one" if args.auto else "")
+
     def idle() -> None:
         gcs.wall()
         if orphaned(args.parent):  # where the kernel does not tell (not Linux)
             link.stop()
+        if (said := wait(time.monotonic(), link.last_frame_wall is not None)) is not None:
+            print(f"hauv-autopilot: {said}", file=sys.stderr, flush=True)
+            if wait.gave_up:
+                link.stop()
     host, port = gcs.address
     print(f"hauv-autopilot: system {gcs.sysid}; listening for the simulator on {sim_url}; "
           "ground stations: "
@@ -212,6 +296,8 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         link.close()
         gcs.close()
+    if wait.gave_up:  # its line was the last word: nothing was flown
+        return 1
     c = ap.commander
     refused = f" signing_refused={gcs.signing.refused}" if gcs.signing else ""
     print(f"hauv-autopilot: frames={stats.frames} gps={stats.gps} "
@@ -220,6 +306,14 @@ def main(argv: list[str] | None = None) -> int:
           f"mission={c.mission_seq}/{len(c.mission)}",
           file=sys.stderr, flush=True)
     return 0
+
+
+def _flag(flag: str, url: str, parse: Callable[[str], tuple[str, int]]) -> tuple[str, int]:
+    """A URL flag parsed; ValueError naming the flag."""
+    try:
+        return parse(url)
+    except ValueError as exc:
+        raise ValueError(f"{flag}: {exc}") from None
 
 
 if __name__ == "__main__":
