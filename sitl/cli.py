@@ -16,15 +16,16 @@ import argparse
 import math
 import re
 import signal
+import socket
 import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 import missions
 import params
-from hauv.ports import Ports
+from hauv.ports import MAX_INSTANCE, Ports
 from sitl.launcher import LaunchError, Options, Sitl, free_udp_port
 
 if TYPE_CHECKING:
@@ -68,8 +69,17 @@ def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = No
     return "\n".join(lines)
 
 
+SEED_MAX = 2 ** 32 - 1  # hauv-sim's: numpy's generators take no negative seed
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        """A bad flag in one line that names it (argparse's says `argument --seed: ...`)."""
+        self.exit(2, f"{self.prog}: {message} (see --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hauv-sitl", description=__doc__.splitlines()[0],
+    ap = _Parser(prog="hauv-sitl", description=__doc__.splitlines()[0],
                                  epilog="`hauv-sitl bench --help`: the benchmarks; "
                                         "`hauv-sitl sweep --help`: Monte Carlo campaigns")
     ap.add_argument("--demo", action="store_true",
@@ -110,7 +120,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--log-dir", default="hauv-logs", metavar="DIR",
                     help="where the tlog, truth log, process logs and plot go "
                          "(default ./hauv-logs)")
-    ap.add_argument("--seed", type=int, default=0, metavar="N", help="the sim's noise seed")
+    ap.add_argument("--seed", type=int, default=0, metavar="N",
+                    help=f"the sim's noise seed, 0 to {SEED_MAX} (default 0)")
     ap.add_argument("--duration", type=float, default=None, metavar="S",
                     help="stop after this much sim time (default: run until stopped)")
     ap.add_argument("--timeout", type=float, default=600.0, metavar="S",
@@ -129,61 +140,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     auto = args.auto or args.demo
     speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)
-    sysid = args.instance + 1 if args.sysid is None else args.sysid
-    for name, x, lo, hi in (("--instance", args.instance, 0, 99),
-                            ("--speedup", speedup, 0.0, 1000.0),
-                            ("--idle-speedup", args.idle_speedup, 0.0, 1000.0),
-                            ("--sysid", sysid, 1, 250),
-                            ("--duration", 1.0 if args.duration is None else args.duration,
-                             1e-3, 1e9),
-                            ("--timeout", args.timeout, 1e-3, 1e9)):
-        if not (math.isfinite(x) and lo <= x <= hi):
-            print(f"hauv-sitl: {name} must be {lo:g} to {hi:g}", file=sys.stderr)
-            return 2
     if args.demo:
         args.mission = str(missions.path("naviator"))
-    if args.auto and not args.mission:
-        print("hauv-sitl: --auto needs --mission FILE", file=sys.stderr)
-        return 2
-    if args.world or args.params:  # the autopilot's overrides, read and checked before any start
-        from autopilot import paramtable
-        try:
-            overrides = params.load_file(args.world) if args.world else {}
-            overrides.update(params.load_file(args.params) if args.params else {})
-            paramtable.load(overrides)
-        except params.ParamError as exc:
-            print(f"hauv-sitl: {exc}", file=sys.stderr)
-            return 2
-    if args.mission and not Path(args.mission).is_file():
-        print(f"hauv-sitl: {args.mission}: no such file", file=sys.stderr)
-        return 2
-    errors: tuple[type[Exception], ...] = (LaunchError,)
-    if args.mission:  # read and checked before anything starts, against the world's home
-        from gcs.actions import read_mission
-        from gcs.client import GcsError
-        from hauv import mission as msn
-        errors = (LaunchError, GcsError)
-        try:
-            world = {n: d.value for n, d in params.load("world").items()}
-            world.update(params.load_file(args.world) if args.world else {})
-            read_mission(args.mission, msn.site_from_values(world))
-        except (GcsError, params.ParamError) as exc:
-            print(f"hauv-sitl: {exc}", file=sys.stderr)
-            return 2
-    from hauv.signing import load_key
-    try:
-        key = load_key(args.signing_key) if args.signing_key else None
-    except ValueError as exc:
+    try:  # every flag, before anything starts: one line naming it, exit 2
+        key = refused(args, speedup)
+    except UsageError as exc:
         print(f"hauv-sitl: {exc}", file=sys.stderr)
         return 2
-    try:  # before anything starts: a folder it can write
-        Path(args.log_dir).mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=args.log_dir):
-            pass
-    except OSError as exc:
-        print(f"hauv-sitl: cannot write logs in --log-dir {args.log_dir}: {exc.strerror}",
-              file=sys.stderr)
-        return 2
+    errors: tuple[type[Exception], ...] = (LaunchError,)
+    if args.mission:
+        from gcs.client import GcsError
+        errors = (LaunchError, GcsError)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     name = "demo" if args.demo else (Path(args.mission).stem if auto else "sitl")
     name += f"-{stamp}" + (f"-i{args.instance}" if args.instance else "")
@@ -228,13 +195,118 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hauv-sitl: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("hauv-sitl: stopped; both processes ended", file=sys.stderr)
-        print(f"tlog:  {sitl.tlog}\ntruth: {sitl.truth}\nlogs:  {sitl.ap_log}, {sitl.sim_log}")
+        closing(sitl, "stopped")
         return 130 if auto else 0
     finally:
         if gcs is not None:
             gcs.close()
+    closing(sitl, f"stopped after --duration {args.duration:g} s of sim time" if args.duration
+            else "hauv-sim ended")
     return 0
+
+
+def closing(sitl: Sitl, why: str) -> None:
+    """The last lines of a run that ends without a summary (SIGTERM, Ctrl-C, --duration):
+    both children have ended (Sitl.stop), and where their logs are."""
+    print(f"hauv-sitl: {why}; both processes ended", file=sys.stderr)
+    print(f"tlog:  {sitl.tlog}\ntruth: {sitl.truth}\nlogs:  {sitl.ap_log}, {sitl.sim_log}",
+          flush=True)
+
+
+class UsageError(ValueError):
+    """A flag hauv-sitl refuses before any child starts; the message names it."""
+
+
+def refused(args: argparse.Namespace, speedup: float) -> bytes | None:
+    """Check every flag as the children would, and more (UsageError naming the first bad
+    one); the signing key, if any."""
+    sysid = args.instance + 1 if args.sysid is None else args.sysid
+    for name, x, lo, hi in (("--instance", args.instance, 0, MAX_INSTANCE),
+                            ("--speedup", speedup, 0.0, 1000.0),
+                            ("--idle-speedup", args.idle_speedup, 0.0, 1000.0),
+                            ("--sysid", sysid, 1, 250),
+                            ("--seed", args.seed, 0, SEED_MAX),
+                            ("--duration", 1.0 if args.duration is None else args.duration,
+                             1e-3, 1e9),
+                            ("--timeout", args.timeout, 1e-3, 1e9)):
+        if not (math.isfinite(x) and lo <= x <= hi):
+            raise UsageError(f"{name} must be {lo:g} to {hi:g}" if isinstance(lo, float)
+                             else f"{name} must be {lo} to {hi}")
+    if args.auto and not args.mission:
+        raise UsageError("--auto needs --mission FILE")
+    for url in args.out:
+        check_out(url)
+    check_files(args)
+    if args.mission:  # read and checked before anything starts, against the world's home
+        from gcs.actions import read_mission
+        from gcs.client import GcsError
+        from hauv import mission as msn
+        if not Path(args.mission).is_file():
+            raise UsageError(f"--mission {args.mission}: no such file")
+        try:
+            world = {n: d.value for n, d in params.load("world").items()}
+            world.update(params.load_file(args.world, ("vehicle", "world")) if args.world
+                         else {})
+            read_mission(args.mission, msn.site_from_values(world))
+        except (GcsError, params.ParamError) as exc:
+            raise UsageError(f"--mission {exc}") from None
+    from hauv.signing import load_key
+    try:
+        key = load_key(args.signing_key) if args.signing_key else None
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None  # it names --signing-key FILE
+    for flag, folder in (("--log-dir", args.log_dir), ("--state-dir", args.state_dir)):
+        if folder is None:
+            continue
+        try:  # a folder it can write
+            Path(folder).mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryFile(dir=folder):
+                pass
+        except OSError as exc:
+            what = "logs" if flag == "--log-dir" else "the kept state"
+            raise UsageError(f"cannot write {what} in {flag} {folder}: {exc.strerror}"
+                             ) from None
+    return key
+
+
+def check_out(url: str) -> None:
+    """--out udp:HOST:PORT (or udpout:), as the autopilot reads it, to a host that resolves."""
+    scheme, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    if scheme not in ("udp", "udpout") or not port.isdigit() or not 0 < int(port) < 65536:
+        raise UsageError(f"--out {url}: expected udp:HOST:PORT (PORT 1 to 65535)")
+    try:
+        socket.getaddrinfo(host or "127.0.0.1", int(port), socket.AF_INET, socket.SOCK_DGRAM)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise UsageError(f"--out {url}: unknown host {host!r} "
+                         f"({getattr(exc, 'strerror', None) or exc})") from None
+
+
+def check_files(args: argparse.Namespace) -> None:
+    """--world as hauv-sim reads it (vehicle and world names; the autopilot reads the same),
+    --params and the kept parameters as the autopilot does: `FLAG FILE:LINE: reason`."""
+    flag = "--world"
+    try:
+        if args.world:
+            from sim.model import load_config
+            load_config(args.world)
+        if not (args.params or args.state_dir):
+            return
+        from autopilot import paramtable
+        flag = "--params"
+        overrides = params.load_file(args.world, ("vehicle", "world")) if args.world else {}
+        overrides.update(params.load_file(args.params, paramtable.FILES) if args.params
+                         else {})
+        flag = "--state-dir"
+        kept = Path(args.state_dir or "") / "params.yaml"
+        if args.state_dir and Path(args.state_dir).exists() and not Path(args.state_dir).is_dir():
+            raise UsageError(f"--state-dir {args.state_dir}: not a folder")
+        saved = (params.load_file(kept, paramtable.FILES[-1:])  # the autopilot's own names
+                 if args.state_dir and kept.is_file() else {})
+        flag = "--params"
+        paramtable.load(overrides, saved)
+    except params.ParamError as exc:
+        raise UsageError(f"{flag} {exc}") from None
 
 
 def banner(sitl: Sitl, speedup: float) -> str:

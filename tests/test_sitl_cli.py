@@ -10,6 +10,7 @@ import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -154,3 +155,15 @@ def test_a_port_in_use_and_bad_flags_are_named(tmp_path):
         r = sitl(*flags, "--instance", str(n), timeout_s=60)  # refused before any start
         assert r.returncode == 2 and said in r.stderr and "Traceback" not in r.stderr, flags
         assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_a_run_that_ends_at_its_duration_says_so_and_where_its_logs_are(tmp_path):
+    r = sitl("--duration", "1", "--speedup", "0", "--instance", str(free_instance()),
+             "--log-dir", str(tmp_path), timeout_s=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "hauv-sitl: stopped after --duration 1 s of sim time; both processes ended" \
+        in r.stderr, r.stderr
+    paths = dict(re.findall(r"^(tlog|truth|logs):\s+(.+)$", r.stdout, re.M))
+    assert set(paths) == {"tlog", "truth", "logs"}, r.stdout  # as a SIGTERM's closing lines
+    assert all(Path(p).is_file() for p in (paths["tlog"], paths["truth"],
+                                           *paths["logs"].split(", ")))
