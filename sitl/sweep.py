@@ -7,7 +7,9 @@ but for wall_s, whatever the cluster. A run that raises or reaches its sim-time 
 failed row with its reason; Ctrl-C ends the workers started here and keeps the rows finished
 so far (a second Ctrl-C, while they are written, waits for them and skips the plot).
 
-Writes DIR/runs.csv, DIR/summary.json and DIR/summary.png (default DIR:
+Writes DIR/campaign.json before the first run (what the campaign is: a DIR that cannot be
+written, or holds another campaign, or this one without --resume, is refused then, before
+anything flies), then DIR/runs.csv, DIR/summary.json and DIR/summary.png (default DIR:
 ./hauv-sweeps/<timestamp>/) and prints the summary and the paths. `--rerun K` flies run K
 alone in this process and writes its truth log and plot; `--bench` measures the runs per wall
 second with one worker and with W, side by side.
@@ -18,6 +20,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import difflib
+import hashlib
 import math
 import os
 import shlex
@@ -94,7 +97,8 @@ def parse_vary(texts: list[str]) -> tuple[Vary, ...]:
 
 
 def check_mission(path: str) -> str:
-    """The mission file's text, once it reads and validates against the declared home."""
+    """The mission file's text, once it reads and validates against the declared home, as
+    hauv-gcs reads and checks a file before an upload (its errors: file:line: reason)."""
     import params
     from hauv import mission as msn
     from hauv import missionfile as mf
@@ -104,10 +108,16 @@ def check_mission(path: str) -> str:
     values = {n: d.value for n, d in params.load("world").items()}
     site = msn.site_from_values(values)
     try:
-        msn.validate(mf.read_items(p, site), site)
-    except (mf.MissionFileError, msn.MissionError) as exc:
-        raise UsageError(f"{path}: {exc}") from None
+        mf.check(mf.read_wire(path, site), site, path)
+    except mf.MissionFileError as exc:
+        raise UsageError(str(exc)) from None
     return p.read_text()
+
+
+def declared_values() -> dict[str, dict[str, float]]:
+    """params/ file -> name -> declared value: what a run starts from but what it draws."""
+    import params
+    return {f: {n: d.value for n, d in params.load(f).items()} for f in FILES}
 
 
 def parser() -> argparse.ArgumentParser:
@@ -162,43 +172,45 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(f"hauv-sitl sweep: {exc}", file=sys.stderr)
         return 2
+    from sitl import sweepout as so
     name = Path(args.mission).name
     if args.runs is None:
         args.runs = 4 * workers if args.bench else 100
     specs = [RunSpec(text, name, args.seed, k, vary, args.sim_limit) for k in range(args.runs)]
     out = Path(args.out or Path("hauv-sweeps") / time.strftime("%Y%m%d-%H%M%S"))
-    if args.rerun is not None:
-        from sitl.sweeptools import rerun
-        return rerun(RunSpec(text, name, args.seed, args.rerun, vary, args.sim_limit), out)
     if args.bench:
         from sitl.sweeptools import bench
         return bench(specs, workers)
+    command = shlex.join(["hauv-sitl", "sweep", *(sys.argv[1:] if argv is None else argv)])
+    c = so.Campaign(name, len(specs), args.seed, vary, args.sim_limit, command,
+                    hashlib.sha256(text.encode()).hexdigest(), declared_values())
+    done: tuple[list[RunRow], float] = ([], 0.0)
+    try:  # before anything flies: a bad --out or another campaign's folder costs no run
+        if args.rerun is not None:
+            so.make_folder(out)
+        else:
+            done = so.prepare(out, c, args.resume)
+    except ValueError as exc:
+        print(f"hauv-sitl sweep: {exc}", file=sys.stderr)
+        return 2
+    if args.rerun is not None:
+        from sitl.sweeptools import rerun
+        return rerun(RunSpec(text, name, args.seed, args.rerun, vary, args.sim_limit), out)
 
     def terminate(*_: object) -> None:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, terminate)
-    command = shlex.join(["hauv-sitl", "sweep", *(sys.argv[1:] if argv is None else argv)])
-    done: tuple[list[RunRow], float] = ([], 0.0)
-    if args.resume:
-        from sitl import sweepout as so
-        try:
-            done = so.read_rows(out, so.Campaign(name, len(specs), args.seed, vary,
-                                                 args.sim_limit, command))
-        except ValueError as exc:
-            print(f"hauv-sitl sweep: {exc}", file=sys.stderr)
-            return 2
-    return campaign(specs, vary, workers, args.scheduler, out, command, not args.no_progress,
+    return campaign(specs, c, workers, args.scheduler, out, not args.no_progress,
                     not args.no_plot, done)
 
 
-def campaign(specs: list[RunSpec], vary: tuple[Vary, ...], workers: int, scheduler: str | None,
-             out: Path, command: str, progress: bool = True, plot: bool = True,
+def campaign(specs: list[RunSpec], c: Campaign, workers: int, scheduler: str | None,
+             out: Path, progress: bool = True, plot: bool = True,
              done: tuple[list[RunRow], float] = ([], 0.0)) -> int:
     """Fly the runs (but those in `done`: a stopped campaign's rows and wall s), write the
     outputs (also after Ctrl-C: the rows finished), print the summary; 0 when every run was
     flown (completed or failed), 1 if the cluster failed, 130 on Ctrl-C."""
-    from sitl import sweepout as so
     from sitl.sweepengine import Engine, Progress
     rows: list[RunRow] = list(done[0])
     have = {r.run for r in rows}
@@ -228,8 +240,6 @@ def campaign(specs: list[RunSpec], vary: tuple[Vary, ...], workers: int, schedul
         with held_signals(f"hauv-sitl sweep: ending the workers, then writing the {len(rows)} "
                           "rows: a stop now waits for them") as late:
             engine.close()
-    s = specs[0]
-    c = so.Campaign(s.mission_name, len(specs), s.campaign_seed, vary, s.sim_limit_s, command)
     return write_outputs(rows, c, time.monotonic() - t0, label, interrupted or bool(late), out,
                          plot and not late)  # stopped twice: no plot
 
@@ -250,7 +260,7 @@ def write_outputs(rows: list[RunRow], c: Campaign, wall_s: float, label: str,
     if plot and not late:
         try:
             from sitl.sweepplot import plot as draw_png
-            draw_png(rows, c.vary, out / "summary.png", f"{c.mission}, seed {c.seed}")
+            draw_png(rows, c.vary, out / "summary.png", c.title())
             png = out / "summary.png"
         except ImportError:
             print('hauv-sitl sweep: no plot without matplotlib: pip install -e ".[plot]"',

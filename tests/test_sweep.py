@@ -1,6 +1,6 @@
-"""hauv-sitl sweep: refused input at once, draws that belong to their run, the truth figures,
-and the same runs.csv on one worker, two, or an existing Dask cluster, matching the
-two-process SITL flown with the same seed."""
+"""hauv-sitl sweep: refused input at once (a mission file's errors as hauv-gcs says them),
+draws that belong to their run, the truth figures, and the same runs.csv on one worker, two,
+or an existing Dask cluster, matching the two-process SITL flown with the same seed."""
 
 from __future__ import annotations
 
@@ -51,6 +51,31 @@ def test_unknown_and_out_of_bounds_vary_are_refused_at_once(capsys):
     assert "given twice" in refused(capsys, "--vary", "mass_kg=1:2", "--vary", "mass_kg=2:3")
     assert sweep.main(["no-such-mission.yaml"]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+MALFORMED = "mission:\n  - takeoff: {alt: 1}\n  - waypoint: {north: 1, east: 2\n  - rtl: {}\n"
+FAR = "mission:\n  - takeoff: {alt: 1}\n  - waypoint: {north: 90000, east: 0, alt: 1}\n" \
+      "  - rtl: {}\n"
+BAD_WPL = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t40.5215\t-74.4613\t20\t1\n1\t0\t3\t22\n"
+
+
+@pytest.mark.parametrize("name,text", [("malformed.yaml", MALFORMED), ("far.yaml", FAR),
+                                       ("bad.waypoints", BAD_WPL)])
+def test_mission_file_errors_read_as_hauv_gcs_says_them(tmp_path, capsys, name, text):
+    """file:line: reason, once, on one line: what hauv-gcs says before an upload."""
+    import params
+    from gcs.actions import read_mission
+    from gcs.client import GcsError
+    from hauv import mission as msn
+    path = tmp_path / name
+    path.write_text(text)
+    site = msn.site_from_values({n: d.value for n, d in params.load("world").items()})
+    with pytest.raises(GcsError) as gcs:
+        read_mission(str(path), site)
+    assert sweep.main([str(path), "--runs", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"hauv-sitl sweep: {gcs.value}\n"
+    assert err.count(str(path)) == 1 and f"{path}:" in err
 
 
 def test_each_run_draws_its_own_values_and_a_new_vary_changes_no_other_draw():
