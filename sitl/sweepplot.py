@@ -1,17 +1,21 @@
-"""summary.png of a campaign: histograms of the crossing times, the crossing tilts and the
-deepest point (failed runs stacked in red), of the height reversals, the rotor speeds over
-their limits and the estimate's error under water, then one row per varied parameter: the parameter
-against the dive and breach crossing times and the breach tilt, failed runs marked with a red
-cross. Needs matplotlib (the `plot` extra)."""
+"""summary.png of a campaign, titled with its mission, seed and --vary ranges: histograms of
+the crossing times, the crossing tilts and the deepest point (failed runs stacked in red), of
+the height reversals, the rotor speeds over their limits and the estimate's error under
+water, then one row per varied parameter: the parameter against the dive and breach crossing
+times and the breach tilt, failed runs marked with a red cross. Needs matplotlib (the `plot`
+extra)."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from sitl.campaign import RunRow, Vary
 from sitl.sweepout import figure
 
 OK_DIVE, OK_BREACH, FAILED = "#1f77b4", "#ff7f0e", "#d62728"
+TITLE_CHARS = 150  # a longer title (many --vary) goes on more lines
+AXES_IN, GAP_IN, BOTTOM_IN = 2.6, 1.0, 0.6  # an axes' height, between rows, below (inches)
 
 
 def _values(rows: list[RunRow], name: str, completed: bool) -> list[float]:
@@ -40,6 +44,8 @@ def _hist(ax, rows: list[RunRow], names: tuple[str, ...], colours: tuple[str, ..
             range=(lo, max(max(flat), lo + 0.01)))  # all alike (no reversal): a readable axis
     ax.set_xlabel(unit)
     ax.set_ylabel("runs")
+    from matplotlib.ticker import MaxNLocator
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts: whole numbers
     ax.legend(fontsize=8)
 
 
@@ -56,14 +62,34 @@ def _scatter(ax, rows: list[RunRow], param: str, name: str, colour: str, title: 
     ax.legend(fontsize=8)
 
 
+def wrap(title: str) -> list[str]:
+    """The title's lines, at most TITLE_CHARS each where it can, broken after a ", " outside
+    brackets (a range "[lo, hi]" stays on one line)."""
+    lines: list[str] = []
+    for part in re.split(r"(?<=,) (?![^\[]*\])", title):
+        if lines and len(lines[-1]) + 1 + len(part) <= TITLE_CHARS:
+            lines[-1] += " " + part
+        else:
+            lines.append(part)
+    return lines
+
+
 def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     vary = tuple(v for v in vary if v.hi > v.lo)  # a value set for every run: no axis
+    done = sum(r.completed for r in rows)
+    lines = wrap(f"{title}: {done}/{len(rows)} runs completed")
+    # fixed margins and gaps (inches) rather than tight_layout, which measured every tick
+    # label of the twelve-plus axes and took half of the plot's time (2.2 of 4.7 s): every
+    # label inside, and a row's tick labels and axis label clear of the next row's titles
     n_rows = 2 + len(vary)
-    fig, axes = plt.subplots(n_rows, 4, figsize=(19, 7.6 + 3.4 * len(vary)), squeeze=False)
+    top_in = 0.15 + 0.25 * len(lines) + 0.35
+    h = BOTTOM_IN + top_in + n_rows * AXES_IN + (n_rows - 1) * GAP_IN
+    fig, axes = plt.subplots(n_rows, 4, figsize=(19, h), squeeze=False)
     a = axes[0]
     _hist(a[0], rows, ("dive_crossing_s", "breach_crossing_s"), (OK_DIVE, OK_BREACH),
           ("dive", "breach"), "crossing time, first rotor in to last out (s)")
@@ -95,13 +121,11 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
         _scatter(row[1], rows, v.name, "breach_crossing_s", OK_BREACH, "breach crossing (s)")
         _scatter(row[2], rows, v.name, "breach_tilt_deg", OK_BREACH, "breach tilt (deg)")
         _scatter(row[3], rows, v.name, "peak_current_a", OK_DIVE, "peak current (A)")
-    done = sum(r.completed for r in rows)
-    fig.suptitle(f"{title}: {done}/{len(rows)} runs completed", fontsize=13)
-    # fixed margins (inches) rather than tight_layout, which measured every tick label of the
-    # twelve-plus axes and took half of the plot's time (2.2 of 4.7 s): same layout, every
-    # label inside
-    w, h = fig.get_figwidth(), fig.get_figheight()
-    fig.subplots_adjust(left=0.85 / w, right=1.0 - 0.15 / w, bottom=0.6 / h,
-                        top=1.0 - 0.75 / h, wspace=0.25, hspace=0.5 * 7.6 / h)
+    for ax in axes.flat:  # at most 6 labels an axis, none of 4 decimals: none overlaps
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=5, steps=[1, 2, 5, 10]))
+    fig.suptitle("\n".join(lines), fontsize=13, y=1.0 - 0.15 / h, va="top")
+    w = fig.get_figwidth()
+    fig.subplots_adjust(left=0.85 / w, right=1.0 - 0.15 / w, bottom=BOTTOM_IN / h,
+                        top=1.0 - top_in / h, wspace=0.25, hspace=GAP_IN / AXES_IN)
     fig.savefig(path, dpi=90)
     plt.close(fig)
