@@ -1,12 +1,15 @@
-"""A campaign's outputs: runs.csv (one row per run, in run order), summary.json (completion
-rate, percentiles of each figure, every failure) and the summary printed at the end."""
+"""A campaign's outputs: campaign.json (what the campaign is, written before its first run),
+runs.csv (one row per run, in run order), summary.json (completion rate, percentiles of each
+figure, every failure) and the summary printed at the end."""
 
 from __future__ import annotations
 
 import csv
 import json
 import math
-from dataclasses import dataclass
+import shlex
+import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from sitl.campaign import RunRow, Vary
@@ -21,11 +24,17 @@ DECIMALS = {"dive_crossing_s": 4, "breach_crossing_s": 4, "dive_tilt_deg": 3,
             "est_err_m": 3, "dry_held_s": 4,
             "wall_s": 3}
 PERCENTILES = (50, 90, 99)
+RECORD = "campaign.json"  # the campaign's identity, in its folder before its first run
+OUTPUTS = ("runs.csv", "summary.json", "summary.png")
+IDENTITY_NEEDS = ("mission", "campaign_seed", "runs_asked", "sim_limit_s", "vary")  # summary.json
+IDENTITY_MORE = ("mission_sha256", "declared")  # since campaign.json
 
 
 @dataclass(frozen=True)
 class Campaign:
-    """What a campaign was asked for, as the summary records it."""
+    """What a campaign was asked for, as the summary records it. mission_sha256: of the
+    mission file's text; declared: params/ file -> name -> the declared value the runs start
+    from (what --vary does not draw)."""
 
     mission: str
     runs: int
@@ -33,6 +42,142 @@ class Campaign:
     vary: tuple[Vary, ...]
     sim_limit_s: float
     command: str
+    mission_sha256: str = ""
+    declared: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def identity(self) -> dict:
+        """What makes two campaigns the same one (their rows the same, but for wall_s):
+        campaign.json's content but the command."""
+        return {"mission": self.mission, "mission_sha256": self.mission_sha256,
+                "campaign_seed": self.seed, "runs_asked": self.runs,
+                "sim_limit_s": self.sim_limit_s,
+                "vary": {v.name: [v.lo, v.hi, v.file] for v in self.vary},
+                "declared": self.declared}
+
+    def title(self) -> str:
+        """The mission, the seed and each --vary (a range, or the value set for every run)."""
+        vary = [f"{v.name} in [{v.lo:g}, {v.hi:g}]" if v.hi > v.lo else f"{v.name} = {v.lo:g}"
+                for v in self.vary]
+        return ", ".join([self.mission, f"seed {self.seed}", *vary])
+
+
+def write_record(out: Path, c: Campaign) -> None:
+    """campaign.json: the campaign's identity and the command that started it."""
+    write_json(out / RECORD, {**c.identity(), "command": c.command})
+
+
+def recorded(out: Path) -> dict | None:
+    """The identity of the campaign in out (and its command): campaign.json's, or the fields
+    of an older sweep's summary.json; None if out holds none of a campaign's files.
+    ValueError naming the file if one is there but cannot be read."""
+    for name in (RECORD, "summary.json"):
+        path = out / name
+        if not path.exists():
+            continue
+        try:
+            doc = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"its {name} is not a campaign's record ({exc})") from None
+        if not isinstance(doc, dict) or not all(k in doc for k in IDENTITY_NEEDS):
+            raise ValueError(f"its {name} is not a campaign's record")
+        return {k: doc[k] for k in (*IDENTITY_NEEDS, *IDENTITY_MORE, "command") if k in doc}
+    there = [n for n in OUTPUTS if (out / n).exists()]
+    if there:
+        raise ValueError(f"it holds {', '.join(there)} but no {RECORD} nor summary.json to "
+                         "say which campaign they are")
+    return None
+
+
+def differences(theirs: dict, mine: dict) -> list[str]:
+    """What differs between a recorded identity and this campaign's, each as "what, theirs
+    there, mine here" (only what both record: an older sweep's summary.json has no mission digest
+    nor declared values)."""
+    out = []
+    names = {"mission": "mission", "campaign_seed": "seed", "runs_asked": "runs",
+             "sim_limit_s": "sim-limit"}
+    for k, what in names.items():
+        if k in theirs and theirs[k] != mine[k]:
+            out.append(f"{what} {number(theirs[k])} there, {number(mine[k])} here")
+    if theirs.get("mission_sha256", mine["mission_sha256"]) != mine["mission_sha256"]:
+        out.append(f"{mine['mission']}'s text differs")
+    if "vary" in theirs and theirs["vary"] != mine["vary"]:
+        def vary(d: dict) -> str:
+            return " ".join(f"{n}={number(lo)}:{number(hi)}"
+                            for n, (lo, hi, _f) in d.items()) or "none"
+        out.append(f"--vary {vary(theirs['vary'])} there, {vary(mine['vary'])} here")
+    decl_t, decl_m = theirs.get("declared", mine["declared"]), mine["declared"]
+    changed = [f"params/{f}.yaml {n} {number(decl_t.get(f, {}).get(n))} there, "
+               f"{number(decl_m.get(f, {}).get(n))} here"
+               for f in sorted({*decl_t, *decl_m})
+               for n in sorted({*decl_t.get(f, {}), *decl_m.get(f, {})})
+               if decl_t.get(f, {}).get(n) != decl_m.get(f, {}).get(n)]
+    out += changed[:3] + ([f"{len(changed) - 3} more declared values"]
+                          if len(changed) > 3 else [])
+    return out
+
+
+def number(x: object) -> str:
+    """A recorded value as it was given: a float exact and short (2, 0.1, 1e-05), else as
+    it is (a name; None: not declared)."""
+    if isinstance(x, float):
+        text = repr(x)
+        return text[:-2] if text.endswith(".0") else text
+    return str(x)
+
+
+def resume_command(command: str) -> str:
+    """A recorded command with --resume (once)."""
+    return command if "--resume" in shlex.split(command) else f"{command} --resume"
+
+
+def make_folder(out: Path) -> None:
+    """out made if need be, and written to once (a file made and removed); ValueError, one
+    line, if it is a file or cannot be made or written."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: not a folder (a file is there)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise ValueError(f"--out {out}: cannot write there: {exc.strerror or exc}") from None
+
+
+def prepare(out: Path, c: Campaign, resume: bool) -> tuple[list[RunRow], float]:
+    """Before the first run: the folder made (or checked) and found writable, refused if it
+    holds another campaign, or this one without `resume`; then this campaign's record
+    written. The rows and wall s to keep (--resume). ValueError, one line: why, and the way
+    out."""
+    out_text = f"--out {out}"
+    if resume and not out.exists():
+        raise ValueError(f"{out_text}: no campaign to resume (no such folder)")
+    make_folder(out)
+    try:
+        theirs = recorded(out)
+    except ValueError as exc:
+        raise ValueError(f"{out_text}: {exc}; give another --out") from None
+    mine = c.identity()
+    if theirs is None:
+        if resume:
+            raise ValueError(f"{out_text}: no campaign to resume (no {RECORD} there)")
+        write_record(out, c)
+        return [], 0.0
+    diff = differences(theirs, mine)
+    if diff:
+        how = (f"resume it with `{resume_command(theirs['command'])}`"
+               if theirs.get("command") else "resume it with its own command and --resume")
+        raise ValueError(f"{out_text} holds another campaign ({'; '.join(diff)}): {how}, "
+                         "or give another --out")
+    done = read_rows(out, c)
+    if not resume:
+        left = c.runs - len(done[0])
+        raise ValueError(f"{out_text} holds this campaign already ({len(done[0])} of {c.runs} "
+                         "runs flown): add --resume to keep them and fly "
+                         + (f"the {left} left" if left else "none (the summary written again)")
+                         + ", or give another --out (or remove the folder) to fly it all again")
+    if not (out / RECORD).exists():
+        write_record(out, c)  # an older sweep's campaign, resumed
+    return done
 
 
 def figure(row: RunRow, name: str) -> float | None:
@@ -63,20 +208,25 @@ def read_csv(path: Path) -> list[dict[str, str]]:
 
 def read_rows(out: Path, c: Campaign) -> tuple[list[RunRow], float]:
     """The rows of a stopped campaign in out and the wall seconds it took, to go on with it
-    (--resume); ValueError if out holds another campaign (mission, seed, runs, ranges or
-    sim-time limit)."""
+    (--resume): none if it was stopped before writing any; ValueError if out holds another
+    campaign (see Campaign.identity) or none."""
     from sitl.truthtrack import Figures
     try:
-        doc = json.loads((out / "summary.json").read_text())
+        theirs = recorded(out)
+    except ValueError as exc:
+        raise ValueError(f"{out}: {exc}") from None
+    if theirs is None:
+        raise ValueError(f"{out}: no campaign to resume")
+    diff = differences(theirs, c.identity())
+    if diff:
+        raise ValueError(f"{out} holds another campaign: {'; '.join(diff)}")
+    if not (out / "runs.csv").exists():
+        return [], 0.0  # recorded, then stopped before any row was written
+    try:
         table = read_csv(out / "runs.csv")
+        doc = json.loads((out / "summary.json").read_text())
     except (OSError, ValueError) as exc:
         raise ValueError(f"{out}: no campaign to resume ({exc})") from None
-    mine = {"mission": c.mission, "campaign_seed": c.seed, "runs_asked": c.runs,
-            "sim_limit_s": c.sim_limit_s,
-            "vary": {v.name: [v.lo, v.hi, v.file] for v in c.vary}}
-    theirs = {k: doc.get(k) for k in mine}
-    if theirs != mine:
-        raise ValueError(f"{out} holds another campaign: {theirs}, not {mine}")
 
     def num(r: dict[str, str], k: str) -> float | None:
         return float(r[k]) if r[k] != "" else None
