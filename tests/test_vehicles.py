@@ -81,7 +81,7 @@ BAD = {  # name: (file text, what the one line must say, the line it names)
     "unknown declaration": ("base: naviator\nmass_kgs: 2.0\n", "did you mean mass_kg", 2),
     "out of bounds": ("base: naviator\nmass_kg: 500\n", "outside [0.1, 50.0]", 2),
     "wrong unit": ("base: naviator\nmass_kg: {value: 2, unit: lb}\n", "declared in 'kg'", 2),
-    "no rotors": ("mass_kg: 2.0\n", "no rotor table", None),
+    "no rotors": ("base: naviator\nrotors: []\n", "expected a list of rotor rows", 2),
     "17 rotors": ("base: naviator\nrotors:\n" + "".join(
         f"  - {{x_m: {0.1 * k}, y_m: 0.0, z_m: 0.0, spin: cw}}\n" for k in range(17)),
         "at most 16 rotors", 2),
@@ -131,6 +131,13 @@ def test_every_rotor_spinning_one_way_is_refused_naming_the_yaw(tmp_path):
     with pytest.raises(vehicles.VehicleError,
                        match=r"cannot command yaw apart from collective thrust.*spins ccw"):
         vehicles.load(f)
+
+
+def test_a_file_of_values_only_is_over_the_default_vehicle(tmp_path):
+    f = tmp_path / "light.yaml"
+    f.write_text("mass_kg: 1.8\n")
+    v = vehicles.load(f)
+    assert v.values["mass_kg"] == 1.8 and v.rotors == vehicles.load().rotors
 
 
 def test_a_name_that_is_neither_a_vehicle_nor_a_file():

@@ -5,7 +5,8 @@ as `name: value` or `name: {value, source, doc}`, grouped or flat), names rotor 
 gives the rotor table in motor order; `autopilot:` may set defaults of the autopilot's own
 parameters (gains, cruise pitch), as PX4's airframe files do, which a user's --params still
 override. A file may begin `base: NAME` (a shipped vehicle, or a .yaml path relative to the
-file) and then change only what differs; a `rotors` table replaces the base's whole.
+file) and then change only what differs; a `rotors` table replaces the base's whole. A file
+with neither `base` nor `rotors` sets values over the default vehicle (the naviator).
 
 Rotor rows (motor order, 1 to 16 rows), in either form:
 - `{x_m, y_m, z_m, spin}`: the hub in body FRD from the CG (z < 0 is above it);
@@ -342,6 +343,9 @@ def _resolve(p: Path, seen: tuple[str, ...]) -> tuple[_File, dict[str, params.De
             raise f.err(f"{k}: not a vehicle field nor declaration (fields: "
                         f"{', '.join(sorted(_TOP))})"
                         + params.did_you_mean(k, sorted(_TOP | set(decls_known) | groups)), k)
+    if "base" not in f.doc and "rotors" not in f.doc and str(p.resolve()) != \
+            str(path(DEFAULT).resolve()):
+        f.doc = {"base": DEFAULT, **f.doc}  # a file of values only: over the default vehicle
     if "base" in f.doc:
         base = str(f.doc["base"])
         if base in names():
