@@ -73,6 +73,12 @@ class RotorType:
     omega_max_air_rad_s: float
     omega_max_water_rad_s: float
 
+    @property
+    def full_scale_rad_s(self) -> float:
+        """The speed an actuator command of 1.0 means (HIL_ACTUATOR_CONTROLS): the larger of
+        the two limits (the naviator's: its air limit, 773.1 rad/s)."""
+        return max(self.omega_max_air_rad_s, self.omega_max_water_rad_s)
+
 
 @dataclass(frozen=True, slots=True)
 class Rotor:
