@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from gcs import actions as act
-from gcs.client import GcsError, Vehicle
+from gcs.client import SERIAL_BAUD, GcsError, Vehicle
 from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
@@ -344,7 +344,9 @@ def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="hauv-gcs", description=__doc__.splitlines()[0])
     ap.add_argument("--connect", default=None, metavar="URL",
                     help=f"the vehicle's link (default {DEFAULT_URL}, where the autopilot "
-                         "sends; udpout:HOST:PORT talks to its GCS port instead)")
+                         "sends; udpout:HOST:PORT talks to its GCS port instead; also tcp:, "
+                         "tcpin:, or a serial device, /dev/ttyUSB0[,BAUD], BAUD default "
+                         f"{SERIAL_BAUD}, with pyserial)")
     ap.add_argument("--instance", type=int, default=None, metavar="N",
                     help="SITL instance N: --connect its ground-station port (14550 + 10 N) "
                          "and talk to its system (N + 1) unless --sysid says otherwise")

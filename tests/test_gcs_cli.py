@@ -291,7 +291,7 @@ def test_bad_outputs_and_addresses_are_one_line_and_an_exit_code(sitl, tmp_path)
     fails(gcs_main("log", "summary", str(tmp_path / "nope.tlog")), 2,
           f"{tmp_path / 'nope.tlog'}: no such file")
     fails(gcs_main("--connect", "udpin:127.0.0.1:99999", "status"), 2,
-          "cannot open udpin:127.0.0.1:99999: bind(): port must be 0-65535")
+          "--connect 'udpin:127.0.0.1:99999': the port must be a number, 0 to 65535")
     from sim.plot import main as sim_plot  # hauv-sim plot, the same rule
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
