@@ -116,6 +116,15 @@ def wait_height(v: Vehicle, want_m: float, timeout_s: float, tol_m: float = AT_H
            f"the vehicle at {want_m:g} m", timeout_s=timeout_s)
 
 
+def wait_surfaced(v: Vehicle, timeout_s: float) -> float:
+    """Until SURFACE has brought the vehicle to where it holds at the surface: within
+    AT_HEIGHT_M of SURFACE_DEPTH_M deep (the vehicle's parameter, read here), still in
+    SURFACE (GcsError if it leaves it), as wait_height judges a dive. Returns that depth."""
+    depth_m = v.param_get("SURFACE_DEPTH_M")
+    wait_height(v, -depth_m, timeout_s, mode="SURFACE")
+    return depth_m
+
+
 def takeoff(v: Vehicle, alt_m: float) -> bool:
     """GUIDED, arm if disarmed, and climb to alt_m above the surface (returns at once; see
     wait_height): True if it armed the vehicle. A refused takeoff leaves the vehicle disarmed
@@ -207,8 +216,27 @@ def reboot(v: Vehicle) -> None:
     v.command(mav.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1)
 
 
+def item_text(seq: int) -> str:
+    """A mission item as a ground station names it: numbered from 1 (QGroundControl's, and
+    ArduPilot's motor numbers), with the wire's 0-based seq beside it."""
+    return f"{seq + 1} (seq {seq})"
+
+
+MISSION_STATES = {mav.MISSION_STATE_NOT_STARTED: "not started",
+                  mav.MISSION_STATE_ACTIVE: "active", mav.MISSION_STATE_PAUSED: "paused",
+                  mav.MISSION_STATE_COMPLETE: "complete"}
+
+
+def mission_text(seq: int, total: int, state: int | None = None) -> str:
+    """MISSION_CURRENT in words: "item 7 of 7 (seq 6), complete", or "none loaded"."""
+    if total == 0 or state == mav.MISSION_STATE_NO_MISSION:
+        return "none loaded"
+    return f"item {seq + 1} of {total} (seq {seq})" + (
+        f", {MISSION_STATES[state]}" if state in MISSION_STATES else "")
+
+
 def set_current(v: Vehicle, seq: int) -> None:
-    """DO_SET_MISSION_CURRENT: the item (as the wire numbers it) to fly next."""
+    """DO_SET_MISSION_CURRENT: the item to fly next, by its wire seq (item_text)."""
     v.command(mav.MAV_CMD_DO_SET_MISSION_CURRENT, seq)
 
 

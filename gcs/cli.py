@@ -11,9 +11,11 @@ import argparse
 import contextlib
 import math
 import os
+import re
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from gcs import actions as act
@@ -44,8 +46,9 @@ def cmd_disarm(v: Vehicle, a) -> None:
 
 
 def cmd_mode(v: Vehicle, a) -> None:
-    v.set_mode(a.name)
-    _say(f"mode {a.name.upper()}")
+    number = mode_number(a.name)
+    name = v.set_mode(a.name if number is None else number)
+    _say(f"mode {name}" + ("" if number is None else f" ({number})"))
 
 
 def cmd_takeoff(v: Vehicle, a) -> None:
@@ -76,25 +79,21 @@ def cmd_rtl(v: Vehicle, a) -> None:
 
 
 def cmd_goto(v: Vehicle, a) -> None:
-    if a.lat is not None or a.lon is not None or a.alt is not None:
-        if a.local or a.lat is None or a.lon is None or a.alt is None:
-            raise GcsError("goto: give N E U, or all of --lat --lon --alt", 2)
-        lat, lon, up = a.lat, a.lon, a.alt
-    else:
-        if len(a.local or []) != 3:
-            raise GcsError("goto: give N E U (metres from home; U < 0 is a depth)", 2)
+    if a.local:
         n, e, up = a.local
         lat, lon = msn.from_local(n, e, act.site(v))
+    else:
+        lat, lon, up = a.lat, a.lon, a.alt
+        n, e = act.local_target(v, lat, lon)
     act.reposition(v, lat, lon, up)
-    _say(f"going to {lat:.7f}, {lon:.7f} at {up:g} m")
+    at = f"{up:g} m" if up >= 0.0 else f"{-up:g} m depth"
+    _say(f"going to N {n:.2f} E {e:.2f} m from the pad at {at} ({lat:.7f}, {lon:.7f})")
     if a.wait:
-        act.wait_at(v, *act.local_target(v, lat, lon), up, a.wait)
+        act.wait_at(v, n, e, up, a.wait)
         _say("there")
 
 
 def cmd_dive(v: Vehicle, a) -> None:
-    if not a.depth > 0.0:
-        raise GcsError("dive: DEPTH is metres below the surface, > 0", 2)
     act.reposition(v, None, None, -a.depth)  # here, at the depth: GUIDED dives through
     _say(f"diving to {a.depth:g} m")
     if a.wait:
@@ -105,26 +104,19 @@ def cmd_dive(v: Vehicle, a) -> None:
 def cmd_surface(v: Vehicle, a) -> None:
     v.set_mode("SURFACE")
     _say("surfacing")
+    if a.wait:
+        depth = act.wait_surfaced(v, a.wait)
+        _say(f"at the surface, {-act.up_m(v):.2f} m depth (SURFACE holds {depth:g} m)")
 
 
 def cmd_home(v: Vehicle, a) -> None:
-    if a.lat is not None or a.lon is not None or a.where:
-        here = a.where == ["here"]
-        if a.lat is not None or a.lon is not None:
-            if a.where or a.lat is None or a.lon is None:
-                raise GcsError("home: give here, N E, or both --lat and --lon", 2)
+    if a.lat is not None or a.where:
+        if a.lat is not None:
             lat, lon = a.lat, a.lon
-        elif here:
+        elif a.where == ["here"]:
             lat = lon = None
         else:
-            try:
-                n, e = (float(x) for x in a.where)
-            except ValueError:
-                raise GcsError("home: give here, N E (m from the pad), or --lat --lon",
-                               2) from None
-            if not (math.isfinite(n) and math.isfinite(e)):
-                raise GcsError("home: N and E must be numbers of metres", 2)
-            lat, lon = msn.from_local(n, e, act.site(v))
+            lat, lon = msn.from_local(*a.north_east, act.site(v))
         act.set_home(v, lat, lon)
     n, e, lat, lon = act.home_position(v)
     n, e = round(n, 2) + 0.0, round(e, 2) + 0.0  # no -0.00
@@ -171,9 +163,10 @@ def status_text(v: Vehicle) -> str:
         lines.append("wet rotors: " + (", ".join(rotors) or "none"))
     if "MISSION_CURRENT" in last:
         mc = last["MISSION_CURRENT"]
-        lines.append(f"mission item {mc.seq} of {mc.total}")
-    if v.texts:
-        lines.append(f"last message: {v.texts[-1]}")
+        lines.append("mission: " + act.mission_text(mc.seq, mc.total, mc.mission_state))
+    # no message asks for the last STATUSTEXT: only those sent since connecting are known
+    lines.append(f"last message: {v.texts[-1]}" if v.texts
+                 else "last message: none heard since connecting")
     return "\n".join(lines)
 
 
@@ -185,7 +178,7 @@ def cmd_status(v: Vehicle, a) -> None:
 
 def cmd_watch(v: Vehicle, a) -> None:
     v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
-    end = time.monotonic() + (a.seconds if a.seconds else math.inf)  # from the first block
+    end = time.monotonic() + (math.inf if a.seconds is None else a.seconds)  # from the first
     try:
         while True:
             text = status_text(v)
@@ -226,6 +219,7 @@ def cmd_mission(v: Vehicle, a) -> None:
     elif a.action == "show":
         items, home = mf.split_home(v.mission_download(), act.home_site(v))
         seq0 = 1 if home else 0
+        _say(f"{'item':>4} {'seq':>4} command")
         for k, it in enumerate(items):
             name = msn.COMMAND_NAMES.get(it.command, str(it.command))
             pos = ""
@@ -234,18 +228,15 @@ def cmd_mission(v: Vehicle, a) -> None:
             elif it.command in msn.POSITIONAL:
                 pos = (f"{it.lat_deg:.7f} {it.lon_deg:.7f}" if it.lat_deg or it.lon_deg
                        else "here,") + f" {it.alt_m:g} m"
-            _say(f"{k + seq0:3d} {name:<20} p1={it.param1:g} p2={it.param2:g} {pos}".rstrip())
+            _say(f"{k + seq0 + 1:4d} {k + seq0:4d} {name:<20} p1={it.param1:g} "
+                 f"p2={it.param2:g} {pos}".rstrip())
         _say(f"{len(items)} items" + (" (after a home slot)" if home else ""))
     elif a.action == "clear":
         v.mission_clear()
         _say("mission cleared")
     elif a.action == "set":
-        try:
-            seq = int(a.file)
-        except ValueError:
-            raise GcsError(f"mission set: {a.file!r} is not an item number", 2) from None
-        act.set_current(v, seq)
-        _say(f"next item: {seq}")
+        act.set_current(v, a.seq)
+        _say(f"next item: {act.item_text(a.seq)}")
     elif a.action == "start":
         act.start_mission(v)
         _say("mission started")
@@ -255,7 +246,7 @@ def cmd_mission(v: Vehicle, a) -> None:
             def progress(m) -> None:  # a line per item as the vehicle reaches it
                 if m.get_type() == "MISSION_ITEM_REACHED" and m.seq not in seen:
                     seen.append(m.seq)
-                    _say(f"  reached item {m.seq}")
+                    _say(f"  reached item {act.item_text(m.seq)}")
             v.listeners.append(progress)
             try:
                 act.wait_mission_end(v, a.wait)
@@ -277,8 +268,6 @@ def cmd_param(v: Vehicle, a) -> None:
     elif a.action == "get":
         _say(f"{a.name} {v.param_get(a.name):.7g}")
     elif a.action == "set":
-        if a.value is None:
-            raise GcsError("param set NAME VALUE", 2)
         _say(f"{a.name} {v.param_set(a.name, a.value):.7g}")
     elif a.action == "save":
         values = {p.name: p.value for p in v.params()}
@@ -340,8 +329,19 @@ def cmd_log(a) -> None:
     _say(out)
 
 
+# argparse takes an argument starting with '-' for an option unless it looks like -1 or -.5:
+# -1e3, -inf and -nan are numbers here too (so a non-finite one meets NUMBERS' one line)
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
+
+
+def _negatives(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    p._negative_number_matcher = NEGATIVE_NUMBER  # argparse has no option for it
+    return p
+
+
 def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="hauv-gcs", description=__doc__.splitlines()[0])
+    ap = _negatives(argparse.ArgumentParser(prog="hauv-gcs",
+                                            description=__doc__.splitlines()[0]))
     ap.add_argument("--connect", default=None, metavar="URL",
                     help=f"the vehicle's link (default {DEFAULT_URL}, where the autopilot "
                          "sends; udpout:HOST:PORT talks to its GCS port instead; also tcp:, "
@@ -362,36 +362,37 @@ def parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def add(name: str, fn: Callable, text: str, wait: bool = False) -> argparse.ArgumentParser:
-        p = sub.add_parser(name, help=text, description=text)
+        p = _negatives(sub.add_parser(name, help=text, description=text))
         p.set_defaults(fn=fn)
         if wait:
-            p.add_argument("--wait", type=float, default=0.0, metavar="S", nargs="?",
+            p.add_argument("--wait", type=float, default=None, metavar="S", nargs="?",
                            const=120.0, help="wait until it is done (at most S s, default 120)")
         return p
 
     add("status", cmd_status, "one look at the vehicle")
     p = add("watch", cmd_watch, "a live view (Ctrl-C ends it)")
     p.add_argument("--every", type=float, default=0.5, metavar="S")
-    p.add_argument("--seconds", type=float, default=0.0, metavar="S",
-                   help="stop after S s (from the first block; 0: until Ctrl-C)")
+    p.add_argument("--seconds", type=float, default=None, metavar="S",
+                   help="stop after S s (from the first block; default: until Ctrl-C)")
     add("arm", cmd_arm, "arm the motors")
     p = add("disarm", cmd_disarm, "disarm (only on the ground, unless --force)")
     p.add_argument("--force", action="store_true", help="stop the rotors in flight")
-    p = add("mode", cmd_mode, "switch mode by name (the names come from the vehicle)")
+    p = add("mode", cmd_mode, "switch mode by name or custom_mode number (both come from "
+                              "the vehicle)")
     p.add_argument("name")
     p = add("takeoff", cmd_takeoff, "GUIDED, arm, and climb to ALT m above the surface", True)
     p.add_argument("alt", type=float)
     add("land", cmd_land, "land where it is", True)
     add("rtl", cmd_rtl, "return home and land (on the pad, unless `home` moved it)", True)
-    p = add("goto", cmd_goto, "fly to N E U (m from home; U < 0 is a depth) or --lat --lon "
-                              "--alt, in GUIDED", True)
+    p = add("goto", cmd_goto, "fly to N E U (m from the pad; U < 0 is a depth) or --lat "
+                              "--lon --alt, in GUIDED", True)
     p.add_argument("local", nargs="*", type=float, metavar="N E U")
     p.add_argument("--lat", type=float)
     p.add_argument("--lon", type=float)
     p.add_argument("--alt", type=float, help="m above the surface (< 0: depth)")
     p = add("dive", cmd_dive, "dive here to DEPTH m below the surface, in GUIDED", True)
     p.add_argument("depth", type=float)
-    add("surface", cmd_surface, "rise to the surface (SURFACE mode)")
+    add("surface", cmd_surface, "rise to the surface (SURFACE mode)", True)
     p = add("home", cmd_home, "show home (where RTL lands), or move it: here, N E (m from "
                               "the pad) or --lat --lon; the pad stays the origin of N E")
     p.add_argument("where", nargs="*", metavar="here | N E")
@@ -400,7 +401,8 @@ def parser() -> argparse.ArgumentParser:
     add("reboot", cmd_reboot, "reboot the autopilot (disarmed only): it boots again, keeping "
                               "its parameters and mission", True)
     p = add("mission", cmd_mission, "upload FILE, download FILE, show, clear, start, set "
-                                    "SEQ (the item to fly next, as the wire numbers it)", True)
+                                    "SEQ (the item to fly next by its wire seq, 0-based: "
+                                    "item K is seq K - 1)", True)
     p.add_argument("action", choices=["upload", "download", "show", "clear", "start", "set"])
     p.add_argument("file", nargs="?", help="the FILE, or for set the item's seq")
     p = add("param", cmd_param, "list [PATTERN], get NAME, set NAME VALUE, save FILE, "
@@ -419,6 +421,125 @@ def parser() -> argparse.ArgumentParser:
 NEEDS_ARG = {("mission", "upload"), ("mission", "download"), ("mission", "set"),
              ("param", "get"),
              ("param", "set"), ("param", "save"), ("param", "load")}
+CUSTOM_MODE_MAX = 2 ** 32 - 1  # HEARTBEAT.custom_mode is a uint32
+SEQ_MAX = 2 ** 16 - 1  # a mission item's seq is a uint16
+
+
+@dataclass(frozen=True)
+class Number:
+    """A numeric argument and its range, checked before anything is sent: `label` as the
+    user gives it (a positional with its command's name), `dest` its argparse destination
+    (`index`: an element of a list), for `command` only (None: any command that has it);
+    finite, at least `lo` (more than it if `above`), at most `hi`."""
+
+    command: str | None
+    label: str
+    dest: str
+    kind: str  # what it is, for the refusal: "a number of seconds"
+    lo: float = -math.inf
+    hi: float = math.inf
+    above: bool = False
+    index: int | None = None
+
+    def refusal(self, x: float) -> str | None:
+        """Why x is not one, or None."""
+        if math.isfinite(x) and (x > self.lo if self.above else x >= self.lo) and x <= self.hi:
+            return None
+        if math.isfinite(self.lo) and math.isfinite(self.hi):
+            span = f", {self.lo:g} to {self.hi:g}"
+        elif math.isfinite(self.lo):
+            span = f", {'more than' if self.above else 'at least'} {self.lo:g}"
+        else:
+            span = ""
+        return f"{self.label} must be {self.kind}{span}, not {x:g}"
+
+
+SECONDS = "a number of seconds"
+METRES = "a number of metres"
+NUMBERS: tuple[Number, ...] = (
+    Number(None, "--timeout", "timeout", SECONDS, lo=0.001),
+    Number(None, "--sysid", "sysid", "a system id", 1, 255),
+    Number(None, "--instance", "instance", "an instance number", 0, MAX_INSTANCE),
+    Number(None, "--wait", "wait", SECONDS, lo=0.05),  # every command that can wait
+    Number("watch", "--every", "every", SECONDS, lo=0.05),
+    Number("watch", "--seconds", "seconds", SECONDS, lo=0.05),
+    Number("takeoff", "takeoff ALT", "alt", "metres above the surface", lo=0.0, above=True),
+    Number("goto", "goto N", "local", METRES, index=0),
+    Number("goto", "goto E", "local", METRES, index=1),
+    Number("goto", "goto U", "local", "metres above the surface (< 0: a depth)", index=2),
+    Number("goto", "--lat", "lat", "degrees of latitude", -90.0, 90.0),
+    Number("goto", "--lon", "lon", "degrees of longitude", -180.0, 180.0),
+    Number("goto", "--alt", "alt", "metres above the surface (< 0: a depth)"),
+    Number("dive", "dive DEPTH", "depth", "metres below the surface", lo=0.0, above=True),
+    Number("home", "home N", "north_east", "metres north of the pad", index=0),
+    Number("home", "home E", "north_east", "metres east of the pad", index=1),
+    Number("home", "--lat", "lat", "degrees of latitude", -90.0, 90.0),
+    Number("home", "--lon", "lon", "degrees of longitude", -180.0, 180.0),
+    Number("mission", "mission set SEQ", "seq", "an item's wire seq (0: item 1)", 0, SEQ_MAX),
+    Number("param", "param set VALUE", "value", "a finite number"),
+)
+
+
+def mode_number(name: str) -> int | None:
+    """A mode given as a number (custom_mode, as MAVProxy's `mode 4`), or None for a name;
+    GcsError (exit 2) for a number that cannot be one."""
+    try:
+        x = float(name)
+    except ValueError:
+        return None
+    if not (math.isfinite(x) and x == int(x) and 0 <= x <= CUSTOM_MODE_MAX):
+        raise GcsError(f"mode: {name} is not a mode number (a custom_mode, 0 to "
+                       f"{CUSTOM_MODE_MAX}) nor a name", 2)
+    return int(x)
+
+
+def check(args) -> None:
+    """Every argument checked before anything is sent (GcsError exit 2): the shapes of
+    goto's and home's, the numbers against NUMBERS. Fills args.seq (mission set) and
+    args.north_east (home N E)."""
+    command, action = args.command, getattr(args, "action", None)
+    key = (command, action)
+    if key in NEEDS_ARG and not (getattr(args, "file", None) or getattr(args, "name", None)):
+        what = ("NAME" if key in (("param", "get"), ("param", "set"))
+                else "SEQ" if key == ("mission", "set") else "FILE")
+        raise GcsError(f"{' '.join(key)}: needs a {what}", 2)
+    if key == ("param", "set") and args.value is None:
+        raise GcsError("param set NAME VALUE", 2)
+    args.seq = None
+    if key == ("mission", "set"):
+        try:
+            args.seq = int(args.file)
+        except ValueError:
+            raise GcsError(f"mission set: {args.file!r} is not an item number", 2) from None
+    if command == "mode":
+        mode_number(args.name)
+    if command == "goto":
+        if args.lat is not None or args.lon is not None or args.alt is not None:
+            if args.local or args.lat is None or args.lon is None or args.alt is None:
+                raise GcsError("goto: give N E U, or all of --lat --lon --alt", 2)
+        elif len(args.local or []) != 3:
+            raise GcsError("goto: give N E U (metres from the pad; U < 0 is a depth)", 2)
+    if command == "home":
+        args.north_east = None
+        if args.lat is not None or args.lon is not None:
+            if args.where or args.lat is None or args.lon is None:
+                raise GcsError("home: give here, N E, or both --lat and --lon", 2)
+        elif args.where and args.where != ["here"]:
+            try:
+                args.north_east = [float(x) for x in args.where]
+            except ValueError:
+                args.north_east = []
+            if len(args.north_east) != 2:
+                raise GcsError("home: give here, N E (m from the pad), or --lat --lon", 2)
+    for number in NUMBERS:
+        if number.command not in (None, command):
+            continue
+        x = getattr(args, number.dest, None)
+        if x is not None and number.index is not None:
+            x = x[number.index] if len(x) > number.index else None
+        why = None if x is None else number.refusal(x)
+        if why is not None:
+            raise GcsError(why, 2)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -427,29 +548,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "log":
             cmd_log(args)
             return 0
-        key = (args.command, getattr(args, "action", None))
-        if key in NEEDS_ARG and not (getattr(args, "file", None) or getattr(args, "name", None)):
-            what = ("NAME" if key in (("param", "get"), ("param", "set"))
-                    else "SEQ" if key == ("mission", "set") else "FILE")
-            raise GcsError(f"{' '.join(key)}: needs a {what}", 2)
+        check(args)
         try:
             key = load_key(args.signing_key) if args.signing_key else None
         except ValueError as exc:
             raise GcsError(str(exc), 2) from None
-        if args.sysid is not None and not 1 <= args.sysid <= 255:
-            raise GcsError("--sysid must be 1 to 255", 2)
-        if args.instance is not None:
-            if not 0 <= args.instance <= MAX_INSTANCE:
-                raise GcsError(f"--instance must be 0 to {MAX_INSTANCE}", 2)
-            if args.sysid is None:
-                args.sysid = args.instance + 1
+        if args.instance is not None and args.sysid is None:
+            args.sysid = args.instance + 1
         if args.connect is None:
             args.connect = f"udpin:{HOST}:{Ports(args.instance or 0).gcs}"
-        for flag, x, lo in (("--timeout", args.timeout, 0.001),
-                            ("--wait", getattr(args, "wait", None), 0.0),
-                            ("--every", getattr(args, "every", None), 0.05)):
-            if x is not None and not (math.isfinite(x) and x >= lo):
-                raise GcsError(f"{flag} must be a number of seconds, at least {lo:g}", 2)
         v = Vehicle(args.connect, args.timeout, key, sysid=args.sysid)
         try:
             v.connect()

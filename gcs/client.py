@@ -362,14 +362,22 @@ class Vehicle:
         names = {n: name for name, n in self.modes().items()}
         return names.get(number, f"Mode({number})")
 
-    def set_mode(self, name: str) -> None:
+    def set_mode(self, mode: str | int) -> str:
+        """Switch to a mode by name (any case) or by custom_mode number (MAVProxy's `mode 4`),
+        either one of the vehicle's (GcsError exit 2 listing them); returns its name."""
         modes = self.modes()
-        number = modes.get(name.upper())
-        if number is None:
-            raise GcsError(f"no mode {name!r}; modes: {', '.join(modes)}", 2)
+        if isinstance(mode, int):
+            name = next((k for k, n in modes.items() if n == mode), None)
+        else:
+            name = mode.upper() if mode.upper() in modes else None
+        if name is None:
+            listed = ", ".join(f"{k} ({n})" for k, n in modes.items())
+            raise GcsError(f"no mode {mode!r}; modes: {listed}", 2)
+        number = modes[name]
         self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
-        self.wait(lambda: self.last["HEARTBEAT"].custom_mode == number, f"mode {name.upper()}",
+        self.wait(lambda: self.last["HEARTBEAT"].custom_mode == number, f"mode {name}",
                   timeout_s=3.0)
+        return name
 
     # parameters
     def params(self, progress: Callable[[int, int], None] | None = None) -> list[Param]:

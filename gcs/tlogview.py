@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
+from gcs.actions import mission_text
 from hauv.media import CROSSING, MEDIUM_NUMBER
 from hauv.modes import BY_NUMBER
 from hauv.series import spans as _runs  # (start, end) of each run of true flags
@@ -126,8 +127,7 @@ def summary(f: Flight) -> str:
     if f.modes:
         lines.append("modes: " + " > ".join(f"{name} ({t:.1f} s)" for t, name in f.modes))
     if f.mission is not None:
-        state = {5: ", complete", 3: ", active", 4: ", paused"}.get(f.mission[2], "")
-        lines.append(f"mission: item {f.mission[0]} of {f.mission[1]}{state}")
+        lines.append("mission: " + mission_text(*f.mission))
     lines.append(f"messages from the vehicle: {f.messages}, status texts: {len(f.texts)}"
                  + (f", last: {f.texts[-1][1]!r}" if f.texts else ""))
     return "\n".join(lines)

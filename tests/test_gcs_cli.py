@@ -93,7 +93,8 @@ def test_a_mission_file_uploads_downloads_equal_and_one_flies(sitl, tmp_path, ex
     if ext == ".waypoints":  # the same items whatever the file: one of them is flown
         out = ok(gcs(sitl, "mission", "start", "--wait", "150"))
         assert "mission complete, landed and disarmed" in out
-        assert "  reached item 1\n" in out and "  reached item 2\n" in out, out  # progress
+        assert "  reached item 2 (seq 1)\n" in out and "  reached item 3 (seq 2)\n" in out, \
+            out  # progress, numbered as status numbers items
 
 
 def test_flying_commands_and_their_refusals(sitl):
@@ -106,7 +107,7 @@ def test_flying_commands_and_their_refusals(sitl):
     fails(gcs(sitl, "goto", "1", "2"), 2, "give N E U")
     fails(gcs(sitl, "goto", "0", "0", "-1"), 1, "a dive there would land on the pad")
     assert "there" in ok(gcs(sitl, "goto", "4", "3", "1.2", "--wait", "60"))
-    fails(gcs(sitl, "dive", "-1"), 2, "DEPTH is metres below the surface")
+    fails(gcs(sitl, "dive", "-1"), 2, "dive DEPTH must be metres below the surface")
     assert "depth" in ok(gcs(sitl, "dive", "0.8", "--wait", "60"))
     status = ok(gcs(sitl, "status"))
     assert "medium water" in status and "wet rotors: 1, 2, 3, 4, 5, 6, 7, 8" in status
@@ -126,11 +127,12 @@ def test_reboot_mission_set_and_the_instance_flag(sitl, tmp_path):
     # --instance N: its ground-station port (the tests' vehicles are all system 1)
     by_instance = gcs_main("--instance", str(sitl.instance), "--sysid", "1", "status")
     assert by_instance.returncode == 0 and "mode " in by_instance.stdout, by_instance.stderr
-    fails(gcs_main("--instance", "100", "status"), 2, "--instance must be 0 to 99")
+    fails(gcs_main("--instance", "100", "status"), 2, "--instance must be an instance number, "
+                                                      "0 to 99")
     path = tmp_path / "m.yaml"
     path.write_text(MISSION)
     ok(gcs(sitl, "mission", "upload", str(path)))
-    assert ok(gcs(sitl, "mission", "set", "3")).strip() == "next item: 3"
+    assert ok(gcs(sitl, "mission", "set", "3")).strip() == "next item: 4 (seq 3)"
     fails(gcs(sitl, "mission", "set", "30"), 1, "Mission: item 30 is not (items 0..5)")
     fails(gcs(sitl, "mission", "set", "x"), 2, "mission set: 'x' is not an item number")
     fails(gcs(sitl, "mission", "set"), 2, "mission set: needs a SEQ")
@@ -138,9 +140,9 @@ def test_reboot_mission_set_and_the_instance_flag(sitl, tmp_path):
     assert ok(gcs(sitl, "home")).startswith("home N 0.00 E 0.00 m from the pad's centre (")
     assert ok(gcs(sitl, "home", "5", "-2")).startswith("home N 5.00 E -2.00 m")
     fails(gcs(sitl, "home", "9000", "0"), 1, "DENIED: Home: 9000 m from the pad, beyond")
-    fails(gcs(sitl, "home", "--lat", "95", "--lon", "0"), 1, "Home: latitude and longitude")
+    fails(gcs(sitl, "home", "--lat", "95", "--lon", "0"), 2, "--lat must be degrees of latitude")
     for bad in (("x",), ("1",), ("nan", "0"), ("1", "2", "--lat", "40")):
-        fails(gcs(sitl, "home", *bad), 2, "home: ")
+        fails(gcs(sitl, "home", *bad), 2, "home")
     assert ok(gcs(sitl, "home")).startswith("home N 5.00 E -2.00 m")
     out = ok(gcs(sitl, "reboot", "--wait", "30"))  # boots again: calibration, then armable
     assert out.splitlines() == ["rebooting", "booted, ready to arm"]
@@ -148,6 +150,26 @@ def test_reboot_mission_set_and_the_instance_flag(sitl, tmp_path):
     assert "Rebooting: booting again, disarmed" in sitl.log("autopilot")
     assert "6 items" in ok(gcs(sitl, "mission", "show"))  # the mission kept
     ok(gcs(sitl, "mission", "clear"))
+
+
+def test_mode_numbers_goto_says_where_and_surface_waits(sitl):
+    """`mode 4` (MAVProxy's numbers) was refused; goto answered in degrees only, not the
+    metres typed; `surface --wait` was not taken (dive, goto, takeoff and rtl wait)."""
+    fails(gcs(sitl, "mode", "5"), 2, "no mode 5; modes: STABILIZE (0), ALT_HOLD (2), AUTO (3), "
+                                     "GUIDED (4),")
+    assert ok(gcs(sitl, "mode", "4")).strip() == "mode GUIDED (4)"
+    ok(gcs(sitl, "takeoff", "1.0", "--wait", "60"))
+    out = ok(gcs(sitl, "goto", "2", "-1", "1", "--wait", "60")).splitlines()
+    assert out[0].startswith("going to N 2.00 E -1.00 m from the pad at 1 m (40.52"), out
+    assert out[1] == "there"
+    lat, lon = out[0].split("(")[1].rstrip(")").split(", ")
+    out = ok(gcs(sitl, "goto", "--lat", lat, "--lon", lon, "--alt", "-0.6", "--wait", "60"))
+    assert out.startswith("going to N 2.00 E -1.00 m from the pad at 0.6 m depth ("), out
+    out = ok(gcs(sitl, "surface", "--wait", "60")).splitlines()
+    assert out[0] == "surfacing" and out[1].startswith("at the surface, 0.") \
+        and out[1].endswith(" m depth (SURFACE holds 0.3 m)"), out
+    assert "mode SURFACE" in ok(gcs(sitl, "status"))
+    assert "landed and disarmed" in ok(gcs(sitl, "rtl", "--wait", "120"))
 
 
 def test_land_and_watch(sitl):

@@ -26,6 +26,30 @@ def test_a_wait_ends_when_the_vehicle_leaves_the_mode_it_was_flying():
     assert act.still_in(v, "GUIDED")
 
 
+def test_surface_wait_ends_when_at_the_surface_or_out_of_surface():
+    """surface --wait: done where SURFACE holds (SURFACE_DEPTH_M deep, within the tolerance
+    a dive's wait allows), exit 1 if the vehicle leaves SURFACE first."""
+    hb = SimpleNamespace(custom_mode=32)
+    pos = SimpleNamespace(z=0.32)
+    v = SimpleNamespace(last={"HEARTBEAT": hb, "LOCAL_POSITION_NED": pos}, texts=[],
+                        mode_name=lambda n: {32: "SURFACE", 6: "RTL"}[n],
+                        param_get=lambda name: {"SURFACE_DEPTH_M": 0.3}[name])
+
+    def wait(cond, what, timeout_s):  # one look: what a wait's first pass sees
+        if not cond():
+            raise GcsError(f"timed out waiting for {what}", 3)
+    v.wait = wait
+    assert act.wait_surfaced(v, 5.0) == 0.3
+    pos.z = 1.0  # still rising
+    with pytest.raises(GcsError, match="the vehicle at -0.3 m") as e:
+        act.wait_surfaced(v, 5.0)
+    assert e.value.code == 3
+    hb.custom_mode = 6
+    with pytest.raises(GcsError, match=r"^the vehicle left SURFACE for RTL$") as e:
+        act.wait_surfaced(v, 5.0)
+    assert e.value.code == 1
+
+
 @pytest.mark.parametrize("args", [["status"], ["watch"], ["mission", "show"],
                                   ["mission", "clear"], ["param", "list"]])
 def test_no_vehicle_times_out_with_a_reason(args):
