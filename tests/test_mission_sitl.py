@@ -87,7 +87,7 @@ def test_hauv_sitl_demo_flies_the_mission_and_writes_its_logs(demo):
     # vehicle's estimate, binary per rotor, against the truth log's surface band: shorter)
     from gcs import tlogview
     summary = tlogview.summary(tlogview.read(tlog))
-    assert "mission: item 6 of 7, complete" in summary, summary
+    assert "mission: item 7 of 7 (seq 6), complete" in summary, summary
     ours = [float(x) for x in re.findall(r"([\d.]+) s at", summary.split("crossings")[1]
                                          .splitlines()[0])]
     run = [float(x) for x in re.findall(r"([\d.]+) s at", r.stdout.split("crossings:")[1]
