@@ -28,7 +28,7 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -84,7 +84,8 @@ class RotorType:
 class Rotor:
     """One rotor of the table: its number (1-based, motor order), hub (body FRD, m, from the
     CG), thrust axis (unit, body FRD), spin_z (-1 CCW from above, +1 CW), type, and the layer
-    of a coaxial arm row ("upper"/"lower"; "" in the arm plane or given by position)."""
+    on its arm ("upper"/"lower": given, or the highest and lowest of the rotors at one x, y;
+    "" for a rotor alone on its arm)."""
 
     number: int
     pos_frd_m: tuple[float, float, float]
@@ -332,7 +333,26 @@ def _rows(f: _File, rows: Any, values: Mapping[str, Any], types: Mapping[str, Ro
         for b in range(a):
             if math.dist(out[a].pos_frd_m, out[b].pos_frd_m) < 1e-6:
                 raise f.err(f"rotor {a + 1}: its hub is rotor {b + 1}'s", "rotors", a)
-    return tuple(out)
+    return tuple(_layered(out))
+
+
+def _layered(rotors: list[Rotor]) -> list[Rotor]:
+    """Rows given by position take their layer from the geometry: of the rotors on one arm
+    (the same x, y), the highest is upper and the lowest lower; one alone has none."""
+    arms: dict[tuple[float, float], list[int]] = {}
+    for k, r in enumerate(rotors):
+        arms.setdefault((round(r.pos_frd_m[0], 6), round(r.pos_frd_m[1], 6)), []).append(k)
+    out = list(rotors)
+    for ks in arms.values():
+        if len(ks) < 2:
+            continue
+        zs = [rotors[k].pos_frd_m[2] for k in ks]
+        for k in ks:
+            if not rotors[k].layer:
+                z = rotors[k].pos_frd_m[2]
+                layer = "upper" if z == min(zs) else "lower" if z == max(zs) else ""
+                out[k] = replace(rotors[k], layer=layer)
+    return out
 
 
 def _resolve(p: Path, seen: tuple[str, ...]) -> tuple[_File, dict[str, params.Declaration],
