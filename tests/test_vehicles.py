@@ -145,3 +145,21 @@ def test_a_name_that_is_neither_a_vehicle_nor_a_file():
         vehicles.load("naviatr")
     with pytest.raises(vehicles.VehicleError, match="no such vehicle file"):
         vehicles.load(str(Path("/nonexistent/v.yaml")))
+
+
+def test_overrides_are_set_before_the_rotors_are_resolved(tmp_path):
+    v = vehicles.load(overrides={"arm_length_m": 0.35, "column_gap_m": 0.2, "k_t_m4": 2.0e-5})
+    a = math.radians(45.0)
+    assert v.rotors[0].pos_frd_m == (0.35 * math.cos(a), 0.35 * math.sin(a), -0.1)  # an arm row
+    assert all(r.type.k_t_m4 == 2.0e-5 for r in v.rotors)  # the main type's field
+    assert v.decls["k_t_m4"].source == "override" and v.values["k_t_m4"] == 2.0e-5
+    h = vehicles.load("hydrone", overrides={"k_q_m5": 3.0e-7, "arm_length_m": 0.4})
+    assert h.rotor_types["thruster"].k_q_m5 == 4.0e-9  # set by the type: kept
+    assert h.rotors[0].type.k_q_m5 == 3.0e-7 and h.rotors[0].pos_frd_m[0] == 0.197  # by position
+    f = tmp_path / "light.yaml"
+    f.write_text("mass_kg: 1.8\n")
+    assert vehicles.load(f, overrides={"mass_kg": 1.9}).values["mass_kg"] == 1.9  # over the file
+    with pytest.raises(vehicles.VehicleError,
+                       match=r"mass_kgg: no such vehicle declaration; did you mean mass_kg\?; "
+                             r"arm_length_m: -1.0 m is outside"):
+        vehicles.load(overrides={"mass_kgg": 1.0, "arm_length_m": -1})

@@ -412,13 +412,44 @@ def _resolve(p: Path, seen: tuple[str, ...]) -> tuple[_File, dict[str, params.De
     return f, decls, types, rows, rows_file, auto, (*files, str(p))
 
 
-def load(spec: str | Path | None = None) -> Vehicle:
+def _overridden(decls: dict[str, params.Declaration], overrides: Mapping[str, Any],
+                origin: str) -> dict[str, params.Declaration]:
+    """decls with `overrides` (name: value) set, each checked against its declaration;
+    VehicleError naming every bad one."""
+    out, errors = dict(decls), []
+    for name, value in overrides.items():
+        d = decls.get(name)
+        if d is None:
+            errors.append(f"{name}: no such vehicle declaration"
+                          + params.did_you_mean(name, decls))
+            continue
+        try:
+            value = d.checked(value)
+        except params.ParamError as exc:
+            errors.append(str(exc))
+            continue
+        out[name] = params.Declaration(name, value, d.unit, d.min, d.max, origin, d.doc,
+                                       d.group)
+    if errors:
+        raise VehicleError("; ".join(errors))
+    return out
+
+
+def load(spec: str | Path | None = None, overrides: Mapping[str, Any] | None = None,
+         origin: str = "override") -> Vehicle:
     """The vehicle `spec` names (a shipped name or a file; None: the default), resolved over
-    its bases and checked; VehicleError (`FILE:LINE: reason`) if it cannot be flown."""
+    its bases and checked; VehicleError (`FILE:LINE: reason`) if it cannot be flown.
+
+    `overrides` (declaration name: value, e.g. a sweep's draw) are set after the files' values
+    and before the rotor types and rows are resolved: an arm row's hub follows arm_length_m,
+    column_gap_m and arm_z_m, the `main` type's fields (and those a type inherits) k_t_m4,
+    k_q_m5, ...; each is checked against its declaration, its source `origin`."""
     from vehicles.authority import check_authority  # the rank of the air effectiveness
 
     p = resolve(spec)
     f, decls, type_fields, rows, rows_file, auto, files = _resolve(p, (str(p.resolve()),))
+    if overrides:
+        decls = _overridden(decls, overrides, origin)
     values = {n: d.value for n, d in decls.items()}
     main = RotorType(MAIN, *(values[k] for k in ROTOR_FIELDS))
     types = {MAIN: main}
