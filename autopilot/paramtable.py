@@ -8,6 +8,13 @@ bounds and either taken whole or refused with the reason, the value unchanged. W
 values (a gains or limits dataclass) is made again after a set, never per tick: `subscribe`
 tells a callback at once, and a `Derived` makes its value again on the first read after a set
 (otherwise a read costs one integer comparison). Pure.
+
+The vehicle (vehicles.load: a shipped name or a file) gives the values of the vehicle
+declarations and may set defaults of the autopilot's own (its `autopilot:` block, as a PX4
+airframe file does); a --params or --world file's values go over those, and a state dir's sets
+over everything. The table keeps the vehicle (`vehicle`: its rotor table is the geometry's)
+and serves its rotor count as the read-only CA_ROTOR_COUNT (PX4's name), after the
+autopilot's own names, so a ground station can count the rotors.
 """
 
 from __future__ import annotations
@@ -20,9 +27,12 @@ from types import MappingProxyType
 from typing import Any, Generic, TypeVar
 
 import params
+import vehicles
 
 FILES = ("vehicle", "world", "autopilot")  # declared in params/; the last is a GCS's to set
 SET = "set"  # the source of a value set from a ground station, now or in an earlier run
+ROTOR_COUNT = "CA_ROTOR_COUNT"  # read-only: the vehicle's rotors
+READ_ONLY = frozenset({ROTOR_COUNT})
 
 T = TypeVar("T")
 
@@ -31,8 +41,12 @@ class ParamTable:
     """Every value in force, its declaration, and which were set from a ground station."""
 
     def __init__(self, decls: Mapping[str, params.Declaration],
-                 settable: Iterable[str] | None = None) -> None:
-        """settable: the names a ground station sees and sets (default: all of decls)."""
+                 settable: Iterable[str] | None = None,
+                 vehicle: vehicles.Vehicle | None = None) -> None:
+        """settable: the names a ground station sees and sets (default: all of decls; of
+        them READ_ONLY's are seen only); vehicle: the one the values are of (default: the
+        default vehicle)."""
+        self.vehicle = vehicle if vehicle is not None else default_vehicle()
         self._decls = dict(decls)
         self._values: dict[str, float | int] = {n: d.value for n, d in decls.items()}
         self.values: Mapping[str, Any] = MappingProxyType(self._values)
@@ -64,6 +78,8 @@ class ParamTable:
         if name not in self._index:
             return False, f"{name}: no such parameter"
         d = self._decls[name]
+        if name in READ_ONLY:
+            return False, f"{name}: read-only ({d.doc})"
         if not math.isfinite(value):
             return False, f"{name}: not a finite number"
         if d.is_int:
@@ -143,22 +159,45 @@ def _declared() -> tuple[Mapping[str, params.Declaration], tuple[str, ...]]:
     return MappingProxyType(decls), tuple(params.load(FILES[-1]))
 
 
+@functools.cache
+def default_vehicle() -> vehicles.Vehicle:
+    """The default vehicle (vehicles.DEFAULT), read once."""
+    return vehicles.load()
+
+
+def rotor_count(vehicle: vehicles.Vehicle) -> params.Declaration:
+    """CA_ROTOR_COUNT's declaration for the vehicle."""
+    return params.Declaration(
+        ROTOR_COUNT, vehicle.n_rotors, "1", 1, vehicles.MAX_ROTORS, f"vehicle {vehicle.name}",
+        "rotors in the vehicle file's table, motor order (set by the vehicle: --vehicle)",
+        "allocation")
+
+
 def load(overrides: Mapping[str, Any] | None = None,
-         saved: Mapping[str, Any] | None = None) -> ParamTable:
-    """The declarations of FILES with a --params or --world file's overrides (any declared name)
-    and a state dir's saved sets (the autopilot's names only) applied; ParamError names every
-    bad one."""
+         saved: Mapping[str, Any] | None = None,
+         vehicle: vehicles.Vehicle | None = None) -> ParamTable:
+    """The declarations of FILES with the vehicle's values (default: the default vehicle's)
+    and its autopilot defaults, a --params or --world file's overrides (any declared name) over
+    them and a state dir's saved sets (the autopilot's names only) over all; ParamError names
+    every bad one."""
     declared, mine = _declared()
-    decls = params.apply_overrides(dict(declared), dict(overrides or {}), origin="file")
+    if vehicle is None:
+        vehicle = default_vehicle()
+    decls = {**declared, **vehicle.decls}
+    if vehicle.autopilot:
+        decls = params.apply_overrides(decls, dict(vehicle.autopilot),
+                                       origin=f"vehicle {vehicle.name}")
+    decls = params.apply_overrides(decls, dict(overrides or {}), origin="file")
     kept = params.apply_overrides({n: decls[n] for n in mine}, dict(saved or {}), origin=SET)
-    return ParamTable({**decls, **kept}, settable=mine)
+    return ParamTable({**decls, **kept, ROTOR_COUNT: rotor_count(vehicle)},
+                      settable=(*mine, ROTOR_COUNT), vehicle=vehicle)
 
 
 def as_table(values: ParamTable | Mapping[str, Any]) -> ParamTable:
     """A table as given, or one made of plain values (those unlike the declarations become
-    overrides)."""
+    overrides; the default vehicle's rotors)."""
     if isinstance(values, ParamTable):
         return values
     declared = _declared()[0]
-    return load({n: x for n, x in values.items() if n not in declared
-                 or declared[n].value != x})
+    return load({n: x for n, x in values.items() if n not in READ_ONLY and (
+        n not in declared or declared[n].value != x)})
