@@ -39,7 +39,7 @@ from autopilot.messages import (
 )
 from autopilot.mixing.allocation import Allocation, Allocator, Saturation, Wrench
 from autopilot.mixing.effectiveness import Effectiveness, effectiveness
-from autopilot.mixing.geometry import x8_geometry
+from autopilot.mixing.geometry import UP, geometry
 from autopilot.modes.nav import VehicleState
 from autopilot.outer import (
     horizontal_authority,
@@ -65,7 +65,8 @@ def load_values(overrides: dict[str, Any] | None = None) -> dict[str, Any]:
 
 @dataclass(frozen=True, slots=True)
 class TickOutput:
-    """Rotor commands (fractions of omega_max_air, motor order) and what the tick saw."""
+    """Rotor commands (fractions of each rotor's full scale, motor order) and what the tick
+    saw."""
 
     commands: tuple[float, ...]
     armed: bool
@@ -86,7 +87,14 @@ class Autopilot:
         self.ground_truth = ground_truth  # fly on the sim's truth: for debugging only
         # told after each tick the wall s of "estimator", "allocation", "modes and control"
         self.stage_timer: StageTimer | None = None
-        self.geom = x8_geometry(self.v)
+        self.geom = geometry(self.params.vehicle, self.v)  # the vehicle's rotors, motor order
+        g = self.geom  # per-rotor constants as plain-float tuples, for the hot path
+        self._w_air = tuple(r.omega_max_air_rad_s for r in g)
+        self._w_water = tuple(r.omega_max_water_rad_s for r in g)
+        self._full_scale = tuple(r.full_scale_rad_s for r in g)
+        self._k_t = tuple(r.k_t_m4 for r in g)
+        self._axes = None if all(r.axis_frd == UP for r in g) else tuple(
+            tuple(r.k_t_m4 * a for a in r.axis_frd) for r in g)  # None: every rotor pushes up
         self._boot(Commander(self.params, self.sensor_failures))
         self.params.subscribe(self._take_params)
 
@@ -100,13 +108,15 @@ class Autopilot:
         self.hgt_est = HeightFilter(HeightParams.from_values(v))
         self.hor_est = HorizontalFilter(HorizontalParams.from_values(v),
                                         (v["home_lat_deg"], v["home_lon_deg"]))
-        self.load_medium = RotorLoadMedium(MediumParams.from_values(v))
+        self.load_medium = RotorLoadMedium(MediumParams.from_values(v, self.geom))
         self.surface = SurfaceOffset(SurfaceParams.from_values(v))
-        self.cut = InterfaceCut(CutParams.from_values(v), n, [g.z_m < 0.0 for g in self.geom])
-        self._tuned = ((self.att_est, AttitudeParams), (self.hgt_est, HeightParams),
-                       (self.hor_est, HorizontalParams), (self.load_medium, MediumParams),
-                       (self.surface, SurfaceParams),
-                       (self.cut, CutParams))  # each takes .p = cls.from_values(v) on a set
+        self.cut = InterfaceCut(CutParams.from_values(v), n, [g.upper for g in self.geom])
+        self._tuned: tuple[tuple[Any, Callable[[Mapping[str, Any]], Any]], ...] = (
+            (self.att_est, AttitudeParams.from_values), (self.hgt_est, HeightParams.from_values),
+            (self.hor_est, HorizontalParams.from_values),
+            (self.load_medium, lambda values: MediumParams.from_values(values, self.geom)),
+            (self.surface, SurfaceParams.from_values),
+            (self.cut, CutParams.from_values))  # each takes .p = build(v) on a set
         self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
         self.pos_ctl = PositionController(HorizontalGains.from_values(v))
         self.hgt_ctl = HeightController(VerticalGains.from_values(v))
@@ -149,8 +159,8 @@ class Autopilot:
         the cut's parameters and the rotor speed floor are made again from the table."""
         v = self.v
         self.gains.retune(v)
-        for part, cls in self._tuned:
-            part.p = cls.from_values(v)
+        for part, build in self._tuned:
+            part.p = build(v)
         self._w_min_sq = [v["ALLOC_OMEGA_MIN"] ** 2] * len(self.geom)
         self._effectiveness.clear()
 
@@ -311,8 +321,9 @@ class Autopilot:
         capped in place."""
         until, air_side = self._probe_until, self._cut_air_side
         verdict = self.load_medium.latest.wet or (None,) * len(until)
-        cap, probe_s = self.v["omega_max_water_rad_s"], self.v["EST_PROBE_S"]
-        for i, (d, z, lw) in enumerate(zip(depth, in_zone, verdict, strict=True)):
+        probe_s = self.v["EST_PROBE_S"]
+        for i, (d, z, lw, cap) in enumerate(zip(depth, in_zone, verdict, self._w_water,
+                                                strict=True)):
             if z:
                 if until[i] != math.inf:  # it enters its zone: from the air, going down?
                     air_side[i] = d <= 0.0 and sinking
@@ -328,14 +339,12 @@ class Autopilot:
     def _allocate(self, wrench: Wrench, rho: list[float], w_max: list[float]) -> Allocation:
         """Rotor speeds for the wrench: each rotor's effectiveness in its medium (rho, kg/m^3),
         then the allocation within the speed bounds (w_max, rad/s)."""
-        v = self.v
         key = tuple(rho)
         eff = self._effectiveness.get(key)
         if eff is None:  # one per set of media met (2^n at most), made again on a set
-            eff = self._effectiveness[key] = effectiveness(self.geom, v["k_t_m4"], v["k_q_m5"],
-                                                           rho)
+            eff = self._effectiveness[key] = effectiveness(self.geom, rho)
         return self.allocator.allocate(eff, wrench, self._w_min_sq, [w * w for w in w_max],
-                                       v["ALLOC_ITER"])
+                                       self.v["ALLOC_ITER"])
 
     def _control(self, imu: ImuFrame, dt: float, att: AttitudeEstimate, hgt: HeightEstimate,
                  st: VehicleState, ready: bool, allocator: AllocateStage) -> TickOutput:
@@ -425,8 +434,8 @@ class Autopilot:
         self.wet = wet
         rho = [v["rho_water_kg_m3"] if w else v["rho_air_kg_m3"] for w in wet]
         cut = self.cut.update(imu.time_s, depth, [-hgt.climb_m_s] * n)
-        w_max = [(v["omega_max_water_rad_s"] if w else v["omega_max_air_rad_s"]) * s
-                 for w, s in zip(wet, cut.scale, strict=True)]
+        w_max = [(ww if w else wa) * s for w, s, wa, ww in zip(wet, cut.scale, self._w_air,
+                                                             self._w_water, strict=True)]
         self._probe_media(imu.time_s, depth, cut.in_zone, hgt.climb_m_s < 0.0, w_max)
 
         # collective thrust: weight less buoyancy, plus the demanded acceleration, along the tilt
@@ -450,9 +459,17 @@ class Autopilot:
         # the rotor speeds, and the horizontal thrust they make (for dead reckoning)
         out = allocator(Wrench(thrust, *torque), rho, w_max)
         self._sat = out.saturation
-        total = sum(v["k_t_m4"] * r * w * w for r, w in zip(rho, out.omega_rad_s, strict=True))
         r00, r01, r02, r10, r11, r12, _, _, _ = rot
-        self._thrust_ne_n = (-r02 * total, -r12 * total)
-        wmax_air = v["omega_max_air_rad_s"]
-        return TickOutput(tuple(w / wmax_air for w in out.omega_rad_s), True, hgt.height_m,
-                          depth, cut.scale, out.saturation, c.mode.name)
+        if self._axes is None:  # every rotor pushes along body up
+            total = sum(k * r * w * w for k, r, w in zip(self._k_t, rho, out.omega_rad_s,
+                                                         strict=True))
+            self._thrust_ne_n = (-r02 * total, -r12 * total)
+        else:  # the rotors' force in body axes, turned to north and east
+            rw2 = [r * w * w for r, w in zip(rho, out.omega_rad_s, strict=True)]
+            fx = sum(a[0] * q for a, q in zip(self._axes, rw2, strict=True))
+            fy = sum(a[1] * q for a, q in zip(self._axes, rw2, strict=True))
+            fz = sum(a[2] * q for a, q in zip(self._axes, rw2, strict=True))
+            self._thrust_ne_n = (r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz)
+        return TickOutput(tuple(w / f for w, f in zip(out.omega_rad_s, self._full_scale,
+                                                        strict=True)),
+                          True, hgt.height_m, depth, cut.scale, out.saturation, c.mode.name)

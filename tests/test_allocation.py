@@ -11,7 +11,7 @@ import pytest
 import params
 from autopilot.mixing.allocation import Allocator, Wrench, allocate
 from autopilot.mixing.effectiveness import effectiveness
-from autopilot.mixing.geometry import x8_geometry
+from autopilot.mixing.geometry import geometry
 from tests.helpers.allocation_corpus import load as load_corpus
 
 # one worker replays the corpus for the module (a replay is 2-3 s of CPU)
@@ -21,7 +21,7 @@ V = {name: d.value for name, d in params.load("vehicle").items()}
 KT, KQ = V["k_t_m4"], V["k_q_m5"]
 RHO_A, RHO_W = V["rho_air_kg_m3"], V["rho_water_kg_m3"]
 W_AIR, W_WATER = V["omega_max_air_rad_s"], V["omega_max_water_rad_s"]
-GEOM = x8_geometry()
+GEOM = geometry()
 WEIGHT = V["mass_kg"] * V["g_air_m_s2"]
 A = 0.3 / math.sqrt(2)  # arm length d at 45 degrees
 
@@ -41,7 +41,7 @@ def hand_x8(rho: list[float]) -> list[list[float]]:
 @pytest.mark.parametrize("rho", [[RHO_A] * 8, [RHO_W] * 8, [RHO_A] * 4 + [RHO_W] * 4],
                          ids=["air", "water", "lower_wet"])
 def test_effectiveness_matches_the_hand_computed_x8(rho):
-    eff = effectiveness(GEOM, KT, KQ, rho)
+    eff = effectiveness(GEOM, rho)
     for got, want in zip(eff.rows(), hand_x8(rho), strict=True):
         assert got == pytest.approx(want, rel=1e-12, abs=1e-18)
 
@@ -51,14 +51,14 @@ def bounds(wmax: list[float], wmin: float = 0.0):
 
 
 def test_hover_in_air_is_table_i():
-    eff = effectiveness(GEOM, KT, KQ, [RHO_A] * 8)
+    eff = effectiveness(GEOM, [RHO_A] * 8)
     out = allocate(eff, Wrench(WEIGHT, 0.0, 0.0, 0.0), *bounds([W_AIR] * 8))
     assert out.omega_rad_s == pytest.approx([386.5] * 8, abs=0.05)
     assert not out.saturation.any
 
 
 def test_water_needs_816_times_less_omega_squared():
-    eff = effectiveness(GEOM, KT, KQ, [RHO_W] * 8)
+    eff = effectiveness(GEOM, [RHO_W] * 8)
     out = allocate(eff, Wrench(0.70, 0.0, 0.0, 0.0), *bounds([W_WATER] * 8))
     assert out.omega_rad_s == pytest.approx([math.sqrt(0.70 / 8 / (KT * RHO_W))] * 8, rel=1e-6)
 
@@ -66,7 +66,7 @@ def test_water_needs_816_times_less_omega_squared():
 def test_mixed_media_and_a_cut_layer_still_meet_the_demand():
     demand = Wrench(WEIGHT, 0.3, -0.2, 0.05)
     rho = [RHO_A] * 4 + [RHO_W] * 4
-    eff = effectiveness(GEOM, KT, KQ, rho)
+    eff = effectiveness(GEOM, rho)
     wmax = [W_AIR] * 4 + [W_WATER] * 4
     out = allocate(eff, demand, *bounds(wmax))
     assert not out.saturation.any
@@ -82,7 +82,7 @@ def test_mixed_media_and_a_cut_layer_still_meet_the_demand():
 
 
 def test_yaw_gives_first_then_thrust_then_roll_pitch():
-    eff = effectiveness(GEOM, KT, KQ, [RHO_A] * 8)
+    eff = effectiveness(GEOM, [RHO_A] * 8)
     lo, hi = bounds([W_AIR] * 8)
     # far too much yaw: thrust, roll and pitch are met, yaw is cut back but not to zero
     out = allocate(eff, Wrench(WEIGHT, 0.5, 0.5, 50.0), lo, hi)
@@ -112,7 +112,7 @@ def test_every_reachable_demand_is_met_exactly():
              ([RHO_A] * 7 + [RHO_W], [W_AIR] * 7 + [W_WATER]),
              ([RHO_A] * 8, [0.0] * 4 + [W_AIR] * 4)]
     for rho, wmax in cases:
-        eff = effectiveness(GEOM, KT, KQ, rho)
+        eff = effectiveness(GEOM, rho)
         lo, hi = bounds(wmax)
         for _ in range(150):
             u = [rng.uniform(0.0, h) for h in hi]
@@ -127,7 +127,7 @@ def test_every_reachable_demand_is_met_exactly():
 
 
 def test_zero_yaw_with_few_rotors_and_non_finite_demands():
-    eff = effectiveness(GEOM, KT, KQ, [RHO_A] * 8)
+    eff = effectiveness(GEOM, [RHO_A] * 8)
     lo, hi = bounds([W_AIR] * 3 + [0.0] * 5)  # three rotors left
     out = allocate(eff, Wrench(WEIGHT, 0.0, 0.0, 0.0), lo, hi)  # must not raise
     assert all(w == 0.0 for w in out.omega_rad_s[3:])
@@ -136,7 +136,7 @@ def test_zero_yaw_with_few_rotors_and_non_finite_demands():
 
 
 def test_under_water_roll_priority_keeps_the_yaw_that_fits():
-    eff = effectiveness(GEOM, KT, KQ, [RHO_W] * 8)
+    eff = effectiveness(GEOM, [RHO_W] * 8)
     lo, hi = bounds([W_WATER] * 8)
     out = allocate(eff, Wrench(0.70, 0.5, 0.0, 0.01), lo, hi)
     assert out.achieved.roll_nm == pytest.approx(0.5, abs=1e-6)

@@ -3,11 +3,11 @@
 import pytest
 
 import params
-from autopilot.mixing.geometry import x8_geometry
+from autopilot.mixing.geometry import geometry
 from autopilot.transition import CutParams, InterfaceCut
 
 P = CutParams.from_values({n: d.value for n, d in params.load("autopilot").items()})
-GEOM = x8_geometry()
+GEOM = geometry()
 DT = 0.0025
 
 

@@ -14,12 +14,19 @@ rotor in steady state (all of it load), a wet one whatever it does (water's load
 inertia), a rotor plunged at air speed (from the second report on: the load both brakes it and
 holds the current at the limit). Otherwise, and below a minimum speed, it says nothing and the
 autopilot goes by the medium it expects from the estimated pose and rotor geometry.
+
+Each rotor is judged with its own type's constants. The minimum speed is EST_WET_OMEGA for
+the vehicle's declared rotor; for another type it is the speed where the current that tells
+the media apart (its load at EST_WET_RHO) is the declared rotor's at EST_WET_OMEGA: a small
+water thruster's load in air, or an air propeller's in water held to a crawl, is too little
+current to tell anything, and those rotors go by their depth.
 Pure: times are arguments.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,11 +45,29 @@ class MediumParams:
     omega_min: float  # below this speed (rad/s) the load says nothing
     rho_split: float  # above this density (kg/m^3) the rotor is wet
     conf: float  # the load's least share of |motor torque| + |inertia torque| to say anything
+    # per rotor (motor order): its type's (kt, kq, inertia, omega_min); () every rotor as above
+    rotors: tuple[tuple[float, float, float, float], ...] = ()
 
     @classmethod
-    def from_values(cls, v: Mapping[str, Any]) -> MediumParams:
-        return cls(v["motor_ke_v_s_rad"], v["k_q_m5"], v["rotor_inertia_kg_m2"],
-                   v["EST_WET_OMEGA"], v["EST_WET_RHO"], v["EST_WET_CONF"])
+    def from_values(cls, v: Mapping[str, Any], geometry: Sequence[Any] | None = None
+                    ) -> MediumParams:
+        """From the declared values; with the geometry (autopilot.mixing.geometry), each
+        rotor's type's constants and its minimum speed."""
+        kt, kq, w_min = v["motor_ke_v_s_rad"], v["k_q_m5"], v["EST_WET_OMEGA"]
+        rotors = () if geometry is None else tuple(
+            (g.motor_ke_v_s_rad, g.k_q_m5, g.rotor_inertia_kg_m2,
+             omega_min(w_min, kq / kt, g.k_q_m5 / g.motor_ke_v_s_rad)) for g in geometry)
+        return cls(kt, kq, v["rotor_inertia_kg_m2"], w_min, v["EST_WET_RHO"],
+                   v["EST_WET_CONF"], rotors)
+
+
+def omega_min(w_min: float, amps_per_load: float, rotor_amps_per_load: float) -> float:
+    """The least speed at which a rotor's load tells its medium: w_min for the declared rotor
+    (its K_Q / K_t is amps_per_load's), and for another where its current at a load of one
+    density equals the declared rotor's at w_min (K_Q omega^2 / K_t alike)."""
+    if rotor_amps_per_load == amps_per_load:
+        return w_min
+    return w_min * math.sqrt(amps_per_load / rotor_amps_per_load)
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,17 +99,19 @@ class RotorLoadMedium:
             self.latest = LoadMedium(unknown, unknown)
             return self.latest
         dt = esc.time_s - last.time_s
-        for w, cur, w0, cur0 in zip(esc.omega_rad_s, esc.current_a, last.omega_rad_s,
-                                    last.current_a, strict=True):
-            torque = p.kt * 0.5 * (cur + cur0)
-            inertial = p.inertia * (w - w0) / dt
+        per = p.rotors or ((p.kt, p.kq, p.inertia, p.omega_min),) * len(esc.omega_rad_s)
+        for (kt, kq, inertia, w_min), w, cur, w0, cur0 in zip(
+                per, esc.omega_rad_s, esc.current_a, last.omega_rad_s, last.current_a,
+                strict=True):
+            torque = kt * 0.5 * (cur + cur0)
+            inertial = inertia * (w - w0) / dt
             load = torque - inertial
-            if (w < p.omega_min or load < p.conf * (abs(torque) + abs(inertial))
+            if (w < w_min or load < p.conf * (abs(torque) + abs(inertial))
                     or abs(cur - cur0) > p.conf * (abs(cur) + abs(cur0))):
                 rho.append(None)  # too slow to tell, or the load lost in a transient
                 wet.append(None)
                 continue
-            r = load / (p.kq * 0.5 * (w * w + w0 * w0))
+            r = load / (kq * 0.5 * (w * w + w0 * w0))
             rho.append(r)
             wet.append(r > p.rho_split)
         t = esc.time_s

@@ -4,7 +4,8 @@ autopilot's estimate and state (never from the sim's truth), on the sim clock.
 Rates follow PX4's and ArduPilot's defaults for a GCS link; SET_MESSAGE_INTERVAL changes one
 (by message id), REQUEST_DATA_STREAM all of them (MAVProxy sends it). The medium and each
 rotor's wet state go as NAMED_VALUE_INT `MEDIUM` (0 air, 1 crossing, 2 water) and `WET` (bit i
-set: rotor i in water, motor order).
+set: motor i + 1 in water); SERVO_OUTPUT_RAW gives motors 1 to 16 as servo1..16 (0 past the
+vehicle's rotor count).
 """
 
 from __future__ import annotations
@@ -160,8 +161,8 @@ def battery(ap: Autopilot) -> list:
 
 def servo_output(ap: Autopilot) -> list:
     out = ap.last_output
-    cmds = [0.0] * 8 if out is None else list(out.commands[:8])
-    pwm = [round(1000 + 1000 * max(0.0, min(1.0, x))) for x in cmds]
+    cmds = [0.0] * len(ap.geom) if out is None else out.commands
+    pwm = [round(1000 + 1000 * max(0.0, min(1.0, x))) for x in cmds[:16]]  # servo1..16
     pwm += [0] * (16 - len(pwm))
     t = 0 if ap.state is None else int(ap.state.time_s * 1e6) & 0xFFFFFFFF
     return [mavlink.MAVLink_servo_output_raw_message(t, 0, *pwm)]

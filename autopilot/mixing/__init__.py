@@ -1,2 +1,2 @@
-"""Geometry -> effectiveness -> allocation for the dual coaxial X8, rebuilt per tick from each
-rotor's medium."""
+"""Geometry -> effectiveness -> allocation for the vehicle file's rotor table, rebuilt per tick
+from each rotor's medium."""
