@@ -37,6 +37,15 @@ OK = Reply(True)
 IDLE = Nav()  # disarmed, or armed on the ground before a takeoff: rotors stopped
 # the modes with requests of their own: the mission, the target, the depth
 AUTO, GUIDED, DIVE = mode("AUTO"), mode("GUIDED"), mode("DIVE")
+# the media a mode flies in, where its registry's (where it may be entered) do not say: a
+# dive goes under water, a breach through to the air, a return to the pad; AUTO and GUIDED go
+# where their targets are (checked per item and per target)
+FLIES_IN = {"DIVE": (WATER,), "BREACH": (WATER, AIR), "RTL": (AIR,), "AUTO": (), "GUIDED": ()}
+
+
+def flies_in(info: ModeInfo) -> tuple[str, ...]:
+    """The media the mode flies in (a vehicle that cannot fly in one is refused it)."""
+    return FLIES_IN.get(info.name, tuple(sorted(info.media)))
 
 
 class Commander:
@@ -69,6 +78,8 @@ class Commander:
         self.checks = checks  # the autopilot's sensor checks (None: only the estimator's)
         self.fs_mode: str | None = None  # the mode the last failsafe switched to
         self._pilot: PilotInput | None = None
+        # where the vehicle's rotors cannot fly it (medium -> why): refused there
+        self.lacking = prearm.lacking_media(self.params.vehicle)
 
     @property
     def dive_depth_m(self) -> float:
@@ -245,6 +256,9 @@ class Commander:
         if medium not in info.media:
             where = "under water" if medium == WATER else "in the air"
             return Reply(False, f"{info.name}: not available {where}")
+        for need in flies_in(info):
+            if need in self.lacking:
+                return Reply(False, f"{info.name}: {self.lacking[need]}")
         if info is AUTO and not self.mission.items:
             return Reply(False, "AUTO: no mission loaded")
         if info is AUTO and (why := prearm.mission_failures(self.mission, self.site, self.v)):
@@ -274,6 +288,8 @@ class Commander:
             return Reply(False, "Takeoff: altitude must be 0.3 to 100 m above the surface")
         if (why := prearm.outside_fences(height_m, self.v)) is not None:
             return Reply(False, f"Takeoff: {why}")
+        if AIR in self.lacking:
+            return Reply(False, f"Takeoff: {self.lacking[AIR]}")
         if not self.armed:
             return Reply(False, "Takeoff: not armed")
         if self.mode is not GUIDED:
@@ -306,6 +322,8 @@ class Commander:
         if height_m < -self.site.max_depth_m:
             return Reply(False, "Goto: below the pool floor")
         if (why := prearm.outside_fences(height_m, self.v)) is not None:
+            return Reply(False, f"Goto: {why}")
+        if (why := self.lacking.get(prearm.medium_of_height(height_m))) is not None:
             return Reply(False, f"Goto: {why}")
         n, e = st.pos_ne_m if math.isnan(north_m) else (north_m, east_m)
         if math.hypot(n, e) > m.MAX_RANGE_M:
@@ -372,12 +390,14 @@ class Commander:
 
     def set_mission(self, mission: m.Mission) -> Reply:
         """Replace the mission (already validated); refused while AUTO flies it, or with an
-        item outside the fences (the first named)."""
+        item outside the fences or in a medium the vehicle cannot fly in (the first named)."""
         if self.mode is AUTO and self.armed and not self.landed:
             return Reply(False, "Mission: AUTO is flying the current one; change mode first")
-        if outside := prearm.mission_fence_failures(mission, self.site, self.v):
-            more = f" (and {len(outside) - 1} more)" if len(outside) > 1 else ""
-            return Reply(False, f"Mission: {outside[0]}{more}")
+        for failed in (prearm.mission_fence_failures(mission, self.site, self.v),
+                       prearm.mission_medium_failures(mission, self.site, self.lacking)):
+            if failed:
+                more = f" (and {len(failed) - 1} more)" if len(failed) > 1 else ""
+                return Reply(False, f"Mission: {failed[0]}{more}")
         self.mission, self.mission_seq, self.runner = mission, 0, None
         return OK
 

@@ -3,7 +3,9 @@
 sensor_failures looks at a SensorSnapshot (the loop's last sensor frame, GPS fix, estimate,
 battery and failsafes); param_failures at parameter values that contradict each other;
 mission_failures at a mission AUTO would fly beyond the fences. RUN_PREARM_CHECKS reports them
-all; an arming is refused with the first.
+all; an arming is refused with the first. lacking_media says in which medium the vehicle's
+rotors cannot fly it (vehicles.authority); the commander refuses the modes, targets and
+mission items there (mission_medium_failures).
 """
 
 from __future__ import annotations
@@ -16,10 +18,13 @@ from typing import Any
 from autopilot import failsafe as fs
 from autopilot.messages import GpsFix, ImuFrame
 from hauv import mission as m
+from hauv.media import AIR, WATER
 
 GYRO_RANGE_RAD_S = 34.9  # 2000 deg/s: a reading there is a saturated or broken gyro
 ACCEL_RANGE_M_S2 = 156.9  # 16 g
 MAG_GAUSS = (0.15, 1.0)
+NO_TORQUE = 1e-6  # a torque (N m) under this share of the thrust (N) times a metre is none
+WHERE = {AIR: "in the air", WATER: "under water"}
 
 
 @dataclass(frozen=True, slots=True)
@@ -132,3 +137,50 @@ def mission_failures(mission: m.Mission, site: m.Site, v: Mapping[str, Any]) -> 
     if not mission.items:
         return ["AUTO has no mission"]
     return mission_fence_failures(mission, site, v)
+
+
+def lacking_media(vehicle: Any) -> dict[str, str]:
+    """The media (air, water) where the vehicle (vehicles.Vehicle) cannot fly, each with why:
+    every rotor at its limit there does not lift its net weight (vehicles.authority's hover
+    fraction of 1 or more), or makes no torque one way about an axis."""
+    from vehicles.authority import authority
+
+    out = {}
+    for medium in (AIR, WATER):
+        a = authority(vehicle, medium)
+        where = WHERE[medium]
+        if not a.hover_fraction < 1.0:
+            out[medium] = (f"the vehicle cannot hold its height {where}: its rotors at their "
+                           f"limits there lift {1.0 / a.hover_fraction:.0%} of its net weight")
+            continue
+        none = [axis for axis, t in (("roll", a.roll_nm), ("pitch", a.pitch_nm),
+                                     ("yaw", a.yaw_nm)) if t <= NO_TORQUE * a.thrust_n]
+        if none:
+            out[medium] = (f"the vehicle cannot command {' or '.join(none)} {where}: its "
+                           "rotors make no such torque there")
+    return out
+
+
+def medium_of_height(height_m: float) -> str:
+    """The medium a target height (m above the surface; < 0 a depth) is in."""
+    return WATER if height_m < 0.0 else AIR
+
+
+def mission_medium_failures(mission: m.Mission, site: m.Site, lacking: Mapping[str, str]
+                            ) -> list[str]:
+    """Every item of the mission whose leg is flown in a medium the vehicle cannot fly in
+    (lacking: lacking_media's), by its wire number: a target's height decides, a takeoff,
+    landing and return to launch are in the air."""
+    if not lacking:
+        return []
+    out = []
+    for seq, item in enumerate(mission.items):
+        if item.command in (m.NAV_TAKEOFF, m.NAV_LAND, m.NAV_RETURN_TO_LAUNCH):
+            medium = AIR
+        elif item.command in m.POSITIONAL and not m.is_here(item):
+            medium = medium_of_height(m.local_target(item, site)[2])
+        else:
+            continue
+        if medium in lacking:
+            out.append(f"mission item {seq + mission.wire_offset}: {lacking[medium]}")
+    return out
