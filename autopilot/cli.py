@@ -69,6 +69,11 @@ def parser() -> argparse.ArgumentParser:
                          "signed commands, modes, parameter sets, mission writes and pilot "
                          "input are refused (heartbeats, reads and REQUEST_MESSAGE still "
                          "answered)")
+    ap.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                    help="the vehicle: a shipped one by name (vehicles/NAME.yaml) or a vehicle "
+                         "file, as hauv-sim's --vehicle (default: naviator); its rotor table "
+                         "is the mixer's, its values the vehicle parameters', and its "
+                         "autopilot: defaults go under --params")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of params/autopilot.yaml (or any declared name)")
     ap.add_argument("--world", default=None, metavar="FILE",
@@ -175,6 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     t0_s = time.monotonic()  # the simulator's wait counts from here, imports included
     args = parser().parse_args(sys.argv[1:] if argv is None else argv)
     import params
+    import vehicles
     from autopilot import paramtable
     from autopilot.link.gcs_link import GcsLink, parse_udp
     from autopilot.link.sim_link import SimLink, parse_udpin
@@ -213,13 +219,15 @@ def main(argv: list[str] | None = None) -> int:
                          else {})
         overrides.update(params.load_file(args.params, paramtable.FILES) if args.params
                          else {})
+        vehicle = vehicles.load(args.vehicle)  # FILE:LINE: reason, before anything binds
         try:
             state = StateDir(args.state_dir) if args.state_dir else None
         except OSError as exc:
             raise ValueError(f"--state-dir {args.state_dir}: cannot use: "
                              f"{exc.strerror}") from None
         saved = state.load_params() if state else {}
-        ap = Autopilot(paramtable.load(overrides, saved), ground_truth=args.ground_truth)
+        ap = Autopilot(paramtable.load(overrides, saved, vehicle),
+                       ground_truth=args.ground_truth)
         if args.height is not None:  # refused now, not after the wait for a simulator
             h = args.height
             why = (outside_fences(h, ap.v)
