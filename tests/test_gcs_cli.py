@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-import params
+from autopilot import paramtable
 from gcs import cli as gcs_cli
 from hauv import mission as msn
 from hauv import missionfile as mf
@@ -243,7 +243,7 @@ def test_params_set_get_save_load(sitl, tmp_path):
     assert len(listed) == 6 and all(x.startswith("CUT_") for x in listed)
     for ext in (".parm", ".params"):
         saved = tmp_path / f"p{ext}"
-        n = len(params.load("autopilot"))
+        n = len(paramtable.load())  # the autopilot's and the read-only CA_ROTOR_COUNT
         assert f"saved {n} parameters" in ok(gcs(sitl, "param", "save", str(saved)))
         ok(gcs(sitl, "param", "set", "HGT_KP", "1.2"))
         assert "1 changed" in ok(gcs(sitl, "param", "load", str(saved)))

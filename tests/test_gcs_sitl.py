@@ -8,7 +8,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import development as mav
 
-import params
+from autopilot import paramtable
 from autopilot.loop import load_values
 from hauv import mission as msn
 from hauv.modes import MODES
@@ -57,7 +57,7 @@ def test_qgc_connect_sequence_is_answered_step_by_step(sitl):
     assert {m.mode_name: m.custom_mode for m in modes} == {m.name: m.number for m in MODES}
     assert all(m.number_modes == len(MODES) for m in modes)
 
-    n = len(params.load("autopilot"))
+    n = len(paramtable.load())  # the autopilot's and the read-only CA_ROTOR_COUNT
     gcs.conn.mav.param_request_list_send(1, 1)
     gcs.wait(lambda: len({p.param_index for p in gcs.all["PARAM_VALUE"]}) == n, 10,
              "every parameter")

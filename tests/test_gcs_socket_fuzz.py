@@ -52,6 +52,7 @@ from pymavlink.dialects.v10 import development as mav1
 from pymavlink.dialects.v20 import development as mav2
 
 import params
+from autopilot import paramtable
 from autopilot.link import telemetry
 from autopilot.loop import load_values
 from hauv import mission as msn
@@ -96,6 +97,7 @@ HOME_E7 = (round(HOME[0] * 1e7), round(HOME[1] * 1e7))
 SURFACE_AMSL_M = V["surface_alt_amsl_m"]
 DECLS = params.load("autopilot")  # what the GCS port serves (no --params, no state dir)
 UPPER_NAMES = {n.upper() for n in DECLS}
+N_PARAMS = len(paramtable.load())  # with the read-only CA_ROTOR_COUNT
 
 _CMD = mav2.enums["MAV_CMD"]
 DEFINED_CMDS = {c for c, e in _CMD.items() if not e.name.endswith("ENUM_END")}
@@ -785,7 +787,7 @@ class Hostile(Garbage):
         if r.random() < 0.2:
             return self.pack(mav2.MAVLink_param_request_list_message(ts, tc))
         name = r.choice([self.garbage_name(), r.choice(sorted(DECLS)).encode(), b""])
-        index = r.choice([-1, -2, 0, 5, len(DECLS) - 1, len(DECLS), 32767, -32768,
+        index = r.choice([-1, -2, 0, 5, N_PARAMS - 1, N_PARAMS, 32767, -32768,
                           r.randint(-32768, 32767)])
         return self.pack(mav2.MAVLink_param_request_read_message(ts, tc, name, index))
 

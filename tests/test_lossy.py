@@ -7,7 +7,7 @@ import struct
 
 import pytest
 
-import params
+from autopilot import paramtable
 from gcs.client import Vehicle
 from hauv import mission as msn
 from tests.helpers.lossyproxy import LossyProxy
@@ -30,7 +30,7 @@ def test_mission_and_params_survive_a_lossy_link(tmp_path):
         v = Vehicle(f"udpout:127.0.0.1:{proxy.port}", timeout_s=30.0)
         v.connect()
         names = [p.name for p in v.params()]
-        n = len(params.load("autopilot"))
+        n = len(paramtable.load())  # the autopilot's and the read-only CA_ROTOR_COUNT
         assert len(names) == n and len(set(names)) == n
         lat, lon, alt = v.origin()
         site = msn.Site(lat, lon, alt)

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 import missions
-import params
+from autopilot import paramtable
 from autopilot.loop import load_values
 from hauv import mission as msn
 from hauv import missionfile as mf
@@ -53,7 +53,7 @@ def test_mavproxy_params_mission_modes_and_arming(tmp_path):
                     f"--master=udpin:127.0.0.1:{sitl.ports.gcs}", "--nowait",
                     f"--state-basedir={tmp_path}"], cwd=tmp_path)
         mp.expect(r"Detected vehicle 1:1", 30)
-        n = len(params.load("autopilot"))
+        n = len(paramtable.load())  # the autopilot's and the read-only CA_ROTOR_COUNT
         mp.expect(rf"Received {n} parameters", 30)
         mp.send("param set HGT_KP 1.25")
         until(mp, "param show HGT_KP", r"HGT_KP\s+1\.25\b")  # once the echo has come
