@@ -14,6 +14,8 @@ from hauv.lifetime import end_with_parent, orphaned
 from hauv.ports import API_BASE, GCS_BASE, HOST, SIM_BASE, STRIDE
 from params import ParamError
 
+SIM_GONE_S = 0.2  # --auto, the mission flown: no frame for this long (wall s) ends the run,
+# before the simulator-link failsafe (FS_SIM_TIMEOUT_S, 0.3 s) would say the link is lost
 SIM_TIMEOUT_S = 20.0  # --height and --auto: no simulator within this much wall time is an error
 
 
@@ -130,21 +132,56 @@ class StartUp:
     """What the command line asked for, done on the first tick the pre-arm checks pass (or,
     WAIT_S after the first frame in wall time or after the estimator is ready in sim time,
     whichever comes first, refused with the reason); and the commander's messages printed as
-    they come. clock: monotonic wall seconds."""
+    they come. With --auto, the run ends (`ended`, and `on_end` is called) once the mission
+    has flown and the vehicle disarmed: END_S of sim time later, or as soon as the simulator
+    stops (`sim_gone`: a simulator run with --stop-on-disarm ends first). clock: monotonic
+    wall seconds."""
 
     WAIT_S = 20.0
+    END_S = 2.0  # sim s after the disarm: the ground stations see the vehicle disarmed
 
     def __init__(self, ap, height_m: float | None, auto: bool,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic,
+                 on_end: Callable[[], None] = lambda: None) -> None:
         self.ap, self.height_m, self.auto, self.clock = ap, height_m, auto, clock
+        self.on_end = on_end
         self.done = height_m is None and not auto
+        self.ended = False
+        self._flew = False
+        self.disarmed_s: float | None = None  # sim s of the disarm that ended the mission
         self._ready_s: float | None = None
         self._first_wall_s: float | None = None
         self._ticks = 0
         ap.commander.listeners.append(self.say)
 
+    @property
+    def completed(self) -> bool:
+        c = self.ap.commander
+        return bool(c.mission) and c.mission_seq >= len(c.mission)
+
+    def sim_gone(self) -> None:
+        """The simulator has stopped sending frames: after the mission's disarm, the end."""
+        if self.disarmed_s is not None:
+            self._end()
+
+    def _end(self) -> None:
+        if not self.ended:
+            self.ended = True
+            self.say(("mission complete" if self.completed else "mission not completed")
+                     + ", disarmed: --auto ends here")
+            self.on_end()
+
     def __call__(self, _out) -> None:
         c, st = self.ap.commander, self.ap.state
+        if self.auto and self.done and st is not None:
+            if c.armed:
+                self._flew, self.disarmed_s = True, None
+            elif self._flew:
+                if self.disarmed_s is None:
+                    self.disarmed_s = st.time_s
+                elif st.time_s - self.disarmed_s >= self.END_S:
+                    self._end()
+            return
         if self.done or st is None:
             return
         if self._first_wall_s is None:
@@ -259,7 +296,8 @@ def main(argv: list[str] | None = None) -> int:
         except OSError as exc:
             raise ValueError(f"cannot listen for the simulator on {sim_url}: "
                              f"{exc.strerror}") from None
-        link.after_tick.append(StartUp(ap, args.height, args.auto))
+        start = StartUp(ap, args.height, args.auto, on_end=lambda: link.stop())
+        link.after_tick.append(start)
         try:
             gcs = GcsLink(ap, outs, gcs_at, state=state, key=key)
         except OSError as exc:
@@ -288,6 +326,9 @@ def main(argv: list[str] | None = None) -> int:
         gcs.wall()
         if orphaned(args.parent):  # where the kernel does not tell (not Linux)
             link.stop()
+        if start.disarmed_s is not None and link.last_frame_wall is not None \
+                and time.monotonic() - link.last_frame_wall > SIM_GONE_S:
+            start.sim_gone()
         if (said := wait(time.monotonic(), link.last_frame_wall is not None)) is not None:
             print(f"hauv-autopilot: {said}", file=sys.stderr, flush=True)
             if wait.gave_up:
@@ -313,6 +354,8 @@ def main(argv: list[str] | None = None) -> int:
           f"mode={c.mode.name} armed={int(c.armed)} "
           f"mission={c.mission_seq}/{len(c.mission)}",
           file=sys.stderr, flush=True)
+    if start.ended:  # --auto: 0 only if the mission completed, as hauv-sitl --auto
+        return 0 if start.completed else 1
     return 0
 
 
