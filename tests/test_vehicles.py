@@ -163,3 +163,17 @@ def test_overrides_are_set_before_the_rotors_are_resolved(tmp_path):
                        match=r"mass_kgg: no such vehicle declaration; did you mean mass_kg\?; "
                              r"arm_length_m: -1.0 m is outside"):
         vehicles.load(overrides={"mass_kgg": 1.0, "arm_length_m": -1})
+
+
+def test_a_name_another_parameter_file_declares_says_where_it_goes(tmp_path):
+    f = tmp_path / "v.yaml"
+    for text, said in (("water_depth_m: 3\n", r"v\.yaml:1: water_depth_m: not a declared "
+                        r"parameter of params/vehicle\.yaml \(params/world\.yaml declares it: "
+                        r"give it in a --world file\)"),
+                       ("HGT_KP: 1.0\n", r"HGT_KP: not a declared parameter of params/vehicle"
+                        r"\.yaml \(params/autopilot\.yaml declares it: give it under autopilot:"),
+                       ("mass_kg: 2.1\nsite: {home_lat_deg: 10.0}\n",
+                        r"v\.yaml:2: site: a group of params/world\.yaml \(home_lat_deg\)")):
+        f.write_text(text)
+        with pytest.raises(vehicles.VehicleError, match=said):
+            vehicles.load(f)

@@ -355,6 +355,21 @@ def _layered(rotors: list[Rotor]) -> list[Rotor]:
     return out
 
 
+def _declared_elsewhere(key: str, body: Any) -> str | None:
+    """Why a top-level key that another parameter file declares (a name or a group of
+    params/world.yaml or params/autopilot.yaml) is not the vehicle's, or None."""
+    hint = {"world": "give it in a --world file", "autopilot": "give it under autopilot:"}
+    for name in ("world", "autopilot"):
+        decls = params.load(name)
+        if key in decls:
+            return (f"{key}: not a declared parameter of params/vehicle.yaml "
+                    f"(params/{name}.yaml declares it: {hint[name]})")
+        if isinstance(body, dict) and key in {d.group for d in decls.values()}:
+            return (f"{key}: a group of params/{name}.yaml ({', '.join(map(str, body))}), "
+                    f"not of params/vehicle.yaml: {hint[name]}")
+    return None
+
+
 def _resolve(p: Path, seen: tuple[str, ...]) -> tuple[_File, dict[str, params.Declaration],
                                                       dict[str, dict[str, Any]], Any, _File,
                                                       dict[str, Any], tuple[str, ...]]:
@@ -366,6 +381,8 @@ def _resolve(p: Path, seen: tuple[str, ...]) -> tuple[_File, dict[str, params.De
     groups = {d.group for d in decls_known.values()}
     for k in sorted(unknown):
         if k not in decls_known and k not in groups:
+            if (elsewhere := _declared_elsewhere(k, f.doc[k])) is not None:
+                raise f.err(elsewhere, k)
             raise f.err(f"{k}: not a vehicle field nor declaration (fields: "
                         f"{', '.join(sorted(_TOP))})"
                         + params.did_you_mean(k, sorted(_TOP | set(decls_known) | groups)), k)
