@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
+import vehicles
 from hauv.lifetime import end_with_parent
 from hauv.ports import HOST, SIM_BASE
 from params import ParamError
@@ -66,11 +67,13 @@ SEED_MAX = 2 ** 32 - 1  # numpy's generators take no negative seed
 def parser() -> argparse.ArgumentParser:
     ap = _Parser(
         prog="hauv-sim",
-        description="Hybrid air-water octo-quad physics on PX4's HIL MAVLink link. Sends "
+        description="Hybrid air-water multirotor physics on PX4's HIL MAVLink link, built "
+                    "from a vehicle file (the paper's octo-quad by default). Sends "
                     "HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION, DEBUG_FLOAT_ARRAY 'ESC' (rotor "
                     "speed and current) and BATTERY_STATUS to the autopilot; takes "
-                    "HIL_ACTUATOR_CONTROLS (controls[0..7] = rotor speed / 773.1 rad/s, applied "
-                    "while mode has the armed flag). 'hauv-sim bench' runs the benchmark.")
+                    "HIL_ACTUATOR_CONTROLS (controls[0..n-1] = each rotor's speed over its "
+                    "type's full scale, the naviator's 773.1 rad/s, applied while mode has the "
+                    "armed flag). 'hauv-sim bench' runs the benchmark.")
     ap.add_argument("--autopilot", type=_hostport, default=(HOST, SIM_BASE), metavar="HOST:PORT",
                     help="where the autopilot listens for HIL messages (default "
                          f"{HOST}:{SIM_BASE})")
@@ -96,8 +99,11 @@ def parser() -> argparse.ArgumentParser:
                     help=f"sensor noise seed, 0 to {SEED_MAX} (default 0)")
     ap.add_argument("--world", default=None, metavar="FILE",
                     help="YAML overrides of params/world.yaml (any declared name: value)")
-    ap.add_argument("--vehicle", default=None, metavar="FILE",
-                    help="YAML overrides of params/vehicle.yaml")
+    ap.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                    help="the vehicle: a shipped one (" + ", ".join(vehicles.names())
+                         + f"; default {vehicles.DEFAULT}) or a vehicle file (vehicles/: "
+                           "declarations and a rotor table over a base, or values of "
+                           "params/vehicle.yaml over the default)")
     ap.add_argument("--duration", type=_finite(0.0, 1e9, "duration"), default=None, metavar="S",
                     help="stop after this much sim time (default: run until stopped)")
     ap.add_argument("--truth-rate", type=_finite(0.0, 1e5, "truth-rate"), default=50.0,
@@ -168,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         end_with_parent(args.parent)
     host, port = server.address
     log(f"hauv-sim: {host}:{port} -> autopilot {args.autopilot[0]}:{args.autopilot[1]}, "
+        f"{cfg.vehicle.name if cfg.vehicle else '?'} ({len(sim.model.rotors)} rotors), "
         f"{args.rate:g} Hz, speedup {args.speedup:g}, "
         f"{'lockstep' if not args.no_lockstep else 'free-running'}")
     try:

@@ -8,6 +8,12 @@ model); within the step every RK4 stage recomputes each rotor's height from the 
 its centre, drag, added mass, damping and contact. Far from the surface, deck and floor the
 same physics takes a fast path with per-step sums, which is exact there.
 
+Rotor i (hub r_i, unit thrust axis a_i, spin_z s_i, its own type's K_T, K_Q and inertia), at
+speed w_i in density rho_i: force K_T rho_i w_i^2 a_i, moment r_i x that, the motor's reaction
+torque s_i Q_motor a_i (its drag torque K_Q rho w^2 once steady: a CCW rotor yaws the body
+clockwise) and the gyroscopic torque -w x H of the rotors' angular momentum H = sum I_i w_i
+(-s_i a_i). With every axis body up (most vehicles) the sums run along body z alone.
+
 In a sea with waves or a current (sim.sea) the surface is the local one: a patch, refreshed by
 the simulator every few frames, gives the surface near the vehicle as a plane moving in time,
 so a point at NED depth d and horizontal offset (dn, de) from the patch is under water by
@@ -69,13 +75,40 @@ class RigidBody:
         self.rz = [r.pos_frd_m[2] for r in model.rotors]
         self.spin = [r.spin_z for r in model.rotors]
         self._rotor_xyz = [r.pos_frd_m for r in model.rotors]
+        # per-rotor constants as tuples; K_T and the inertia relative to the first rotor's
+        # (1.0 when they are all the same: the sums then are those of one common K_T)
+        rho_a, rho_w = model.rho_air_kg_m3, model.rho_water_kg_m3
+        kts, inertias = model.rotor_k_t_m4, model.rotor_inertias_kg_m2
+        self._upright = model.upright
+        # upright with one K_T and one inertia (most vehicles): the sums of one common K_T
+        self._uniform = model.upright and len(set(kts)) == 1 and len(set(inertias)) == 1
+        self._kt_rel = tuple(k / kts[0] for k in kts)
+        self._gyro_spin = tuple(r.spin_z * (i / inertias[0])
+                                for r, i in zip(model.rotors, inertias, strict=True))
+        self._i0 = inertias[0]
+        self._ka, self._kw = kts[0] * rho_a, kts[0] * rho_w
+        self._kq = model.rotor_k_q_m5
+        self._bands = model.rotor_band_m
+        # in the surface band: hub, band half-width and width, K_T rho_air, K_T (rho_w - rho_a)
+        self._band_rows = tuple((x, y, z, b, 2.0 * b, k * rho_a, k * (rho_w - rho_a))
+                                for (x, y, z), b, k in zip(self._rotor_xyz, self._bands, kts,
+                                                           strict=True))
+        # a thrust axis off body up: each rotor's axis and r x a
+        self._axes = model.rotor_axis_frd
+        self._arms = tuple((y * az - z * ay, z * ax - x * az, x * ay - y * ax)
+                           for (x, y, z), (ax, ay, az) in zip(self._rotor_xyz, self._axes,
+                                                              strict=True))
+        self._air_lat = self._water_lat = (0.0, 0.0, 0.0)  # force x, y and thrust moment z
+        self._lat = (0.0, 0.0, 0.0, 0.0)  # reaction torque x, y; rotor momentum x, y
+        # the free-flight derivative: along body z alone, or with thrust off it
+        self._free = self._deriv_air if model.upright else self._deriv_air_tilted
         self._elems = list(zip(model.elem_x_m, model.elem_y_m, model.elem_z_m, model.elem_vol_m3,
                                model.elem_half_m, strict=True))
         self._w2 = [0.0] * len(model.rotors)
         self._dry = [0.0] * len(model.rotors)  # shared, never mutated
         self._ones = [1.0] * len(model.rotors)
-        self._load_air = [model.k_q_m5 * model.rho_air_kg_m3] * len(model.rotors)
-        self._load_water = [model.k_q_m5 * model.rho_water_kg_m3] * len(model.rotors)
+        self._load_air = [k * model.rho_air_kg_m3 for k in self._kq]
+        self._load_water = [k * model.rho_water_kg_m3 for k in self._kq]
         self._air = (0.0, 0.0, 0.0)
         self._water = (0.0, 0.0, 0.0)
         self._tz = 0.0
@@ -129,15 +162,14 @@ class RigidBody:
     def rotor_media(self, t: float, s: list[float] | None = None
                     ) -> tuple[list[float], list[float]]:
         """(wet fraction 0..1, thrust/torque factor) per rotor at time t (s)."""
-        m = self.m
         medium = self._clear_of_surface(s or self.state, t)
         if medium < 0:
             return self._dry, self._ones
         if medium > 0:
             return self._ones, self._ones
-        band = m.surface_band_m
         wet, factor = [], []
-        for i, depth in enumerate(self.rotor_depths_m(s, t)):
+        for i, (depth, band) in enumerate(zip(self.rotor_depths_m(s, t), self._bands,
+                                              strict=True)):
             w = smoothstep((depth + band) / (2.0 * band))
             wet.append(w)
             factor.append(self._band_factor(w, t, i))
@@ -152,8 +184,8 @@ class RigidBody:
         if medium > 0:
             return self._ones, self._load_water
         wet, factor = self.rotor_media(t)
-        kq, rho_a, drho = m.k_q_m5, m.rho_air_kg_m3, m.rho_water_kg_m3 - m.rho_air_kg_m3
-        return wet, [kq * (rho_a + w * drho) * f for w, f in zip(wet, factor)]
+        rho_a, drho = m.rho_air_kg_m3, m.rho_water_kg_m3 - m.rho_air_kg_m3
+        return wet, [kq * (rho_a + w * drho) * f for kq, w, f in zip(self._kq, wet, factor)]
 
     def _clear_of_surface(self, s: list[float], t: float) -> int:
         """-1 if every rotor and hull element is above the surface band, 1 if all are below it,
@@ -181,23 +213,50 @@ class RigidBody:
     # --- integration ----------------------------------------------------------------------
     def set_rotors(self, omega_rad_s: list[float], motor_torque_nm: list[float]) -> None:
         """Hold rotor speeds and motor torques for the next step; precompute the fast sums."""
-        m = self.m
         w2 = [w * w for w in omega_rad_s]
         self._w2 = w2
-        s0 = sx = sy = tz = h = 0.0
-        for x, y, sp, v, w, tq in zip(self.rx, self.ry, self.spin, w2, omega_rad_s,
-                                      motor_torque_nm):
-            s0 += v
-            sx += x * v
-            sy += y * v
-            tz -= sp * tq
-            h += sp * w
-        ka, kw = m.k_t_m4 * m.rho_air_kg_m3, m.k_t_m4 * m.rho_water_kg_m3
-        # thrust along -z body: force z, roll torque -y T, pitch torque +x T
-        self._air = (-ka * s0, -ka * sy, ka * sx)
-        self._water = (-kw * s0, -kw * sy, kw * sx)
-        self._tz = tz
-        self._h = m.rotor_inertia_kg_m2 * h if self.fx.gyroscopic else 0.0
+        ka, kw = self._ka, self._kw
+        if self._uniform:
+            s0 = sx = sy = tz = h = 0.0
+            for x, y, sp, v, w, tq in zip(self.rx, self.ry, self.spin, w2, omega_rad_s,
+                                          motor_torque_nm):
+                s0 += v
+                sx += x * v
+                sy += y * v
+                tz -= sp * tq
+                h += sp * w
+            # thrust along -z body: force z, roll torque -y T, pitch torque +x T
+            self._air = (-ka * s0, -ka * sy, ka * sx)
+            self._water = (-kw * s0, -kw * sy, kw * sx)
+            self._tz = tz
+            self._h = self._i0 * h if self.fx.gyroscopic else 0.0
+            return
+        # per unit of K_T0 rho: sum c a and sum c (r x a); the reaction s Q a; momentum / I0
+        fx = fy = fz = mx = my = mz = qx = qy = qz = hx = hy = hz = 0.0
+        for (ax, ay, az), (cx, cy, cz), sp, kr, g, v, w, tq in zip(
+                self._axes, self._arms, self.spin, self._kt_rel, self._gyro_spin, w2,
+                omega_rad_s, motor_torque_nm):
+            c = kr * v
+            fx += c * ax
+            fy += c * ay
+            fz += c * az
+            mx += c * cx
+            my += c * cy
+            mz += c * cz
+            st = sp * tq
+            qx += st * ax
+            qy += st * ay
+            qz += st * az
+            gw = -g * w
+            hx += gw * ax
+            hy += gw * ay
+            hz += gw * az
+        self._air, self._air_lat = (ka * fz, ka * mx, ka * my), (ka * fx, ka * fy, ka * mz)
+        self._water, self._water_lat = (kw * fz, kw * mx, kw * my), (kw * fx, kw * fy, kw * mz)
+        self._tz = qz
+        i0 = self._i0 if self.fx.gyroscopic else 0.0
+        self._h = i0 * hz
+        self._lat = (qx, qy, i0 * hx, i0 * hy)
 
     def step(self, t: float, dt: float) -> None:
         """Advance the state from t to t + dt (s) with classical RK4."""
@@ -205,7 +264,7 @@ class RigidBody:
         h2 = 0.5 * dt
         # clear of water, deck and floor for the whole step: the free-flight derivative
         speed = abs(s[5]) + 50.0 * dt  # bound on the vertical speed within the step (50 m/s^2)
-        f = (self._deriv_air if s[2] < -self.m.reach_m - self.crest_m - speed * dt
+        f = (self._free if s[2] < -self.m.reach_m - self.crest_m - speed * dt
              else self.deriv)
         k1 = f(s, t)
         k2 = f([a + h2 * b for a, b in zip(s, k1)], t + h2)
@@ -222,7 +281,8 @@ class RigidBody:
         self.state = s
 
     def _deriv_air(self, s: list[float], t: float) -> list[float]:
-        """deriv() where nothing touches water, deck or floor: the same physics, fewer branches."""
+        """deriv() where nothing touches water, deck or floor: the same physics, fewer branches
+        (every thrust axis body up)."""
         n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
         _, _, r02, _, _, r12, _, _, r22 = rotation(qw, qx, qy, qz)
         fz, tx, ty = self._air
@@ -243,6 +303,35 @@ class RigidBody:
                 (tx - q * h - c * p - (iz - iy) * q * r) / ix,
                 (ty + p * h - c * q - (ix - iz) * r * p) / iy,
                 (self._tz - c * r - (iy - ix) * p * q) / iz]
+
+    def _deriv_air_tilted(self, s: list[float], t: float) -> list[float]:
+        """_deriv_air with thrust off body z: its lateral force and moment about z, and the
+        reaction and gyroscopic torques of axes off body z."""
+        n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
+        fz, tx, ty = self._air
+        fbx, fby, tzb = self._air_lat
+        lx, ly, hx, hy = self._lat
+        inv_m = self._inv_mass
+        k = self._drag_air * math.sqrt(vn * vn + ve * ve + vd * vd)
+        h = self._h
+        c = self._damp_air
+        ix, iy, iz = self._inertia
+        self.immersion = 0.0
+        tx += lx + r * hy
+        ty += ly - r * hx
+        tz = self._tz + tzb + q * hx - p * hy
+        return [vn, ve, vd,
+                (r00 * fbx + r01 * fby + r02 * fz + k * vn) * inv_m,
+                (r10 * fbx + r11 * fby + r12 * fz + k * ve) * inv_m,
+                (r20 * fbx + r21 * fby + r22 * fz + k * vd) * inv_m + self._g,
+                -0.5 * (qx * p + qy * q + qz * r),
+                0.5 * (qw * p + qy * r - qz * q),
+                0.5 * (qw * q - qx * r + qz * p),
+                0.5 * (qw * r + qx * q - qy * p),
+                (tx - q * h - c * p - (iz - iy) * q * r) / ix,
+                (ty + p * h - c * q - (ix - iz) * r * p) / iy,
+                (tz - c * r - (iy - ix) * p * q) / iz]
 
     def deriv(self, s: list[float], t: float) -> list[float]:
         """Time derivative of the state (see module docstring for the layout)."""
@@ -266,34 +355,56 @@ class RigidBody:
 
         # rotors, hull buoyancy: fast paths when everything is clear of the surface band
         tx = ty = 0.0
+        upright = self._upright
         medium = self._medium_bound(dl, l20, l21, l22)
         if medium < 0:
             fz, tx, ty = self._air
+            if not upright:
+                fbx, fby, tzb = self._air_lat
             frac = 0.0
             buoy = 0.0
             cbx = cby = cbz = 0.0
         elif medium > 0:
             fz, tx, ty = self._water
+            if not upright:
+                fbx, fby, tzb = self._water_lat
             frac = 1.0
             buoy = rho_w * g * m.displaced_volume_m3
             cbx, cby, cbz = m.cb_frd_m
         else:
-            band = m.surface_band_m
-            ktw, kta = m.k_t_m4 * (rho_w - rho_a), m.k_t_m4 * rho_a
             fz = 0.0
             w2 = self._w2
-            for i, (x, y, z) in enumerate(self._rotor_xyz):
-                u = (dl + l20 * x + l21 * y + l22 * z + band) / (2.0 * band)
-                if u <= 0.0:
-                    thrust = kta * w2[i]
-                elif u >= 1.0:
-                    thrust = (kta + ktw) * w2[i]
-                else:  # in the band: smoothstep density and the ventilation factor
-                    wet = u * u * (3.0 - 2.0 * u)
-                    thrust = (kta + wet * ktw) * w2[i] * self._band_factor(wet, t, i)
-                fz -= thrust
-                tx -= y * thrust
-                ty += x * thrust
+            if upright:
+                for i, (x, y, z, band, band2, kta, ktw) in enumerate(self._band_rows):
+                    u = (dl + l20 * x + l21 * y + l22 * z + band) / band2
+                    if u <= 0.0:
+                        thrust = kta * w2[i]
+                    elif u >= 1.0:
+                        thrust = (kta + ktw) * w2[i]
+                    else:  # in the band: smoothstep density and the ventilation factor
+                        wet = u * u * (3.0 - 2.0 * u)
+                        thrust = (kta + wet * ktw) * w2[i] * self._band_factor(wet, t, i)
+                    fz -= thrust
+                    tx -= y * thrust
+                    ty += x * thrust
+            else:
+                fbx = fby = tzb = 0.0
+                for i, ((x, y, z, band, band2, kta, ktw), (ax, ay, az), (cx, cy, cz)) in \
+                        enumerate(zip(self._band_rows, self._axes, self._arms)):
+                    u = (dl + l20 * x + l21 * y + l22 * z + band) / band2
+                    if u <= 0.0:
+                        thrust = kta * w2[i]
+                    elif u >= 1.0:
+                        thrust = (kta + ktw) * w2[i]
+                    else:
+                        wet = u * u * (3.0 - 2.0 * u)
+                        thrust = (kta + wet * ktw) * w2[i] * self._band_factor(wet, t, i)
+                    fbx += ax * thrust
+                    fby += ay * thrust
+                    fz += az * thrust
+                    tx += cx * thrust
+                    ty += cy * thrust
+                    tzb += cz * thrust
             vsub = sx = sy = sz = 0.0
             for x, y, z, vol, half in self._elems:
                 u = (dl + l20 * x + l21 * y + l22 * z + half) / (2.0 * half)
@@ -336,6 +447,15 @@ class RigidBody:
         t_x = tx - q * h
         t_y = ty + p * h
         t_z = self._tz
+        if not upright:  # thrust off body z: its force and moment about z, the reaction and
+            # gyroscopic torques of axes off body z
+            f_n += r00 * fbx + r01 * fby
+            f_e += r10 * fbx + r11 * fby
+            f_d += r20 * fbx + r21 * fby
+            lx, ly, hx, hy = self._lat
+            t_x += lx + r * hy
+            t_y += ly - r * hx
+            t_z += tzb + q * hx - p * hy
         if buoy > 0.0 and fx.buoyancy_torque:
             # buoyancy in body axes is -buoy * (r20, r21, r22); torque = r_cb x F
             bx, by, bz = -buoy * r20, -buoy * r21, -buoy * r22

@@ -7,14 +7,16 @@ Out, one datagram per frame, MAVLink 2, common dialect:
   HIL_GPS               at gps_rate_hz; under water fix_type 1 (NO_FIX) with zero position.
   HIL_STATE_QUATERNION  ground truth at the sim's truth rate, default 50 Hz (tests and debugging
                         only).
-  DEBUG_FLOAT_ARRAY "ESC" (array_id 1) at esc_telemetry_hz: data[0:8] rotor speed (rad/s),
-                        data[8:16] motor current (A), data[16] bus voltage (V), data[17] bus
-                        current (A), motor order as params/vehicle.yaml.
-  DEBUG_FLOAT_ARRAY "ROTOR_TRU" (array_id 2) with the truth: data[0:8] thrust (N),
-                        data[8:16] wet fraction (0 air .. 1 water), data[16:24] hub depth (m).
+  DEBUG_FLOAT_ARRAY "ESC" (array_id 1) at esc_telemetry_hz, for n rotors (the vehicle's, at
+                        most 16): data[0:n] rotor speed (rad/s), data[n:2n] motor current
+                        (A), data[2n] bus voltage (V), data[2n+1] bus current (A), motor order
+                        of the vehicle's rotor table (the naviator's: 0:8, 8:16, 16, 17).
+  DEBUG_FLOAT_ARRAY "ROTOR_TRU" (array_id 2) with the truth: data[0:n] thrust (N),
+                        data[n:2n] wet fraction (0 air .. 1 water), data[2n:3n] hub depth (m).
   BATTERY_STATUS        at battery_telemetry_hz: cell voltages, current, consumed, remaining.
-In: HIL_ACTUATOR_CONTROLS: controls[0..7] rotor speed commands as fractions of
-omega_max_air, applied only while `mode` has MAV_MODE_FLAG_SAFETY_ARMED.
+In: HIL_ACTUATOR_CONTROLS: controls[0..n-1] rotor speed commands, each a fraction of its rotor
+type's full scale (vehicles.RotorType.full_scale_rad_s; the naviator's 773.1 rad/s), applied
+only while `mode` has MAV_MODE_FLAG_SAFETY_ARMED; the rest of the 16 are not read.
 """
 
 from __future__ import annotations

@@ -1,8 +1,10 @@
-"""The vehicle and world as the physics uses them: constants derived once from params/.
+"""The vehicle and world as the physics uses them: constants derived once from a vehicle file
+(vehicles/: its declarations and rotor table) and params/world.yaml.
 
 Body frame FRD with origin at the centre of gravity; world NED with origin at home on the
 water surface (down positive, so depth_m = d). Everything here is plain floats and tuples so the
-hot path reads attributes, never dicts.
+hot path reads attributes, never dicts: each rotor's constants (thrust axis, K_T, K_Q, inertia,
+full scale, wetting band) are tuples in motor order, built once.
 """
 
 from __future__ import annotations
@@ -13,23 +15,29 @@ from pathlib import Path
 from typing import Any
 
 import params
+import vehicles
+from vehicles import RotorType
 
-SPIN_CCW = "ccw"
-SPIN_CW = "cw"
+UP = (0.0, 0.0, -1.0)  # body up (FRD): the thrust axis of a rotor whose row gives none
 
 
 @dataclass(frozen=True, slots=True)
 class Rotor:
-    """One rotor: hub position in body FRD (m) and spin axis sign along body z.
+    """One rotor: its index (0-based, motor order as the wire counts), hub position in body FRD
+    (m), spin sign, layer, thrust axis (unit, body FRD) and type (vehicles.RotorType).
 
-    spin_z is -1 for a rotor turning counter-clockwise seen from above (its angular velocity
-    points up, -z in FRD) and +1 for clockwise.
+    spin_z is -1 for a rotor turning counter-clockwise seen from the side its thrust points to
+    (for the default axis, from above: its angular velocity points up, -z in FRD) and +1 for
+    clockwise; its angular velocity is -spin_z times the axis. upper: its layer is upper (the
+    higher rotor of an arm that has two: vehicles.Rotor.layer).
     """
 
     index: int
     pos_frd_m: tuple[float, float, float]
     spin_z: float
     upper: bool
+    axis_frd: tuple[float, float, float]
+    type: RotorType
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,13 +52,25 @@ class Model:
     g_m_s2: float
     rho_air_kg_m3: float
     rho_water_kg_m3: float
-    # rotors
+    # rotors, motor order; the scalars are the declared rotor's (the `main` type: reports and
+    # the tests of the default vehicle), the physics reads each rotor's own in the tuples
     rotors: tuple[Rotor, ...]
     k_t_m4: float
     k_q_m5: float
     omega_max_air_rad_s: float
     omega_max_water_rad_s: float
     rotor_inertia_kg_m2: float
+    rotor_axis_frd: tuple[tuple[float, float, float], ...]
+    rotor_k_t_m4: tuple[float, ...]
+    rotor_k_q_m5: tuple[float, ...]
+    rotor_inertias_kg_m2: tuple[float, ...]
+    rotor_omega_max_air_rad_s: tuple[float, ...]
+    rotor_omega_max_water_rad_s: tuple[float, ...]
+    rotor_full_scale_rad_s: tuple[float, ...]  # the speed a command of 1.0 means
+    # half-width of each rotor's wetting band: surface_band_m, the declared rotor's, scaled
+    # by the rotor's radius over the declared one's
+    rotor_band_m: tuple[float, ...]
+    upright: bool  # every thrust axis is body up: the physics' sums along body z alone
     # hull: buoyancy elements (body FRD position, volume, vertical half-extent)
     displaced_volume_m3: float
     elem_x_m: tuple[float, ...]
@@ -105,13 +125,26 @@ def displaced_volume_m3(mass_kg: float, g_m_s2: float, g_water_m_s2: float,
     return mass_kg * (g_m_s2 - g_water_m_s2) / (rho_water_kg_m3 * g_m_s2)
 
 
+def _arms(rotors: tuple[Rotor, ...]) -> list[tuple[float, float, list[float]]]:
+    """Each distinct hub (x, y), sorted, with the z of the rotors there."""
+    zs: dict[tuple[float, float], list[float]] = {}
+    for r in rotors:
+        x, y, z = r.pos_frd_m
+        zs.setdefault((x, y), []).append(z)
+    return [(x, y, zs[(x, y)]) for x, y in sorted(zs)]
+
+
 def _hull_elements(p: dict[str, Any], rotors: tuple[Rotor, ...], volume_m3: float
                    ) -> list[tuple[float, float, float, float, float]]:
     """Column slices, arm tubes and motor pods as (x, y, z, volume, half-extent) elements.
 
-    Volumes are scaled so they sum to the Table I displaced volume: the shapes set only how
-    buoyancy is distributed, not how much there is. Each element's immersed fraction is a
-    smooth ramp over its vertical half-extent (at least hull_meniscus_m).
+    An arm tube runs in the arm plane (arm_z_m) from the column to each distinct hub (x, y),
+    its length that hub's distance from the column; a motor pod at each hub spans the z of
+    the rotors there (a coaxial arm's: column_gap_m about arm_z_m), at least a pod diameter,
+    as two elements. Volumes are scaled so they sum to the Table I displaced volume: the
+    shapes set only how buoyancy is distributed, not how much there is. Each element's
+    immersed fraction is a smooth ramp over its vertical half-extent (at least
+    hull_meniscus_m).
     """
     min_half = p["hull_meniscus_m"]
     r_col = p["hull_column_radius_m"]
@@ -124,40 +157,38 @@ def _hull_elements(p: dict[str, Any], rotors: tuple[Rotor, ...], volume_m3: floa
         half = math.hypot(length / (2 * n), r_col)
         elems.append((0.0, 0.0, z, math.pi * r_col**2 * length / n, max(half, min_half)))
     r_arm, arm_z = p["hull_arm_radius_m"], p["arm_z_m"]
-    d = p["arm_length_m"]
-    arm_len = d - r_col
-    arms = sorted({(r.pos_frd_m[0], r.pos_frd_m[1]) for r in rotors})
-    for x, y in arms:
+    arms = _arms(rotors)
+    for x, y, _ in arms:
+        d = math.hypot(x, y)
+        arm_len = d - r_col
+        if arm_len <= 0.0:  # a hub within the column: no arm
+            continue
         for frac in (0.25, 0.75):
             s = (r_col + frac * arm_len) / d
             elems.append((x * s, y * s, arm_z, math.pi * r_arm**2 * arm_len / 2,
                           max(r_arm, min_half)))
     r_pod, gap = p["hull_pod_radius_m"], p["column_gap_m"]
-    for x, y in arms:
-        for dz in (-gap / 4, gap / 4):
-            elems.append((x, y, arm_z + dz, math.pi * r_pod**2 * gap / 2,
-                          max(math.hypot(gap / 4, r_pod), min_half)))
+    for x, y, zs in arms:
+        lo, hi = min(zs), max(zs)
+        if (lo, hi) == (arm_z - gap / 2, arm_z + gap / 2):  # a coaxial arm: the column gap
+            mid, span = arm_z, gap
+        else:
+            mid, span = (lo + hi) / 2, max(hi - lo, 2 * r_pod)
+        for dz in (-span / 4, span / 4):
+            elems.append((x, y, mid + dz, math.pi * r_pod**2 * span / 2,
+                          max(math.hypot(span / 4, r_pod), min_half)))
     total = sum(e[3] for e in elems)
     scale = volume_m3 / total
     return [(x, y, z, v * scale, h) for x, y, z, v, h in elems]
 
 
-def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Model:
-    """Build the Model from declared values (vehicle and world merged) and the rotor table."""
+def build_model(values: dict[str, Any], vehicle: vehicles.Vehicle) -> Model:
+    """Build the Model from declared values (the vehicle's and the world's merged) and the
+    vehicle's rotor table (vehicles.load, with the same values)."""
     p = values
-    d, gap, arm_z = p["arm_length_m"], p["column_gap_m"], p["arm_z_m"]
-    rotors = []
-    for row in sorted(rotor_rows, key=lambda r: r["index"]):
-        a = math.radians(row["arm_angle_deg"])
-        upper = row["layer"] == "upper"
-        if row["layer"] not in ("upper", "lower") or row["spin"] not in (SPIN_CCW, SPIN_CW):
-            raise params.ParamError(f"rotor {row['index']}: layer upper|lower, spin ccw|cw")
-        z = arm_z - gap / 2 if upper else arm_z + gap / 2
-        rotors.append(Rotor(row["index"], (d * math.cos(a), d * math.sin(a), z),
-                            -1.0 if row["spin"] == SPIN_CCW else 1.0, upper))
-    if [r.index for r in rotors] != list(range(len(rotors))):
-        raise params.ParamError("rotor indices must be 0..n-1")
-    rotors_t = tuple(rotors)
+    rotors_t = tuple(Rotor(r.number - 1, r.pos_frd_m, r.spin_z, r.layer == "upper", r.axis_frd,
+                           r.type) for r in vehicle.rotors)
+    main = vehicle.rotor_types[vehicles.MAIN]
 
     vol = displaced_volume_m3(p["mass_kg"], p["g_air_m_s2"], p["g_water_m_s2"],
                               p["rho_water_kg_m3"])
@@ -166,7 +197,9 @@ def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Mod
     cb = tuple(sum(e[i] * e[3] for e in elems) / ev for i in range(3))
 
     foot_r, foot_z = p["leg_foot_radius_m"], p["leg_foot_z_m"]
-    arm_angles = sorted({round(math.radians(row["arm_angle_deg"]), 12) for row in rotor_rows})
+    r_col = p["hull_column_radius_m"]
+    arm_angles = sorted({round(math.atan2(y, x), 12) for x, y, _ in _arms(rotors_t)
+                         if math.hypot(x, y) > r_col})
     feet = [(foot_r * math.cos(a), foot_r * math.sin(a), foot_z) for a in arm_angles]  # under arms
     contacts = (feet + [r.pos_frd_m for r in rotors_t]
                 + [(0.0, 0.0, p["hull_column_top_m"]), (0.0, 0.0, p["hull_column_bottom_m"])])
@@ -175,7 +208,9 @@ def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Mod
     reach += p["surface_band_m"] + 0.01
 
     band = p["surface_band_m"]
-    wet_pts = [(x, y, z, h) for x, y, z, _, h in elems] + [(*r.pos_frd_m, band) for r in rotors_t]
+    bands = tuple(band * (r.type.rotor_radius_m / main.rotor_radius_m) for r in rotors_t)
+    wet_pts = [(x, y, z, h) for x, y, z, _, h in elems] + [
+        (*r.pos_frd_m, b) for r, b in zip(rotors_t, bands, strict=True)]
     wet_zmin = min(z for _, _, z, _ in wet_pts)
     wet_zmax = max(z for _, _, z, _ in wet_pts)
     wet_r = max(math.hypot(x, y) for x, y, _, _ in wet_pts)
@@ -186,10 +221,18 @@ def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Mod
         mass_kg=p["mass_kg"], ixx_kg_m2=p["ixx_kg_m2"], iyy_kg_m2=p["iyy_kg_m2"],
         izz_kg_m2=p["izz_kg_m2"], g_m_s2=p["g_air_m_s2"], rho_air_kg_m3=p["rho_air_kg_m3"],
         rho_water_kg_m3=p["rho_water_kg_m3"],
-        rotors=rotors_t, k_t_m4=p["k_t_m4"], k_q_m5=p["k_q_m5"],
-        omega_max_air_rad_s=p["omega_max_air_rad_s"],
-        omega_max_water_rad_s=p["omega_max_water_rad_s"],
-        rotor_inertia_kg_m2=p["rotor_inertia_kg_m2"],
+        rotors=rotors_t, k_t_m4=main.k_t_m4, k_q_m5=main.k_q_m5,
+        omega_max_air_rad_s=main.omega_max_air_rad_s,
+        omega_max_water_rad_s=main.omega_max_water_rad_s,
+        rotor_inertia_kg_m2=main.rotor_inertia_kg_m2,
+        rotor_axis_frd=tuple(r.axis_frd for r in rotors_t),
+        rotor_k_t_m4=tuple(r.type.k_t_m4 for r in rotors_t),
+        rotor_k_q_m5=tuple(r.type.k_q_m5 for r in rotors_t),
+        rotor_inertias_kg_m2=tuple(r.type.rotor_inertia_kg_m2 for r in rotors_t),
+        rotor_omega_max_air_rad_s=tuple(r.type.omega_max_air_rad_s for r in rotors_t),
+        rotor_omega_max_water_rad_s=tuple(r.type.omega_max_water_rad_s for r in rotors_t),
+        rotor_full_scale_rad_s=tuple(r.type.full_scale_rad_s for r in rotors_t),
+        rotor_band_m=bands, upright=all(r.axis_frd == UP for r in rotors_t),
         displaced_volume_m3=vol,
         elem_x_m=tuple(e[0] for e in elems), elem_y_m=tuple(e[1] for e in elems),
         elem_z_m=tuple(e[2] for e in elems), elem_vol_m3=tuple(e[3] for e in elems),
@@ -214,30 +257,42 @@ def build_model(values: dict[str, Any], rotor_rows: list[dict[str, Any]]) -> Mod
 
 @dataclass(frozen=True, slots=True)
 class Config:
-    """Everything the simulator reads from params/: the merged values and the derived model."""
+    """Everything the simulator reads: the merged values, the derived model, the battery's
+    discharge curve and the vehicle (vehicles.Vehicle) it was built from."""
 
     values: dict[str, Any]
     model: Model
     battery_ocv_cell_v: tuple[float, ...]
+    vehicle: vehicles.Vehicle | None = None
 
 
 def load_config(world_file: Path | str | None = None,
                 vehicle_file: Path | str | None = None,
                 overrides: dict[str, Any] | None = None) -> Config:
-    """Declared defaults, then the optional world and vehicle override files, then `overrides`.
+    """The vehicle (vehicles.load: a shipped name or a file; None, the naviator) and the
+    declared world, then the optional world file, then `overrides`.
 
-    Either file may set any declared name (vehicle or world); unknown names or values out of
+    The world file may set any declared name (a vehicle one as an override over the vehicle
+    file, as hauv-sitl hands both processes the same --world); so may `overrides`, last. The
+    vehicle's declarations are set before its rotor table is resolved (an arm row's hub
+    follows arm_length_m, the `main` rotor type k_t_m4, ...). Unknown names or values out of
     bounds raise ParamError naming each one where it is (`FILE:LINE: reason`).
     """
-    decls = {**params.load("vehicle"), **params.load("world")}
-    for path in (world_file, vehicle_file):
-        if path is not None:
-            values = params.load_file(path, ("vehicle", "world"))  # FILE:LINE: reason
-            decls = params.apply_overrides(decls, values, origin=str(path))
+    vdecls, wdecls = params.load("vehicle"), params.load("world")
+    sets = []  # (origin, name: value), in order
+    if world_file is not None:
+        sets.append((str(world_file), params.load_file(world_file, ("vehicle", "world"))))
     if overrides:
-        decls = params.apply_overrides(decls, overrides, origin="override")
-    values = {name: d.value for name, d in decls.items()}
+        sets.append(("override", overrides))
+    vover: dict[str, Any] = {}
+    for origin, values in sets:
+        params.apply_overrides({**vdecls, **wdecls}, values, origin)  # every bad one named
+        wdecls = params.apply_overrides(
+            wdecls, {n: x for n, x in values.items() if n not in vdecls}, origin)
+        vover.update((n, x) for n, x in values.items() if n in vdecls)
+    vehicle = vehicles.load(vehicle_file, overrides=vover)
+    values = {**vehicle.values, **{name: d.value for name, d in wdecls.items()}}
     ocv = tuple(float(v) for v in params.load_table("vehicle", "battery_ocv_cell_v"))
     if len(ocv) < 2 or any(b <= a for a, b in zip(ocv, ocv[1:])):
         raise params.ParamError("battery_ocv_cell_v: needs >= 2 rising voltages")
-    return Config(values, build_model(values, params.load_table("vehicle", "rotors")), ocv)
+    return Config(values, build_model(values, vehicle), ocv, vehicle)

@@ -1,7 +1,8 @@
 """The simulator core: rigid body, motors, battery and sensors advanced one frame at a time.
 
 Pure: no sockets, no clocks. `step(controls, armed)` applies one frame of actuator commands
-(fractions of omega_max_air, motor order of params/vehicle.yaml), advances the sim time by
+(each a fraction of its rotor type's full scale, motor order of the vehicle's rotor table),
+advances the sim time by
 1/rate_hz in `substeps` physics steps, then samples the sensors once: `output` holds that
 frame's FrameOutput until the next step. The server only packs it into the MAVLink HIL link.
 """
@@ -99,7 +100,7 @@ class Simulator:
         # above this height of the CG (m, NED d below it) nothing the sea moves can reach it
         self._sea_clear_d = -(self.model.reach_m + self.sea.crest_bound_m + 0.5)
         self._refresh_patch(self.time_s)
-        self.motors = MotorBank(MotorParams.from_values(cfg.values), len(self.model.rotors),
+        self.motors = MotorBank([MotorParams.of(r.type, cfg.values) for r in self.model.rotors],
                                 ideal=self.effects.ideal_motors)
         self.battery = Battery(cfg.values, cfg.battery_ocv_cell_v)
         gps_ant_d = start[2] + cfg.values["gps_antenna_z_m"]
@@ -110,6 +111,10 @@ class Simulator:
         self._stopped = [0.0] * self._n
         self._load = [0.0] * self._n
         self._wet = [0.0] * len(self.model.rotors)
+        self._full_scale = self.model.rotor_full_scale_rad_s
+        m = self.model
+        self._kt_over_kq = tuple(kt / kq for kt, kq in zip(m.rotor_k_t_m4, m.rotor_k_q_m5,
+                                                           strict=True))
         vals = cfg.values
         self.esc_every = decimation(rate_hz, vals["esc_telemetry_hz"])
         self.battery_every = decimation(rate_hz, vals["battery_telemetry_hz"])
@@ -136,8 +141,8 @@ class Simulator:
         return out
 
     def step(self, controls: Sequence[float], armed: bool) -> FrameOutput:
-        """Apply one frame of commands (fractions of omega_max_air), advance 1/rate_hz and
-        sample the sensors; the new frame's output."""
+        """Apply one frame of commands (each rotor's a fraction of its full scale), advance
+        1/rate_hz and sample the sensors; the new frame's output."""
         timer = self.stage_timer
         if timer is not None:
             return self._timed_step(controls, armed, timer)
@@ -157,14 +162,14 @@ class Simulator:
         return out
 
     def _commands(self, controls: Sequence[float], armed: bool) -> list[float]:
-        """Rotor speed commands (rad/s): the controls clipped to [0, 1] of omega_max_air."""
+        """Rotor speed commands (rad/s): the controls clipped to [0, 1] of each rotor's full
+        scale (vehicles.RotorType.full_scale_rad_s)."""
         if len(controls) < self._n:
             raise ValueError(f"need {self._n} rotor commands, got {len(controls)}")
         if not armed:
             return self._stopped
-        wmax = self.model.omega_max_air_rad_s
         return [0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax)
-                for c in controls[:self._n]]
+                for c, wmax in zip(controls, self._full_scale)]
 
     def _advance(self, cmd: list[float]) -> None:
         """Rigid body, motors and battery over one frame."""
@@ -262,7 +267,7 @@ class Simulator:
 
     def rotors(self) -> RotorReport:
         """Per-rotor truth at the last step: speed, motor current, thrust, wet fraction."""
-        mb, m = self.motors, self.model
-        k = m.k_t_m4 / m.k_q_m5
-        thrust = tuple(k * ld * w * w for ld, w in zip(self._load, mb.omega_rad_s, strict=True))
+        mb = self.motors
+        thrust = tuple(k * ld * w * w for k, ld, w in zip(self._kt_over_kq, self._load,
+                                                          mb.omega_rad_s, strict=True))
         return RotorReport(tuple(mb.omega_rad_s), tuple(mb.current_a), thrust, tuple(self._wet))

@@ -42,16 +42,18 @@ def cpu_name() -> str:
 
 # --- in-process cost -------------------------------------------------------------------------
 def _regimes() -> dict[str, dict]:
+    """Each regime: where it starts, the command of every rotor (a fraction of its full scale),
+    armed or not, the CG held at its depth, the world's overrides."""
     return {
-        "air hover": {"start": (5.0, 5.0, -10.0), "cmd": [HOVER] * 8, "armed": True},
-        "under water": {"start": (5.0, 5.0, 1.5), "cmd": [0.02] * 8, "armed": True,
+        "air hover": {"start": (5.0, 5.0, -10.0), "cmd": HOVER, "armed": True},
+        "under water": {"start": (5.0, 5.0, 1.5), "cmd": 0.02, "armed": True,
                         "pin_depth": True},
-        "surface band": {"start": (5.0, 5.0, 0.0), "cmd": [0.2] * 8, "armed": True,
+        "surface band": {"start": (5.0, 5.0, 0.0), "cmd": 0.2, "armed": True,
                          "pin_depth": True},
-        "on the pad": {"start": None, "cmd": [0.0] * 8, "armed": False},
-        "under water, Hs 0.2 m waves": {"start": (5.0, 5.0, 1.5), "cmd": [0.02] * 8,
+        "on the pad": {"start": None, "cmd": 0.0, "armed": False},
+        "under water, Hs 0.2 m waves": {"start": (5.0, 5.0, 1.5), "cmd": 0.02,
                                         "armed": True, "pin_depth": True, "world": WAVES},
-        "surface band, Hs 0.2 m waves": {"start": (5.0, 5.0, 0.0), "cmd": [0.2] * 8,
+        "surface band, Hs 0.2 m waves": {"start": (5.0, 5.0, 0.0), "cmd": 0.2,
                                          "armed": True, "pin_depth": True, "world": WAVES},
     }
 
@@ -71,9 +73,10 @@ def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
     for _ in range(repeats):  # the regimes interleaved: the machine's drift meets them all
         for name, r in regimes.items():
             sim = Simulator(cfgs[name], start_ned_m=r["start"], seed=1)
+            cmd = [r["cmd"]] * len(sim.model.rotors)  # every rotor of the vehicle
             hil = HilCodec()
             for _ in range(50):
-                sim.step(r["cmd"], r["armed"])
+                sim.step(cmd, r["armed"])
             spent = {"physics": 0.0, "sensors": 0.0, "sim encode": 0.0, "sim decode": 0.0}
 
             def timer(stage: str, seconds: float, spent: dict[str, float] = spent) -> None:
@@ -84,7 +87,7 @@ def time_core(steps: int, repeats: int) -> dict[str, dict[str, float]]:
                 if r.get("pin_depth"):  # hold the CG at its depth: the regime is what is timed
                     sim.body.state[2] = r["start"][2]
                     sim.body.state[5] = 0.0
-                sim.step(r["cmd"], r["armed"])
+                sim.step(cmd, r["armed"])
                 hil.frame(sim.output)
                 hil.decode(reply)
             got = runs[name]

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-import params
+import vehicles
 from hauv.frames import euler_321, rotation
 from sim.dynamics import Effects
 from sim.model import load_config
@@ -301,10 +301,10 @@ def test_rotor_depths_under_pitch():
     v = CFG.values
     d, gap, arm_z = v["arm_length_m"], v["column_gap_m"], v["arm_z_m"]
     expected = []
-    for row in sorted(params.load_table("vehicle", "rotors"), key=lambda r: r["index"]):
-        a = math.radians(row["arm_angle_deg"])
+    for r in vehicles.load().rotors:  # motor order; hubs on the coaxial arms
+        a = math.atan2(r.pos_frd_m[1], r.pos_frd_m[0])
         x = d * math.cos(a)
-        z = arm_z - gap / 2 if row["layer"] == "upper" else arm_z + gap / 2
+        z = arm_z - gap / 2 if r.layer == "upper" else arm_z + gap / 2
         # pitch about body y (nose up): a body vector (x, y, z) has world down -x sin + z cos
         expected.append(-x * math.sin(pitch) + z * math.cos(pitch))
     depths = sim.body.rotor_depths_m()

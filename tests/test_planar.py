@@ -23,7 +23,7 @@ import math
 
 import pytest
 
-import params
+import vehicles
 from hauv.frames import euler_321
 from sim.dynamics import Effects
 from sim.model import load_config
@@ -50,15 +50,15 @@ ANG_TOL_DEG = 5e-3
 def paper_rotor_groups() -> dict[int, list[int]]:
     """Motor indices behind each of the paper's omega_1..4, from the rotor table."""
     groups: dict[int, list[int]] = {1: [], 2: [], 3: [], 4: []}
-    for row in params.load_table("vehicle", "rotors"):
-        angle = row["arm_angle_deg"]
-        if abs(angle) == 45.0:  # front arms (body x > 0)
-            key = 1 if row["layer"] == "upper" else 2
-        elif abs(angle) == 135.0:  # rear arms
-            key = 3 if row["layer"] == "upper" else 4
+    for r in vehicles.load().rotors:
+        angle = math.degrees(math.atan2(r.pos_frd_m[1], r.pos_frd_m[0]))
+        if abs(round(angle, 9)) == 45.0:  # front arms (body x > 0)
+            key = 1 if r.layer == "upper" else 2
+        elif abs(round(angle, 9)) == 135.0:  # rear arms
+            key = 3 if r.layer == "upper" else 4
         else:
             raise AssertionError(f"unexpected arm angle {angle}")
-        groups[key].append(row["index"])
+        groups[key].append(r.number - 1)
     return groups
 
 
