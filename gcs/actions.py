@@ -30,7 +30,7 @@ class Status:
     """The vehicle as its telemetry shows it. up_m: metres above the surface (negative under
     water, from LOCAL_POSITION_NED); north_m, east_m from home; medium: "air", "crossing" or
     "water" (hauv.media, the autopilot's estimate); wet: its per-rotor wet flags, motor
-    order."""
+    order, one for each of its rotors (Vehicle.rotor_count: wet[0] is motor 1)."""
 
     mode: str
     armed: bool
@@ -252,10 +252,12 @@ def wait_mission_end(v: Vehicle, timeout_s: float) -> None:
 
 
 def status(v: Vehicle) -> Status:
-    """The latest telemetry as a Status (waits for the position and the medium if unseen)."""
+    """The latest telemetry as a Status (waits for the position and the medium if unseen;
+    the rotor count is read once per connection)."""
+    n = v.rotor_count()
     v.wait(lambda: "LOCAL_POSITION_NED" in v.last and "MEDIUM" in v.named,
            "the vehicle's position and medium", timeout_s=5.0)
     p = v.last["LOCAL_POSITION_NED"]
     wet = v.named.get("WET", 0)
     return Status(mode_now(v), v.armed, MEDIUM_NAME.get(v.named["MEDIUM"], "?"), -p.z, p.x,
-                  p.y, tuple(bool(wet >> i & 1) for i in range(8)))
+                  p.y, tuple(bool(wet >> i & 1) for i in range(n)))

@@ -137,7 +137,8 @@ LINK_LOST_S = 2.0  # watch: no message from the vehicle for this long (heartbeat
 STATUS_MSGS = ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "VFR_HUD", "SYS_STATUS")
 
 
-def status_text(v: Vehicle) -> str:
+def status_text(v: Vehicle, rotors: int) -> str:
+    """The status block; `rotors`: the vehicle's count (Vehicle.rotor_count), motors 1 to n."""
     last = v.last
     hb = last["HEARTBEAT"]
     lines = [f"mode {v.mode_name(hb.custom_mode)}, {'ARMED' if v.armed else 'disarmed'}"]
@@ -159,8 +160,8 @@ def status_text(v: Vehicle) -> str:
         lines.append(f"battery {s.voltage_battery / 1000:.2f} V, {s.current_battery / 100:.1f} A")
     wet = named.get("WET")
     if wet is not None:
-        rotors = [str(i + 1) for i in range(8) if wet >> i & 1]
-        lines.append("wet rotors: " + (", ".join(rotors) or "none"))
+        flags = [str(i + 1) for i in range(rotors) if wet >> i & 1]
+        lines.append(f"wet rotors: {', '.join(flags) or 'none'} (of {rotors})")
     if "MISSION_CURRENT" in last:
         mc = last["MISSION_CURRENT"]
         lines.append("mission: " + act.mission_text(mc.seq, mc.total, mc.mission_state))
@@ -172,16 +173,18 @@ def status_text(v: Vehicle) -> str:
 
 def cmd_status(v: Vehicle, a) -> None:
     v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
+    rotors = v.rotor_count()
     v.pump(0.3)
-    _say(status_text(v))
+    _say(status_text(v, rotors))
 
 
 def cmd_watch(v: Vehicle, a) -> None:
     v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
+    rotors = v.rotor_count()
     end = time.monotonic() + (math.inf if a.seconds is None else a.seconds)  # from the first
     try:
         while True:
-            text = status_text(v)
+            text = status_text(v, rotors)
             quiet = time.monotonic() - v.heard_at
             if quiet > LINK_LOST_S:  # the last block would otherwise look live
                 text = f"LINK LOST: nothing from the vehicle for {quiet:.0f} s; as of then:\n" \

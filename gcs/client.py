@@ -11,6 +11,7 @@ import io
 import math
 import os
 import re
+import struct
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,6 +27,10 @@ RESEND_S = 0.5  # a command or request unanswered this long is sent again (MAVSD
 RESEND_MIN_S = 0.1  # ... or, once round trips are measured, after 4 of them, but no sooner
 INT32_MAX = 2 ** 31 - 1
 SIM_WALL_FACTOR, SIM_WALL_MIN_S = 20.0, 30.0  # a sim-time wait's wall-time bound
+ROTOR_COUNT = "CA_ROTOR_COUNT"  # the vehicle's rotors, a read-only parameter (PX4's name)
+MAX_ROTORS = 16  # SERVO_OUTPUT_RAW's channels
+DEFAULT_ROTORS = 8  # the count of a vehicle that shows none (the naviator's)
+ROTOR_COUNT_WAIT_S = 1.5  # CA_ROTOR_COUNT unanswered this long: a vehicle without it
 
 
 class GcsError(RuntimeError):
@@ -125,6 +130,24 @@ def open_link(url: str, timeout_s: float):
         raise GcsError(f"cannot open {url}: {exc}", 2) from None
 
 
+def servo_channels(m) -> int:
+    """The highest channel (1 to MAX_ROTORS) of a SERVO_OUTPUT_RAW carrying a non-zero value
+    (an unused output is 0: ours past the rotor count); 0 if none does."""
+    return max((i for i in range(1, MAX_ROTORS + 1) if getattr(m, f"servo{i}_raw", 0)),
+               default=0)
+
+
+def rotor_count_value(m) -> int | None:
+    """A PARAM_VALUE's CA_ROTOR_COUNT as a whole number of rotors (1 to MAX_ROTORS): ours is
+    a float; an integer type sent bytewise (PX4's) is read as its bytes. None if neither."""
+    n = m.param_value
+    if not (math.isfinite(n) and n == int(n) and 1 <= n <= MAX_ROTORS) and m.param_type in (
+            mav.MAV_PARAM_TYPE_INT32, mav.MAV_PARAM_TYPE_UINT32, mav.MAV_PARAM_TYPE_INT16,
+            mav.MAV_PARAM_TYPE_UINT16, mav.MAV_PARAM_TYPE_INT8, mav.MAV_PARAM_TYPE_UINT8):
+        n = struct.unpack("<i", struct.pack("<f", n))[0]
+    return int(n) if math.isfinite(n) and n == int(n) and 1 <= n <= MAX_ROTORS else None
+
+
 @dataclass
 class Param:
     name: str
@@ -160,6 +183,7 @@ class Vehicle:
         self.heard_at = time.monotonic()  # when the vehicle last sent anything (monotonic s)
         self._rtt_s: float | None = None  # smoothed round trip of requests answered at once
         self.sim_time = False  # True: wait() timeouts count the vehicle's clock (a SITL's)
+        self._rotors: int | None = None  # rotor_count(), once known
 
     def close(self) -> None:
         self.conn.close()
@@ -378,6 +402,46 @@ class Vehicle:
         self.wait(lambda: self.last["HEARTBEAT"].custom_mode == number, f"mode {name}",
                   timeout_s=3.0)
         return name
+
+    # the vehicle's rotors
+    def rotor_count(self) -> int:
+        """How many rotors the vehicle has (motors 1 to n), read once per connection: its
+        CA_ROTOR_COUNT; a vehicle without it (another autopilot's: unanswered within
+        ROTOR_COUNT_WAIT_S, or refused) counts by the highest SERVO_OUTPUT_RAW channel it
+        drives, and one that shows neither as DEFAULT_ROTORS. Never an error."""
+        if self._rotors is None:
+            self._rotors = self._read_rotor_count()
+        return self._rotors
+
+    def _read_rotor_count(self) -> int:
+        got: list[int | None] = []
+        seen = len(self.texts)
+
+        def take(m) -> None:
+            kind = m.get_type()
+            if kind == "PARAM_VALUE" and m.param_id == ROTOR_COUNT:
+                got.append(rotor_count_value(m))
+            elif kind == "PARAM_ERROR" and m.param_id == ROTOR_COUNT:
+                got.append(None)
+
+        wait_s = min(self.timeout_s, ROTOR_COUNT_WAIT_S)
+        self.listeners.append(take)
+        try:
+            self.wait(lambda: bool(got) or f"Param: no {ROTOR_COUNT}" in self.texts[seen:],
+                      ROTOR_COUNT, timeout_s=wait_s,
+                      each=lambda: self.conn.mav.param_request_read_send(
+                          *self.ids, ROTOR_COUNT.encode(), -1))
+        except GcsError:
+            pass  # not answered: not a parameter of this vehicle's
+        finally:
+            self.listeners.remove(take)
+        if got and got[0] is not None:
+            return got[0]
+        with contextlib.suppress(GcsError):  # streamed at a few Hz: one is soon heard
+            self.wait(lambda: "SERVO_OUTPUT_RAW" in self.last, "SERVO_OUTPUT_RAW",
+                      timeout_s=wait_s)
+        servo = self.last.get("SERVO_OUTPUT_RAW")
+        return (servo_channels(servo) if servo is not None else 0) or DEFAULT_ROTORS
 
     # parameters
     def params(self, progress: Callable[[int, int], None] | None = None) -> list[Param]:

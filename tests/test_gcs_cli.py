@@ -110,7 +110,7 @@ def test_flying_commands_and_their_refusals(sitl):
     fails(gcs(sitl, "dive", "-1"), 2, "dive DEPTH must be metres below the surface")
     assert "depth" in ok(gcs(sitl, "dive", "0.8", "--wait", "60"))
     status = ok(gcs(sitl, "status"))
-    assert "medium water" in status and "wet rotors: 1, 2, 3, 4, 5, 6, 7, 8" in status
+    assert "medium water" in status and "wet rotors: 1, 2, 3, 4, 5, 6, 7, 8 (of 8)" in status
     fails(gcs(sitl, "land"), 1, "LAND: not available under water")
     fails(gcs(sitl, "mode", "LOITER"), 2, "no mode 'LOITER'; modes: STABILIZE")
     ok(gcs(sitl, "surface"))

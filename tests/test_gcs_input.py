@@ -202,14 +202,14 @@ def test_status_numbers_mission_items_from_1_and_says_when_no_message_was_heard(
                                                mission_state=mav.MISSION_STATE_COMPLETE)}
     v = SimpleNamespace(last=last, named={"WET": 0b10000001}, texts=[], armed=False,
                         mode_name=lambda n: {4: "GUIDED"}[n])
-    text = gcs_cli.status_text(v)
+    text = gcs_cli.status_text(v, 8)
     assert "mission: item 7 of 7 (seq 6), complete" in text.splitlines(), text
-    assert "wet rotors: 1, 8" in text.splitlines()  # motor numbers from 1, as ArduPilot's
+    assert "wet rotors: 1, 8 (of 8)" in text.splitlines()  # motor numbers from 1, as ArduPilot's
     assert text.splitlines()[-1] == "last message: none heard since connecting"
     v.texts.append("Mission: complete")
     last["MISSION_CURRENT"] = SimpleNamespace(seq=0, total=0,
                                               mission_state=mav.MISSION_STATE_NO_MISSION)
-    text = gcs_cli.status_text(v)
+    text = gcs_cli.status_text(v, 8)
     assert text.splitlines()[-2:] == ["mission: none loaded", "last message: Mission: complete"]
 
 
