@@ -2,7 +2,9 @@
 `hauv-gcs log plot`). Time is the vehicle's (ATTITUDE.time_boot_ms, the sim clock in lockstep);
 positions are LOCAL_POSITION_NED from home on the surface; the medium and the wet rotors are
 the NAMED_VALUE_INTs MEDIUM and WET; rotor commands are SERVO_OUTPUT_RAW (1000-2000 us as
-0-1 of the air maximum speed).
+0-1 of the air maximum speed). The rotors are counted from the log itself (Flight.rotors): the
+vehicle's CA_ROTOR_COUNT if a PARAM_VALUE of it was logged, else the highest SERVO_OUTPUT_RAW
+channel that ever carried a value, else the highest WET bit seen.
 """
 
 from __future__ import annotations
@@ -13,11 +15,11 @@ from pathlib import Path
 from pymavlink import mavutil
 
 from gcs.actions import mission_text
+from gcs.client import MAX_ROTORS, ROTOR_COUNT, rotor_count_value, servo_channels
 from hauv.media import CROSSING, MEDIUM_NUMBER
 from hauv.modes import BY_NUMBER
 from hauv.series import spans as _runs  # (start, end) of each run of true flags
 
-ROTORS = 8
 CROSSING_NUMBER = MEDIUM_NUMBER[CROSSING]
 
 
@@ -31,9 +33,12 @@ class Flight:
     roll_deg: list[float] = field(default_factory=list)
     pitch_deg: list[float] = field(default_factory=list)
     servo_t_s: list[float] = field(default_factory=list)
-    rotor: list[list[float]] = field(default_factory=lambda: [[] for _ in range(ROTORS)])
+    # servo1..16's commands (0-1) at servo_t_s: rotor i + 1's is rotor[i]
+    rotor: list[list[float]] = field(default_factory=lambda: [[] for _ in range(MAX_ROTORS)])
+    servo_used: int = 0  # the highest SERVO_OUTPUT_RAW channel that ever carried a value
+    rotor_param: int | None = None  # the vehicle's CA_ROTOR_COUNT, if the log holds it
     wet_t_s: list[float] = field(default_factory=list)
-    wet: list[int] = field(default_factory=list)  # bit i: rotor i in water
+    wet: list[int] = field(default_factory=list)  # bit i: rotor i + 1 in water
     medium_t_s: list[float] = field(default_factory=list)
     medium: list[int] = field(default_factory=list)  # hauv.media.MEDIUM_NUMBER
     modes: list[tuple[float, str]] = field(default_factory=list)  # each change
@@ -41,6 +46,26 @@ class Flight:
     texts: list[tuple[float, str]] = field(default_factory=list)
     mission: tuple[int, int, int] | None = None  # the last MISSION_CURRENT: seq, total, state
     messages: int = 0
+
+    @property
+    def rotors(self) -> int:
+        """How many rotors the log shows (motors 1 to n; 0: none): see rotors_from."""
+        return self._rotors()[0]
+
+    @property
+    def rotors_from(self) -> str:
+        """What the count is read from, in words ("" if the log shows no rotors)."""
+        return self._rotors()[1]
+
+    def _rotors(self) -> tuple[int, str]:
+        if self.rotor_param is not None:
+            return self.rotor_param, "the vehicle's CA_ROTOR_COUNT"
+        if self.servo_used:
+            return self.servo_used, "the highest SERVO_OUTPUT_RAW channel driven"
+        wet = max(((w & (1 << MAX_ROTORS) - 1).bit_length() for w in self.wet), default=0)
+        if wet:
+            return wet, "the highest WET flag seen; no rotor count or commands in the log"
+        return 0, ""
 
 
 def read(path: str | Path) -> Flight:
@@ -71,9 +96,13 @@ def read(path: str | Path) -> Flight:
                 f.up_m.append(-m.z)
             elif kind == "SERVO_OUTPUT_RAW":
                 f.servo_t_s.append(now)
-                for i in range(ROTORS):
-                    pwm = getattr(m, f"servo{i + 1}_raw")
+                f.servo_used = max(f.servo_used, servo_channels(m))
+                for i in range(MAX_ROTORS):
+                    pwm = getattr(m, f"servo{i + 1}_raw", 0)  # 9..16: MAVLink 2's extension
                     f.rotor[i].append(max(0.0, min(1.0, (pwm - 1000) / 1000.0)))
+            elif kind == "PARAM_VALUE" and m.param_id == ROTOR_COUNT:
+                n = rotor_count_value(m)
+                f.rotor_param = n if n is not None else f.rotor_param
             elif kind == "NAMED_VALUE_INT" and m.name in ("WET", "MEDIUM"):
                 ts, vs = (f.wet_t_s, f.wet) if m.name == "WET" else (f.medium_t_s, f.medium)
                 ts.append(m.time_boot_ms / 1000.0)
@@ -112,7 +141,8 @@ def crossings(f: Flight) -> list[tuple[float, float]]:
 
 
 def summary(f: Flight) -> str:
-    """A few lines: span, modes, crossings, time under water and depth, mission, texts."""
+    """A few lines: span, rotors, modes, crossings, time under water and depth, mission,
+    texts."""
     lines = []
     if f.t_s:
         lines.append(f"flight: {f.t_s[0]:.1f}-{f.t_s[-1]:.1f} s, highest {max(f.up_m):.2f} m, "
@@ -121,6 +151,8 @@ def summary(f: Flight) -> str:
         if under:
             lines.append(f"under water {sum(b - a for a, b in under):.1f} s in "
                          f"{len(under)} stretch(es)")
+    lines.append(f"rotors: {f.rotors} (from {f.rotors_from})" if f.rotors
+                 else "rotors: none shown (no CA_ROTOR_COUNT, SERVO_OUTPUT_RAW or WET)")
     cross = crossings(f)
     lines.append("crossings (the vehicle's estimate: rotors in both media): "
                  + (", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in cross) or "none"))
@@ -166,14 +198,16 @@ def plot(f: Flight, png: str | Path, title: str = "") -> None:
     axes[2].plot(f.att_t_s, f.roll_deg, color="tab:gray", lw=0.8, label="roll")
     axes[2].set_ylabel("attitude (deg)")
     axes[2].legend(loc="upper left", fontsize=8)
-    for i in range(ROTORS):
+    n = f.rotors
+    for i in range(n):
         axes[3].plot(f.servo_t_s, f.rotor[i], lw=0.8, label=f"rotor {i + 1}")
     axes[3].set_ylabel("rotor command\n(of max air speed)")
-    axes[3].legend(loc="upper left", fontsize=7, ncol=4)
-    for i in range(ROTORS):
+    if n:
+        axes[3].legend(loc="upper left", fontsize=7 if n <= 8 else 6, ncol=4 if n <= 8 else 8)
+    for i in range(n):
         axes[4].step(f.wet_t_s, [((w >> i) & 1) + 1.2 * i for w in f.wet], lw=0.9, where="post")
-    axes[4].set_yticks([1.2 * i + 0.5 for i in range(ROTORS)],
-                       [f"{i + 1}" for i in range(ROTORS)], fontsize=7)
+    axes[4].set_yticks([1.2 * i + 0.5 for i in range(n)], [f"{i + 1}" for i in range(n)],
+                       fontsize=7 if n <= 8 else 5)
     axes[4].set_ylabel("wet (rotor)")
     axes[4].set_xlabel("vehicle time (s)")
     fig.suptitle(title or "hauv-gcs: the ground station's view (blue: under water; orange: "
