@@ -1,6 +1,7 @@
 # The vehicle: the paper's octo-quad ("Naviator"), 4 arms with two coaxial counter-rotating
 # rotors each. Every constant is declared once, here, with unit and bounds; code reads it from
-# here. Groups are for reading only: names are unique across the file (and across world.yaml).
+# here, through a vehicle file (vehicles/: these values, a file's own, and its rotor table; the
+# naviator's is vehicles/naviator.yaml). Groups are for reading only: names are unique across the file (and across world.yaml).
 #
 # Frames: body FRD (x forward, y right, z down), origin at the centre of gravity; world NED.
 # `source` is "Table I" for the paper's values (verbatim) and "assumption" where the paper is
@@ -101,16 +102,3 @@ sensors:
 # Open-circuit voltage of one LiPo cell (V) at state of charge 0, 0.1, ..., 1.0: a typical
 # discharge curve (source: assumption).
 battery_ocv_cell_v: [3.27, 3.61, 3.69, 3.71, 3.73, 3.77, 3.80, 3.84, 3.92, 4.03, 4.20]
-
-# The X8 rotor table, in motor order: PX4 octa_cox and ArduPilot OCTAQUAD X agree on it
-# (motors 1-4 upper, 5-8 lower). Angle from body x towards body y (45 = front right);
-# spin as seen from above (a CCW rotor pushes the body to yaw clockwise, +z in FRD).
-rotors:
-  - {index: 0, arm_angle_deg:   45.0, layer: upper, spin: ccw}
-  - {index: 1, arm_angle_deg:  -45.0, layer: upper, spin: cw}
-  - {index: 2, arm_angle_deg: -135.0, layer: upper, spin: ccw}
-  - {index: 3, arm_angle_deg:  135.0, layer: upper, spin: cw}
-  - {index: 4, arm_angle_deg:  -45.0, layer: lower, spin: ccw}
-  - {index: 5, arm_angle_deg:   45.0, layer: lower, spin: cw}
-  - {index: 6, arm_angle_deg:  135.0, layer: lower, spin: ccw}
-  - {index: 7, arm_angle_deg: -135.0, layer: lower, spin: cw}
