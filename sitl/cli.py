@@ -108,6 +108,9 @@ def parser() -> argparse.ArgumentParser:
                     help="also send to this ground station, udp:HOST:PORT (repeatable)")
     ap.add_argument("--world", default=None, metavar="FILE",
                     help="YAML overrides of params/world.yaml, for both processes")
+    ap.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                    help="the vehicle both processes build: a shipped one (`hauv-sitl vehicle "
+                         "list`) or a vehicle file (default: naviator)")
     ap.add_argument("--params", default=None, metavar="FILE",
                     help="YAML overrides of any declared parameter, for the autopilot")
     ap.add_argument("--state-dir", default=None, metavar="DIR",
@@ -163,6 +166,7 @@ def main(argv: list[str] | None = None) -> int:
                   speedup=speedup, idle_speedup=args.idle_speedup, seed=args.seed,
                   outs=list(args.out),
                   state_dir=args.state_dir, params=args.params, world=args.world,
+                  vehicle=args.vehicle,
                   duration_s=args.duration, signing_key=args.signing_key,
                   default_outs=not auto, sysid=args.sysid)
     gcs = None
@@ -287,13 +291,16 @@ def check_out(url: str) -> None:
 
 
 def check_files(args: argparse.Namespace) -> None:
-    """--world as hauv-sim reads it (vehicle and world names; the autopilot reads the same),
-    --params and the kept parameters as the autopilot does: `FLAG FILE:LINE: reason`."""
-    flag = "--world"
+    """--vehicle and --world as hauv-sim reads them (the autopilot reads the same), --params
+    and the kept parameters as the autopilot does: `FLAG FILE:LINE: reason`."""
+    import vehicles
+    flag = "--vehicle"
     try:
-        if args.world:
+        vehicle = vehicles.load(args.vehicle)
+        flag = "--world"
+        if args.world or args.vehicle:
             from sim.model import load_config
-            load_config(args.world)
+            load_config(args.world, args.vehicle)
         if not (args.params or args.state_dir):
             return
         from autopilot import paramtable
@@ -308,7 +315,7 @@ def check_files(args: argparse.Namespace) -> None:
         saved = (params.load_file(kept, paramtable.FILES[-1:])  # the autopilot's own names
                  if args.state_dir and kept.is_file() else {})
         flag = "--params"
-        paramtable.load(overrides, saved)
+        paramtable.load(overrides, saved, vehicle=vehicle)
     except params.ParamError as exc:
         raise UsageError(f"{flag} {exc}") from None
 

@@ -84,6 +84,7 @@ class Options:
     signing_key: str | None = None  # the autopilot's --signing-key FILE
     params: str | None = None
     world: str | None = None
+    vehicle: str | None = None  # a shipped vehicle or a vehicle file, for both (None: the default)
     mission: str | None = None
     auto: bool = False
     stop_on_disarm_s: float | None = None
@@ -155,7 +156,7 @@ class Sitl:
             cmd += ["--out", url]
         for flag, value in (("--state-dir", o.state_dir), ("--params", o.params),
                             ("--mission", o.mission), ("--world", o.world),
-                            ("--signing-key", o.signing_key)):
+                            ("--vehicle", o.vehicle), ("--signing-key", o.signing_key)):
             if value is not None:
                 cmd += [flag, str(value)]
         if o.auto:
@@ -167,8 +168,8 @@ class Sitl:
                "--speedup", f"{o.speedup:g}", "--seed", str(o.seed), "--log", str(self.truth),
                "--truth-rate", "0", "--idle-speedup", f"{o.idle_speedup:g}",
                *parent]  # it flies on its sensors: no truth to send it
-        for flag, value in (("--world", o.world), ("--stop-on-disarm", o.stop_on_disarm_s),
-                            ("--duration", o.duration_s)):
+        for flag, value in (("--world", o.world), ("--vehicle", o.vehicle),
+                            ("--stop-on-disarm", o.stop_on_disarm_s), ("--duration", o.duration_s)):
             if value is not None:
                 cmd += [flag, str(value)]
         self.sim = subprocess.Popen(cmd, stderr=self.sim_log.open("w"), stdout=subprocess.DEVNULL)
