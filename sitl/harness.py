@@ -135,7 +135,10 @@ class SitlVehicle:
         return self._do(act.upload, str(path))
 
     def start_mission(self) -> None:
+        """MISSION_START; returns once the vehicle says it is armed (so that a wait_landed
+        after it waits for the mission's landing, not the pad's disarmed state)."""
         self._do(act.start_mission)
+        self._do(lambda v: v.wait(lambda: v.armed, "the armed heartbeat", timeout_s=10.0))
 
     def wait_landed(self, timeout_s: float = 300.0) -> None:
         """Until the vehicle has landed and disarmed."""
@@ -146,14 +149,23 @@ class SitlVehicle:
         return self._do(act.status)
 
 
+def _vehicle_arg(vehicle: str | Path | None) -> str | None:
+    """A vehicle name as it is, a vehicle file made absolute (the processes' folder is not
+    the test's)."""
+    if vehicle is None:
+        return None
+    return str(Path(vehicle).resolve()) if Path(vehicle).is_file() else str(vehicle)
+
+
 class HauvSitl:
     """One SITL vehicle in `folder` (logs and state). speedup 0: as fast as lockstep allows;
     params / world: overrides of the declared parameters (autopilot) and of the world (both
-    processes); mission: a file uploaded once the vehicle is up."""
+    processes); mission: a file uploaded once the vehicle is up; vehicle: a shipped vehicle's
+    name or a vehicle file (the default: naviator), for both processes."""
 
     def __init__(self, folder: Path, speedup: float = 0.0, seed: int = 0,
                  params: dict[str, float] | None = None, world: dict[str, float] | None = None,
-                 mission: str | Path | None = None) -> None:
+                 mission: str | Path | None = None, vehicle: str | Path | None = None) -> None:
         folder.mkdir(parents=True, exist_ok=True)
         self.folder = folder
         self.mission = mission
@@ -170,6 +182,7 @@ class HauvSitl:
                                  state_dir=str(folder / "state"),
                                  params=str(files["params"]) if "params" in files else None,
                                  world=str(files["world"]) if "world" in files else None,
+                                 vehicle=_vehicle_arg(vehicle),
                                  sim_port=free_udp_port(), default_outs=False))
         self.vehicle = SitlVehicle(self._client, self.check)
         self._stop = threading.Event()

@@ -20,13 +20,14 @@ from collections.abc import Iterator
 import pytest
 
 MARKER = "hauv_sitl"
-OPTIONS = ("speedup", "seed", "params", "world", "mission")
+OPTIONS = ("speedup", "seed", "params", "world", "mission", "vehicle")
 _RUNNING = pytest.StashKey[object]()
 
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
-        "markers", f"{MARKER}(speedup=0, seed=0, params=None, world=None, mission=None): "
+        "markers", f"{MARKER}(speedup=0, seed=0, params=None, world=None, mission=None, "
+                   "vehicle=None): "
                    "uses a hauv-sitl SITL (the hauv_sitl fixture); its options")
 
 

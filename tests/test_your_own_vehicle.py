@@ -1,0 +1,75 @@
+"""The README's "Your own vehicle": its six-arm example, copied out of the README, loads and
+flies the paper's five stages through the hauv_sitl fixture (vehicle= in the marker, both
+processes in lockstep) with both crossings within 1.5 s; its table of rotor-type fields is
+the declarations'."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+import missions
+import params
+import vehicles
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def section() -> str:
+    text = README.read_text()
+    start = text.index("## Your own vehicle")
+    return text[start:text.index("\n## ", start + 1)]
+
+
+def example(tmp: Path) -> Path:
+    """The README's example vehicle file, written to tmp as sixarm.yaml."""
+    block = re.search(r"```yaml\n(.*?)```", section(), re.S)
+    assert block, "no yaml block in README 'Your own vehicle'"
+    f = tmp / "sixarm.yaml"
+    f.write_text(block.group(1))
+    return f
+
+
+def test_the_example_is_a_twelve_rotor_coaxial_vehicle(tmp_path):
+    v = vehicles.load(example(tmp_path))
+    assert v.n_rotors == 12 and v.files[0] == str(vehicles.path("naviator"))
+    assert {r.layer for r in v.rotors} == {"upper", "lower"}
+    assert v.values["mass_kg"] == 2.6
+
+
+def test_the_rotor_type_table_is_the_declarations():
+    decls = params.load("vehicle")
+    rows = {m.group(1): (m.group(2).strip(), m.group(3).strip())
+            for m in re.finditer(r"^\| `(\w+)` \| ([^|]+) \| ([^|]+) \|", section(), re.M)}
+    for name in vehicles.ROTOR_FIELDS:
+        unit, default = rows[name]
+        assert unit == decls[name].unit and float(default) == decls[name].value, name
+
+
+@pytest.mark.sitl
+def test_the_example_flies_the_five_stages(tmp_path):
+    from sim.model import load_config
+    from sim.truthlog import pad_reach_m, read
+    from sitl.harness import HauvSitl
+    from sitl.truthtrack import from_log
+    six = example(tmp_path)
+    with HauvSitl(tmp_path / "sitl", seed=2, vehicle=six) as sitl:
+        v = sitl.vehicle
+        v.upload(missions.path("naviator"))
+        v.start_mission()
+        v.wait_landed(timeout_s=200.0)
+        assert len(v.status().wet) == 12
+        f = from_log(read(sitl.logs.truth), pad_reach_m(load_config(vehicle_file=six).model))
+    print(f"six arms: dive {f.dive_crossing_s:.2f} s, breach {f.breach_crossing_s:.2f} s, "
+          f"deepest {f.max_depth_m:.2f} m")
+    assert f.dive_crossing_s is not None and f.dive_crossing_s <= 1.5
+    assert f.breach_crossing_s is not None and f.breach_crossing_s <= 1.5
+    assert f.max_depth_m > 1.0
+
+
+@pytest.mark.hauv_sitl(vehicle="flatquad")
+def test_the_marker_takes_a_vehicle(hauv_sitl):
+    assert len(hauv_sitl.vehicle.status().wet) == 4
+    assert len(hauv_sitl.truth().omega_rad_s) == 4
