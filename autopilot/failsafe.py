@@ -43,6 +43,7 @@ class Watch:
     gps_refused_s: float  # how long the estimator has refused GPS (0: it has not)
     estimate_finite: bool
     baro_unfused_s: float = 0.0  # how long the pressure has been implausible, not fused
+    wet: tuple[bool, ...] = ()  # each rotor's medium as estimated (for the crossing's text)
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +76,30 @@ def response(trip: Trip, fs_mode: str | None) -> tuple[str | None, bool]:
     return to, trip.kind == EKF and to == "LAND"
 
 
+@dataclass(slots=True)
+class _Crossing:
+    """A crossing under way: since when, to which side (hauv.media AIR or WATER), the CG's
+    nearest to that side so far (m above the surface), tripped, and since when every rotor has
+    been on the asked side (None: not)."""
+
+    since_s: float
+    to: str
+    best_m: float
+    done: bool = False
+    off_s: float | None = None
+
+    def why(self, w: Watch) -> str:
+        """What is not done, for the STATUSTEXT."""
+        wet, n = sum(w.wet), len(w.wet)
+        if self.to == media.AIR:
+            rotors = f"{wet} of {n} rotors still wet, " if n else ""
+            return (f"to the air: {rotors}the CG at most {abs(self.best_m):.2f} m "
+                    f"{'above' if self.best_m >= 0.0 else 'under'} the surface")
+        rotors = f"{n - wet} of {n} rotors still dry, " if n else ""
+        return (f"into the water: {rotors}the CG at least {abs(self.best_m):.2f} m "
+                f"{'above' if self.best_m >= 0.0 else 'under'} the surface")
+
+
 class Failsafes:
     """Which failsafes are active (kind -> sim time it tripped) and what each waits on."""
 
@@ -84,9 +109,7 @@ class Failsafes:
         self._below: dict[str, float] = {}  # battery thresholds: since when below
         self._gcs_waiting = False  # lost under water: waiting for the surface
         self._air_since: float | None = None
-        self._cross: tuple[float, str] | None = None  # crossing since, from which medium
-        self._cross_done = False  # this crossing has been dealt with
-        self._cross_seen = -math.inf  # the last tick at the crossing
+        self._cross: _Crossing | None = None  # the crossing under way
         self.sim_silent_s = 0.0
 
     @property
@@ -176,33 +199,53 @@ class Failsafes:
         return out
 
     def _crossing(self, w: Watch) -> Trip | None:
-        """A crossing: the mode asks for the other side and the rotors are split between
-        the media, or (diving) all dry with the CG within FS_CROSS_BAND_M above the surface;
-        it is over once that has not been so for CROSS_SETTLE_S (a bounce off the surface
-        is still the same crossing)."""
+        """A crossing begins at the surface: the mode asks for the side the CG is not on
+        (across) and the rotors are split between the media or the CG is within
+        FS_CROSS_BAND_M of the surface. It goes on while the mode asks for that side and not
+        every rotor is there, wherever the vehicle goes meanwhile: a vehicle bouncing off
+        the surface, falling back, or bobbing at it with every rotor in the cut band (a
+        layer that crosses together) is still in the same crossing. It is over once every
+        rotor has been on the asked side (or the mode has stopped asking) for CROSS_SETTLE_S.
+        Not done within FS_CROSS_S, it trips once. After a trip the way back is the same
+        crossing: it does not trip again."""
         v = self.v
-        at = w.across is not None and (w.medium == media.CROSSING or (
-            w.across == media.WATER and w.medium == media.AIR
-            and 0.0 <= w.height_m < v["FS_CROSS_BAND_M"]))
-        if not (at and w.flying):
-            if self._cross is not None and w.time_s - self._cross_seen < CROSS_SETTLE_S:
+        c = self._cross
+        if c is None:
+            if not (w.flying and w.across is not None
+                    and (w.across == media.WATER) != w.in_water
+                    and (w.medium == media.CROSSING
+                         or abs(w.height_m) < v["FS_CROSS_BAND_M"])):
                 return None
-            self._cross, self._cross_done = None, False
-            return self._clear(CROSSING, "the crossing is over")
-        self._cross_seen = w.time_s
-        if self._cross is None:
-            self._cross = (w.time_s, media.AIR if w.across == media.WATER else media.WATER)
-        since, origin = self._cross
-        limit = v["FS_CROSS_S"]
-        if self._cross_done or limit <= 0.0 or w.time_s - since < limit:
+            c = self._cross = _Crossing(w.time_s, w.across, w.height_m)
+        elif not w.flying:
+            return self._cross_over()
+        elif w.across is not None and (w.across == c.to or c.done):
+            c.to, c.off_s = w.across, None  # not there yet (or, tripped, on its way back)
+        elif w.across is not None:  # turned back before it tripped: a crossing of its own
+            self._cross = None
+            return self._cross_over() or self._crossing(w)
+        else:  # every rotor on the asked side, or the mode no longer asks for it
+            c.off_s = w.time_s if c.off_s is None else c.off_s
+            if w.time_s - c.off_s >= CROSS_SETTLE_S:
+                return self._cross_over()
             return None
-        self._cross_done = True
+        c.best_m = max(c.best_m, w.height_m) if c.to == media.AIR else min(c.best_m,
+                                                                           w.height_m)
+        limit = v["FS_CROSS_S"]
+        if c.done or limit <= 0.0 or w.time_s - c.since_s < limit:
+            return None
+        c.done = True
         mode = None
-        if self.v["FS_CROSS_ACTION"] == 1:
-            mode = "BREACH" if origin == media.AIR else "DIVE"
+        if v["FS_CROSS_ACTION"] == 1:
+            mode = "DIVE" if c.to == media.AIR else "BREACH"
         back = {"BREACH": "back up into the air", "DIVE": "back down into the water"}
-        return self._trip(CROSSING, w.time_s, f"surface crossing not done in {limit:g} s: "
-                          + back.get(mode or "", "report only"), CRITICAL, mode)
+        return self._trip(CROSSING, w.time_s, f"surface crossing not done in {limit:g} s "
+                          f"({c.why(w)}): " + back.get(mode or "", "report only"),
+                          CRITICAL, mode)
+
+    def _cross_over(self) -> Trip | None:
+        self._cross = None
+        return self._clear(CROSSING, "the crossing is over")
 
     def _estimator(self, w: Watch) -> Trip | None:
         v = self.v

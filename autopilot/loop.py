@@ -366,7 +366,8 @@ class Autopilot:
         for trip in self.failsafes.update(fs.Watch(
                 imu.time_s, c.armed and not c.landed, st.in_water, hgt.height_m, medium,
                 self._across, self.battery[0], self.gcs_silent_s,
-                self.hor_est.refused_s(imu.time_s), finite, self.hgt_est.unfused_s)):
+                self.hor_est.refused_s(imu.time_s), finite, self.hgt_est.unfused_s,
+                tuple(wet))):
             c.failsafe(trip, st)
 
         # the mode's demand

@@ -120,16 +120,141 @@ def test_fences_trip_once_and_clear_inside_the_margin():
     assert run(fs.Failsafes(values(FENCE_ENABLE=0)), WATER, 1.0, height_m=-9.0) == []
 
 
+NAVIATOR_WET = (True,) * 8
+NAVIATOR_DRY = (False,) * 8
+SPLIT = (False,) * 4 + (True,) * 4  # the upper layer out, the lower one still in
+
+
+def breach(t0: float, rise_m_s: float, split_s: float) -> dict:
+    """A breach from DIVE_DEPTH_M: the CG rising at rise_m_s from t0, the rotors split for
+    split_s once the upper layer reaches the surface (CG 0.09 m under it), then every one dry
+    (the loop's across None: no rotor left where the mode is not going)."""
+    def h(t):
+        return -1.35 + rise_m_s * (t - t0)
+
+    def phase(t):
+        up = (h(t) + 0.09) / rise_m_s  # s since the upper layer came out
+        return 0 if up < 0.0 else (1 if up < split_s else 2)
+
+    return {"height_m": h, "in_water": lambda t: h(t) < 0.0,
+            "medium": lambda t: (media.WATER, media.CROSSING, media.AIR)[phase(t)],
+            "across": lambda t: media.AIR if phase(t) < 2 else None,
+            "wet": lambda t: (NAVIATOR_WET, SPLIT, NAVIATOR_DRY)[phase(t)]}
+
+
 @pytest.mark.parametrize("across, back", [(media.WATER, "BREACH"), (media.AIR, "DIVE")])
 def test_a_stuck_crossing_goes_back_where_it_came_from(across, back):
     f = fs.Failsafes(V)
-    at_surface = replace(AIR, height_m=0.1, across=across,
-                         medium=media.AIR if across == media.WATER else media.CROSSING)
-    # bouncing off the surface (out of the band for less than a second) is one crossing
-    trips = run(f, at_surface, 5.0, height_m=lambda t: 0.1 if t % 1.5 < 1.0 else 0.8)
+    diving = across == media.WATER
+    start = replace(AIR, height_m=0.1 if diving else -0.1, in_water=not diving, across=across,
+                    medium=media.AIR if diving else media.CROSSING, wet=SPLIT)
+    # a dive bouncing off the surface, out of the band; a breach hanging on the upper layer
+    # with the CG bobbing across the surface: one crossing, whatever the CG does meanwhile
+    wave = (lambda t: 0.1 if t % 1.5 < 1.0 else 0.8) if diving else (
+        lambda t: -0.1 if t % 1.5 < 1.0 else 0.05)
+    trips = run(f, start, 5.0, height_m=wave, in_water=lambda t: wave(t) < 0.0)
     assert [(t.kind, t.mode) for t in trips] == [(fs.CROSSING, back)]
-    (over,) = run(f, replace(at_surface, time_s=5.0), 1.2, across=None)
+    assert trips[0].text.startswith("Failsafe: surface crossing not done in 4 s (")
+    # after the trip the way back is the same crossing: stuck again, it does not trip again
+    assert run(f, replace(start, time_s=5.0), 10.0,
+               across=media.AIR if diving else media.WATER) == []
+    (over,) = run(f, replace(start, time_s=15.0), 1.2, across=None)
+    assert over.cleared and fs.CROSSING not in f.active
+
+
+@pytest.mark.parametrize("pattern", ["in the band", "alternating", "falling back deep"])
+def test_a_one_layer_vehicle_bobbing_at_the_surface_goes_back_under_water(pattern):
+    # a flat quad's breach: its four rotors cross together, so they are never split between
+    # the media; each time they come to the surface the cut slows them all, and the vehicle
+    # sinks back (1.7 Hz)
+    def h(t):
+        return -0.085 - 0.065 * math.cos(2.0 * math.pi * 1.7 * (t - 3.0))
+
+    if pattern == "falling back deep":  # each bob from below the crossing band (0.5 m)
+        def h(t):
+            return -0.45 - 0.44 * math.cos(math.pi * (t - 3.0))
+
+    def out(t):  # alternating: all four dry for a moment at the top of each bob
+        return pattern == "alternating" and h(t) > -0.04
+
+    start = replace(WATER, height_m=-1.2, across=media.AIR, wet=(True,) * 4)
+    f = fs.Failsafes(V)
+    assert run(f, start, 3.0, height_m=lambda t: -1.2 + 0.2 * t) == []  # rising to it
+    bob = replace(start, time_s=3.0)
+    trips = run(f, bob, 8.0, dt=0.01, height_m=h, in_water=True,
+                across=lambda t: None if out(t) else media.AIR,
+                medium=lambda t: media.AIR if out(t) else media.WATER,
+                wet=lambda t: (not out(t),) * 4)
+    (trip,) = trips
+    assert trip.kind == fs.CROSSING and trip.mode == "DIVE" and trip.severity == fs.CRITICAL
+    began = 3.47 if pattern == "falling back deep" else 3.01  # the CG in the band
+    assert began + 4.0 - 0.01 <= f.active[fs.CROSSING] <= began + 4.0 + 0.01
+    if pattern == "in the band":
+        assert trip.text == ("Failsafe: surface crossing not done in 4 s (to the air: 4 of 4 "
+                             "rotors still wet, the CG at most 0.02 m under the surface): "
+                             "back down into the water")
+    # DIVE: back under water, every rotor wet where the mode is going: over a second later
+    (over,) = run(f, replace(bob, time_s=11.0, height_m=-0.3), 1.2, across=None)
     assert over.cleared
+
+
+@pytest.mark.parametrize("split_s", [0.4, 0.7, 1.7])
+def test_the_naviators_breaches_do_not_trip(split_s):
+    # the pool's 0.4-0.7 s with the upper layer out and the lower one still wet, 1.7 s in
+    # waves; rising from DIVE_DEPTH_M at 0.7 m/s (from the crossing band, 0.5 m under the
+    # surface, 0.6 s more), or slowly, at 0.25 m/s (1.6 s more)
+    for rise_m_s in (0.7, 0.25):
+        f = fs.Failsafes(V)
+        assert run(f, replace(WATER, across=media.AIR), 10.0,
+                   **breach(0.0, rise_m_s, split_s)) == []
+        assert f._cross is None and not f.active
+
+
+@pytest.mark.parametrize("split_s", [0.4, 0.7, 1.7])
+def test_the_naviators_dives_do_not_trip(split_s):
+    # from BREACH_ALT_M at DIVE_SPEED_M_S, then the rotors split for split_s and every one wet
+    def h(t):
+        return max(1.5 - 1.0 * t, -1.35)
+
+    def phase(t):
+        low = t - 1.41  # s since the lower layer went in (its hub 0.09 m under the surface)
+        return 0 if low < 0.0 else (1 if low < split_s else 2)
+
+    f = fs.Failsafes(V)
+    assert run(f, replace(AIR, across=media.WATER), 10.0, height_m=h,
+               in_water=lambda t: h(t) < 0.0,
+               medium=lambda t: (media.AIR, media.CROSSING, media.WATER)[phase(t)],
+               across=lambda t: media.WATER if phase(t) < 2 else None,
+               wet=lambda t: (NAVIATOR_DRY, SPLIT, NAVIATOR_WET)[phase(t)]) == []
+    assert f._cross is None and not f.active
+
+
+def test_waves_washing_over_a_vehicle_that_is_not_crossing_do_not_trip():
+    # holding in SURFACE under the waves, a trough uncovers the upper layer (the rotors split,
+    # the mode asking for the water they are not all in); hovering low in POSHOLD, crests wet
+    # the lower one: the CG is where the mode asks, so neither is a crossing, however long
+    f = fs.Failsafes(V)
+
+    def trough(t):
+        return t % 3.0 < 1.2
+
+    assert run(f, replace(WATER, height_m=-0.3), 60.0,
+               medium=lambda t: media.CROSSING if trough(t) else media.WATER,
+               across=lambda t: media.WATER if trough(t) else None,
+               height_m=lambda t: -0.3 + 0.1 * math.sin(t)) == []
+    assert run(f, replace(AIR, height_m=0.25, time_s=60.0), 60.0,
+               medium=media.CROSSING, across=media.AIR, wet=SPLIT) == []
+    assert f._cross is None and not f.active
+
+
+def test_a_crossing_timeout_that_reports_only_or_is_off():
+    stuck = replace(WATER, height_m=-0.05, across=media.AIR, wet=(True,) * 4)
+    (trip,) = run(fs.Failsafes(values(FS_CROSS_ACTION=0)), stuck, 6.0)
+    assert trip.mode is None and trip.text.endswith(": report only")
+    assert run(fs.Failsafes(values(FS_CROSS_S=0.0)), stuck, 60.0) == []
+    f = fs.Failsafes(values(FS_CROSS_S=10.0))
+    (late,) = run(f, stuck, 12.0)
+    assert "not done in 10 s" in late.text and 10.1 <= f.active[fs.CROSSING] < 10.25
 
 
 def test_a_quick_crossing_and_a_pause_at_the_surface_are_fine():
