@@ -2,7 +2,7 @@
 
 One pressure sensor serves both media: above the surface pressure falls with height through
 air, below it rises with depth through water, and the surface pressure (p_s) is fixed at boot
-from the known boot height. So h_sensor = 100 (p_s - p) / (rho g) with rho = rho_air where
+from the known boot height (a boot under water counts the water column over the sensor). So h_sensor = 100 (p_s - p) / (rho g) with rho = rho_air where
 p < p_s and rho_water where p > p_s: continuous and monotonic through the surface, with 816
 times the resolution under water. A second-order complementary filter fuses it with the
 vertical acceleration (specific force rotated to NED, plus g). Pure: dt is an argument.
@@ -108,9 +108,10 @@ class HeightFilter:
             self._cal_t += dt
             if self._cal_t + 1e-9 < p.cal_s:
                 return HeightEstimate(self.height_m, 0.0, False)
-            h_sensor = p.boot_height_m - sensor_below_cg
+            h_sensor = p.boot_height_m - sensor_below_cg  # booted under water: water over it
+            rho = p.rho_air_kg_m3 if h_sensor >= 0.0 else p.rho_water_kg_m3
             self.p_surface_hpa = (self._cal_sum / self._cal_n
-                                  + p.rho_air_kg_m3 * p.g_m_s2 * h_sensor / 100.0)
+                                  + rho * p.g_m_s2 * h_sensor / 100.0)
         ax, ay, az = accel_frd_m_s2
         a_up = -(r20 * ax + r21 * ay + r22 * az + p.g_m_s2)
         k1, k2 = 2.0 / p.tau_s, 1.0 / (p.tau_s * p.tau_s)
