@@ -2,10 +2,11 @@
 
 One pressure sensor serves both media: above the surface pressure falls with height through
 air, below it rises with depth through water, and the surface pressure (p_s) is fixed at boot
-from the known boot height (a boot under water counts the water column over the sensor). So h_sensor = 100 (p_s - p) / (rho g) with rho = rho_air where
-p < p_s and rho_water where p > p_s: continuous and monotonic through the surface, with 816
-times the resolution under water. A second-order complementary filter fuses it with the
-vertical acceleration (specific force rotated to NED, plus g). Pure: dt is an argument.
+from the known boot height (booted under water, through the water over the sensor). So
+h_sensor = 100 (p_s - p) / (rho g) with rho = rho_air where p < p_s and rho_water where
+p > p_s: continuous and monotonic through the surface, with 816 times the resolution under
+water. A second-order complementary filter fuses it with the vertical acceleration (specific
+force rotated to NED, plus g). Pure: dt is an argument.
 
 Near the surface the reading's noise must not be folded: a sample of a sensor just above the
 surface that the noise pushes past p_s would be read with the water's density (816 times
