@@ -32,7 +32,7 @@ estimation:
   EST_GYRO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "gyro averaged this long at rest at boot as its bias, as ArduPilot calibrates its gyros at startup (the 3 mrad/s turn-on bias would take the bias integral tens of seconds, with a tilt error of bias / EST_ATT_KP meanwhile); moving starts it again; 0: the integral alone"}
   EST_BARO_CAL_S:   {value: 1.0,   unit: s,     min: 0.0, max: 30.0,  source: assumption, doc: "pressure averaged this long at boot to fix the surface reference (one sample carries 0.1 m of noise)"}
   EST_DR_TAU_S:     {value: 0.2,   unit: s,     min: 0.0, max: 100.0, source: assumption, doc: "under water: time constant pulling the IMU velocity towards the vehicle model's (thrust against drag); 0: IMU alone"}
-  EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground); sets the surface pressure reference"}
+  EST_BOOT_DH_M:    {value: 0.0,   unit: m,     min: -100.0, max: 1000.0, source: assumption, doc: "height at boot above standing on the pad (0: booted on the pad, as PX4 and ArduPilot assume they boot on the ground; negative: booted under water, the water over the sensor counted); sets the surface pressure reference"}
 
 control:
   ATT_LOOP_HZ:      {value: 200.0, unit: Hz,    min: 10.0, max: 1000.0, source: assumption, doc: "attitude loop rate (the rate loop runs every sensor frame, 400 Hz)"}
@@ -119,8 +119,8 @@ failsafe:
   FENCE_DEPTH_M:    {value: 2.5,   unit: m,     min: 0.3, max: 1000.0, source: assumption, doc: "maximum depth of the CG below the surface"}
   FENCE_MARGIN_M:   {value: 0.3,   unit: m,     min: 0.0, max: 10.0,  source: assumption, doc: "a breached fence clears this far back inside it"}
   FENCE_ACTION:     {value: 1,     unit: "1",   min: 0,   max: 2,     source: assumption, doc: "fence breached: 0 report, 1 RTL, 2 LAND"}
-  FS_CROSS_S:       {value: 4.0,   unit: s,     min: 0.0, max: 60.0,  source: assumption, doc: "a surface crossing not done in this long is aborted (the demo's take 0.4-0.7 s); 0 off"}
-  FS_CROSS_BAND_M:  {value: 0.5,   unit: m,     min: 0.1, max: 5.0,   source: assumption, doc: "a crossing is the mode asking for the other side of the surface while the rotors are split between the media, or, diving, while the CG is this close above the water (a vehicle bouncing off it); a bounce is the same crossing"}
+  FS_CROSS_S:       {value: 4.0,   unit: s,     min: 0.0, max: 60.0,  source: assumption, doc: "a surface crossing not done in this long is aborted (counted from the band: the naviator's dives take about 0.6 s, its breaches 0.9 s); 0 off"}
+  FS_CROSS_BAND_M:  {value: 0.5,   unit: m,     min: 0.1, max: 5.0,   source: assumption, doc: "a crossing starts when the mode asks for the side of the surface the CG is not on and the rotors are split between the media or the CG is this close to the surface, on either side; a bounce or a one-layer vehicle bobbing is the same crossing"}
   FS_CROSS_ACTION:  {value: 1,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "crossing timeout: 0 report, 1 back to the medium it came from (BREACH to BREACH_ALT_M, or DIVE to DIVE_DEPTH_M)"}
   EST_GPS_GATE_M:   {value: 3.0,   unit: m,     min: 0.0, max: 100.0, source: assumption, doc: "a GPS fix this far from the estimate while GPS is continuous is refused (a glitch, or a diverged estimate); 0: none refused"}
   EST_VEL_GATE_M_S: {value: 5.0,  unit: m/s,   min: 0.0, max: 100.0, source: assumption, doc: "a GPS velocity this far from the estimate's is refused with its fix, at any time (the IMU-integrated velocity is good to a fraction of this); 0: none refused"}
