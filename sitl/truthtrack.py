@@ -18,11 +18,13 @@ one crossing with it, from the touch; a touch with neither is a crossing of its 
 
 Also per crossing its height reversal (a dive rising back, a breach falling back: the largest
 such move of the CG during it, m); over the run the highest rotor speed over its medium's limit
-of a rotor wholly in one medium (ratio; the band's rotors are the cut's business); and, where
-the run feeds the autopilot's estimate (estimate()), the largest horizontal error of its
-position under water (m): dead reckoning's; and where it feeds the autopilot's hold on each
-rotor (held()), the longest a rotor wholly in the air (its hub above the wetting band) was held
-below its air limit, cut, ramping back or taken for wet (s): the cut's lag behind the medium.
+of a rotor wholly in one medium (ratio, each rotor against its own type's limits, the Model's
+rotor_omega_max_air/water_rad_s: a water thruster against its own, not the air rotors'; the
+band's rotors are the cut's business); and, where the run feeds the autopilot's estimate
+(estimate()), the largest horizontal error of its position under water (m): dead reckoning's;
+and where it feeds the autopilot's hold on each rotor (held()), the longest a rotor wholly in
+the air (its hub above its own wetting band, the Model's rotor_band_m) was held below its air
+limit, cut, ramping back or taken for wet (s): the cut's lag behind the medium.
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ from sim.truthlog import CURRENT_PEAK, WET, over_pad, pad_reach_m, rotor_column,
 PEAK_MARGIN_S = 0.3  # currents this close to a crossing count (crossing_peaks' margin)
 TOUCH_GAP_S = 1.5  # a touch and a span this close are one crossing (half a 3 s wave)
 AIR_START, WATER_START = "dive", "breach"
+WATER, AIR, SURFACE, PAD = "water", "air", "surface", "pad"  # where the rotors are (MEDIA)
+MEDIA = (WATER, AIR, SURFACE, PAD)
 
 
 @dataclass(frozen=True)
@@ -96,11 +100,14 @@ class TruthTrack:
         self._reversal = 0.0
         self.limit_ratio: float | None = None
         self.est_err_m: float | None = None
-        self._limits: tuple[float, float] | None = None  # air, water rad/s
+        self._limits: tuple[tuple[float, float], ...] | None = None  # per rotor: air, water
         self._pad_m = 0.0  # the CG within this of home, north and east: over the pad
         self._wet_now: tuple[float, ...] = ()  # each rotor's wet fraction, this frame
         self._held_since: list[float | None] = []  # per rotor: dry and held slow since (s)
         self.dry_held_s: float | None = None
+        self.depth_m = 0.0  # the CG's, at the last sample
+        self.medium = ""  # of the rotors at the last sample: one of MEDIA
+        self.medium_since_s = 0.0  # ... since this sample
 
     def step(self, sim) -> None:
         """One frame of a sim.simulator.Simulator, after its step."""
@@ -108,14 +115,14 @@ class TruthTrack:
         r = sim.rotors()
         self._wet_now = r.wet
         if self._limits is None:
-            v = sim.cfg.values
-            self._limits = (v["omega_max_air_rad_s"], v["omega_max_water_rad_s"])
-            self._pad_m = pad_reach_m(sim.model)
+            m = sim.model  # each rotor's own type's limits
+            self._limits = tuple(zip(m.rotor_omega_max_air_rad_s, m.rotor_omega_max_water_rad_s,
+                                     strict=True))
+            self._pad_m = pad_reach_m(m)
         self.feed(sim.time_s, s[2], tilt_deg(s[6], s[7], s[8], s[9]), r.wet,
                   sim.motors.current_a, over_pad(s[0], s[1], self._pad_m))
-        air, water = self._limits
         worst = self.limit_ratio or 0.0
-        for w, wet in zip(r.omega_rad_s, r.wet, strict=True):
+        for w, wet, (air, water) in zip(r.omega_rad_s, r.wet, self._limits, strict=True):
             if wet <= 0.0 and w > worst * air:
                 worst = w / air
             elif wet >= 1.0 and w > worst * water:
@@ -135,11 +142,11 @@ class TruthTrack:
         """The autopilot's hold on each rotor this frame, after step(): the medium it takes
         each for (True water) and its cut's factor on the speed bound (motor order)."""
         t = sim.time_s
-        band = sim.model.surface_band_m
+        bands = sim.model.rotor_band_m  # each rotor's own wetting band
         depths = sim.body.rotor_depths_m(t=t)
         since = self._held_since or [None] * len(depths)
         worst = self.dry_held_s or 0.0
-        for i, (d, w) in enumerate(zip(depths, self._wet_now, strict=True)):
+        for i, (d, w, band) in enumerate(zip(depths, self._wet_now, bands, strict=True)):
             if w <= 0.0 and d < -band and (wet_est[i] or cut_scale[i] < 1.0):
                 if since[i] is None:
                     since[i] = t
@@ -154,10 +161,14 @@ class TruthTrack:
         """One sample: sim time (s), CG depth (m, down positive), tilt (deg), each rotor's wet
         fraction (0 air .. 1 water) and motor current (A), and whether it is over the pad."""
         self.t_s = t_s
+        self.depth_m = depth_m
         if depth_m > self.max_depth_m:
             self.max_depth_m = depth_m
         lo, hi = min(wet), max(wet)
         mixed = not over_pad and ((hi >= 1.0 and lo <= 0.0) or any(0.0 < w < 1.0 for w in wet))
+        medium = (SURFACE if mixed else WATER if lo >= 1.0 else AIR if hi <= 0.0 else PAD)
+        if medium != self.medium:
+            self.medium, self.medium_since_s = medium, t_s
         touch = self._touch
         if touch is not None and (mixed or t_s - touch.end_s > TOUCH_GAP_S):
             self._touch = None
@@ -210,6 +221,33 @@ class TruthTrack:
         if self._span is not None:
             out.append(Crossing(self._span[0], self.t_s, self._span[1], self._span_tilt, True,
                                 self._reversal))
+        return out
+
+    def story(self) -> str:
+        """Where the truth has the vehicle now and since when, and what became of its last
+        crossing if it went back where it began: what a run stopped by its sim-time limit did
+        meanwhile ("every rotor under water since 55.40 s (244.6 s), the CG 0.31 m deep: the
+        breach from 51.96 s fell back into the water")."""
+        since = self.medium_since_s
+        held = f"since {since:.2f} s ({self.t_s - since:.1f} s)"
+        d = self.depth_m
+        cg = f"the CG {d:.2f} m deep" if d >= 0.0 else f"the CG {-d:.2f} m above the surface"
+        wet = sum(w > 0.0 for w in self._prev_wet)
+        out = {WATER: f"every rotor under water {held}, {cg}",
+               AIR: f"every rotor in the air {held}, {cg}",
+               SURFACE: f"at the surface {held} ({wet} of {len(self._prev_wet)} rotors wet), "
+                        f"{cg}",
+               PAD: f"over the pad {held}, {cg}", "": "no frame flown"}[self.medium]
+        spans = self.all_crossings()
+        last = spans[-1] if spans else None
+        if last is not None and not last.open and last.end_s == since:
+            back = {WATER: WATER_START, AIR: AIR_START}.get(self.medium)
+            if last.kind == back:
+                out += (f": the {last.kind} from {last.start_s:.2f} s fell back into the "
+                        f"{'water' if back == WATER_START else 'air'}")
+        if self.medium == WATER and not any(c.kind == WATER_START for c in spans) \
+                and any(c.kind == AIR_START for c in spans):
+            out += ", no breach tried since the dive"
         return out
 
     def figures(self) -> Figures:
