@@ -56,7 +56,9 @@ class Vary:
 @dataclass(frozen=True)
 class RunSpec:
     """Everything a run depends on. mission_text: the mission file's content (any format the
-    project reads, told by content), so a worker on another machine needs no file."""
+    project reads, told by content), so a worker on another machine needs no file; vehicle:
+    what both the sim and the autopilot are built from (vehicles.load: a shipped vehicle by
+    name, or a vehicle file by its absolute path, which a worker elsewhere must have there)."""
 
     mission_text: str
     mission_name: str
@@ -64,6 +66,7 @@ class RunSpec:
     run: int
     vary: tuple[Vary, ...] = ()
     sim_limit_s: float = 300.0
+    vehicle: str | None = None  # a shipped name or a file's absolute path; None: the default
 
 
 @dataclass(frozen=True)
@@ -157,26 +160,36 @@ def fly(spec: RunSpec, watch: Watch | None = None, until: Until | None = None) -
                   time.perf_counter() - t0, d.values)
 
 
-def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
-         until: Until | None = None) -> tuple[bool, str, float]:
+def build(spec: RunSpec, d: Draw):
+    """The run's simulator and autopilot, both of spec.vehicle, and its flight draws: a varied
+    vehicle or world value changes only the simulated one (the autopilot keeps the vehicle
+    file's model, as a real vehicle's would), an autopilot value the autopilot."""
+    import vehicles
     from autopilot import paramtable
-    from autopilot.link.gcs_link import GcsLink
-    from autopilot.link.sim_link import SimLink
     from autopilot.loop import Autopilot
-    from sim.hil import HilCodec
     from sim.model import load_config
     from sim.simulator import Simulator
-    from sitl.groundstation import GroundStation
 
     files = {v.name: v.file for v in spec.vary}
     sim_over = {n: x for n, x in d.values if files[n] in FILES[:2]}
     ap_over = {n: x for n, x in d.values if files[n] == FILES[2]}
     flight = {n: x for n, x in d.values if files[n] == FLIGHT}
     # as hauv-sitl starts hauv-sim: 400 Hz, one physics step a frame, no truth on the link
-    sim = Simulator(load_config(overrides=sim_over), seed=d.seed, truth_rate_hz=0.0,
-                    yaw_rad=math.radians(flight.get("start_yaw_deg", 0.0)))
+    sim = Simulator(load_config(vehicle_file=spec.vehicle, overrides=sim_over), seed=d.seed,
+                    truth_rate_hz=0.0, yaw_rad=math.radians(flight.get("start_yaw_deg", 0.0)))
+    ap = Autopilot(paramtable.load(ap_over, vehicle=vehicles.load(spec.vehicle)))
+    return sim, ap, flight
+
+
+def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
+         until: Until | None = None) -> tuple[bool, str, float]:
+    from autopilot.link.gcs_link import GcsLink
+    from autopilot.link.sim_link import SimLink
+    from sim.hil import HilCodec
+    from sitl.groundstation import GroundStation
+
+    sim, ap, flight = build(spec, d)
     codec = HilCodec()
-    ap = Autopilot(paramtable.load(ap_over))
     sim_sink, gcs_sink = Sink(), Sink()
     sim_link = SimLink(ap, sock=sim_sink)
     link = GcsLink(ap, [GCS_ADDR], sock=gcs_sink)
@@ -216,7 +229,8 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
         if until is not None and until(track):
             return False, UNTIL_REASON, sim.time_s
         if sim.time_s >= limit:
-            return False, f"sim-time limit {limit:g} s reached: {gcs.where()}", sim.time_s
+            return (False, f"sim-time limit {limit:g} s reached: {gcs.where()}; truth: "
+                    f"{track.story()}", sim.time_s)
 
 
 class Script:

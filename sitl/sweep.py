@@ -1,11 +1,13 @@
 """hauv-sitl sweep: a seeded Monte Carlo campaign of one mission, on a Dask cluster.
 
-Each run is seeded and flown in one process (sitl.campaign), on a local cluster with one
-worker process per core, or on an existing one (`--scheduler tcp://HOST:8786`, started with
-`dask scheduler` and `dask worker`). Same (mission, seed, runs, vary): the same runs.csv,
-but for wall_s, whatever the cluster. A run that raises or reaches its sim-time limit is a
-failed row with its reason; Ctrl-C ends the workers started here and keeps the rows finished
-so far (a second Ctrl-C, while they are written, waits for them and skips the plot).
+Each run is seeded and flown in one process (sitl.campaign), its simulator and autopilot both
+built from --vehicle (a shipped vehicle or a vehicle file; the naviator by default), on a local
+cluster with one worker process per core, or on an existing one (`--scheduler
+tcp://HOST:8786`, started with `dask scheduler` and `dask worker`). Same (mission, vehicle,
+seed, runs, vary): the same runs.csv, but for wall_s, whatever the cluster. A run that
+raises or reaches its sim-time limit is a failed row with its reason (the latter with where
+the truth has the vehicle since when); Ctrl-C ends the workers started here and keeps the rows
+finished so far (a second Ctrl-C, while they are written, waits for them and skips the plot).
 
 Writes DIR/campaign.json before the first run (what the campaign is: a DIR that cannot be
 written, or holds another campaign, or this one without --resume, is refused then, before
@@ -36,22 +38,51 @@ from sitl.flightdraws import DRAWS, FLIGHT
 
 if TYPE_CHECKING:
     from sitl.sweepout import Campaign
+    from vehicles import Vehicle
 
 
 class UsageError(ValueError):
     """Bad input: exit 2 with the message."""
 
 
-def declarations() -> dict[str, tuple[str, object]]:
-    """Every declared parameter: name -> (params/ file, declaration)."""
+def declarations(vehicle: Vehicle | None = None) -> dict[str, tuple[str, object]]:
+    """Every declared parameter: name -> (params/ file, declaration), the vehicle
+    declarations with the vehicle's values (default: the default vehicle's)."""
     import params
-    return {n: (f, d) for f in FILES for n, d in params.load(f).items()}
+    out = {n: (f, d) for f in FILES for n, d in params.load(f).items()}
+    if vehicle is not None:
+        out.update((n, (FILES[0], d)) for n, d in vehicle.decls.items())
+    return out
 
 
-def parse_vary(texts: list[str]) -> tuple[Vary, ...]:
-    """--vary NAME=LO:HI, each checked against its declaration; UsageError naming the
-    declared bounds."""
-    decls = declarations()
+def load_vehicle(spec: str | None) -> tuple[str, Vehicle]:
+    """--vehicle NAME|FILE as the runs get it (a shipped vehicle by name, a file by its
+    absolute path, so that a worker started elsewhere finds it) and the vehicle; UsageError
+    in one line (the file's line and the reason) if it cannot be flown."""
+    import vehicles
+    name = spec if spec is not None else vehicles.DEFAULT
+    try:
+        v = vehicles.load(name)
+    except vehicles.VehicleError as exc:
+        raise UsageError(f"--vehicle {exc}") from None
+    if name not in vehicles.names():
+        name = str(Path(name).resolve())
+    return name, v
+
+
+def vehicle_sha256(v: Vehicle) -> str:
+    """Of the text of the files the vehicle was resolved from, base first."""
+    h = hashlib.sha256()
+    for f in v.files:
+        h.update(Path(f).read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def parse_vary(texts: list[str], vehicle: Vehicle | None = None) -> tuple[Vary, ...]:
+    """--vary NAME=LO:HI, each checked against its declaration (a vehicle declaration with
+    the vehicle's value); UsageError naming the declared bounds."""
+    decls = declarations(vehicle)
     out: list[Vary] = []
     for text in texts:
         name, eq, rng = text.partition("=")
@@ -82,8 +113,10 @@ def parse_vary(texts: list[str]) -> tuple[Vary, ...]:
             lo, hi = float(lo_s), float(hi_s)
         except ValueError:
             raise UsageError(f"--vary {text}: LO and HI must be numbers") from None
+        value = (f"value {d.value:g}" if file != FILES[0] or vehicle is None
+                 else f"value {d.value:g} in {vehicle.name}")
         bounds = (f"{name} is declared in params/{file}.yaml with bounds "
-                  f"[{d.min:g}, {d.max:g}] {d.unit} (value {d.value:g})")
+                  f"[{d.min:g}, {d.max:g}] {d.unit} ({value})")
         if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
             raise UsageError(f"--vary {text}: need finite LO <= HI; {bounds}")
         if lo < d.min or hi > d.max:
@@ -114,10 +147,15 @@ def check_mission(path: str) -> str:
     return p.read_text()
 
 
-def declared_values() -> dict[str, dict[str, float]]:
-    """params/ file -> name -> declared value: what a run starts from but what it draws."""
+def declared_values(vehicle: Vehicle | None = None) -> dict[str, dict[str, float]]:
+    """params/ file -> name -> value: what a run starts from but what it draws (the vehicle's
+    values of the vehicle declarations and its autopilot: defaults over the declared ones)."""
     import params
-    return {f: {n: d.value for n, d in params.load(f).items()} for f in FILES}
+    out = {f: {n: d.value for n, d in params.load(f).items()} for f in FILES}
+    if vehicle is not None:
+        out[FILES[0]] = dict(vehicle.values)
+        out[FILES[2]].update(vehicle.autopilot)
+    return out
 
 
 def parser() -> argparse.ArgumentParser:
@@ -133,6 +171,11 @@ def parser() -> argparse.ArgumentParser:
                          "the mission is flown: mission_depth_m (every target under water at "
                          "it), mission_bearing_deg (the mission turned about home), "
                          "start_yaw_deg (the heading on the pad); LO = HI sets a value")
+    ap.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                    help="what the runs fly, the sim and the autopilot both built from it: a "
+                         "shipped vehicle (`hauv-sitl vehicle list`) or a vehicle file "
+                         "(default: naviator); --vary of a vehicle value draws the simulated "
+                         "one, the autopilot keeps the file's")
     ap.add_argument("--workers", type=int, default=None, metavar="W",
                     help="local worker processes (default: one per core)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -158,7 +201,8 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
-        vary = parse_vary(args.vary)
+        vehicle_spec, vehicle = load_vehicle(args.vehicle)
+        vary = parse_vary(args.vary, vehicle)
         text = check_mission(args.mission)
         workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
         if (args.runs is not None and args.runs < 1) or workers < 1:
@@ -176,14 +220,16 @@ def main(argv: list[str] | None = None) -> int:
     name = Path(args.mission).name
     if args.runs is None:
         args.runs = 4 * workers if args.bench else 100
-    specs = [RunSpec(text, name, args.seed, k, vary, args.sim_limit) for k in range(args.runs)]
+    specs = [RunSpec(text, name, args.seed, k, vary, args.sim_limit, vehicle_spec)
+             for k in range(args.runs)]
     out = Path(args.out or Path("hauv-sweeps") / time.strftime("%Y%m%d-%H%M%S"))
     if args.bench:
         from sitl.sweeptools import bench
         return bench(specs, workers)
     command = shlex.join(["hauv-sitl", "sweep", *(sys.argv[1:] if argv is None else argv)])
     c = so.Campaign(name, len(specs), args.seed, vary, args.sim_limit, command,
-                    hashlib.sha256(text.encode()).hexdigest(), declared_values())
+                    hashlib.sha256(text.encode()).hexdigest(), declared_values(vehicle),
+                    vehicle_spec, vehicle_sha256(vehicle))
     done: tuple[list[RunRow], float] = ([], 0.0)
     try:  # before anything flies: a bad --out or another campaign's folder costs no run
         if args.rerun is not None:
@@ -195,7 +241,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.rerun is not None:
         from sitl.sweeptools import rerun
-        return rerun(RunSpec(text, name, args.seed, args.rerun, vary, args.sim_limit), out)
+        return rerun(RunSpec(text, name, args.seed, args.rerun, vary, args.sim_limit,
+                             vehicle_spec), out)
 
     def terminate(*_: object) -> None:
         raise KeyboardInterrupt
@@ -225,7 +272,7 @@ def campaign(specs: list[RunSpec], c: Campaign, workers: int, scheduler: str | N
         return 1
     label = engine.label
     try:
-        bar = Progress(len(todo), f"{specs[0].mission_name} on {label}") if progress else None
+        bar = Progress(len(todo), f"{c.flown()}, {label}") if progress else None
 
         def take(row: RunRow) -> None:
             rows.append(row)

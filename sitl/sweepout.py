@@ -27,14 +27,18 @@ PERCENTILES = (50, 90, 99)
 RECORD = "campaign.json"  # the campaign's identity, in its folder before its first run
 OUTPUTS = ("runs.csv", "summary.json", "summary.png")
 IDENTITY_NEEDS = ("mission", "campaign_seed", "runs_asked", "sim_limit_s", "vary")  # summary.json
-IDENTITY_MORE = ("mission_sha256", "declared")  # since campaign.json
+IDENTITY_MORE = ("mission_sha256", "declared",  # since campaign.json
+                 "vehicle", "vehicle_sha256")  # since vehicle files
+PRE_VEHICLE = "naviator"  # what a campaign recorded without a vehicle flew (the only one then)
 
 
 @dataclass(frozen=True)
 class Campaign:
     """What a campaign was asked for, as the summary records it. mission_sha256: of the
-    mission file's text; declared: params/ file -> name -> the declared value the runs start
-    from (what --vary does not draw)."""
+    mission file's text; declared: params/ file -> name -> the value the runs start from
+    (what --vary does not draw: the vehicle's, for the vehicle declarations); vehicle: what
+    they fly (a shipped vehicle's name or a vehicle file's absolute path, as the runs get it)
+    and vehicle_sha256: of the files it was resolved from (sitl.sweep.vehicle_sha256)."""
 
     mission: str
     runs: int
@@ -44,21 +48,38 @@ class Campaign:
     command: str
     mission_sha256: str = ""
     declared: dict[str, dict[str, float]] = field(default_factory=dict)
+    vehicle: str = PRE_VEHICLE
+    vehicle_sha256: str = ""
 
     def identity(self) -> dict:
         """What makes two campaigns the same one (their rows the same, but for wall_s):
         campaign.json's content but the command."""
         return {"mission": self.mission, "mission_sha256": self.mission_sha256,
+                "vehicle": self.vehicle, "vehicle_sha256": self.vehicle_sha256,
                 "campaign_seed": self.seed, "runs_asked": self.runs,
                 "sim_limit_s": self.sim_limit_s,
                 "vary": {v.name: [v.lo, v.hi, v.file] for v in self.vary},
                 "declared": self.declared}
 
+    def vehicle_name(self) -> str:
+        """The vehicle as a reader names it: a shipped one's name, a file's name."""
+        return vehicle_name(self.vehicle)
+
+    def flown(self) -> str:
+        """The mission and what flies it: "naviator.yaml on flatquad"."""
+        return f"{self.mission} on {self.vehicle_name()}"
+
     def title(self) -> str:
-        """The mission, the seed and each --vary (a range, or the value set for every run)."""
+        """The mission, the vehicle, the seed and each --vary (a range, or the value set for
+        every run)."""
         vary = [f"{v.name} in [{v.lo:g}, {v.hi:g}]" if v.hi > v.lo else f"{v.name} = {v.lo:g}"
                 for v in self.vary]
-        return ", ".join([self.mission, f"seed {self.seed}", *vary])
+        return ", ".join([self.flown(), f"seed {self.seed}", *vary])
+
+
+def vehicle_name(spec: str) -> str:
+    """A recorded vehicle as a reader names it: a shipped one's name, a file's name."""
+    return Path(spec).name if ("/" in spec or spec.endswith((".yaml", ".yml"))) else spec
 
 
 def write_record(out: Path, c: Campaign) -> None:
@@ -91,7 +112,7 @@ def recorded(out: Path) -> dict | None:
 def differences(theirs: dict, mine: dict) -> list[str]:
     """What differs between a recorded identity and this campaign's, each as "what, theirs
     there, mine here" (only what both record: an older sweep's summary.json has no mission digest
-    nor declared values)."""
+    nor declared values; another vehicle's values are its own, not listed)."""
     out = []
     names = {"mission": "mission", "campaign_seed": "seed", "runs_asked": "runs",
              "sim_limit_s": "sim-limit"}
@@ -100,6 +121,8 @@ def differences(theirs: dict, mine: dict) -> list[str]:
             out.append(f"{what} {number(theirs[k])} there, {number(mine[k])} here")
     if theirs.get("mission_sha256", mine["mission_sha256"]) != mine["mission_sha256"]:
         out.append(f"{mine['mission']}'s text differs")
+    other = vehicle_differences(theirs, mine)
+    out += other
     if "vary" in theirs and theirs["vary"] != mine["vary"]:
         def vary(d: dict) -> str:
             return " ".join(f"{n}={number(lo)}:{number(hi)}"
@@ -108,12 +131,30 @@ def differences(theirs: dict, mine: dict) -> list[str]:
     decl_t, decl_m = theirs.get("declared", mine["declared"]), mine["declared"]
     changed = [f"params/{f}.yaml {n} {number(decl_t.get(f, {}).get(n))} there, "
                f"{number(decl_m.get(f, {}).get(n))} here"
-               for f in sorted({*decl_t, *decl_m})
+               for f in sorted({*decl_t, *decl_m}) if not (other and f == "vehicle")
                for n in sorted({*decl_t.get(f, {}), *decl_m.get(f, {})})
                if decl_t.get(f, {}).get(n) != decl_m.get(f, {}).get(n)]
     out += changed[:3] + ([f"{len(changed) - 3} more declared values"]
                           if len(changed) > 3 else [])
     return out
+
+
+def vehicle_differences(theirs: dict, mine: dict) -> list[str]:
+    """The vehicle, if it differs: by its files' digest where both record one (the same files
+    under another name or path are the same vehicle), else by name (a record of before
+    vehicles flew the naviator)."""
+    t_spec, m_spec = theirs.get("vehicle", PRE_VEHICLE), mine.get("vehicle", PRE_VEHICLE)
+    there, here = vehicle_name(t_spec), vehicle_name(m_spec)
+    if theirs.get("vehicle_sha256") and mine.get("vehicle_sha256"):
+        if theirs["vehicle_sha256"] == mine["vehicle_sha256"]:
+            return []
+        if t_spec == m_spec:
+            return [f"vehicle {here}'s files differ"]
+    elif there == here:
+        return []
+    if there == here:  # two files of one name
+        there, here = t_spec, m_spec
+    return [f"vehicle {there} there, {here} here"]
 
 
 def number(x: object) -> str:
@@ -284,7 +325,8 @@ def summary(rows: list[RunRow], c: Campaign, wall_s: float, workers: str,
     rows = sorted(rows, key=lambda r: r.run)
     done = sum(r.completed for r in rows)
     return {
-        "mission": c.mission, "command": c.command, "campaign_seed": c.seed,
+        "mission": c.mission, "vehicle": c.vehicle, "vehicle_sha256": c.vehicle_sha256,
+        "command": c.command, "campaign_seed": c.seed,
         "runs_asked": c.runs, "runs": len(rows), "interrupted": interrupted,
         "vary": {v.name: [v.lo, v.hi, v.file] for v in c.vary},
         "sim_limit_s": c.sim_limit_s, "workers": workers, "wall_s": round(wall_s, 2),
@@ -303,7 +345,8 @@ def write_json(path: Path, doc: dict) -> None:
 
 def text(doc: dict) -> str:
     """The printed summary: completion, each figure's median, p99 and worst, the failures."""
-    lines = [f"{doc['mission']}: {doc['completed']}/{doc['runs']} runs completed "
+    lines = [f"{doc['mission']} on {vehicle_name(doc.get('vehicle', PRE_VEHICLE))}: "
+             f"{doc['completed']}/{doc['runs']} runs completed "
              f"({doc['completion_rate'] * 100:.1f}%)"
              + (f", stopped after {doc['runs']} of {doc['runs_asked']}"
                 if doc["interrupted"] else "")

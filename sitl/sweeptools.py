@@ -32,7 +32,9 @@ def rerun(spec: RunSpec, out: Path) -> int:
         if log is not None:
             log.close()
     f = row.figures
-    print(f"run {row.run} of seed {spec.campaign_seed}: sim seed {row.seed}, "
+    from sitl.sweepout import vehicle_name
+    flown = vehicle_name(spec.vehicle or "naviator")
+    print(f"run {row.run} of seed {spec.campaign_seed} on {flown}: sim seed {row.seed}, "
           + ("completed" if row.completed else f"FAILED: {row.reason}")
           + f", {row.sim_s:.2f} s of sim time in {row.wall_s:.1f} s")
     for name, x in row.values:
@@ -48,8 +50,8 @@ def rerun(spec: RunSpec, out: Path) -> int:
         from sim.plot import plot
         from sim.truthlog import read
         png = out / f"run-{spec.run}.png"
-        plot(read(truth_path), png, f"{spec.mission_name}, seed {spec.campaign_seed}, "
-             f"run {spec.run}")
+        plot(read(truth_path), png, f"{spec.mission_name} on {flown}, seed "
+             f"{spec.campaign_seed}, run {spec.run}")
         print(f"plot:  {png}")
     except ImportError:
         pass

@@ -26,7 +26,7 @@ class Stand:
     made: list[Stand] = []
 
     def __init__(self, workers: int, address: str | None = None) -> None:
-        self.label, self.asked = "stand-in", []
+        self.label, self.asked, self.vehicles = "stand-in", [], set()
         Stand.made.append(self)
 
     def run(self, specs: list[RunSpec], on_row) -> list[RunRow]:
@@ -36,6 +36,7 @@ class Stand:
             rows.append(RunRow(s.run, d.seed, True, "", Figures(0.4, 0.5, 1.0, 2.0, 1.4, 4.5),
                                60.0 + s.run, 0.0, d.values))
             self.asked.append(s.run)
+            self.vehicles.add(s.vehicle)
             on_row(rows[-1])
         return rows
 
@@ -274,3 +275,79 @@ def test_summary_png_names_the_varied_values_and_counts_in_whole_runs(tmp_path, 
                     problems.append(f"{name}: tick labels run together: {labels}")
                     break
     assert not problems, "\n".join(problems)
+
+
+def test_a_campaign_of_another_vehicle_is_refused_naming_it(tmp_path, stand, capsys,
+                                                            monkeypatch):
+    """campaign.json names the vehicle and a digest of its files: another vehicle (or the same
+    file changed) is another campaign, refused before anything flies; the same files by
+    another name are the same one; the summary names the vehicle."""
+    import json
+
+    from sitl import sweepout as so
+    out = tmp_path / "c"
+    first = ["--runs", "2", "--seed", "0", "--out", str(out)]
+    rc, err, _ = swept(capsys, *first, "--vehicle", "flatquad")
+    assert rc == 0 and [e.vehicles for e in stand.made] == [{"flatquad"}]
+    doc = json.loads((out / so.RECORD).read_text())
+    assert doc["vehicle"] == "flatquad" and len(doc["vehicle_sha256"]) == 64
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["vehicle"] == "flatquad"
+    problems = []
+    for vehicle, what in (("hydrone", "vehicle flatquad there, hydrone here"),
+                          (None, "vehicle flatquad there, naviator here")):
+        Stand.made = []
+        more = [] if vehicle is None else ["--vehicle", vehicle]
+        rc, err, wall_s = swept(capsys, *first, *more, "--resume")
+        if (rc != 2 or len(err.splitlines()) != 1 or what not in err
+                or "--vehicle flatquad --resume`" not in err or "mass_kg" in err):
+            problems.append(f"{vehicle}: exit {rc}, {err!r}")
+        if stand.made or wall_s >= 1.0:
+            problems.append(f"{vehicle}: flown ({wall_s:.2f} s)")
+    assert not problems, "\n".join(problems)
+    same = str(Path(so.__file__).resolve().parents[1] / "vehicles" / "flatquad.yaml")
+    rc, err, _ = swept(capsys, *first, "--vehicle", same)  # the same files, by path
+    assert rc == 2 and "holds this campaign already (2 of 2 runs flown)" in err
+    assert swept(capsys, *first, "--vehicle", same, "--resume")[0] == 0
+
+    monkeypatch.chdir(tmp_path)  # a user's file, given relative: the runs get it absolute
+    Path("my.yaml").write_text("base: flatquad\n")
+    mine = ["--runs", "2", "--out", str(tmp_path / "m")]
+    Stand.made = []
+    assert swept(capsys, *mine, "--vehicle", "my.yaml")[0] == 0
+    assert [e.vehicles for e in stand.made] == [{str(tmp_path / "my.yaml")}]
+    assert json.loads((tmp_path / "m" / so.RECORD).read_text())["vehicle"] == \
+        str(tmp_path / "my.yaml")
+    Path("my.yaml").write_text("base: flatquad\nmass_kg: 2.1\n")
+    rc, err, _ = swept(capsys, *mine, "--vehicle", "my.yaml", "--resume")
+    assert rc == 2 and "vehicle my.yaml's files differ" in err, err
+
+
+def test_a_record_of_before_vehicles_was_the_naviators(tmp_path, stand, capsys):
+    """A campaign.json and summary.json without a vehicle (an older sweep's) resume as the
+    naviator's, and refuse another vehicle."""
+    import json
+
+    from sitl import sweepout as so
+    out = tmp_path / "c"
+    args = ["--runs", "2", "--seed", "0", "--out", str(out)]
+    assert swept(capsys, *args)[0] == 0
+    for name in (so.RECORD, "summary.json"):
+        doc = json.loads((out / name).read_text())
+        for k in ("vehicle", "vehicle_sha256"):
+            doc.pop(k)
+        so.write_json(out / name, doc)
+    rc, err, _ = swept(capsys, *args, "--vehicle", "flatquad", "--resume")
+    assert rc == 2 and "vehicle naviator there, flatquad here" in err, err
+    assert swept(capsys, *args, "--resume")[0] == 0
+
+
+def test_the_summary_and_its_title_name_the_vehicle(tmp_path, monkeypatch, capsys):
+    from sitl import sweepout as so
+    c = so.Campaign("naviator.yaml", 8, 0, (), 300.0, "hauv-sitl sweep naviator.yaml",
+                    vehicle="/home/me/quads/my.yaml")
+    assert c.title() == "naviator.yaml on my.yaml, seed 0"
+    assert so.Campaign("naviator.yaml", 8, 0, (), 300.0, "x").title() == \
+        "naviator.yaml on naviator, seed 0"
+    doc = so.summary(rows_like_a_campaign(), c, 10.0, "2 local workers", False)
+    assert so.text(doc).startswith("naviator.yaml on my.yaml: 7/8 runs completed")
