@@ -18,6 +18,8 @@ in one run, with the per-tick budget, a paced real-time run, the transitions' qu
   7. The allocator alone over the recorded corpus of the demo mission's calls (sitl.allocbench):
      median and p99 microseconds a call.
 Both lockstep processes are pinned to one CPU by default (--no-pin: the scheduler decides).
+--vehicle NAME|FILE: what (2)-(6) fly (default: the naviator); a mission it cannot complete is
+said so in its part, and (7)'s recorded corpus stays the naviator's.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import contextlib
 import os
 import platform
 import statistics
+import sys
 import tempfile
 import time
 from dataclasses import dataclass
@@ -64,16 +67,21 @@ def machine() -> str:
 
 @dataclass(frozen=True)
 class Where:
-    """Where the runs go: the log folder and the CPU both processes are pinned to (None: the
-    scheduler's choice). Every run picks its own ports and sends to no ground station but the
-    bench's own."""
+    """Where the runs go: the log folder, the CPU both processes are pinned to (None: the
+    scheduler's choice) and the vehicle they fly. Every run picks its own ports and sends to no
+    ground station but the bench's own."""
 
     tmp: Path
     cpu: int | None
+    vehicle: str | None = None  # what flies (vehicles.load: a name or a file; None: default)
 
     def options(self, name: str, speedup: float = 0.0) -> Options:
         return Options(self.tmp / name, name, speedup=speedup, sim_port=free_udp_port(),
-                       cpu=self.cpu, default_outs=False)
+                       cpu=self.cpu, default_outs=False, vehicle=self.vehicle)
+
+    def vehicle_args(self) -> list[str]:
+        """--vehicle for hauv-sim and hauv-autopilot started here (none for the default)."""
+        return [] if self.vehicle is None else ["--vehicle", self.vehicle]
 
 
 def full_stack(w: Where, k: int, text: str = BENCH_MISSION, name: str = "stack"
@@ -90,7 +98,10 @@ def full_stack(w: Where, k: int, text: str = BENCH_MISSION, name: str = "stack"
     with contextlib.closing(gcs), Sitl(opt) as sitl:
         t0 = time.monotonic()
         if not fly(sitl, str(mission), gcs, True, 300.0):
-            raise RuntimeError("the benchmark mission did not complete")
+            what = {"stack": "the mission with a dive and a breach", "air": "the air-only "
+                    "mission"}.get(name, f"the {name} mission")
+            raise BenchError(f"{what} did not complete on {Path(w.vehicle or 'naviator').name}"
+                             ": no real-time factor measured")
         while not sitl.sim_done:
             sitl.run_for(0.05)
         wall = time.monotonic() - t0
@@ -118,13 +129,15 @@ STAGES = ("physics", "sensors", "sim encode", "autopilot decode", "estimator",
           "modes and control", "allocation", "autopilot encode", "sim decode", "telemetry")
 
 
-def per_tick(seconds: float) -> dict[str, float]:
+def per_tick(seconds: float, vehicle: str | None = None) -> dict[str, float]:
     """Mean microseconds per 400 Hz frame of each stage, in one process over a scripted flight
-    (takeoff, hover, a dive to 1 m), as the stage timers of the sim, the codec, the links and
-    the autopilot report them."""
+    (takeoff, hover, a dive to 1 m) of the vehicle (vehicles.load; None: the default), as the
+    stage timers of the sim, the codec, the links and the autopilot report them."""
+    import vehicles
+    from autopilot import paramtable
     from autopilot.link.gcs_link import GcsLink
     from autopilot.link.sim_link import SimLink
-    from autopilot.loop import Autopilot, load_values
+    from autopilot.loop import Autopilot
     from sim.hil import HilCodec
     from sim.model import load_config
     from sim.simulator import Simulator
@@ -134,9 +147,9 @@ def per_tick(seconds: float) -> dict[str, float]:
     def timer(stage: str, seconds_: float) -> None:
         spent[stage] += seconds_
 
-    sim = Simulator(load_config(), seed=1)
+    sim = Simulator(load_config(vehicle_file=vehicle), seed=1)
     codec = HilCodec()
-    ap = Autopilot(load_values())
+    ap = Autopilot(paramtable.load(vehicle=vehicles.load(vehicle)))
     sim_sink, gcs_sink = Sink(), Sink()
     sim_link = SimLink(ap, sock=sim_sink)
     gcs = GcsLink(ap, [("127.0.0.1", 9)], sock=gcs_sink)
@@ -144,7 +157,8 @@ def per_tick(seconds: float) -> dict[str, float]:
     for part in (sim, codec, ap, sim_link, gcs):
         part.stage_timer = timer
     frames = int(seconds * 400)
-    controls, armed = [0.0] * 8, False
+    n = len(sim.model.rotors)
+    controls, armed = [0.0] * n, False
     sim.step(controls, armed)  # as hauv-sim: the first frame after one stopped step
     for k in range(frames):
         data = codec.frame(sim.output)
@@ -160,7 +174,7 @@ def per_tick(seconds: float) -> dict[str, float]:
         sim_link.handle(data, ("127.0.0.1", 9))
         replies = codec.decode(sim_sink.last)
         if replies:
-            controls, armed = list(replies[-1].controls[:8]), replies[-1].armed
+            controls, armed = list(replies[-1].controls[:n]), replies[-1].armed
         sim.step(controls, armed)
     if not ap.commander.armed:
         raise RuntimeError("the per-tick flight never armed: the stages timed are not a flight")
@@ -172,17 +186,17 @@ def paced(seconds: float, w: Where) -> tuple[float, float]:
     sim's own counters."""
     import json
     import subprocess
-    import sys
     port = free_udp_port()
     stats = w.tmp / "paced-stats.json"
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
-                           f"udpin:127.0.0.1:{port}", "--height", "1.5", "--no-default-outs"],
+                           f"udpin:127.0.0.1:{port}", "--height", "1.5", "--no-default-outs",
+                           *w.vehicle_args()],
                           stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
     try:
         sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot",
                               f"127.0.0.1:{port}", "--speedup", "1", "--duration",
-                              str(seconds), "--stats", str(stats)], capture_output=True, text=True,
-                             timeout=seconds * 3 + 60)
+                              str(seconds), "--stats", str(stats), *w.vehicle_args()],
+                             capture_output=True, text=True, timeout=seconds * 3 + 60)
     finally:
         ap.terminate()
         ap.wait(timeout=30)
@@ -261,6 +275,23 @@ def upload_100(w: Where, repeats: int) -> list[float]:
             v.close()
 
 
+class BenchError(RuntimeError):
+    """A part that could not measure on this vehicle (its flight did not complete)."""
+
+
+def check_vehicle(spec: str | None) -> tuple[str | None, int]:
+    """--vehicle as the children get it (a shipped name, or a file's absolute path) and its
+    rotors; ValueError in one line (the file's line and the reason) if it cannot be flown."""
+    import vehicles
+    try:
+        v = vehicles.load(spec)
+    except vehicles.VehicleError as exc:
+        raise ValueError(f"--vehicle {exc}") from None
+    if spec is None or spec in vehicles.names():
+        return spec, v.n_rotors
+    return str(Path(spec).resolve()), v.n_rotors
+
+
 def _verdict(ok: bool) -> str:
     return "meets" if ok else "MISSES"
 
@@ -277,7 +308,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--skip", default="", help="comma-separated parts to skip (1-7)")
     ap.add_argument("--keep", default=None, metavar="DIR",
                     help="keep every run's logs (tlog, truth log, process logs) in DIR")
+    ap.add_argument("--vehicle", default=None, metavar="NAME|FILE",
+                    help="what flies: a shipped vehicle (`hauv-sitl vehicle list`) or a vehicle "
+                         "file (default: naviator); part 7's corpus is the naviator's")
     args = ap.parse_args(argv)
+    try:
+        vehicle, n_rotors = check_vehicle(args.vehicle)
+    except ValueError as exc:
+        print(f"hauv-sitl bench: {exc}", file=sys.stderr)
+        return 2
     import signal
 
     def terminate(*_: object) -> None:
@@ -291,27 +330,39 @@ def main(argv: list[str] | None = None) -> int:
         os.sched_setaffinity(0, {cpu})
     print(f"machine: {machine()}")
     pin = f"pinned to CPU {cpu}" if cpu is not None else "unpinned"
+    print(f"vehicle: {Path(vehicle).name if vehicle else 'naviator'} ({n_rotors} rotors)")
     print(f"lockstep processes: {pin}; repeats {args.repeats}, medians shown\n", flush=True)
     from sitl.simbench import echo_floor
     T = TARGETS
     with tempfile.TemporaryDirectory(prefix="hauv-bench-") as d:
         tmp = Path(args.keep or d)
         tmp.mkdir(parents=True, exist_ok=True)
-        w = Where(tmp, cpu)
+        w = Where(tmp, cpu, vehicle)
         floor = rtf = None
         if "1" not in skip or "2" not in skip:
             floors, stacks, airs = [], [], []
+            no_stack = no_air = ""
             for k in range(args.repeats):  # side by side: floor, stacks, floor, stacks...
                 if "1" not in skip:
                     floors.append(echo_floor(4000, cpu))
                 if "2" not in skip:
-                    stacks.append(full_stack(w, k))
-                    airs.append(full_stack(w, k, AIR_MISSION, "air"))
+                    if not no_stack:
+                        try:
+                            stacks.append(full_stack(w, k))
+                        except BenchError as exc:
+                            no_stack = str(exc)
+                    if not no_air:
+                        try:
+                            airs.append(full_stack(w, k, AIR_MISSION, "air"))
+                        except BenchError as exc:
+                            no_air = str(exc)
             if floors:
                 floor = statistics.median(floors)
                 print(f"1. floor (bare pymavlink HIL echo): {floor:8.0f} round trips/s   runs: "
                       + " ".join(f"{x:.0f}" for x in floors))
-            if stacks:
+            if no_stack:
+                print(f"2. full stack: {no_stack}")
+            elif stacks:
                 rtf = statistics.median(x[0] for x in stacks)
                 fps = statistics.median(x[1] for x in stacks)
                 print(f"2. full stack, lockstep at 400 Hz: {fps:8.0f} frames/s = {rtf:.1f}x "
@@ -320,13 +371,16 @@ def main(argv: list[str] | None = None) -> int:
                 if floor:
                     print(f"   ratio to the floor: {fps / floor:.2f} (target >= "
                           f"{T['ratio']}: {_verdict(fps / floor >= T['ratio'])})")
+            if no_air:
+                print(f"   air only: {no_air}")
+            elif airs:
                 air = statistics.median(x[0] for x in airs)
                 print(f"   air only (takeoff to 3 m, 10 m north, home to land): {air:.1f}x real "
                       "time   runs: " + " ".join(f"{x[0]:.1f}x" for x in airs)
                       + f"   (target >= {T['air_rtf']:.0f}x: {_verdict(air >= T['air_rtf'])})")
             print(flush=True)
         if "3" not in skip:
-            per = per_tick(args.tick_seconds)
+            per = per_tick(args.tick_seconds, vehicle)
             total = sum(per.values())
             print(f"3. per tick, in one process ({args.tick_seconds:g} s of takeoff, hover "
                   "and a dive; us per frame):")
@@ -379,7 +433,8 @@ def main(argv: list[str] | None = None) -> int:
         med = statistics.median(r[0] for r in runs)
         p99 = statistics.median(r[1] for r in runs)
         print(("\n" if "6" not in skip else "")
-              + f"7. allocation over the corpus ({n} calls of the demo mission, cut on and off):"
+              + f"7. allocation over the corpus ({n} calls of the demo mission, cut on and off"
+              + ("; the naviator's, whatever --vehicle" if vehicle else "") + "):"
               f" median {med:.1f} us, p99 {p99:.1f} us a call   runs: "
               + " ".join(f"{a:.1f}/{b:.1f}" for a, b in runs))
         print(f"   targets median <= {ab.TARGET_MEDIAN_US:.0f} us "

@@ -41,3 +41,30 @@ def test_a_short_bench_run_measures_every_part(tmp_path):
     assert len(fig["crossings"]) == 2, fig  # down and back up
     assert all(0.0 < dur < 5.0 and tilt < 90.0 for dur, _rev, tilt in fig["crossings"]), fig
     assert fig["current_a"] > 0.0 and fig["accel_m_s2"] > 0.0, fig
+
+
+def test_the_per_tick_flight_flies_the_vehicle_given(monkeypatch):
+    """Part 3 in process on a flat quad (4 rotors) and a two-type vehicle: every stage timed;
+    the controls sized to the vehicle's rotors, not to eight."""
+    from sim.simulator import Simulator
+    from sitl.bench import per_tick
+    sizes = set()
+    step = Simulator.step
+
+    def counted(self, controls, armed):
+        sizes.add((len(self.model.rotors), len(controls)))
+        return step(self, controls, armed)
+    monkeypatch.setattr(Simulator, "step", counted)
+    for vehicle, n in (("flatquad", 4), ("hydrone", 8)):
+        sizes.clear()
+        per = per_tick(5.0, vehicle)
+        assert all(per[k] > 0.0 for k in STAGES), (vehicle, per)
+        assert sizes == {(n, n)}, (vehicle, sizes)
+
+
+def test_a_bad_vehicle_is_refused_before_anything_runs():
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", "bench", "--vehicle", "flatquadd"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr == ("hauv-sitl bench: --vehicle flatquadd: not a shipped vehicle (flatquad, "
+                        "hydrone, naviator) nor a file; did you mean flatquad?\n")
