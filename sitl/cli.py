@@ -358,7 +358,8 @@ def report(sitl: Sitl, done: Outcome, mission: str, plot: bool, wall_s: float) -
     sitl.stop()  # the truth log is complete once the sim has ended
     print(summary(sitl.truth, wall_s, sitl.opt.world))
     print(f"mission: {done.progress} items, " + ("completed, landed and disarmed" if done
-                                                 else "NOT completed"))
+                                                 else "NOT completed")
+          + (f" ({done.why})" if done.why else ""))
     png: Path | None = None
     if plot:
         png = sitl.tlog.with_suffix(".png")

@@ -19,6 +19,7 @@ class Outcome:
     completed: bool
     current: int  # the wire's current item (the last one once complete)
     total: int  # items on the wire
+    why: str = ""  # a mission abandoned in flight: the mode it left AUTO for, and the reason
 
     def __bool__(self) -> bool:
         return self.completed
@@ -69,9 +70,19 @@ def fly(sitl: Sitl, mission: str, v: Vehicle, auto: bool, timeout_s: float) -> O
             alive()
     print("hauv-sitl: mission started", flush=True)
     v.wait(lambda: v.armed, "the armed heartbeat", each=alive, every_s=0.1)
-    v.wait(lambda: not v.armed or sitl.sim_done, "the landing", timeout_s=timeout_s,
-           each=alive, every_s=0.1)
+    auto_mode = v.last["HEARTBEAT"].custom_mode  # AUTO, which the start switched to
+
+    def left_auto() -> bool:  # a failsafe took over: the mission will not go on
+        return v.armed and v.last["HEARTBEAT"].custom_mode != auto_mode
+
+    v.wait(lambda: not v.armed or sitl.sim_done or left_auto(), "the landing",
+           timeout_s=timeout_s, each=alive, every_s=0.1)
     flying = v.armed  # the sim reached its --duration with the vehicle still flying
     cur = v.request(mav.MAVLINK_MSG_ID_MISSION_CURRENT, "MISSION_CURRENT")  # complete?
+    why = ""
+    if left_auto():
+        said = [t for t in v.texts if t.startswith("Failsafe")] or v.texts
+        why = (f"the vehicle left AUTO for {v.mode_name(v.last['HEARTBEAT'].custom_mode)}"
+               + (f": {said[-1]}" if said else ""))
     return Outcome(not flying and cur.mission_state == mav.MISSION_STATE_COMPLETE, cur.seq,
-                   cur.total)
+                   cur.total, why)

@@ -73,3 +73,23 @@ def test_the_example_flies_the_five_stages(tmp_path):
 def test_the_marker_takes_a_vehicle(hauv_sitl):
     assert len(hauv_sitl.vehicle.status().wet) == 4
     assert len(hauv_sitl.truth().omega_rad_s) == 4
+
+
+@pytest.mark.sitl
+def test_a_flat_quad_cannot_breach_and_says_why(tmp_path):
+    """The paper's argument: with one layer no rotor is clear of the surface while the others
+    cross, so the cut slows them all at once and the breach never leaves the water. The
+    crossing timeout sends it back under water, and hauv-sitl --auto ends there, naming it."""
+    import subprocess
+    import sys
+
+    from tests.helpers.sitlproc import free_instance
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", "--vehicle", "flatquad",
+                        "--mission", str(missions.path("naviator")), "--auto", "--speedup", "0",
+                        "--instance", str(free_instance()), "--log-dir", str(tmp_path),
+                        "--timeout", "120"], capture_output=True, text=True, timeout=180)
+    assert r.returncode == 1, r.stdout + r.stderr
+    line = next(x for x in r.stdout.splitlines() if x.startswith("mission:"))
+    assert "NOT completed (the vehicle left AUTO for DIVE: Failsafe: surface crossing not " \
+           "done in 4 s (to the air: 4 of 4 rotors still wet" in line, line
+    assert "crossings: dive" in r.stdout  # it dived: the dive works with one layer
