@@ -236,7 +236,8 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
 class Script:
     """The ground station's part, on the sim clock: upload once the vehicle is heard, start
     the mission at the drawn moment (again every START_RETRY_S while refused), then wait for
-    the disarm and ask whether the mission completed."""
+    the disarm and ask whether the mission completed; a failsafe that takes the armed vehicle
+    out of AUTO ends the run there, failed, with its text (as hauv-sitl --auto ends)."""
 
     def __init__(self, gcs, spec: RunSpec, start_s: float,
                  flight: dict[str, float] | None = None) -> None:
@@ -269,6 +270,8 @@ class Script:
             return None
         if g.armed:
             self.was_armed = True
+            if g.mode() != "AUTO":  # a failsafe took over: the mission will not go on
+                return False, f"the vehicle left AUTO in flight: {g.where()}"
             return None
         if not self.was_armed:
             if t_s - self.started_at > START_GIVE_UP_S:

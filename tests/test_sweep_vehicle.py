@@ -177,3 +177,27 @@ def test_the_story_of_a_breach_that_fell_back():
         under.feed(ts, depth, 1.0, w, [1.0] * 4)
     assert under.story().endswith("the CG 2.00 m deep, no breach tried since the dive")
     assert not math.isnan(under.depth_m)
+
+
+def test_a_failsafe_out_of_auto_ends_the_run_failed_with_its_text():
+    """As hauv-sitl --auto does: the flat quad's breach, sent back under water by the crossing
+    timeout, ends its run there (it held DEPTH_HOLD to the sim limit, 245 s more a run)."""
+    from sitl.campaign import Script
+
+    class Gcs(SimpleNamespace):
+        def tick(self) -> None: ...
+
+        def where(self) -> str:
+            return f"mode {self.m}, armed, item 6/7, last text \"Failsafe: ...\""
+
+        def mode(self) -> str:
+            return self.m
+
+    g = Gcs(m="AUTO", armed=True, heard=True)
+    s = Script(g, RunSpec("", "m.yaml", 0, 0), start_s=0.0)
+    s.uploaded, s.started_at = True, 1.0
+    assert s.step(2.0) is None and s.was_armed  # flying its mission
+    g.m = "DIVE"
+    done = s.step(3.0)
+    assert done == (False, "the vehicle left AUTO in flight: mode DIVE, armed, item 6/7, "
+                           "last text \"Failsafe: ...\"")
