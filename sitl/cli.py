@@ -35,9 +35,11 @@ if TYPE_CHECKING:
 # a plain SITL and a refused flag start in a tenth of the time.
 
 
-def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = None) -> str:
-    """What the truth log says of a flight; with wall_s, also its real-time factor. world: the
-    --world file it was flown in (its pad: a wave over the deck is no crossing). Crossings as
+def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = None,
+            vehicle: str | None = None) -> str:
+    """What the truth log says of a flight; with wall_s, also its real-time factor. world,
+    vehicle: the --world and --vehicle it was flown with (the pad's reach: a wave over the
+    deck is no crossing). Crossings as
     a sweep's runs.csv counts them (sitl.truthtrack: a wave's touch merged into its crossing)."""
     from sim.model import load_config
     from sim.truthlog import pad_reach_m, read
@@ -45,7 +47,7 @@ def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = No
     log = read(truth_csv)
     t, up = log["t_s"], log["up_m"]
     nose = [-p for p in log["pitch_deg"]]
-    spans = from_log(log, pad_reach_m(load_config(world).model)).crossings  # as a sweep's
+    spans = from_log(log, pad_reach_m(load_config(world, vehicle).model)).crossings  # as a sweep's
     under = [k for k, u in enumerate(up) if u < 0.0]
     cruise = [k for k, p in enumerate(nose) if p >= 65.0]
     lines = [f"flight: {t[-1]:.1f} s of sim time; crossings: "
@@ -356,7 +358,7 @@ def report(sitl: Sitl, done: Outcome, mission: str, plot: bool, wall_s: float) -
     """The summary (and the demo's plot) and the paths; 0 only if the mission completed.
     wall_s: from the start of both processes to the end of the flight."""
     sitl.stop()  # the truth log is complete once the sim has ended
-    print(summary(sitl.truth, wall_s, sitl.opt.world))
+    print(summary(sitl.truth, wall_s, sitl.opt.world, sitl.opt.vehicle))
     print(f"mission: {done.progress} items, " + ("completed, landed and disarmed" if done
                                                  else "NOT completed")
           + (f" ({done.why})" if done.why else ""))
