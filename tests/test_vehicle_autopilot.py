@@ -209,3 +209,17 @@ def test_a_bad_vehicle_is_refused_in_one_line_before_anything_binds(tmp_path, ca
     assert main(["--vehicle", "octo"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "not a shipped vehicle" in err, err
+
+
+def test_the_heartbeat_type_follows_the_rotor_count():
+    from pymavlink.dialects.v20 import development as mav
+
+    from autopilot.link.gcs_link import MAV_TYPES
+
+    def of(n: int) -> int:
+        return next(t for k, t in MAV_TYPES if n <= k)
+
+    assert of(8) == mav.MAV_TYPE_OCTOROTOR and of(4) == mav.MAV_TYPE_QUADROTOR
+    assert of(12) == mav.MAV_TYPE_DODECAROTOR and of(6) == mav.MAV_TYPE_HEXAROTOR
+    assert of(5) == mav.MAV_TYPE_HEXAROTOR and of(16) == mav.MAV_TYPE_DODECAROTOR
+    assert of(1) == mav.MAV_TYPE_COAXIAL

@@ -17,6 +17,7 @@ is told the wall seconds of the telemetry sent after each tick.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import socket
 import struct
@@ -38,6 +39,10 @@ COMPID = 1  # the autopilot; the system id is MAV_SYS_ID, read at start
 PEER_TIMEOUT_S = 10.0  # forget a ground station silent this long (wall clock)
 # a datagram is read up to this many bytes (about 29 MAVLink 2 frames of 280), the rest dropped
 # as a short receive buffer drops it: a 60 kB one took the link 100 ms to parse, between frames
+MAV_TYPES = ((2, mavlink.MAV_TYPE_COAXIAL), (3, mavlink.MAV_TYPE_TRICOPTER),
+             (4, mavlink.MAV_TYPE_QUADROTOR), (6, mavlink.MAV_TYPE_HEXAROTOR),
+             (8, mavlink.MAV_TYPE_OCTOROTOR), (10, mavlink.MAV_TYPE_DECAROTOR),
+             (12, mavlink.MAV_TYPE_DODECAROTOR), (16, mavlink.MAV_TYPE_DODECAROTOR))  # by rotors
 MAX_DATAGRAM_B = 8192
 MAX_PEERS = 16  # ground stations answered at once besides --out (a flood of senders is capped)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
@@ -125,6 +130,14 @@ class GcsLink:
             with contextlib.suppress(OSError):
                 self.sock.sendto(data, addr)
 
+    @functools.cached_property
+    def mav_type(self) -> int:
+        """HEARTBEAT type: the multirotor of the vehicle's rotor count (MAVProxy and QGC name
+        a vehicle's frame, and MAVProxy its modes, by it), the next larger where MAVLink has
+        none of that count."""
+        n = len(self.ap.geom)
+        return next(t for k, t in MAV_TYPES if n <= k)
+
     def heartbeat(self) -> None:
         c = self.ap.commander
         base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -132,8 +145,7 @@ class GcsLink:
             base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
         status = self._status()
         self._send(mavlink.MAVLink_heartbeat_message(
-            mavlink.MAV_TYPE_OCTOROTOR, mavlink.MAV_AUTOPILOT_GENERIC, base, c.mode.number,
-            status, 3))
+            self.mav_type, mavlink.MAV_AUTOPILOT_GENERIC, base, c.mode.number, status, 3))
         self._seen_state = (c.armed, c.mode.number, status)
 
     def _status(self) -> int:
