@@ -1,10 +1,10 @@
 """The HIL link's own vocabulary beside PX4's simulator messages: the DEBUG_FLOAT_ARRAY ids
 and layouts the sim sends and the autopilot (or a test) reads, and the sim's identity.
 
-ESC (array id 1): data[0:8] rotor speed (rad/s), data[8:16] motor current (A), data[16] bus
-voltage (V), data[17] bus current (A), motor order of params/vehicle.yaml.
-ROTOR_TRU (array id 2, ground truth): data[0:8] thrust (N), data[8:16] wet fraction (0 air ..
-1 water), data[16:24] hub depth (m).
+For n rotors, in the vehicle file's motor order: ESC (array id 1): data[0:n] rotor speed
+(rad/s), data[n:2n] motor current (A), data[2n] bus voltage (V), data[2n+1] bus current (A).
+ROTOR_TRU (array id 2, ground truth): data[0:n] thrust (N), data[n:2n] wet fraction (0 air ..
+1 water), data[2n:3n] hub depth (m).
 """
 
 from __future__ import annotations

@@ -129,7 +129,8 @@ def load(name: str) -> dict[str, Declaration]:
 
 
 def load_table(name: str, table: str) -> list[dict[str, Any]]:
-    """A table (list of rows) of a packaged file, e.g. load_table("vehicle", "rotors")."""
+    """A table (list of rows) of a packaged file, e.g. load_table("vehicle",
+    "battery_ocv_cell_v")."""
     return copy.deepcopy(_packaged(name)[1][table])
 
 
