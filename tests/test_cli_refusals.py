@@ -17,6 +17,7 @@ import pytest
 
 import params
 from sitl.launcher import free_udp_port
+from tests.test_vehicles import BAD as BAD_VEHICLES
 
 BAD_FILES = {  # name: (text, what the line says after FILE:LINE:)
     "broken": ("water_depth_m: 5\nHGT_KP: [1\n", r":3:1: not valid YAML"),
@@ -269,3 +270,34 @@ def test_height_with_no_simulator_says_it_waits_then_gives_up_in_wall_time(tmp_p
                          "2.5 s (--sim-timeout); --height needs one: start hauv-sim, or give "
                          "--sim-timeout 0 to wait for ever"), r.stderr
     assert took < 30.0
+
+
+@pytest.mark.parametrize("kind", sorted(BAD_VEHICLES))
+def test_a_bad_vehicle_file_is_refused_by_each_command_before_anything_starts(
+        tmp_path, monkeypatch, capsys, keep_signals, kind):
+    """Every kind of bad vehicle file (tests/test_vehicles.py: not YAML, unknown fields and
+    names, bounds, units, rows, spins, types, axes, bases, and a table that cannot command
+    yaw): one line naming the file, exit 2, nothing started, by hauv-sitl (its two children
+    never start), hauv-sim and hauv-autopilot (no socket bound)."""
+    from autopilot import cli as ap_cli
+    from autopilot.link import sim_link
+    from sim import cli as sim_cli
+    from sim import server
+    from sitl import cli as sitl_cli
+    text, says, _line = BAD_VEHICLES[kind]
+    f = tmp_path / "loop.yaml"  # the base loop's own name
+    f.write_text(text)
+    monkeypatch.setattr(sitl_cli, "Sitl", _never)
+    monkeypatch.setattr(sim_link, "SimLink", _never)
+    monkeypatch.setattr(server, "SimServer", _never)
+    where = re.escape(str(f))
+    code, err = _run(sitl_cli.main, ["--vehicle", str(f), "--instance", "47", "--log-dir",
+                                     str(tmp_path / "logs")], capsys)
+    _one_line(code, err, f"^hauv-sitl: --vehicle {where}.*{re.escape(says)}")
+    port = free_udp_port()  # never bound: refused first
+    code, err = _run(sim_cli.main, ["--autopilot", f"127.0.0.1:{port}", "--vehicle", str(f)],
+                     capsys)
+    _one_line(code, err, f"^hauv-sim: {where}.*{re.escape(says)}")
+    code, err = _run(ap_cli.main, ["--no-default-outs", "--sim", f"udpin:127.0.0.1:{port}",
+                                   "--vehicle", str(f)], capsys)
+    _one_line(code, err, f"^hauv-autopilot: {where}.*{re.escape(says)}")
