@@ -29,7 +29,7 @@ INT32_MAX = 2 ** 31 - 1
 SIM_WALL_FACTOR, SIM_WALL_MIN_S = 20.0, 30.0  # a sim-time wait's wall-time bound
 ROTOR_COUNT = "CA_ROTOR_COUNT"  # the vehicle's rotors, a read-only parameter (PX4's name)
 MAX_ROTORS = 16  # SERVO_OUTPUT_RAW's channels
-DEFAULT_ROTORS = 8  # the count of a vehicle that shows none (the naviator's)
+SERVO_BASE_CHANNELS = 8  # SERVO_OUTPUT_RAW without its extension: a vehicle that says nothing
 ROTOR_COUNT_WAIT_S = 1.5  # CA_ROTOR_COUNT unanswered this long: a vehicle without it
 
 
@@ -408,7 +408,8 @@ class Vehicle:
         """How many rotors the vehicle has (motors 1 to n), read once per connection: its
         CA_ROTOR_COUNT; a vehicle without it (another autopilot's: unanswered within
         ROTOR_COUNT_WAIT_S, or refused) counts by the highest SERVO_OUTPUT_RAW channel it
-        drives, and one that shows neither as DEFAULT_ROTORS. Never an error."""
+        drives, and one that shows neither as the base SERVO_OUTPUT_RAW's 8 channels. Never an
+        error."""
         if self._rotors is None:
             self._rotors = self._read_rotor_count()
         return self._rotors
@@ -441,7 +442,7 @@ class Vehicle:
             self.wait(lambda: "SERVO_OUTPUT_RAW" in self.last, "SERVO_OUTPUT_RAW",
                       timeout_s=wait_s)
         servo = self.last.get("SERVO_OUTPUT_RAW")
-        return (servo_channels(servo) if servo is not None else 0) or DEFAULT_ROTORS
+        return (servo_channels(servo) if servo is not None else 0) or SERVO_BASE_CHANNELS
 
     # parameters
     def params(self, progress: Callable[[int, int], None] | None = None) -> list[Param]:
