@@ -4,11 +4,14 @@ standard mode, with AVAILABLE_MODES for names), pilot input, GUIDED targets, par
 (autopilot.link.telemetry) and message requests. Over UDP to 127.0.0.1:14550 and 14540 (and
 --out URLs), and to whoever talks to it.
 
-MAVLink FTP is answered with a NAK (autopilot.link.ftp). The heartbeat runs on the wall clock
-(ground stations time out on it); the streams run on the sim clock, so in lockstep they come as
-fast as the sim runs. Garbage and messages for other systems are dropped, never fatal. Dialect:
-development (common plus the standard modes). With a key, messages are signed and only
-read-only ones taken unsigned (autopilot.link.signing), the others answered as refused.
+MAVLink FTP is answered with a NAK (autopilot.link.ftp). A TIMESYNC request (tc1 0) is
+answered as PX4 answers it: tc1 the vehicle's time in ns (the sim clock; before the first
+frame, the time since the link started), ts1 echoed; one with tc1 set answers someone else's.
+The heartbeat runs on the wall clock (ground stations time out on it); the streams run on the
+sim clock, so in lockstep they come as fast as the sim runs. Garbage and messages for other
+systems are dropped, never fatal. Dialect: development (common plus the standard modes). With a
+key, messages are signed and only read-only ones taken unsigned (autopilot.link.signing), the
+others answered as refused.
 
 For a benchmark: `sock` takes any transport in place of the UDP socket, and `stage_timer`
 is told the wall seconds of the telemetry sent after each tick.
@@ -99,7 +102,7 @@ class GcsLink:
                                        self.statustext, self._keep_mission)
         self.params = ParamService(self.table, state, self._send, self.statustext)
         self._reached_sent = 0
-        self._boot_wall = time.monotonic()
+        self._boot_ns = time.monotonic_ns()  # TIMESYNC's clock until the sim clock runs
         self._seen_state: tuple[bool, int, int] = (False, -1, 0)
         self._seen_wet: list[bool] = []  # the rotors' media last sent (WET, MEDIUM)
         self._seen_home: tuple[float, float] | None = None  # home last sent
@@ -230,6 +233,21 @@ class GcsLink:
         for msg in self.streams.due(ap, ap.state.time_s):
             self._send(msg)
 
+    def time_ns(self) -> int:
+        """The vehicle's time for TIMESYNC, ns, never 0: the sim clock, or before the first
+        frame the monotonic time since the link started."""
+        st = self.ap.state
+        ns = round(st.time_s * 1e9) if st is not None else time.monotonic_ns() - self._boot_ns
+        return max(1, ns)
+
+    def timesync(self, m):
+        """The answer to TIMESYNC request m: tc1 our time, ts1 echoed, addressed to its sender
+        where the dialect has the target fields (MAVLink 2 extensions)."""
+        cls = mavlink.MAVLink_timesync_message
+        if "target_system" in cls.fieldnames:
+            return cls(self.time_ns(), m.ts1, m.get_srcSystem(), m.get_srcComponent())
+        return cls(self.time_ns(), m.ts1)
+
     def autopilot_version(self):
         return mavlink.MAVLink_autopilot_version_message(
             CAPABILITIES, 0x00010000, 0, 0, 0, b"hauv\0\0\0\0", b"\0" * 8, b"\0" * 8,
@@ -338,6 +356,8 @@ class GcsLink:
         elif mid == mavlink.MAVLINK_MSG_ID_REQUEST_DATA_STREAM and self._for_us(m):
             if m.req_stream_id == mavlink.MAV_DATA_STREAM_ALL:
                 self.streams.set_all(m.req_message_rate, bool(m.start_stop))
+        elif mid == mavlink.MAVLINK_MSG_ID_TIMESYNC and m.tc1 == 0 and self._for_us(m):
+            self._send(self.timesync(m), to=addr)  # tc1 != 0: a reply to another's request
         elif st is None:
             return
         elif mid == mavlink.MAVLINK_MSG_ID_SET_MODE and self._for_us(m, component=False):
@@ -385,7 +405,7 @@ class GcsLink:
             elif want in telemetry.ON_REQUEST:
                 if self.ap.state is None and want not in telemetry.STATELESS:
                     return mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
-                msgs = telemetry.ON_REQUEST[want](self.ap)
+                msgs = self.streams.build(want, self.ap)
             else:
                 return mavlink.MAV_RESULT_UNSUPPORTED, ""
             for msg in msgs:

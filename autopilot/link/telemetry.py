@@ -5,12 +5,16 @@ Rates follow PX4's and ArduPilot's defaults for a GCS link; SET_MESSAGE_INTERVAL
 (by message id), REQUEST_DATA_STREAM all of them (MAVProxy sends it). The medium and each
 rotor's wet state go as NAMED_VALUE_INT `MEDIUM` (0 air, 1 crossing, 2 water) and `WET` (bit i
 set: motor i + 1 in water); SERVO_OUTPUT_RAW gives motors 1 to 16 as servo1..16 (0 past the
-vehicle's rotor count).
+vehicle's rotor count). SYSTEM_TIME gives the sim clock as time_boot_ms and, as
+time_unix_usec, the wall clock at the autopilot's start plus the sim clock (a lockstep run's
+dates agree with its own clock, not with the wall's).
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -208,6 +212,15 @@ def current_mode(ap: Autopilot) -> list:
     return [mavlink.MAVLink_current_mode_message(std, info.number, info.number)]
 
 
+def system_time(ap: Autopilot, start_unix_us: int | None = None) -> list:
+    """SYSTEM_TIME: the sim clock in ms, and start_unix_us (the wall clock at the autopilot's
+    start, us since 1970) plus the sim clock; time_unix_usec 0 (MAVLink's "unknown") without
+    a start."""
+    t_us = round(ap.state.time_s * 1e6)  # type: ignore[union-attr]
+    unix = 0 if start_unix_us is None else max(0, start_unix_us + t_us)
+    return [mavlink.MAVLink_system_time_message(unix, _ms(ap))]
+
+
 def home_position(ap: Autopilot) -> list:
     """Home: where RTL lands (the pad unless DO_SET_HOME moved it), on the surface; x, y its
     north and east in the local frame (LOCAL_POSITION_NED's), z 0."""
@@ -268,6 +281,7 @@ STREAMS: dict[int, tuple[float, Callable[[Autopilot], list]]] = {
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: (1.0, battery),
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: (2.0, servo_output),
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: (1.0, status),
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: (1.0, system_time),  # Streams gives it the start
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: (0.2, home_position),
     mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: (0.2, gps_global_origin),
 }
@@ -291,9 +305,16 @@ ON_REQUEST: dict[int, Callable[[Autopilot], list]] = {
 
 
 class Streams:
-    """When each stream is next due, on the sim clock; intervals settable per message."""
+    """When each stream is next due, on the sim clock; intervals settable per message.
+    start_unix_us: the wall clock at the autopilot's start (default: now), SYSTEM_TIME's
+    origin."""
 
-    def __init__(self) -> None:
+    def __init__(self, start_unix_us: int | None = None) -> None:
+        self.start_unix_us = time.time_ns() // 1000 if start_unix_us is None else start_unix_us
+        self.builders: dict[int, Callable[[Autopilot], list]] = {
+            mid: build for mid, (_, build) in STREAMS.items()}
+        self.builders[mavlink.MAVLINK_MSG_ID_SYSTEM_TIME] = functools.partial(
+            system_time, start_unix_us=self.start_unix_us)
         self.interval_s = {mid: 1.0 / hz for mid, (hz, _) in STREAMS.items()}
         self._due = dict.fromkeys(STREAMS, 0.0)
         self.next_due_s = 0.0  # the soonest of them: before it, no tick has any to build
@@ -322,13 +343,17 @@ class Streams:
             else:
                 self.interval_s[mid] = 1.0 / STREAMS[mid][0]
 
+    def build(self, msg_id: int, ap: Autopilot) -> list:
+        """The messages of ON_REQUEST's msg_id, as the streams would send them now."""
+        return self.builders.get(msg_id, ON_REQUEST[msg_id])(ap)
+
     def due(self, ap: Autopilot, now_s: float) -> list:
         """The messages due at now_s (sim s)."""
         if now_s < self.next_due_s:
             return []
         out = []
         due = self._due
-        for mid, (_, build) in STREAMS.items():
+        for mid, build in self.builders.items():
             if now_s >= due[mid]:
                 due[mid] = now_s + self.interval_s[mid]
                 out += build(ap)
