@@ -312,9 +312,8 @@ class Streams:
     def __init__(self, start_unix_us: int | None = None) -> None:
         self.start_unix_us = time.time_ns() // 1000 if start_unix_us is None else start_unix_us
         self.builders: dict[int, Callable[[Autopilot], list]] = {
-            mid: build for mid, (_, build) in STREAMS.items()}
-        self.builders[mavlink.MAVLINK_MSG_ID_SYSTEM_TIME] = functools.partial(
-            system_time, start_unix_us=self.start_unix_us)
+            mid: functools.partial(system_time, start_unix_us=self.start_unix_us)
+            if build is system_time else build for mid, (_, build) in STREAMS.items()}
         self.interval_s = {mid: 1.0 / hz for mid, (hz, _) in STREAMS.items()}
         self._due = dict.fromkeys(STREAMS, 0.0)
         self.next_due_s = 0.0  # the soonest of them: before it, no tick has any to build
