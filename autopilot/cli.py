@@ -217,7 +217,6 @@ def main(argv: list[str] | None = None) -> int:
     t0_s = time.monotonic()  # the simulator's wait counts from here, imports included
     args = parser().parse_args(sys.argv[1:] if argv is None else argv)
     import params
-    import vehicles
     from autopilot import paramtable
     from autopilot.link.gcs_link import GcsLink, parse_udp
     from autopilot.link.sim_link import SimLink, parse_udpin
@@ -256,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
                          else {})
         overrides.update(params.load_file(args.params, paramtable.FILES) if args.params
                          else {})
-        vehicle = vehicles.load(args.vehicle)  # FILE:LINE: reason, before anything binds
+        vehicle = paramtable.load_vehicle(args.vehicle, overrides)  # FILE:LINE: reason
         try:
             state = StateDir(args.state_dir) if args.state_dir else None
         except OSError as exc:

@@ -173,6 +173,16 @@ def rotor_count(vehicle: vehicles.Vehicle) -> params.Declaration:
         "allocation")
 
 
+def load_vehicle(spec: str | None, overrides: Mapping[str, Any] | None = None
+                 ) -> vehicles.Vehicle:
+    """The vehicle `spec` names (vehicles.load) with the vehicle declarations among a --world
+    or --params file's overrides set over its file's values before its rotors are placed, as
+    hauv-sim places them (an arm row's hub follows arm_length_m)."""
+    declared = params.load("vehicle")
+    return vehicles.load(spec, overrides={n: x for n, x in (overrides or {}).items()
+                                          if n in declared})
+
+
 def load(overrides: Mapping[str, Any] | None = None,
          saved: Mapping[str, Any] | None = None,
          vehicle: vehicles.Vehicle | None = None) -> ParamTable:

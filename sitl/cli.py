@@ -317,6 +317,7 @@ def check_files(args: argparse.Namespace) -> None:
         saved = (params.load_file(kept, paramtable.FILES[-1:])  # the autopilot's own names
                  if args.state_dir and kept.is_file() else {})
         flag = "--params"
+        vehicle = paramtable.load_vehicle(args.vehicle, overrides)  # as the autopilot does
         paramtable.load(overrides, saved, vehicle=vehicle)
     except params.ParamError as exc:
         raise UsageError(f"{flag} {exc}") from None

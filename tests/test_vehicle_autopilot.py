@@ -223,3 +223,18 @@ def test_the_heartbeat_type_follows_the_rotor_count():
     assert of(12) == mav.MAV_TYPE_DODECAROTOR and of(6) == mav.MAV_TYPE_HEXAROTOR
     assert of(5) == mav.MAV_TYPE_HEXAROTOR and of(16) == mav.MAV_TYPE_DODECAROTOR
     assert of(1) == mav.MAV_TYPE_COAXIAL
+
+
+def test_a_world_file_moves_the_autopilots_rotors_as_it_moves_the_sims(tmp_path):
+    """A --world (or --params) value of a vehicle declaration is set over the vehicle file's
+    before the rotors are placed, in the autopilot as in hauv-sim: arm_length_m 0.35 puts
+    both processes' rotor 1 at the same hub."""
+    from autopilot.mixing.geometry import geometry
+    from sim.model import load_config
+    world = tmp_path / "w.yaml"
+    world.write_text("arm_length_m: 0.35\n")
+    sim_hub = load_config(world).model.rotors[0].pos_frd_m
+    over = params.load_file(world, ("vehicle", "world"))
+    v = paramtable.load_vehicle(None, over)
+    g = geometry(v, paramtable.load(over, vehicle=v).values)[0]
+    assert (g.x_m, g.y_m, g.z_m) == sim_hub and abs(sim_hub[0] - 0.35 * 0.5 ** 0.5) < 1e-12
