@@ -108,6 +108,10 @@ BAD = {  # name: (file text, what the one line must say, the line it names)
                              "did you mean k_t_m4", 3),
     "rotor type out of bounds": ("base: naviator\nrotor_types:\n  t: {k_t_m4: 5.0}\n",
                                  "outside", 3),
+    "a spin that is a list": ("base: naviator\nrotors:\n  - {x_m: 0.2, y_m: 0.2, z_m: 0.0, "
+                              "spin: [1]}\n", "spin [1]: cw or ccw", 3),
+    "a name that is a number": ("base: naviator\n5: 3\n", "5: a field or declaration is "
+                                "named by text", None),
     "unknown autopilot parameter": ("base: naviator\nautopilot:\n  CUT_BAND: 0.1\n",
                                     "did you mean CUT_BAND_M", 3),
 }

@@ -194,7 +194,11 @@ def _read(p: Path) -> _File:
         doc = {}
     if not isinstance(doc, dict):
         raise VehicleError(f"{p}: expected a mapping at the top level")
-    return _File(str(p), doc, _Lines(text))
+    f = _File(str(p), doc, _Lines(text))
+    for k in doc:
+        if not isinstance(k, str):
+            raise f.err(f"{k!r}: a field or declaration is named by text", k)
+    return f
 
 
 def _number(f: _File, what: str, value: Any, *keys: str | int) -> float:
@@ -297,7 +301,7 @@ def _rows(f: _File, rows: Any, values: Mapping[str, Any], types: Mapping[str, Ro
         if not (keys >= _ROW_XYZ or keys >= _ROW_ARM):
             raise f.err(f"{label}: its hub: x_m, y_m and z_m, or arm_deg (and layer)", *where)
         spin = row.get("spin")
-        if spin not in SPINS:
+        if not isinstance(spin, str) or spin not in SPINS:
             raise f.err(f"{label}: spin {spin!r}: cw or ccw (seen from above)", *where)
         tname = str(row.get("type", MAIN))
         if tname not in types:
