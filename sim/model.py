@@ -205,10 +205,9 @@ def build_model(values: dict[str, Any], vehicle: vehicles.Vehicle) -> Model:
                 + [(0.0, 0.0, p["hull_column_top_m"]), (0.0, 0.0, p["hull_column_bottom_m"])])
     reach = max(math.sqrt(x * x + y * y + z * z) + h for x, y, z, _, h in elems)
     reach = max(reach, max(math.sqrt(x * x + y * y + z * z) for x, y, z in contacts))
-    reach += p["surface_band_m"] + 0.01
-
     band = p["surface_band_m"]
     bands = tuple(band * (r.type.rotor_radius_m / main.rotor_radius_m) for r in rotors_t)
+    reach += max(band, *bands) + 0.01  # a rotor larger than the declared one wets further
     wet_pts = [(x, y, z, h) for x, y, z, _, h in elems] + [
         (*r.pos_frd_m, b) for r, b in zip(rotors_t, bands, strict=True)]
     wet_zmin = min(z for _, _, z, _ in wet_pts)

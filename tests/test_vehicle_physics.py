@@ -313,3 +313,19 @@ def test_the_sim_rotor_keeps_the_vehicles_row():
         assert isinstance(r, Rotor)
         assert (r.index + 1, r.pos_frd_m, r.spin_z, r.axis_frd, r.type) == (
             vr.number, vr.pos_frd_m, vr.spin_z, vr.axis_frd, vr.type)
+
+
+def test_the_reach_covers_a_large_rotors_wetting_band(tmp_path):
+    """The free-flight shortcut (nothing within reach_m of the surface) must count the band
+    of a rotor larger than the declared one: its band scales with its radius."""
+    import vehicles
+    from sim.model import load_config
+    f = tmp_path / "big.yaml"
+    f.write_text("base: naviator\nrotor_types:\n  big: {rotor_radius_m: 0.3}\nrotors:\n"
+                 + "".join(f"  - {{arm_deg: {a}, spin: {s}, type: big}}\n"
+                           for a, s in ((45, "ccw"), (-45, "cw"), (-135, "ccw"), (135, "cw"))))
+    m = load_config(vehicle_file=f).model
+    assert vehicles.load(f).rotors[0].type.rotor_radius_m == 0.3
+    far = max(math.sqrt(sum(c * c for c in r.pos_frd_m)) + b
+              for r, b in zip(m.rotors, m.rotor_band_m, strict=True))
+    assert m.reach_m > far
