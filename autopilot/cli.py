@@ -134,8 +134,9 @@ class StartUp:
     whichever comes first, refused with the reason); and the commander's messages printed as
     they come. With --auto, the run ends (`ended`, and `on_end` is called) once the mission
     has flown and the vehicle disarmed: END_S of sim time later, or as soon as the simulator
-    stops (`sim_gone`: a simulator run with --stop-on-disarm ends first). clock: monotonic
-    wall seconds."""
+    stops (`sim_gone`: a simulator run with --stop-on-disarm ends first); and at once when the
+    start is refused or a failsafe takes the armed vehicle out of AUTO (not completed).
+    clock: monotonic wall seconds."""
 
     WAIT_S = 20.0
     END_S = 2.0  # sim s after the disarm: the ground stations see the vehicle disarmed
@@ -164,17 +165,19 @@ class StartUp:
         if self.disarmed_s is not None:
             self._end()
 
-    def _end(self) -> None:
+    def _end(self, why: str = "disarmed") -> None:
         if not self.ended:
             self.ended = True
             self.say(("mission complete" if self.completed else "mission not completed")
-                     + ", disarmed: --auto ends here")
+                     + f", {why}: --auto ends here")
             self.on_end()
 
     def __call__(self, _out) -> None:
         c, st = self.ap.commander, self.ap.state
         if self.auto and self.done and st is not None:
-            if c.armed:
+            if c.armed and self._flew and c.mode.name != "AUTO":  # a failsafe took over
+                self._end(f"out of AUTO in flight ({c.mode.name})")
+            elif c.armed:
                 self._flew, self.disarmed_s = True, None
             elif self._flew:
                 if self.disarmed_s is None:
@@ -199,6 +202,10 @@ class StartUp:
         self.done = True
         if self.auto:
             r = c.start_mission(st)
+            if not r.ok:  # nothing will fly: said below, then the end
+                print(f"hauv-autopilot: {r.reason}", file=sys.stderr, flush=True)
+                self._end("the start refused")
+                return
         else:
             r = c.arm(st)
             if r.ok and self.height_m is not None:

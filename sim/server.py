@@ -28,6 +28,8 @@ from dataclasses import asdict, dataclass
 from sim.hil import HilCodec
 from sim.simulator import Simulator
 
+GONE_S = 5.0  # --stop-on-disarm: an autopilot that armed and is then silent this long (wall s)
+
 
 @dataclass
 class LinkStats:
@@ -167,6 +169,11 @@ class SimServer:
                             log(f"hauv-sim: no HIL_ACTUATOR_CONTROLS for 2 s: waiting for the "
                                 f"autopilot at {host}:{port}")
                             self._warned = True
+                        if self.stop_on_disarm_s is not None and self._was_armed and \
+                                sent_at - self._last_reply >= GONE_S:
+                            log(f"hauv-sim: the autopilot, having armed, has been silent "
+                                f"{GONE_S:g} s: the run is over (--stop-on-disarm)")
+                            break
                     continue
             else:
                 while self._receive(-1, wait=False) is not None:

@@ -6,6 +6,7 @@ two-process recipe ends with both processes."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 from autopilot.cli import StartUp
 
@@ -17,13 +18,17 @@ class _Commander:
     mission: list = field(default_factory=lambda: [1, 2, 3])
     mission_seq: int = 0
     listeners: list = field(default_factory=list)
+    mode: SimpleNamespace = field(default_factory=lambda: SimpleNamespace(name="GUIDED"))
+    refuse: str = ""
 
     def prearm_failures(self) -> list:
         return []
 
     def start_mission(self, _st):
-        self.armed = True
-        return type("R", (), {"ok": True, "reason": ""})()
+        if self.refuse:
+            return SimpleNamespace(ok=False, reason=self.refuse)
+        self.armed, self.mode = True, SimpleNamespace(name="AUTO")
+        return SimpleNamespace(ok=True, reason="")
 
 
 @dataclass
@@ -83,3 +88,26 @@ def test_without_auto_nothing_ends():
         s(None)
     s.sim_gone()
     assert not s.ended and not ended
+
+
+def test_a_refused_start_or_a_failsafe_out_of_auto_ends_it_not_completed(capsys):
+    ap, ended = _Ap(), []
+    ap.commander.refuse = "Mission: item 3 is beyond the depth fence"
+    s = StartUp(ap, None, True, clock=lambda: 0.0, on_end=lambda: ended.append("end"))
+    for k in range(20):
+        ap.state = _State(0.0025 * (k + 1))
+        s(None)
+    assert s.ended and ended == ["end"] and not s.completed
+    err = capsys.readouterr().err
+    assert "beyond the depth fence" in err and "the start refused: --auto ends here" in err
+    ap, ended = _Ap(), []
+    s = StartUp(ap, None, True, clock=lambda: 0.0, on_end=lambda: ended.append("end"))
+    for k in range(40):
+        ap.state = _State(0.0025 * (k + 1))
+        s(None)
+    assert ap.commander.armed and not s.ended
+    ap.commander.mode = SimpleNamespace(name="DIVE")  # the crossing timeout took over
+    ap.state = _State(1.0)
+    s(None)
+    assert s.ended and ended == ["end"] and not s.completed
+    assert "out of AUTO in flight (DIVE): --auto ends here" in capsys.readouterr().err

@@ -329,3 +329,23 @@ def test_the_reach_covers_a_large_rotors_wetting_band(tmp_path):
     far = max(math.sqrt(sum(c * c for c in r.pos_frd_m)) + b
               for r, b in zip(m.rotors, m.rotor_band_m, strict=True))
     assert m.reach_m > far
+
+
+@pytest.mark.sitl
+def test_a_run_to_stop_on_disarm_ends_when_its_autopilot_goes_silent_armed():
+    """hauv-sim --stop-on-disarm (a run that ends by itself) also ends once the autopilot, having
+    armed, has been silent GONE_S: an autopilot whose --auto mission was abandoned by a
+    failsafe ends armed, and the lockstep sim waited for it for ever."""
+    import time
+
+    from sim.server import GONE_S
+    from tests.helpers.hilpeer import HilPeer
+    with HilPeer("--speedup", "0", "--stop-on-disarm", "1") as peer:
+        peer.fly([0.3] * 8, 0.5, armed=True)  # armed, then silent
+        t0 = time.monotonic()
+        peer.proc.wait(timeout=GONE_S + 10.0)
+        took = time.monotonic() - t0
+        err = peer.close()
+    assert peer.proc.returncode == 0, err
+    assert GONE_S - 0.5 < took < GONE_S + 5.0, took
+    assert "having armed, has been silent 5 s: the run is over" in err, err
