@@ -181,3 +181,18 @@ def test_a_name_another_parameter_file_declares_says_where_it_goes(tmp_path):
         f.write_text(text)
         with pytest.raises(vehicles.VehicleError, match=said):
             vehicles.load(f)
+
+
+def test_a_hull_that_floats_cannot_hold_a_depth_with_rotors_that_push_up(tmp_path):
+    f = tmp_path / "floats.yaml"
+    f.write_text("base: naviator\ng_water_m_s2: -1.0\n")
+    v = vehicles.load(f)
+    assert authority(v, "water").hover_fraction == float("inf")  # no rotor pushes down
+    assert authority(v, "air").hover_fraction == authority(vehicles.load(), "air").hover_fraction
+    f.write_text("base: naviator\ng_water_m_s2: -1.0\nrotors:\n" + "".join(
+        f"  - {{arm_deg: {a}, layer: {layer}, spin: {s}, axis: [0, 0, {z}]}}\n"
+        for a, layer, s, z in ((45, "upper", "ccw", -1), (-45, "upper", "cw", -1),
+                               (-135, "upper", "ccw", -1), (135, "upper", "cw", -1),
+                               (-45, "lower", "ccw", 1), (45, "lower", "cw", 1),
+                               (135, "lower", "ccw", 1), (-135, "lower", "cw", 1))))
+    assert authority(vehicles.load(f), "water").hover_fraction < 1.0  # the lower layer pushes down

@@ -76,7 +76,8 @@ def check_authority(v: Vehicle) -> str:
 class Authority:
     """In one medium, every rotor at its speed limit there: the largest collective thrust (N,
     body up), the smallest of the largest torques each way about each axis (N m), and the
-    hover fraction (the net weight over that thrust; over 1: it cannot hold its height)."""
+    hover fraction (the net weight over that thrust, or for a hull that floats its net buoyancy
+    over the thrust downwards; over 1: it cannot hold its height or depth)."""
 
     medium: str
     thrust_n: float
@@ -97,6 +98,7 @@ def authority(v: Vehicle, medium: str) -> Authority:
     pos, neg = np.clip(b, 0.0, None).sum(axis=1), -np.clip(b, None, 0.0).sum(axis=1)
     torque = np.minimum(pos, neg)
     g = val["g_water_m_s2"] if water else val["g_air_m_s2"]
-    weight = abs(v.values["mass_kg"] * g)
+    weight = v.values["mass_kg"] * g  # net: negative for a hull that floats
+    hold = pos[0] if weight >= 0.0 else neg[0]  # a floating one must be pushed down
     return Authority(medium, float(pos[0]), float(torque[1]), float(torque[2]),
-                     float(torque[3]), float(weight / pos[0]) if pos[0] > 0.0 else float("inf"))
+                     float(torque[3]), float(abs(weight) / hold) if hold > 0.0 else float("inf"))
