@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gcs import actions as act
-from gcs.client import SERIAL_BAUD, GcsError, Vehicle
+from gcs.client import ROTOR_COUNT, SERIAL_BAUD, GcsError, Vehicle
 from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
@@ -285,6 +285,10 @@ def cmd_param(v: Vehicle, a) -> None:
         except ParamFileError as exc:
             raise GcsError(str(exc), 2) from None
         known = {p.name: p.value for p in v.params()}
+        theirs = values.pop(ROTOR_COUNT, None)  # read-only: the vehicle's own rotor count
+        if theirs is not None and ROTOR_COUNT in known and theirs != known[ROTOR_COUNT]:
+            _say(f"{ROTOR_COUNT} {theirs:g} in {a.name} is another vehicle's: this one has "
+                 f"{known[ROTOR_COUNT]:g} rotors, not set")
         unknown = [k for k in values if k not in known]
         if unknown:
             raise GcsError(f"{a.name}: not parameters of this vehicle: {', '.join(unknown)}", 2)

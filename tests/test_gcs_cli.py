@@ -248,6 +248,10 @@ def test_params_set_get_save_load(sitl, tmp_path):
         ok(gcs(sitl, "param", "set", "HGT_KP", "1.2"))
         assert "1 changed" in ok(gcs(sitl, "param", "load", str(saved)))
         assert ok(gcs(sitl, "param", "get", "HGT_KP")).split() == ["HGT_KP", "1.35"]
+    other = tmp_path / "quad.parm"  # saved from a flat quad: its rotor count is its own
+    other.write_text("CA_ROTOR_COUNT,4\nHGT_KP,1.3\n")
+    said = ok(gcs(sitl, "param", "load", str(other)))
+    assert "this one has 8 rotors, not set" in said and "1 changed" in said, said
     fails(gcs(sitl, "param", "save", str(tmp_path / "p.txt")), 2, "unknown extension")
     wrong = tmp_path / "wrong.parm"
     wrong.write_text("HGT_KP,1.3\nNOT_OURS,2\n")
