@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import difflib
 import hashlib
 import math
 import os
@@ -103,11 +102,10 @@ def parse_vary(texts: list[str], vehicle: Vehicle | None = None) -> tuple[Vary, 
             out.append(Vary(name, lo, hi, FLIGHT))
             continue
         if name not in decls:
-            near = difflib.get_close_matches(name, [*decls, *DRAWS], n=3)
+            import params
             raise UsageError(f"--vary {name}: not a declared parameter of params/ "
                              f"({', '.join(f + '.yaml' for f in FILES)}) nor one of "
-                             f"{', '.join(DRAWS)}"
-                             + (f"; did you mean {', '.join(near)}?" if near else ""))
+                             f"{', '.join(DRAWS)}" + params.did_you_mean(name, [*decls, *DRAWS]))
         file, d = decls[name]
         try:
             lo, hi = float(lo_s), float(hi_s)
