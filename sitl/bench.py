@@ -213,7 +213,9 @@ def transitions(w: Where, cut: int) -> dict:
     from sitl.flight import fly, ground_station
     opt = w.options(f"cut{cut}")
     opt.params = str(w.tmp / f"cut{cut}.yaml")
-    Path(opt.params).write_text(f"CUT_ENABLE: {cut}\n")
+    # without the cut the dive bounces off the water: the crossing timeout only reports, so
+    # that the mission flies on and its crossings are measured as the cut's are
+    Path(opt.params).write_text(f"CUT_ENABLE: {cut}\n" + ("" if cut else "FS_CROSS_ACTION: 0\n"))
     gcs, port = ground_station()
     opt.outs.append(f"udp:127.0.0.1:{port}")
     opt.stop_on_disarm_s, opt.duration_s, opt.seed = 0.5, 150.0, 3  # the demo takes ~70 s

@@ -39,7 +39,10 @@ def fly_mission(tmp: Path, mission: Path, cut: int, duration_s: float,
                 seed: int = 0) -> tuple[dict, str, str]:
     port = free_udp_port()
     overrides = tmp / f"cut{cut}.yaml"
-    overrides.write_text(f"CUT_ENABLE: {cut}\n")
+    # without the cut the dive bounces off the water and the crossing timeout would send it
+    # back up (ending --auto there); here it only reports, so that both flights fly the same
+    # mission to the end of the dive whose peaks are compared
+    overrides.write_text(f"CUT_ENABLE: {cut}\n" + ("" if cut else "FS_CROSS_ACTION: 0\n"))
     log = tmp / f"truth_cut{cut}.csv"
     ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli",
                            "--no-default-outs", "--sim",
