@@ -13,14 +13,7 @@ import pytest
 from sitl import sweep
 from sitl.campaign import RunSpec, Vary, build, draw, fly
 from sitl.truthtrack import TruthTrack
-
-SHORT = """mission:
-  - takeoff: {alt: 0.8}
-  - waypoint: {north: 2, east: 0, alt: 0.8}
-  - waypoint: {north: 2, east: 0, alt: -0.4}
-  - waypoint: {north: 2, east: 0, alt: 0.8}
-  - rtl: {}
-"""
+from tests.test_sweep import SHORT  # a dive and a breach 2 m off the pad
 
 
 def test_the_run_builds_the_sim_and_the_autopilot_of_its_vehicle():
