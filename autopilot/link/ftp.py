@@ -7,6 +7,8 @@ from pymavlink.dialects.v20 import development as mavlink
 
 NAK, ERR_UNKNOWN_COMMAND, ERR_FILE_NOT_FOUND = 129, 9, 10
 OPEN_FILE_RO = 4
+CAPABILITY = 0  # the MAV_PROTOCOL_CAPABILITY bits this server adds to AUTOPILOT_VERSION's
+REQUESTABLE: frozenset[int] = frozenset()  # message ids a REQUEST_MESSAGE gets from request()
 
 
 def nak(m):
@@ -22,3 +24,19 @@ def nak(m):
     payload[12] = err
     return mavlink.MAVLink_file_transfer_protocol_message(
         0, m.get_srcSystem(), m.get_srcComponent(), list(payload))
+
+
+class FtpServer:
+    """Answers FILE_TRANSFER_PROTOCOL requests (each a NAK here) and the REQUEST_MESSAGEs of
+    REQUESTABLE. table: the parameter table (its declarations are what a file would serve)."""
+
+    def __init__(self, table) -> None:
+        self.table = table
+
+    def handle(self, m) -> list:
+        """The replies to one FILE_TRANSFER_PROTOCOL message addressed to this autopilot."""
+        return [nak(m)]
+
+    def request(self, msg_id: int) -> list:
+        """The messages a REQUEST_MESSAGE of msg_id (one of REQUESTABLE) answers with."""
+        return []

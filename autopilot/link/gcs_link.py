@@ -53,7 +53,8 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+                | ftp.CAPABILITY)
 GLOBAL_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                            mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
                            mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
@@ -101,6 +102,7 @@ class GcsLink:
         self.missions = MissionService(lambda: ap.commander, lambda msg, to: self._send(msg, to=to),
                                        self.statustext, self._keep_mission)
         self.params = ParamService(self.table, state, self._send, self.statustext)
+        self.ftp = ftp.FtpServer(self.table)
         self._reached_sent = 0
         self._boot_ns = time.monotonic_ns()  # TIMESYNC's clock until the sim clock runs
         self._seen_state: tuple[bool, int, int] = (False, -1, 0)
@@ -352,7 +354,8 @@ class GcsLink:
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_SET and self._for_us(m):
             self.params.on_set(m, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL and self._for_us(m):
-            self._send(ftp.nak(m), to=addr)
+            for reply in self.ftp.handle(m):
+                self._send(reply, to=addr)
         elif mid == mavlink.MAVLINK_MSG_ID_REQUEST_DATA_STREAM and self._for_us(m):
             if m.req_stream_id == mavlink.MAV_DATA_STREAM_ALL:
                 self.streams.set_all(m.req_message_rate, bool(m.start_stop))
@@ -402,6 +405,8 @@ class GcsLink:
             elif want == mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES:
                 idx = int(p[1]) if math.isfinite(p[1]) and 0 <= p[1] <= 255 else 0
                 msgs = telemetry.available_modes(idx)
+            elif want in ftp.REQUESTABLE:
+                msgs = self.ftp.request(want)
             elif want in telemetry.ON_REQUEST:
                 if self.ap.state is None and want not in telemetry.STATELESS:
                     return mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
