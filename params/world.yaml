@@ -15,7 +15,11 @@ site:
   mag_inclination_deg:  {value: 66.6,     unit: deg,       min: -90.0, max: 90.0,  source: assumption, doc: "magnetic inclination, down positive"}
 
 water:
-  water_depth_m:        {value: 3.0,      unit: m,         min: 0.3,   max: 1000.0, source: assumption, doc: "depth of the flat pool floor below the surface"}
+  water_depth_m:        {value: 3.0,      unit: m,         min: 0.3,   max: 1000.0, source: assumption, doc: "depth of the pool floor below the surface (where a sloped floor is: at floor_ref_n_m, floor_ref_e_m)"}
+  floor_slope_deg:      {value: 0.0,      unit: deg,       min: 0.0,   max: 45.0,  source: assumption, doc: "the floor's slope (0: flat); uphill it rises to the surface and stays there (a shore)"}
+  floor_downhill_deg:   {value: 0.0,      unit: deg,       min: -360.0, max: 360.0, source: assumption, doc: "the direction the floor falls away towards, clockwise from north"}
+  floor_ref_n_m:        {value: 0.0,      unit: m,         min: -1.0e4, max: 1.0e4, source: assumption, doc: "north of the point where a sloped floor is water_depth_m deep (0: home, the pad's centre)"}
+  floor_ref_e_m:        {value: 0.0,      unit: m,         min: -1.0e4, max: 1.0e4, source: assumption, doc: "east of that point"}
   pad_size_m:           {value: 2.0,      unit: m,         min: 0.0,   max: 100.0, source: assumption, doc: "side of the square launch pad centred on home, deck flush with the surface; 0 removes it"}
   pad_thickness_m:      {value: 0.3,      unit: m,         min: 0.01,  max: 10.0,  source: assumption, doc: "deck thickness below the surface; water flows under it"}
 

@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass
 
 from hauv.frames import quat_from_euler, rotation
-from sim.contact import contact_wrench
+from sim.contact import Floor, contact_wrench
 from sim.model import Model, smoothstep
 from sim.sea import Patch
 
@@ -66,7 +66,7 @@ class RigidBody:
 
     def __init__(self, model: Model, effects: Effects, band_phases: list[float],
                  state: list[float]) -> None:
-        self.m = model
+        self.m, self.floor = model, Floor.flat(model.floor_depth_m)  # the sim's own: sim.floor
         self.fx = effects
         self.phases = band_phases
         self.state = list(state)
@@ -469,10 +469,10 @@ class RigidBody:
             t_y -= (c_lin + c_quad * abs(q)) * q
             t_z -= (c_lin + c_quad * abs(r)) * r
 
-        if fx.contact and (d > m.floor_depth_m - reach or (
+        if fx.contact and (d > self.floor.near_d_m(n, e, reach) or (
                 m.pad_half_m > 0.0 and -reach < d < m.pad_thickness_m + reach
                 and abs(n) < m.pad_half_m + reach and abs(e) < m.pad_half_m + reach)):
-            cn, ce, cd, cx, cy, cz = contact_wrench(m, s, rot)
+            cn, ce, cd, cx, cy, cz = contact_wrench(m, s, rot, self.floor)
             f_n += cn
             f_e += ce
             f_d += cd

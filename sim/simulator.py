@@ -18,6 +18,7 @@ import numpy as np
 from hauv.frames import EARTH_RADIUS_M, rotation
 from sim.battery import Battery
 from sim.dynamics import Effects, RigidBody, initial_state
+from sim.floor import Floor
 from sim.model import Config
 from sim.motors import MotorBank, MotorParams
 from sim.output import BatteryReport, EscReport, FrameOutput, GroundTruth, RotorReport
@@ -45,9 +46,10 @@ def place_start(cfg: Config, start_ned_m: tuple[float, float, float]
     m = cfg.model
     n, e, d = start_ned_m
     lowest = max(z for _, _, z in m.contact_pts_frd_m)
-    if d + lowest > m.floor_depth_m:
+    floor = Floor.from_values(cfg.values)
+    if any(d + z > floor.depth_m(n + x, e + y) for x, y, z in m.contact_pts_frd_m):
         raise ValueError(f"start depth {d:.2f} m puts the vehicle below the pool floor "
-                         f"({m.floor_depth_m:g} m)")
+                         f"({floor.depth_m(n, e):g} m)")
     half, thick = m.pad_half_m, m.pad_thickness_m
     over_pad = [half > 0 and abs(n + x) <= half and abs(e + y) <= half
                 for x, y, _ in m.contact_pts_frd_m]
@@ -95,6 +97,7 @@ class Simulator:
                  else pad_start_ned_m(cfg))
         self.body = RigidBody(self.model, self.effects, phases,
                               initial_state(start, yaw_rad=yaw_rad, pitch_rad=pitch_rad))
+        self.floor = self.body.floor = Floor.from_values(cfg.values)
         self.sea = Sea(SeaParams.from_values(cfg.values), seed)
         self.body.crest_m = self.sea.crest_bound_m
         # above this height of the CG (m, NED d below it) nothing the sea moves can reach it

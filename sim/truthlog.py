@@ -8,8 +8,12 @@ current drawn from the battery, all motors together, A); armed; then per motor N
 (motor order, numbered from 1 as ArduPilot's and QGroundControl's motors are): omegaN_rad_s,
 current_peakN_a (the largest motoring current: braking current is negative and not counted),
 wetN (0 air .. 1 water), depthN_m (hub, under the local surface); surface_up_m (the local
-surface's elevation under the CG: 0 in the calm pool). `read` also takes a log of the
-releases that numbered the motors from 0, renamed to these columns.
+surface's elevation under the CG: 0 in the calm pool). After those (FLOOR_COLUMNS, every log
+of this release): floor_depth_m (the floor's depth under the CG, sim.floor) and clearance_m
+(the lowest contact point's height over the floor under it: feet, rotor hubs, column ends;
+0 touching, negative pressed in). `columns(n)` are the columns every log has; `read` also
+takes a log of the releases that numbered the motors from 0, renamed to these columns, and one
+without the later columns.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import re
 from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
-from hauv.frames import euler_321
+from hauv.frames import euler_321, rotation
 
 if TYPE_CHECKING:
     from sim.model import Model
@@ -28,6 +32,7 @@ if TYPE_CHECKING:
 
 
 OMEGA, CURRENT_PEAK, WET, DEPTH = "omega{}_rad_s", "current_peak{}_a", "wet{}", "depth{}_m"
+FLOOR_COLUMNS = ("floor_depth_m", "clearance_m")
 ROTOR_FIELDS = (OMEGA, CURRENT_PEAK, WET, DEPTH)
 _ROTOR_COLUMN = re.compile(r"^(omega|current_peak|wet|depth)(\d+)(_rad_s|_a|_m|)$")
 
@@ -62,12 +67,27 @@ def renumbered(head: list[str]) -> list[str]:
     return out
 
 
+def log_columns(n_rotors: int) -> list[str]:
+    """The header TruthLog writes: columns(n) and the floor's."""
+    return [*columns(n_rotors), *FLOOR_COLUMNS]
+
+
+def clearance_m(sim: Simulator) -> float:
+    """How high the lowest contact point is over the floor under it (m; < 0: pressed in)."""
+    s, floor = sim.body.state, sim.floor
+    n, e, d = s[:3]
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(*s[6:10])
+    return min(floor.depth_m(n + r00 * x + r01 * y + r02 * z, e + r10 * x + r11 * y + r12 * z)
+               - (d + r20 * x + r21 * y + r22 * z) for x, y, z in sim.model.contact_pts_frd_m)
+
+
 class TruthLog:
     def __init__(self, path: str | Path, n_rotors: int, rate_hz: float = 50.0) -> None:
+        """The header is written with the first row (or at close)."""
         self.period_s = 1.0 / rate_hz
         self._f: IO[str] = open(path, "w", newline="")  # noqa: SIM115 - closed by close()
         self._w = csv.writer(self._f)
-        self._w.writerow(columns(n_rotors))
+        self._head = False
         self._n = n_rotors
         self._next_s = 0.0
         self._acc_peak = 0.0
@@ -76,6 +96,9 @@ class TruthLog:
 
     def step(self, sim: Simulator, armed: bool) -> None:
         """Call after each frame."""
+        if not self._head:
+            self._w.writerow(log_columns(self._n))
+            self._head = True
         a = abs(sim.accel_ned_m_s2[2])
         if a > self._acc_peak:
             self._acc_peak = a
@@ -101,12 +124,16 @@ class TruthLog:
             row += [f"{r.omega_rad_s[i]:.2f}", f"{peaks[i]:.3f}", f"{r.wet[i]:.3f}",
                     f"{depths[i]:.4f}"]
         row.append(f"{sim.surface_up_m():.4f}")
+        row += [f"{sim.floor.depth_m(s[0], s[1]):.4f}", f"{clearance_m(sim):.4f}"]
         self._w.writerow(row)
         self._f.flush()  # a reader (the pytest plugin's truth()) sees every row at once
         self._acc_peak = self._bus_peak = 0.0
         self._cur_peak = [0.0] * self._n
 
     def close(self) -> None:
+        if not self._head:
+            self._w.writerow(log_columns(self._n))
+            self._head = True
         self._f.close()
 
 
