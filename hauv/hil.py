@@ -4,7 +4,7 @@ and layouts the sim sends and the autopilot (or a test) reads, and the sim's ide
 For n rotors, in the vehicle file's motor order: ESC (array id 1): data[0:n] rotor speed
 (rad/s), data[n:2n] motor current (A), data[2n] bus voltage (V), data[2n+1] bus current (A).
 ROTOR_TRU (array id 2, ground truth): data[0:n] thrust (N), data[n:2n] wet fraction (0 air ..
-1 water), data[2n:3n] hub depth (m).
+1 water), data[2n:3n] hub depth (m). The component ids of the DVL and the acoustic fix.
 """
 
 from __future__ import annotations
@@ -15,6 +15,19 @@ TRUTH_ARRAY_ID = 2
 TRUTH_ARRAY_NAME = b"ROTOR_TRU"
 DEBUG_ARRAY_LEN = 58  # DEBUG_FLOAT_ARRAY's data field
 SIM_SYSTEM_ID = 1
+# The sim's underwater aids speak as their own components of that system, with the ids of
+# MAVLink's common dialect: the DVL's ODOMETRY and DISTANCE_SENSOR come from
+# MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY, the acoustic fix's GPS_INPUT from MAV_COMP_ID_GPS2 with
+# gps_id 1 (HIL_GPS is the first GPS). Layouts: sim/hil.py.
+DVL_COMPONENT_ID = 197
+ACOUSTIC_COMPONENT_ID = 221
+ACOUSTIC_GPS_ID = 1
+DVL_FOM_MAX_M_S = 0.4  # quality = 100 (1 - min(fom, 0.4) / 0.4), as BlueOS's DVL driver maps it
+
+
+def dvl_quality(fom_m_s: float) -> int:
+    """A DVL report's quality, 1 (worst) to 100, from its figure of merit (m/s)."""
+    return max(1, round(100.0 * (1.0 - min(fom_m_s, DVL_FOM_MAX_M_S) / DVL_FOM_MAX_M_S)))
 
 
 def esc_layout(n: int) -> tuple[slice, slice, int, int]:

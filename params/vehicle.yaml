@@ -99,6 +99,37 @@ sensors:
   esc_telemetry_hz:     {value: 100.0,    unit: Hz,        min: 1.0,  max: 1000.0, source: assumption, doc: "rate of the ESC telemetry array (rotor speed, current, voltage); capped at the frame rate"}
   battery_telemetry_hz: {value: 10.0,     unit: Hz,        min: 0.1,  max: 100.0,  source: assumption, doc: "BATTERY_STATUS rate"}
 
+# Underwater navigation aids (sim.dvl, sim.acoustic), off by default: with both off nothing is
+# drawn from their noise streams and nothing is sent, so the default flight is unchanged.
+underwater_nav:
+  dvl_enabled:          {value: 0,        unit: "1",       min: 0,    max: 1,      source: assumption, doc: "1: a DVL (a Water Linked A50's figures) sends ODOMETRY and DISTANCE_SENSOR while bottom-locked; 0: none"}
+  dvl_x_m:              {value: 0.0,      unit: m,         min: -1.0, max: 1.0,    source: assumption, doc: "DVL position, body FRD x"}
+  dvl_y_m:              {value: 0.0,      unit: m,         min: -1.0, max: 1.0,    source: assumption, doc: "DVL position, body FRD y"}
+  dvl_z_m:              {value: 0.13,     unit: m,         min: -1.0, max: 1.0,    source: assumption, doc: "DVL position, body FRD z: under the column bottom, 0.10 m above the feet"}
+  dvl_roll_deg:         {value: 0.0,      unit: deg,       min: -180.0, max: 180.0, source: assumption, doc: "DVL mounting roll: the sensor frame (X forward, Z along its axis) from body FRD, 3-2-1; all 0 looks down"}
+  dvl_pitch_deg:        {value: 0.0,      unit: deg,       min: -90.0, max: 90.0,  source: assumption, doc: "DVL mounting pitch (70: looks down in the 70 deg pitched cruise, forward when level)"}
+  dvl_yaw_deg:          {value: 0.0,      unit: deg,       min: -180.0, max: 180.0, source: assumption, doc: "DVL mounting yaw"}
+  dvl_beam_angle_deg:   {value: 22.5,     unit: deg,       min: 5.0,  max: 45.0,   source: assumption, doc: "each of the 4 beams' angle off the sensor axis, Janus X (the A50's 22.5)"}
+  dvl_range_min_m:      {value: 0.05,     unit: m,         min: 0.0,  max: 10.0,   source: assumption, doc: "shortest beam range (times cos of the beam angle: a level sensor's altitude) that locks (the A50's 0.05 m)"}
+  dvl_range_max_m:      {value: 50.0,     unit: m,         min: 0.1,  max: 6000.0, source: assumption, doc: "longest beam range, counted as dvl_range_min_m (the A50's 50 m)"}
+  dvl_max_incidence_deg: {value: 60.0,    unit: deg,       min: 1.0,  max: 89.0,   source: assumption, doc: "a beam meeting the floor further than this from its normal returns nothing (grazing incidence)"}
+  dvl_noise_m_s:        {value: 0.01,     unit: m/s,       min: 0.0,  max: 1.0,    source: assumption, doc: "per-beam velocity noise, 1-sigma (simulators use 0.005-0.026): about 1.8 cm/s horizontal and 0.5 cm/s vertical over 4 beams, the A50's typical figure of merit"}
+  dvl_scale_error:      {value: 0.001,    unit: "1",       min: -0.1, max: 0.1,    source: assumption, doc: "fractional error of every beam's velocity (sound speed, transducer geometry): the A50's 0.1 % long-term accuracy"}
+  dvl_range_noise_m:    {value: 0.02,     unit: m,         min: 0.0,  max: 5.0,    source: assumption, doc: "per-beam range noise, 1-sigma, in the reported altitude"}
+  dvl_dropout_prob:     {value: 0.02,     unit: "1",       min: 0.0,  max: 1.0,    source: assumption, doc: "chance a bottom-locked ping is still invalid (lost returns): no report"}
+  dvl_latency_s:        {value: 0.03,     unit: s,         min: 0.0,  max: 2.0,    source: assumption, doc: "from the ping's centre (when its velocity is valid) to the report being sent: processing (no vendor figure found)"}
+  usbl_enabled:         {value: 0,        unit: "1",       min: 0,    max: 1,      source: assumption, doc: "1: an acoustic position fix (USBL, a Water Linked UGPS's kind) sends GPS_INPUT while the transponder is under water; 0: none"}
+  usbl_x_m:             {value: 0.0,      unit: m,         min: -1.0, max: 1.0,    source: assumption, doc: "transponder position, body FRD x"}
+  usbl_y_m:             {value: 0.0,      unit: m,         min: -1.0, max: 1.0,    source: assumption, doc: "transponder position, body FRD y"}
+  usbl_z_m:             {value: -0.17,    unit: m,         min: -1.0, max: 1.0,    source: assumption, doc: "transponder position, body FRD z: on the column top, facing the base above"}
+  usbl_rate_hz:         {value: 2.0,      unit: Hz,        min: 0.1,  max: 10.0,   source: assumption, doc: "fix rate (1-4 Hz for such systems; slower than the DVL)"}
+  usbl_latency_s:       {value: 0.3,      unit: s,         min: 0.0,  max: 5.0,    source: assumption, doc: "a fix is sent this long after the moment it is of (no vendor figure found)"}
+  usbl_noise_min_m:     {value: 0.2,      unit: m,         min: 0.0,  max: 50.0,   source: assumption, doc: "least horizontal position noise, 1-sigma per axis"}
+  usbl_noise_range_frac: {value: 0.01,    unit: "1",       min: 0.0,  max: 0.2,    source: assumption, doc: "horizontal position noise per metre of slant range, 1-sigma per axis, when above usbl_noise_min_m"}
+  usbl_bearing_noise_deg: {value: 1.5,    unit: deg,       min: 0.0,  max: 20.0,   source: assumption, doc: "bearing error, 1-sigma, white (a USBL at 110 m showed about 2 deg)"}
+  usbl_outlier_prob:    {value: 0.02,     unit: "1",       min: 0.0,  max: 1.0,    source: assumption, doc: "chance a fix is an outlier (multipath), its stated accuracy unchanged"}
+  usbl_outlier_m:       {value: 5.0,      unit: m,         min: 0.0,  max: 500.0,  source: assumption, doc: "an outlier's extra horizontal error, in a uniform direction"}
+
 # Open-circuit voltage of one LiPo cell (V) at state of charge 0, 0.1, ..., 1.0: a typical
 # discharge curve (source: assumption).
 battery_ocv_cell_v: [3.27, 3.61, 3.69, 3.71, 3.73, 3.77, 3.80, 3.84, 3.92, 4.03, 4.20]

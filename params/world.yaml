@@ -38,3 +38,8 @@ sea:
   wave_components:      {value: 32,       unit: "1",       min: 4,     max: 256,   source: assumption, doc: "linear components summed, one in each equal frequency bin of 0.6-3 times the peak's, drawn from the sim's seed"}
   current_n_m_s:        {value: 0.0,      unit: m/s,       min: -3.0,  max: 3.0,   source: assumption, doc: "uniform current, north component (the water's velocity over the floor)"}
   current_e_m_s:        {value: 0.0,      unit: m/s,       min: -3.0,  max: 3.0,   source: assumption, doc: "uniform current, east component"}
+
+acoustic_base:
+  usbl_base_n_m:        {value: 0.0,      unit: m,         min: -1.0e4, max: 1.0e4, source: assumption, doc: "the acoustic positioning base (topside transceiver), north of home: at the pad"}
+  usbl_base_e_m:        {value: 0.0,      unit: m,         min: -1.0e4, max: 1.0e4, source: assumption, doc: "the base, east of home"}
+  usbl_base_depth_m:    {value: 0.5,      unit: m,         min: 0.0,   max: 100.0, source: assumption, doc: "depth of the base's transducer below the surface (hung under the pad's deck)"}

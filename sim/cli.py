@@ -70,7 +70,11 @@ def parser() -> argparse.ArgumentParser:
         description="Hybrid air-water multirotor physics on PX4's HIL MAVLink link, built "
                     "from a vehicle file (the paper's octo-quad by default). Sends "
                     "HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION, DEBUG_FLOAT_ARRAY 'ESC' (rotor "
-                    "speed and current) and BATTERY_STATUS to the autopilot; takes "
+                    "speed and current) and BATTERY_STATUS to the autopilot; with dvl_enabled: "
+                    "1 a DVL's ODOMETRY (body velocity) and DISTANCE_SENSOR (altitude) from "
+                    "component 197 while bottom-locked, with usbl_enabled: 1 an acoustic "
+                    "position fix's GPS_INPUT from component 221 while under water (both off "
+                    "by default; set them in --world or --vehicle files); takes "
                     "HIL_ACTUATOR_CONTROLS (controls[0..n-1] = each rotor's speed over its "
                     "type's full scale, the naviator's 773.1 rad/s, applied while mode has the "
                     "armed flag). 'hauv-sim bench' runs the benchmark.")

@@ -14,6 +14,30 @@ Out, one datagram per frame, MAVLink 2, common dialect:
   DEBUG_FLOAT_ARRAY "ROTOR_TRU" (array_id 2) with the truth: data[0:n] thrust (N),
                         data[n:2n] wet fraction (0 air .. 1 water), data[2n:3n] hub depth (m).
   BATTERY_STATUS        at battery_telemetry_hz: cell voltages, current, consumed, remaining.
+With dvl_enabled, from component DVL_COMPONENT_ID (hauv.hil: MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY),
+in the frame a bottom-locked report is ready in (sim.dvl), after HIL_SENSOR as HIL_GPS is:
+  ODOMETRY              time_usec the ping's centre (when the velocity was valid); frame_id
+                        MAV_FRAME_LOCAL_FRD and child_frame_id MAV_FRAME_BODY_FRD (ArduPilot's
+                        AP_VisualOdom takes only these; PX4's EKF2 takes them too); x, y, z and q
+                        NaN, no pose; vx, vy, vz the DVL point's velocity over the floor in body
+                        FRD (the mounting rotation undone, the lever arm omega x r in it: the
+                        receiver's EKF2_EV_POS-like offset is dvl_x/y/z_m); rates NaN;
+                        pose_covariance[0] NaN; velocity_covariance the least-squares one in body
+                        axes (m^2/s^2; its rate entries NaN); quality 1..100 from the figure of
+                        merit (hauv.hil.dvl_quality, BlueOS's mapping); estimator_type
+                        MAV_ESTIMATOR_TYPE_UNKNOWN (the dialect has no DVL type; PX4 takes it as
+                        external vision).
+  DISTANCE_SENSOR       time_boot_ms of the ping; distances in cm (min, max: the declared range;
+                        current: the altitude along the sensor axis); type ULTRASOUND (acoustic);
+                        orientation MAV_SENSOR_ROTATION_PITCH_270 (down: the default mount);
+                        covariance cm^2; signal_quality as the quality.
+With usbl_enabled, from component ACOUSTIC_COMPONENT_ID (MAV_COMP_ID_GPS2), when a fix is ready
+(sim.acoustic), after those:
+  GPS_INPUT             time_usec when the position was measured; gps_id 1; fix_type 3;
+                        lat/lon of the transponder; horiz_accuracy the stated 1-sigma (m); hdop
+                        1.0 and satellites gps_satellites (the topside GPS's, as Water Linked's
+                        driver forwards them); alt, vdop, velocities and their accuracies flagged
+                        ignored (the depth is the vehicle's own pressure sensor's).
 In: HIL_ACTUATOR_CONTROLS: controls[0..n-1] rotor speed commands, each a fraction of its rotor
 type's full scale (vehicles.RotorType.full_scale_rad_s; the naviator's 773.1 rad/s), applied
 only while `mode` has MAV_MODE_FLAG_SAFETY_ARMED; the rest of the 16 are not read.
@@ -30,14 +54,20 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from hauv.datagram import DatagramParser
 from hauv.hil import (
+    ACOUSTIC_COMPONENT_ID,
+    ACOUSTIC_GPS_ID,
+    DVL_COMPONENT_ID,
     ESC_ARRAY_ID,
     ESC_ARRAY_NAME,
     SIM_SYSTEM_ID,
     TRUTH_ARRAY_ID,
     TRUTH_ARRAY_NAME,
+    dvl_quality,
     esc_data,
     truth_data,
 )
+from sim.acoustic import AcousticFix
+from sim.dvl import DvlReport
 from sim.output import BatteryReport, FrameOutput, GroundTruth
 
 SYSTEM_ID = SIM_SYSTEM_ID
@@ -48,6 +78,12 @@ ACTUATOR_ID = mavlink.MAVLINK_MSG_ID_HIL_ACTUATOR_CONTROLS
 # differential pressure (bit 10): there is no airspeed sensor
 SENSOR_FIELDS = 0x1BFF
 _INT16 = 32767
+NAN = float("nan")
+# what an acoustic fix does not give (Water Linked's UGPS driver flags the same, and VDOP)
+FIX_IGNORED = (mavlink.GPS_INPUT_IGNORE_FLAG_ALT | mavlink.GPS_INPUT_IGNORE_FLAG_VDOP
+               | mavlink.GPS_INPUT_IGNORE_FLAG_VEL_HORIZ | mavlink.GPS_INPUT_IGNORE_FLAG_VEL_VERT
+               | mavlink.GPS_INPUT_IGNORE_FLAG_SPEED_ACCURACY
+               | mavlink.GPS_INPUT_IGNORE_FLAG_VERTICAL_ACCURACY)
 
 
 def _i16(x: float) -> int:
@@ -82,10 +118,15 @@ class HilCodec:
         self._esc = mavlink.MAVLink_debug_float_array_message(0, ESC_ARRAY_NAME, ESC_ARRAY_ID)
         self._truth = mavlink.MAVLink_debug_float_array_message(0, TRUTH_ARRAY_NAME,
                                                                   TRUTH_ARRAY_ID)
+        # the underwater aids: components of their own, each with its own sequence
+        self.dvl_mav = mavlink.MAVLink(None, srcSystem=SYSTEM_ID, srcComponent=DVL_COMPONENT_ID)
+        self.fix_mav = mavlink.MAVLink(None, srcSystem=SYSTEM_ID,
+                                       srcComponent=ACOUSTIC_COMPONENT_ID)
 
-    def _pack(self, msg: mavlink.MAVLink_message) -> bytes:
-        buf = msg.pack(self.mav)
-        self.mav.seq = (self.mav.seq + 1) & 0xFF
+    def _pack(self, msg: mavlink.MAVLink_message, mav: mavlink.MAVLink | None = None) -> bytes:
+        mav = self.mav if mav is None else mav
+        buf = msg.pack(mav)
+        mav.seq = (mav.seq + 1) & 0xFF
         return buf
 
     def frame(self, out: FrameOutput) -> bytes:
@@ -110,8 +151,10 @@ class HilCodec:
         m.pressure_alt = imu.pressure_alt_m
         m.temperature = imu.temperature_degc
         data = self._pack(m)
-        gps, esc, battery, truth = out.gps, out.esc, out.battery, out.truth
-        if gps is None and esc is None and battery is None and truth is None:
+        gps, esc, battery, truth, dvl, acoustic = (out.gps, out.esc, out.battery, out.truth,
+                                                   out.dvl, out.fix)
+        if (gps is None and esc is None and battery is None and truth is None and dvl is None
+                and acoustic is None):
             return data  # most frames: HIL_SENSOR alone
         parts = [data]
         if gps is not None:
@@ -122,6 +165,11 @@ class HilCodec:
             parts.append(self._pack(mavlink.MAVLink_hil_gps_message(
                 usec, gps.fix_type, gps.lat_e7, gps.lon_e7, gps.alt_amsl_mm, gps.eph_cm,
                 gps.epv_cm, min(speed, 65535), v[0], v[1], v[2], cog, gps.satellites)))
+        if dvl is not None:
+            parts.append(self._pack(_odometry(dvl), self.dvl_mav))
+            parts.append(self._pack(_distance(dvl), self.dvl_mav))
+        if acoustic is not None:
+            parts.append(self._pack(_gps_input(acoustic), self.fix_mav))
         if esc is not None:
             e = self._esc
             e.time_usec = usec
@@ -169,6 +217,35 @@ class HilCodec:
             self.invalid_controls += 1
             return
         out.append(ActuatorReply(msg.time_usec, tuple(ctl), bool(msg.mode & ARMED_FLAG)))
+
+
+def _odometry(r: DvlReport) -> mavlink.MAVLink_message:
+    """ODOMETRY of a DVL report: body velocity only (module docstring)."""
+    c = r.cov_frd_m2_s2
+    cov = [c[0], c[1], c[2], NAN, NAN, NAN, c[4], c[5], NAN, NAN, NAN, c[8], NAN, NAN, NAN,
+           NAN, NAN, NAN, NAN, NAN, NAN]  # upper-right triangle of the 6 x 6, row by row
+    return mavlink.MAVLink_odometry_message(
+        r.time_usec, mavlink.MAV_FRAME_LOCAL_FRD, mavlink.MAV_FRAME_BODY_FRD, NAN, NAN, NAN,
+        [NAN] * 4, *r.vel_frd_m_s, NAN, NAN, NAN, [NAN] + [0.0] * 20, cov, 0,
+        mavlink.MAV_ESTIMATOR_TYPE_UNKNOWN, dvl_quality(r.fom_m_s))
+
+
+def _distance(r: DvlReport) -> mavlink.MAVLink_message:
+    """DISTANCE_SENSOR of a DVL report's altitude (module docstring)."""
+    lo, hi = round(100 * r.range_min_m), round(100 * r.range_max_m)
+    var_cm2 = (100.0 * r.altitude_std_m) ** 2
+    return mavlink.MAVLink_distance_sensor_message(
+        r.time_usec // 1000, min(lo, 65535), min(hi, 65535),
+        max(0, min(round(100 * r.altitude_m), 65535)), mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND, 0,
+        mavlink.MAV_SENSOR_ROTATION_PITCH_270, min(254, round(var_cm2)),
+        signal_quality=dvl_quality(r.fom_m_s))
+
+
+def _gps_input(f: AcousticFix) -> mavlink.MAVLink_message:
+    """GPS_INPUT of an acoustic fix (module docstring)."""
+    return mavlink.MAVLink_gps_input_message(
+        f.time_usec, ACOUSTIC_GPS_ID, FIX_IGNORED, 0, 0, 3, f.lat_e7, f.lon_e7, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, f.horiz_accuracy_m, 0.0, f.satellites)
 
 
 def _battery(b: BatteryReport) -> mavlink.MAVLink_message:

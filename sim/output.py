@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from sim.acoustic import AcousticFix
+from sim.dvl import DvlReport
 from sim.sensors import GpsSample, ImuSample
 
 
@@ -64,7 +66,8 @@ class GroundTruth:
 class FrameOutput:
     """Everything the sim reports at one frame's time. The IMU sample is in every frame; the
     others are None in frames where they are not due (GPS at gps_rate_hz, ESC at
-    esc_telemetry_hz, battery at battery_telemetry_hz, truth at the sim's truth rate)."""
+    esc_telemetry_hz, battery at battery_telemetry_hz, truth at the sim's truth rate, a DVL
+    report or an acoustic fix in the frame it is ready in, when enabled: sim.dvl, sim.acoustic)."""
 
     frame: int
     time_usec: int
@@ -74,3 +77,5 @@ class FrameOutput:
     esc: EscReport | None
     battery: BatteryReport | None
     truth: GroundTruth | None
+    dvl: DvlReport | None = None
+    fix: AcousticFix | None = None

@@ -16,7 +16,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from hauv.frames import EARTH_RADIUS_M, rotation
+from sim.acoustic import AcousticParams, AcousticPositioner
 from sim.battery import Battery
+from sim.dvl import Dvl, DvlParams
 from sim.dynamics import Effects, RigidBody, initial_state
 from sim.floor import Floor
 from sim.model import Config
@@ -124,6 +126,11 @@ class Simulator:
         self.truth_every = decimation(rate_hz, truth_rate_hz)
         self._lat0_rad = math.radians(vals["home_lat_deg"])
         self._output: FrameOutput | None = None
+        # the underwater aids, off by default: then nothing drawn, nothing sent
+        self.dvl = (Dvl(DvlParams.from_values(vals), self.floor, seed)
+                    if vals["dvl_enabled"] else None)
+        self.usbl = (AcousticPositioner(AcousticParams.from_values(vals), seed)
+                     if vals["usbl_enabled"] else None)
         self.held = False
         self.stage_timer: Callable[[str, float], None] | None = None
 
@@ -224,14 +231,17 @@ class Simulator:
         """The sensors (IMU, then GPS: they share one noise stream) and the reports due now."""
         k, usec, s = self.frame, self.time_usec, self.body.state
         pt = self.body.patch
+        eta = 0.0
         if pt is None:
             imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s)
             gps = self.sensors.gps(self.time_s, usec, s)
         else:
             t = self.time_s
-            imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s,
-                                   pt.eta_at(s[0], s[1], t), pt.head_at(t))
+            eta = pt.eta_at(s[0], s[1], t)
+            imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s, eta, pt.head_at(t))
             gps = self.sensors.gps(t, usec, s, pt)
+        dvl = None if self.dvl is None else self.dvl.step(self.time_s, s, eta)
+        fix = None if self.usbl is None else self.usbl.step(self.time_s, s, eta)
         esc_n, bat_n, truth_n = self.esc_every, self.battery_every, self.truth_every
         esc = bat = truth = None
         if esc_n and k % esc_n == 0:
@@ -244,7 +254,7 @@ class Simulator:
                                 b.soc)
         if truth_n and k % truth_n == 0:
             truth = self._truth()
-        return FrameOutput(k, usec, self.time_s, imu, gps, esc, bat, truth)
+        return FrameOutput(k, usec, self.time_s, imu, gps, esc, bat, truth, dvl, fix)
 
     def _truth(self) -> GroundTruth:
         s, vals = self.body.state, self.cfg.values

@@ -11,9 +11,14 @@ wetN (0 air .. 1 water), depthN_m (hub, under the local surface); surface_up_m (
 surface's elevation under the CG: 0 in the calm pool). After those (FLOOR_COLUMNS, every log
 of this release): floor_depth_m (the floor's depth under the CG, sim.floor) and clearance_m
 (the lowest contact point's height over the floor under it: feet, rotor hubs, column ends;
-0 touching, negative pressed in). `columns(n)` are the columns every log has; `read` also
-takes a log of the releases that numbered the motors from 0, renamed to these columns, and one
-without the later columns.
+0 touching, negative pressed in). With the DVL on (DVL_COLUMNS): its last report sent,
+held: dvl_t_s (its ping's time), dvl_vx/vy/vz_m_s (reported, body FRD, the sensor point's),
+dvl_true_vx/vy/vz_m_s (the truth then), dvl_alt_m, dvl_fom_m_s, and dvl_lock (the last ping
+locked, 0/1); with the acoustic fix on (FIX_COLUMNS): fix_t_s (measured), fix_n_m, fix_e_m
+(reported), fix_true_n_m, fix_true_e_m (the transponder then), fix_std_m (stated); nan before
+the first. `columns(n)` are the columns every log has; `read` also takes a log of the
+releases that numbered the motors from 0, renamed to these columns, and one without the later
+columns.
 """
 
 from __future__ import annotations
@@ -28,11 +33,15 @@ from hauv.frames import euler_321, rotation
 
 if TYPE_CHECKING:
     from sim.model import Model
+    from sim.output import FrameOutput
     from sim.simulator import Simulator
 
 
 OMEGA, CURRENT_PEAK, WET, DEPTH = "omega{}_rad_s", "current_peak{}_a", "wet{}", "depth{}_m"
 FLOOR_COLUMNS = ("floor_depth_m", "clearance_m")
+DVL_COLUMNS = ("dvl_t_s", "dvl_vx_m_s", "dvl_vy_m_s", "dvl_vz_m_s", "dvl_true_vx_m_s",
+               "dvl_true_vy_m_s", "dvl_true_vz_m_s", "dvl_alt_m", "dvl_fom_m_s", "dvl_lock")
+FIX_COLUMNS = ("fix_t_s", "fix_n_m", "fix_e_m", "fix_true_n_m", "fix_true_e_m", "fix_std_m")
 ROTOR_FIELDS = (OMEGA, CURRENT_PEAK, WET, DEPTH)
 _ROTOR_COLUMN = re.compile(r"^(omega|current_peak|wet|depth)(\d+)(_rad_s|_a|_m|)$")
 
@@ -67,9 +76,10 @@ def renumbered(head: list[str]) -> list[str]:
     return out
 
 
-def log_columns(n_rotors: int) -> list[str]:
-    """The header TruthLog writes: columns(n) and the floor's."""
-    return [*columns(n_rotors), *FLOOR_COLUMNS]
+def log_columns(n_rotors: int, dvl: bool = False, fix: bool = False) -> list[str]:
+    """The header TruthLog writes: columns(n), the floor's, and the aids' that are on."""
+    return [*columns(n_rotors), *FLOOR_COLUMNS, *(DVL_COLUMNS if dvl else ()),
+            *(FIX_COLUMNS if fix else ())]
 
 
 def clearance_m(sim: Simulator) -> float:
@@ -83,12 +93,15 @@ def clearance_m(sim: Simulator) -> float:
 
 class TruthLog:
     def __init__(self, path: str | Path, n_rotors: int, rate_hz: float = 50.0) -> None:
-        """The header is written with the first row (or at close)."""
+        """The header is written with the first row (or at close), when the sim says which
+        aids are on."""
         self.period_s = 1.0 / rate_hz
         self._f: IO[str] = open(path, "w", newline="")  # noqa: SIM115 - closed by close()
         self._w = csv.writer(self._f)
         self._head = False
         self._n = n_rotors
+        self._dvl: list[str] = []
+        self._fix: list[str] = []
         self._next_s = 0.0
         self._acc_peak = 0.0
         self._bus_peak = 0.0
@@ -97,8 +110,12 @@ class TruthLog:
     def step(self, sim: Simulator, armed: bool) -> None:
         """Call after each frame."""
         if not self._head:
-            self._w.writerow(log_columns(self._n))
+            self._w.writerow(log_columns(self._n, sim.dvl is not None, sim.usbl is not None))
             self._head = True
+            self._dvl = ["nan"] * (len(DVL_COLUMNS) - 1) if sim.dvl is not None else []
+            self._fix = ["nan"] * len(FIX_COLUMNS) if sim.usbl is not None else []
+        if self._dvl or self._fix:
+            self._hold(sim)
         a = abs(sim.accel_ned_m_s2[2])
         if a > self._acc_peak:
             self._acc_peak = a
@@ -125,10 +142,30 @@ class TruthLog:
                     f"{depths[i]:.4f}"]
         row.append(f"{sim.surface_up_m():.4f}")
         row += [f"{sim.floor.depth_m(s[0], s[1]):.4f}", f"{clearance_m(sim):.4f}"]
+        if sim.dvl is not None:
+            ping = sim.dvl.last_ping
+            row += [*self._dvl, int(ping is not None and ping.locked)]
+        row += self._fix
         self._w.writerow(row)
         self._f.flush()  # a reader (the pytest plugin's truth()) sees every row at once
         self._acc_peak = self._bus_peak = 0.0
         self._cur_peak = [0.0] * self._n
+
+    def _hold(self, sim: Simulator) -> None:
+        """Keep the DVL report and the acoustic fix sent in this frame, if any."""
+        try:
+            out: FrameOutput = sim.output
+        except RuntimeError:  # before the first frame
+            return
+        if out.dvl is not None:
+            r = out.dvl
+            self._dvl = [f"{r.time_usec * 1e-6:.4f}", *(f"{v:.5f}" for v in r.vel_frd_m_s),
+                         *(f"{v:.5f}" for v in r.true_vel_frd_m_s), f"{r.altitude_m:.4f}",
+                         f"{r.fom_m_s:.5f}"]
+        if out.fix is not None:
+            f = out.fix
+            self._fix = [f"{f.time_usec * 1e-6:.4f}", *(f"{v:.4f}" for v in f.pos_ne_m),
+                         *(f"{v:.4f}" for v in f.true_ne_m), f"{f.horiz_accuracy_m:.4f}"]
 
     def close(self) -> None:
         if not self._head:

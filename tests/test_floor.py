@@ -170,7 +170,9 @@ def test_an_empty_truth_log_still_has_its_header(tmp_path):
 
 
 def test_the_pad_start_and_the_default_world_are_untouched():
-    """The default world's sim: the floor flat, the body's the same."""
+    """The default world's sim: the floor flat, the body's the same, no aid built."""
     sim = Simulator(CFG, seed=1)
-    assert sim.floor.is_flat and sim.body.floor == sim.floor
+    assert sim.floor.is_flat and sim.body.floor == sim.floor and sim.dvl is None
+    assert sim.usbl is None
     run(sim, OFF, 40, armed=False)
+    assert sim.output.dvl is None and sim.output.fix is None
