@@ -15,6 +15,14 @@ airframe file does); a --params or --world file's values go over those, and a st
 over everything. The table keeps the vehicle (`vehicle`: its rotor table is the geometry's)
 and serves its rotor count as the read-only CA_ROTOR_COUNT (PX4's name), after the
 autopilot's own names, so a ground station can count the rotors.
+
+Under the px4 identity (MAV_IDENTITY 1 when the table is made: `identity`, fixed for the run)
+it serves PX4's names after those (params/px4.yaml): aliases, each another name for one of
+ours (a set of either sets that one value, with its bounds; a read-only alias, or one of a
+vehicle or world value, is seen only), and read-only names of PX4's own, some made of ours at
+each read (DERIVED). Under generic none of them is served: the list ground stations get stays
+ours alone, and a generic autopilot's ground station (QGroundControl's base plugin, MAVProxy's
+ArduPilot-minded modules) reads none of them.
 """
 
 from __future__ import annotations
@@ -28,11 +36,14 @@ from typing import Any, Generic, TypeVar
 
 import params
 import vehicles
+from hauv import modes
 
 FILES = ("vehicle", "world", "autopilot")  # declared in params/; the last is a GCS's to set
 SET = "set"  # the source of a value set from a ground station, now or in an earlier run
 ROTOR_COUNT = "CA_ROTOR_COUNT"  # read-only: the vehicle's rotors
 READ_ONLY = frozenset({ROTOR_COUNT})
+IDENTITY = "MAV_IDENTITY"  # which names are served, and how the vehicle presents itself
+PX4_FILE = "px4"  # PX4's names, served under the px4 identity
 
 T = TypeVar("T")
 
@@ -42,17 +53,25 @@ class ParamTable:
 
     def __init__(self, decls: Mapping[str, params.Declaration],
                  settable: Iterable[str] | None = None,
-                 vehicle: vehicles.Vehicle | None = None) -> None:
+                 vehicle: vehicles.Vehicle | None = None,
+                 aliases: Mapping[str, params.Alias] | None = None,
+                 read_only: Iterable[str] = ()) -> None:
         """settable: the names a ground station sees and sets (default: all of decls; of
-        them READ_ONLY's are seen only); vehicle: the one the values are of (default: the
-        default vehicle)."""
+        them READ_ONLY's and read_only's are seen only); vehicle: the one the values are of
+        (default: the default vehicle); aliases: other names for declared ones, seen and set
+        as those (a read-only one, or one of a name not settable, seen only)."""
         self.vehicle = vehicle if vehicle is not None else default_vehicle()
         self._decls = dict(decls)
         self._values: dict[str, float | int] = {n: d.value for n, d in decls.items()}
         self.values: Mapping[str, Any] = MappingProxyType(self._values)
+        self._aliases = dict(aliases or {})
         self.names = list(decls if settable is None else settable)  # PARAM_VALUE's order
         self._index = {n: i for i, n in enumerate(self.names)}
-        self._set = {n for n in self.names if self._decls[n].source == SET}
+        self._set = {n for n in self.names
+                     if n not in self._aliases and self._decls[n].source == SET}
+        self._read_only = READ_ONLY | frozenset(read_only)
+        # fixed for the table's life, as the names it serves
+        self.identity = modes.identity(self._values.get(IDENTITY, 0))
         self.decls: Mapping[str, params.Declaration] = _InForce(self)
         self.version = 0  # counts the sets taken
         self._subscribers: list[Callable[[str], None]] = []
@@ -64,21 +83,44 @@ class ParamTable:
         return self._index[name]
 
     def value(self, name: str) -> float:
-        return float(self._values[name])
+        return float(self._in_force(name))
+
+    def _in_force(self, name: str) -> float | int:
+        a = self._aliases.get(name)
+        if a is not None:
+            return self._values[a.target]
+        made = DERIVED.get(name)
+        return self._values[name] if made is None else made(self._values)
 
     def declaration(self, name: str) -> params.Declaration:
-        """The declaration of a ground station's parameter, with the value in force."""
+        """The declaration of a ground station's parameter, with the value in force (an
+        alias's: its target's, under its own name)."""
+        a = self._aliases.get(name)
+        if a is not None:
+            d = self.declaration(a.target) if a.target in self._index else self._decls[a.target]
+            seen = "" if self._alias_settable(a) else " Read-only here."
+            return replace(d, name=name, value=self._values[a.target],
+                           doc=f"{a.target} under PX4's name: {d.doc}.{seen}", group=PX4_FILE)
         d = self._decls[name]
-        return replace(d, value=self._values[name], source=SET if name in self._set
+        return replace(d, value=self._in_force(name), source=SET if name in self._set
                        else d.source)
+
+    def _alias_settable(self, a: params.Alias) -> bool:
+        return a.settable and a.target in self._index and a.target not in self._read_only
 
     def set(self, name: str, value: float) -> tuple[bool, str]:
         """(accepted, reason if refused). An int parameter takes a whole number only. Taken,
         it is in force for every reader at once and each subscriber is told."""
         if name not in self._index:
             return False, f"{name}: no such parameter"
+        a = self._aliases.get(name)
+        if a is not None:
+            if not self._alias_settable(a):
+                return False, f"{name}: read-only ({a.target} under PX4's name)"
+            ok, why = self.set(a.target, value)
+            return ok, why if ok else f"{name} ({a.target}){why.removeprefix(a.target)}"
         d = self._decls[name]
-        if name in READ_ONLY:
+        if name in self._read_only:
             return False, f"{name}: read-only ({d.doc})"
         if not math.isfinite(value):
             return False, f"{name}: not a finite number"
@@ -160,6 +202,47 @@ def _declared() -> tuple[Mapping[str, params.Declaration], tuple[str, ...]]:
 
 
 @functools.cache
+def _px4() -> tuple[Mapping[str, params.Declaration], Mapping[str, params.Alias]]:
+    """PX4's names (params/px4.yaml): its read-only declarations and its aliases, each
+    alias's target checked to be declared (ParamError otherwise)."""
+    declared, _ = _declared()
+    own, aliases = params.load(PX4_FILE), params.load_aliases(PX4_FILE)
+    for a in aliases.values():
+        if a.target not in declared:
+            raise params.ParamError(f"params/{PX4_FILE}.yaml: {a.name} stands for "
+                                    f"{a.target}, which is not declared")
+    if clash := (set(own) | set(aliases)) & (set(declared) | {ROTOR_COUNT}):
+        raise params.ParamError(f"params/{PX4_FILE}.yaml: {', '.join(sorted(clash))} "
+                                "already declared")
+    return MappingProxyType(own), MappingProxyType(aliases)
+
+
+def _ocv_cell_v() -> list[float]:
+    return [float(x) for x in params.load_table("vehicle", "battery_ocv_cell_v")]
+
+
+def _nav_dll_act(v: Mapping[str, Any]) -> int:
+    """PX4's NAV_DLL_ACT of FS_GCS_ENABLE and FS_GCS_ACTION (0 off, 2 Return, 3 Land)."""
+    return {1: 2, 2: 3}.get(v["FS_GCS_ACTION"], 0) if v["FS_GCS_ENABLE"] else 0
+
+
+def _com_low_bat_act(v: Mapping[str, Any]) -> int:
+    """PX4's COM_LOW_BAT_ACT of BATT_FS_LOW_ACT and BATT_FS_CRT_ACT: 3 (Return, then Land)
+    where the low level returns, 2 (Land) where a level lands, else 0 (warning)."""
+    low, crt = v["BATT_FS_LOW_ACT"], v["BATT_FS_CRT_ACT"]
+    return 3 if low == 1 else 2 if 2 in (low, crt) else 0
+
+
+# PX4's read-only names made of ours at each read
+DERIVED: dict[str, Callable[[Mapping[str, Any]], float | int]] = {
+    "NAV_DLL_ACT": _nav_dll_act,
+    "COM_LOW_BAT_ACT": _com_low_bat_act,
+    "BAT1_V_CHARGED": lambda _v: _ocv_cell_v()[-1],
+    "BAT1_V_EMPTY": lambda _v: _ocv_cell_v()[0],
+}
+
+
+@functools.cache
 def default_vehicle() -> vehicles.Vehicle:
     """The default vehicle (vehicles.DEFAULT), read once."""
     return vehicles.load()
@@ -199,8 +282,13 @@ def load(overrides: Mapping[str, Any] | None = None,
                                        origin=f"vehicle {vehicle.name}")
     decls = params.apply_overrides(decls, dict(overrides or {}), origin="file")
     kept = params.apply_overrides({n: decls[n] for n in mine}, dict(saved or {}), origin=SET)
-    return ParamTable({**decls, **kept, ROTOR_COUNT: rotor_count(vehicle)},
-                      settable=(*mine, ROTOR_COUNT), vehicle=vehicle)
+    table = {**decls, **kept, ROTOR_COUNT: rotor_count(vehicle)}
+    names: tuple[str, ...] = (*mine, ROTOR_COUNT)
+    if modes.identity(table[IDENTITY].value) != modes.PX4:
+        return ParamTable(table, settable=names, vehicle=vehicle)
+    own, aliases = _px4()
+    return ParamTable({**table, **own}, settable=(*names, *aliases, *own), vehicle=vehicle,
+                      aliases=aliases, read_only=own)
 
 
 def as_table(values: ParamTable | Mapping[str, Any]) -> ParamTable:
@@ -209,5 +297,6 @@ def as_table(values: ParamTable | Mapping[str, Any]) -> ParamTable:
     if isinstance(values, ParamTable):
         return values
     declared = _declared()[0]
-    return load({n: x for n, x in values.items() if n not in READ_ONLY and (
+    px4 = params.load(PX4_FILE)  # a px4 table's values carry PX4's own names: not overrides
+    return load({n: x for n, x in values.items() if n not in READ_ONLY and n not in px4 and (
         n not in declared or declared[n].value != x)})

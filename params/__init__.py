@@ -3,6 +3,11 @@
 `load("vehicle")` reads the packaged params/vehicle.yaml; `apply_overrides` checks a user file
 (name: value, or name: {value: ...}) against those declarations. Unknown names and values out of
 bounds are refused with a ParamError that names them; nothing is half-applied.
+
+A packaged file may also name aliases, other names for parameters declared elsewhere
+(`load_aliases`: params/px4.yaml's PX4 names): in an `aliases` group `NAME: OURS` (a set of
+NAME sets OURS) and in a `shown` group the same, read-only. An alias declares nothing itself:
+its unit, bounds and value are those of OURS (autopilot.paramtable serves them).
 """
 
 from __future__ import annotations
@@ -19,8 +24,8 @@ from typing import Any
 
 import yaml
 
-__all__ = ["Declaration", "ParamError", "apply_overrides", "did_you_mean", "load", "load_file",
-           "load_table"]
+__all__ = ["Alias", "Declaration", "ParamError", "apply_overrides", "did_you_mean", "load",
+           "load_aliases", "load_file", "load_table"]
 
 _FIELDS = {"value", "unit", "min", "max", "source", "doc"}
 
@@ -70,6 +75,19 @@ class Declaration:
         return value
 
 
+@dataclass(frozen=True, slots=True)
+class Alias:
+    """Another name for a parameter declared elsewhere: one value, OURS's."""
+
+    name: str
+    target: str
+    settable: bool  # a set of the alias sets the target (if the target may be set at all)
+
+
+ALIAS_GROUPS = {"aliases": True, "shown": False}  # group -> settable
+NAME_MAX = 16  # MAVLink's param_id
+
+
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's, where PyYAML has it:
 # the same safe constructor and resolver, ten times faster (a process reads four files at start)
 
@@ -94,15 +112,29 @@ def _read_yaml(path: Path | str, text: str) -> dict[str, Any]:
     return doc
 
 
-def _parse(path: str, doc: dict[str, Any]) -> tuple[dict[str, Declaration], dict[str, list]]:
+Parsed = tuple[dict[str, Declaration], dict[str, list], dict[str, Alias]]
+
+
+def _parse(path: str, doc: dict[str, Any]) -> Parsed:
     decls: dict[str, Declaration] = {}
     tables: dict[str, list] = {}
+    aliases: dict[str, Alias] = {}
     for group, body in doc.items():
         if isinstance(body, list):
             tables[group] = body
             continue
         if not isinstance(body, dict):
             raise ParamError(f"{path}: group {group!r} must be a mapping or a table")
+        if group in ALIAS_GROUPS:
+            for name, target in body.items():
+                if not (isinstance(name, str) and isinstance(target, str)
+                        and len(name) <= NAME_MAX):
+                    raise ParamError(f"{path}: {name}: an alias is NAME (at most {NAME_MAX} "
+                                     "characters): THE_NAME_IT_STANDS_FOR")
+                if name in aliases:
+                    raise ParamError(f"{path}: {name} is declared twice")
+                aliases[name] = Alias(name, target, ALIAS_GROUPS[group])
+            continue
         for name, spec in body.items():
             if not isinstance(spec, dict) or set(spec) != _FIELDS:
                 raise ParamError(f"{path}: {name} must declare exactly {sorted(_FIELDS)}")
@@ -113,11 +145,13 @@ def _parse(path: str, doc: dict[str, Any]) -> tuple[dict[str, Declaration], dict
                             str(spec["source"]), str(spec["doc"]), group)
             d.checked(value)
             decls[name] = d
-    return decls, tables
+    if twice := set(decls) & set(aliases):
+        raise ParamError(f"{path}: {', '.join(sorted(twice))} declared and an alias")
+    return decls, tables, aliases
 
 
 @functools.cache
-def _packaged(name: str) -> tuple[dict[str, Declaration], dict[str, list]]:
+def _packaged(name: str) -> Parsed:
     """A packaged file, read and checked once per process (the files do not change)."""
     text = resources.files(__name__).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
     return _parse(f"params/{name}.yaml", _read_yaml(name, text))
@@ -132,6 +166,11 @@ def load_table(name: str, table: str) -> list[dict[str, Any]]:
     """A table (list of rows) of a packaged file, e.g. load_table("vehicle",
     "battery_ocv_cell_v")."""
     return copy.deepcopy(_packaged(name)[1][table])
+
+
+def load_aliases(name: str) -> dict[str, Alias]:
+    """The aliases of a packaged file, e.g. load_aliases("px4")."""
+    return dict(_packaged(name)[2])
 
 
 def did_you_mean(name: str, names: Iterable[str]) -> str:

@@ -130,3 +130,6 @@ failsafe:
 
 link:
   MAV_SYS_ID:       {value: 1,     unit: "1",   min: 1,   max: 250,   source: assumption, doc: "the vehicle's MAVLink system id, as PX4's MAV_SYS_ID: hauv-autopilot --instance N starts with N + 1 (PX4's -i N), --sysid or a parameter file sets it; a set from a ground station is kept (--state-dir) and takes effect at the next start"}
+
+identity:
+  MAV_IDENTITY:     {value: 0,     unit: "1",   min: 0,   max: 1,     source: assumption, doc: "what the vehicle presents itself as: 0 generic (MAV_AUTOPILOT_GENERIC, ArduCopter's mode numbers, which MAVProxy decodes), 1 px4 (MAV_AUTOPILOT_PX4, PX4's mode numbers and names and PX4's parameter names beside ours, params/px4.yaml: what QGroundControl's PX4 plugin and MAVSDK's PX4 path expect); hauv-autopilot/hauv-sitl --identity sets it; a set from a ground station is kept (--state-dir) and takes effect at the next start"}
