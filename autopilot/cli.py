@@ -11,6 +11,7 @@ from collections.abc import Callable
 from typing import NoReturn
 
 from hauv.lifetime import end_with_parent, orphaned
+from hauv.modes import IDENTITIES
 from hauv.ports import API_BASE, GCS_BASE, HOST, SIM_BASE, STRIDE
 from params import ParamError
 
@@ -57,6 +58,12 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--sysid", type=int, default=None, metavar="ID",
                     help="MAVLink system id (default: instance + 1, as PX4's -i N; a "
                          "--params file or a kept set of MAV_SYS_ID overrides it)")
+    ap.add_argument("--identity", choices=IDENTITIES, default=None,
+                    help="what the vehicle presents itself as (MAV_IDENTITY): generic "
+                         "(MAV_AUTOPILOT_GENERIC, ArduCopter's mode numbers: MAVProxy) or px4 "
+                         "(MAV_AUTOPILOT_PX4, PX4's modes and parameter names: QGroundControl, "
+                         "MAVSDK); over MAV_IDENTITY of a --params file or a kept set "
+                         "(default: as they say, else generic)")
     ap.add_argument("--gcs-bind", default="udpin:127.0.0.1:0", metavar="URL",
                     help="the GCS port to listen on (default: any free loopback port; it is "
                          "printed)")
@@ -269,6 +276,11 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--state-dir {args.state_dir}: cannot use: "
                              f"{exc.strerror}") from None
         saved = state.load_params() if state else {}
+        if args.identity is not None:  # over a --params file and a kept set (which then
+            number = IDENTITIES.index(args.identity)  # keeps this one)
+            overrides[paramtable.IDENTITY] = number
+            if paramtable.IDENTITY in saved:
+                saved = {**saved, paramtable.IDENTITY: number}
         ap = Autopilot(paramtable.load(overrides, saved, vehicle),
                        ground_truth=args.ground_truth)
         if args.height is not None:  # refused now, not after the wait for a simulator
@@ -340,7 +352,8 @@ def main(argv: list[str] | None = None) -> int:
             if wait.gave_up:
                 link.stop()
     host, port = gcs.address
-    print(f"hauv-autopilot: system {gcs.sysid}; listening for the simulator on {sim_url}; "
+    print(f"hauv-autopilot: system {gcs.sysid} ({gcs.identity}); "
+          f"listening for the simulator on {sim_url}; "
           "ground stations: "
           f"udp {host}:{port}, sending to "
           f"{', '.join(f'{h}:{p}' for h, p in outs) or 'no one (--no-default-outs)'}"

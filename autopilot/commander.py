@@ -18,7 +18,7 @@ from typing import Any
 from autopilot import failsafe as fs
 from autopilot import prearm
 from autopilot.modes.auto import MissionRunner
-from autopilot.modes.behaviours import BEHAVIOURS, DEADBAND, Behaviour
+from autopilot.modes.behaviours import BEHAVIOURS, DEADBAND, Behaviour, Guided
 from autopilot.modes.context import Handover
 from autopilot.modes.leg import LegParams
 from autopilot.modes.nav import Nav, PilotInput, VehicleState
@@ -68,6 +68,9 @@ class Commander:
         self.mission_seq = 0
         self.runner: MissionRunner | None = None  # AUTO's, kept: AUTO resumes where it was
         self.guided_target: tuple[float, float, float] | None = None
+        # a takeoff's GUIDED target until it is reached (before the arming: PX4's takeoff,
+        # which waits for it); `taking_off` says whether it is what GUIDED flies now
+        self.takeoff_target: tuple[float, float, float] | None = None
         self.home_ne_m: tuple[float, float] = (0.0, 0.0)  # RTL's landing point: the pad
         self.speed_max_m_s: float | None = None
         self._dive: tuple[float, int] | None = None  # a dive command's depth, table version
@@ -92,6 +95,14 @@ class Commander:
     @property
     def breach_alt_m(self) -> float:
         return self.v["BREACH_ALT_M"]
+
+    @property
+    def taking_off(self) -> bool:
+        """GUIDED on a takeoff's climb, or waiting on the ground for the arming that starts
+        it (PX4's Takeoff mode)."""
+        t = self.takeoff_target
+        return (t is not None and self.mode is GUIDED
+                and (not self.armed or self.guided_target is t))
 
     def mission_runner(self) -> MissionRunner:
         """AUTO's runner: the one AUTO left (speed, jump counts, last target as they were),
@@ -144,6 +155,9 @@ class Commander:
                 return IDLE
             self.landed = False
         out = self.behaviour.update(st)
+        t = self.takeoff_target
+        if t is not None and isinstance(self.behaviour, Guided) and self.behaviour.reached(t):
+            self.takeoff_target = None  # up: it holds there
         if self.runner is not None:
             self.mission_seq = self.runner.seq
         if isinstance(out, Handover):
@@ -169,7 +183,7 @@ class Commander:
             self.mission_seq = self.runner.seq
         self.armed, self.landed = False, True
         self.behaviour, self.fs_mode = None, None
-        self.guided_target = None
+        self.guided_target = self.takeoff_target = None
         self._event("Landed: disarmed")
 
     def sticks(self, now_s: float) -> PilotInput:
@@ -183,6 +197,7 @@ class Commander:
         """Hand over to another mode without checks (a failsafe, or a behaviour finishing its
         job); kw go to the new behaviour (hold_height_m: the height to hold)."""
         self.mode = mode(name)
+        self.takeoff_target = None
         self.behaviour = BEHAVIOURS[name](self, st, **kw)  # type: ignore[call-arg]
         self._event(f"Mode {name}" + (f" ({reason})" if reason else ""))
 
@@ -215,7 +230,8 @@ class Commander:
         if self.mode is AUTO:
             self.mission_seq, self.runner = 0, None  # arming in AUTO starts the mission
         self.armed, self.landed = True, True
-        self.behaviour, self.guided_target = None, None
+        self.behaviour = None
+        self.guided_target = self.takeoff_target  # None, or the takeoff it waited for
         self._event("Armed")
         return OK
 
@@ -232,7 +248,7 @@ class Commander:
         if not (self.landed or force or self.on_deck(st)):
             return Reply(False, "Disarm: flying (use force to stop the rotors in flight)")
         self.armed, self.landed, self.behaviour = False, True, None
-        self.guided_target, self.fs_mode = None, None
+        self.guided_target, self.fs_mode, self.takeoff_target = None, None, None
         self._event("Disarmed")
         return OK
 
@@ -276,12 +292,13 @@ class Commander:
         """Into a mode that passed its checks: its behaviour now, or on leaving the ground."""
         if info is GUIDED:
             self.guided_target = None  # a new GUIDED holds where it is until told
-        self.mode = info
+        self.mode, self.takeoff_target = info, None
         self.behaviour = None if self.landed else BEHAVIOURS[info.name](self, st)
         self._event(f"Mode {info.name}")
 
-    def takeoff(self, height_m: float, st: VehicleState) -> Reply:
-        """Climb to height_m in GUIDED (NaN: TKOFF_ALT_M)."""
+    def takeoff(self, height_m: float, st: VehicleState, when_armed: bool = False) -> Reply:
+        """Climb to height_m in GUIDED (NaN: TKOFF_ALT_M); when_armed: disarmed, the takeoff
+        waits for the arming (PX4's, which QGroundControl arms after)."""
         if math.isnan(height_m):
             height_m = self.v["TKOFF_ALT_M"]
         if not (math.isfinite(height_m) and 0.3 <= height_m <= 100.0):
@@ -290,14 +307,16 @@ class Commander:
             return Reply(False, f"Takeoff: {why}")
         if AIR in self.lacking:
             return Reply(False, f"Takeoff: {self.lacking[AIR]}")
-        if not self.armed:
+        if not (self.armed or when_armed):
             return Reply(False, "Takeoff: not armed")
         if self.mode is not GUIDED:
             return Reply(False, "Takeoff: switch to GUIDED first")
         if st.in_water:  # a takeoff starts on the pad or the surface, not on the pool floor
             return Reply(False, f"Takeoff: under water ({-st.height_m:.2f} m deep): goto a "
                                 "height or SURFACE brings it out")
-        self.guided_target = (math.nan, math.nan, height_m)
+        self.takeoff_target = (math.nan, math.nan, height_m)
+        if self.armed:
+            self.guided_target = self.takeoff_target
         return OK
 
     def goto(self, north_m: float, east_m: float, height_m: float, st: VehicleState) -> Reply:
@@ -307,7 +326,7 @@ class Commander:
             return r
         if self.mode is not GUIDED:
             return Reply(False, "Goto: switch to GUIDED first")
-        self.guided_target = (north_m, east_m, height_m)
+        self.guided_target, self.takeoff_target = (north_m, east_m, height_m), None
         return OK
 
     def goto_check(self, north_m: float, east_m: float, height_m: float,

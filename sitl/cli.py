@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, NoReturn
 
 import missions
 import params
+from hauv.modes import IDENTITIES
 from hauv.ports import MAX_INSTANCE, Ports
 from sitl.launcher import LaunchError, Options, Sitl, free_udp_port
 
@@ -100,6 +101,12 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--sysid", type=int, default=None, metavar="ID",
                     help="the vehicle's MAVLink system id (default: instance + 1, as PX4's "
                          "-i N)")
+    ap.add_argument("--identity", choices=IDENTITIES, default=None,
+                    help="what the vehicle presents itself as: generic (the default: "
+                         "MAV_AUTOPILOT_GENERIC, ArduCopter's mode numbers, which MAVProxy "
+                         "decodes) or px4 (MAV_AUTOPILOT_PX4, PX4's modes and parameter names: "
+                         "QGroundControl's PX4 plugin and MAVSDK's PX4 path fly it); passed to "
+                         "hauv-autopilot, over a --params file's or a kept MAV_IDENTITY")
     ap.add_argument("--speedup", type=float, default=None, metavar="S",
                     help="sim time per wall time: 1 real time (default), 0 as fast as "
                          "lockstep allows (the --demo default)")
@@ -170,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
                   state_dir=args.state_dir, params=args.params, world=args.world,
                   vehicle=args.vehicle,
                   duration_s=args.duration, signing_key=args.signing_key,
-                  default_outs=not auto, sysid=args.sysid)
+                  default_outs=not auto, sysid=args.sysid, identity=args.identity)
     gcs = None
     if args.mission:  # our own ground station, for the upload and the flight
         from sitl.flight import ground_station
@@ -343,7 +350,8 @@ def banner(sitl: Sitl, speedup: float) -> str:
     outs = sitl.opt.outs if sitl.opt.default_outs else []
     if outs:
         ports += f"  also sending to (--out): {', '.join(outs)}\n"
-    return (f"hauv-sitl: instance {p.instance} (system {sysid}) running {pace}; Ctrl-C stops "
+    who = f" as {sitl.opt.identity}" if sitl.opt.identity else ""
+    return (f"hauv-sitl: instance {p.instance} (system {sysid}){who} running {pace}; Ctrl-C stops "
             "both processes\n"
             + ports +
             f"  simulator link: udp 127.0.0.1:{sitl.sim_port}; pids: hauv-autopilot "

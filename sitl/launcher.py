@@ -93,6 +93,7 @@ class Options:
     cpu: int | None = None  # pin both processes to this CPU (the benchmark's arrangement)
     default_outs: bool = True  # also send to the instance's GCS and API ports (else: outs only)
     sysid: int | None = None  # the autopilot's MAVLink system id (None: instance + 1)
+    identity: str | None = None  # the autopilot's --identity (None: as its parameters say)
 
 
 def claim_name(log_dir: Path, name: str) -> str:
@@ -152,6 +153,8 @@ class Sitl:
             cmd.append("--no-default-outs")
         if o.sysid is not None:
             cmd += ["--sysid", str(o.sysid)]
+        if o.identity is not None:
+            cmd += ["--identity", o.identity]
         for url in o.outs:
             cmd += ["--out", url]
         for flag, value in (("--state-dir", o.state_dir), ("--params", o.params),

@@ -2,11 +2,19 @@
 both the wire's numbers and the commander's API.
 
 Heights: NAV_TAKEOFF's altitude (param 7) and SET_POSITION_TARGET_LOCAL_NED's -z are metres
-above the water surface at home (ArduPilot's relative convention; home sits on the surface).
+above the water surface at home (ArduPilot's relative convention; home sits on the surface);
+under the px4 identity NAV_TAKEOFF's is AMSL, as PX4 and QGroundControl take it, and a
+NAV_TAKEOFF before the arming waits for it (QGroundControl's takeoff: NAV_TAKEOFF, then arm).
 Global targets (DO_REPOSITION, SET_POSITION_TARGET_GLOBAL_INT, a GUIDED mission item) take
 their altitude as their frame says: AMSL in GLOBAL(_INT), above home in GLOBAL_RELATIVE_ALT
 (_INT); DO_REPOSITION in a COMMAND_LONG has no frame and is AMSL, as PX4 and MAVSDK take it.
 A reason with several lines is sent as one STATUSTEXT per line.
+
+Modes: under generic, SET_MODE's custom_mode and DO_SET_MODE's param2 are the registry's
+numbers, and DO_SET_MODE also takes PX4's AUTO sub modes (param2 4, param3 the sub mode:
+MAVSDK's mission start, hold, RTL and land for a generic autopilot); under px4, both are PX4's
+(SET_MODE's custom_mode main << 16 | sub << 24, DO_SET_MODE's param2 main and param3 sub).
+What each PX4 mode asks for is hauv.modes' (switch()).
 """
 
 from __future__ import annotations
@@ -18,10 +26,11 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.commander import Commander, Reply
 from autopilot.modes.nav import PilotInput, VehicleState
 from hauv import mission as msn
+from hauv import modes
 
 INT16_MAX = 32767
-PX4_AUTO = 4  # PX4 main mode AUTO; its sub modes, as MAVSDK sends them in param3:
-PX4_AUTO_SUB = {2: "GUIDED", 3: "HOLD", 4: "AUTO", 5: "RTL", 6: "LAND"}
+PX4_AUTO = 4  # PX4 main mode AUTO; its sub modes, as MAVSDK sends them in param3 for a generic
+PX4_AUTO_SUB = (2, 3, 4, 5, 6)  # autopilot: takeoff (GUIDED), hold, mission, RTL, land
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2: disarm in flight
 MAX_RANGE_M = msn.MAX_RANGE_M
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
@@ -47,28 +56,29 @@ def command(c: Commander, st: VehicleState, cmd: int, p: list[float],
         if p[0] == 0.0:
             return _result(c.disarm(st, force=p[1] == FORCE_MAGIC))
         return DENIED, "Arm: param1 must be 1 (arm) or 0 (disarm)"
+    px4 = c.params.identity == modes.PX4
     if cmd == mavlink.MAV_CMD_DO_SET_MODE:
         if not (_whole(p[0]) and _whole(p[1])) \
                 or not int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return DENIED, "Mode: set MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and a custom mode"
+        if px4:
+            sub = int(p[2]) if _whole(p[2]) else 0  # NaN (MAVSDK's unused): no sub mode
+            return switch(c, st, modes.px4_custom_mode(int(p[1]), sub))
         if p[1] == PX4_AUTO and _whole(p[2]) and int(p[2]) in PX4_AUTO_SUB:
             # PX4's encoding (main mode AUTO in param2, sub mode in param3), which MAVSDK uses
             # for a generic autopilot: its mission start, hold, RTL and land
-            name = PX4_AUTO_SUB[int(p[2])]
-            if name == "HOLD":
-                name = "DEPTH_HOLD" if st.in_water else "GUIDED"
-            return _result(c.set_mode(name, st))
+            f = modes.decode(modes.px4_custom_mode(PX4_AUTO, int(p[2])), modes.PX4)
+            assert f is not None
+            return _result(c.set_mode(modes.hold_mode(st.in_water) if f.hold else f.mode, st))
         return _result(c.set_mode(int(p[1]), st))
     if cmd == mavlink.MAV_CMD_NAV_TAKEOFF:
-        if not c.armed:
+        if not (c.armed or px4):
             return DENIED, "Takeoff: not armed"
-        if not (math.isnan(p[6]) or 0.3 <= p[6] <= 100.0):
-            return DENIED, "Takeoff: altitude must be 0.3 to 100 m above the surface"
-        if c.mode.name != "GUIDED":
-            r = c.set_mode("GUIDED", st)
-            if not r.ok:
-                return _result(r)
-        return _result(c.takeoff(p[6], st))
+        h = p[6] - c.site.surface_alt_amsl_m if px4 else p[6]  # px4: AMSL
+        if not (math.isnan(h) or 0.3 <= h <= 100.0):
+            return DENIED, "Takeoff: altitude must be 0.3 to 100 m above the surface" + (
+                f" (AMSL: the surface is at {c.site.surface_alt_amsl_m:g} m)" if px4 else "")
+        return takeoff(c, st, h)
     if cmd == mavlink.MAV_CMD_NAV_LAND:
         return _result(c.set_mode("LAND", st))
     if cmd == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
@@ -87,6 +97,38 @@ def command(c: Commander, st: VehicleState, cmd: int, p: list[float],
         failed = c.prearm_failures()
         return ACCEPTED, "\n".join(f"PreArm: {f}" for f in failed) or "PreArm: checks passed"
     return UNSUPPORTED, ""
+
+
+def takeoff(c: Commander, st: VehicleState, height_m: float) -> tuple[int, str]:
+    """Into GUIDED and up to height_m above the surface (NaN: TKOFF_ALT_M); under px4,
+    disarmed, the takeoff waits for the arming."""
+    if c.mode.name != "GUIDED":
+        r = c.set_mode("GUIDED", st)
+        if not r.ok:
+            return _result(r)
+    return _result(c.takeoff(height_m, st, when_armed=c.params.identity == modes.PX4))
+
+
+def switch(c: Commander, st: VehicleState, custom_mode: int) -> tuple[int, str]:
+    """A mode change to custom_mode as the table's identity numbers it (switch_to)."""
+    f = modes.decode(custom_mode, c.params.identity)
+    if f is None:
+        if c.params.identity == modes.PX4:
+            main, sub = modes.px4_main_sub(custom_mode)
+            return DENIED, f"Mode: no PX4 mode {main}.{sub} here"
+        return _result(c.set_mode(custom_mode, st))  # refused, naming the modes
+    return switch_to(c, st, f)
+
+
+def switch_to(c: Commander, st: VehicleState, f: modes.Face) -> tuple[int, str]:
+    """A mode change to a mode as an identity shows it: PX4's Takeoff takes off (to
+    TKOFF_ALT_M, PX4's MIS_TAKEOFF_ALT) and its Hold is GUIDED holding where it is (a climb or
+    a leg in GUIDED stops there); any other, its mode."""
+    if f.takeoff:
+        return takeoff(c, st, math.nan)
+    if f.hold and c.mode.name == "GUIDED" and c.armed and not c.landed:
+        return _result(c.goto(math.nan, math.nan, st.height_m, st))
+    return _result(c.set_mode(f.mode, st))
 
 
 def set_home(c: Commander, st: VehicleState, p: list[float], frame: int | None
@@ -173,9 +215,11 @@ def _whole(x: float) -> bool:
 
 
 def set_mode(c: Commander, st: VehicleState, base_mode: int, custom_mode: int) -> tuple[int, str]:
-    """The SET_MODE message."""
+    """The SET_MODE message (custom_mode as the identity numbers modes)."""
     if not base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return DENIED, "Mode: set MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and a custom mode"
+    if c.params.identity == modes.PX4:
+        return switch(c, st, custom_mode)
     return _result(c.set_mode(custom_mode, st))
 
 

@@ -13,6 +13,12 @@ systems are dropped, never fatal. Dialect: development (common plus the standard
 key, messages are signed and only read-only ones taken unsigned (autopilot.link.signing), the
 others answered as refused.
 
+The identity (MAV_IDENTITY, fixed for the run as the parameter table is) says what the vehicle
+presents itself as: generic (MAV_AUTOPILOT_GENERIC, the registry's numbers and names) or px4
+(MAV_AUTOPILOT_PX4, PX4's custom_mode and names in the heartbeat, CURRENT_MODE and
+AVAILABLE_MODES, PX4's version number in AUTOPILOT_VERSION: hauv.modes). A mode change shows in
+a HEARTBEAT at once (QGroundControl's PX4 plugin checks the heartbeat, not an ack).
+
 For a benchmark: `sock` takes any transport in place of the UDP socket, and `stage_timer`
 is told the wall seconds of the telemetry sent after each tick.
 """
@@ -36,6 +42,7 @@ from autopilot.link.param_service import ParamService
 from autopilot.link.sim_link import Transport
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.statedir import StateDir
+from hauv import modes
 from hauv.datagram import DatagramParser
 
 COMPID = 1  # the autopilot; the system id is MAV_SYS_ID, read at start
@@ -61,6 +68,15 @@ GLOBAL_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_RE
                            mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
 INT32_MAX = 2 ** 31 - 1  # COMMAND_INT x, y: not given
 GUIDED_ITEM = 2  # MISSION_ITEM current = 2: a GUIDED target, not part of an upload
+VERSION = (0, 1, 0)  # AUTOPILOT_VERSION's flight_sw_version under generic: ours
+PX4_VERSION = (1, 15, 0)  # under px4: the PX4 release whose behaviour is presented
+AUTOPILOT = {modes.GENERIC: mavlink.MAV_AUTOPILOT_GENERIC, modes.PX4: mavlink.MAV_AUTOPILOT_PX4}
+
+
+def sw_version(major: int, minor: int, patch: int,
+               kind: int = mavlink.FIRMWARE_VERSION_TYPE_DEV) -> int:
+    """flight_sw_version as PX4 packs it: major << 24 | minor << 16 | patch << 8 | type."""
+    return major << 24 | minor << 16 | patch << 8 | kind
 
 
 def parse_udp(url: str) -> tuple[str, int]:
@@ -88,6 +104,8 @@ class GcsLink:
         self.sock = sock
         self.stage_timer: Callable[[str, float], None] | None = None  # ("telemetry", wall s)
         self.sysid = int(ap.v["MAV_SYS_ID"])  # fixed for the run, as PX4's (a set: next start)
+        self.identity = self.table.identity  # fixed for the run, as the names the table serves
+        self._generic = self.identity == modes.GENERIC
         self.mav = mavlink.MAVLink(None, srcSystem=self.sysid, srcComponent=COMPID)
         self.mav.robust_parsing = True
         self._parser = DatagramParser(self.mav)
@@ -143,15 +161,23 @@ class GcsLink:
         n = len(self.ap.geom)
         return next(t for k, t in MAV_TYPES if n <= k)
 
+    def custom_mode(self) -> int:
+        """HEARTBEAT.custom_mode of the mode now, as the identity numbers it."""
+        c = self.ap.commander
+        if self._generic:
+            return c.mode.number
+        return modes.custom_mode(c.mode, self.identity, c.taking_off)
+
     def heartbeat(self) -> None:
         c = self.ap.commander
         base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         if c.armed:
             base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
         status = self._status()
+        number = self.custom_mode()
         self._send(mavlink.MAVLink_heartbeat_message(
-            self.mav_type, mavlink.MAV_AUTOPILOT_GENERIC, base, c.mode.number, status, 3))
-        self._seen_state = (c.armed, c.mode.number, status)
+            self.mav_type, AUTOPILOT[self.identity], base, number, status, 3))
+        self._seen_state = (c.armed, number, status)
 
     def _status(self) -> int:
         """HEARTBEAT system_status: EMERGENCY or CRITICAL while a failsafe is active."""
@@ -220,7 +246,7 @@ class GcsLink:
                 self._send(mavlink.MAVLink_mission_item_reached_message(
                     seq + c.mission.wire_offset))
             self._reached_sent = runner.reached_total
-        if self._seen_state != (c.armed, c.mode.number, self._status()):
+        if self._seen_state != (c.armed, self.custom_mode(), self._status()):
             self.heartbeat()  # an arm, disarm, mode change or failsafe shows at once
             for msg in telemetry.current_mode(ap):
                 self._send(msg)
@@ -251,8 +277,12 @@ class GcsLink:
         return cls(self.time_ns(), m.ts1)
 
     def autopilot_version(self):
+        """AUTOPILOT_VERSION: ours under generic (0.1.0, packed 0x00010000), PX4's under px4
+        (1.15.0 dev, as PX4 packs it: QGroundControl warns below 1.4.1)."""
+        version = (sw_version(*PX4_VERSION) if self.identity == modes.PX4
+                   else VERSION[0] << 24 | VERSION[1] << 16 | VERSION[2] << 8)
         return mavlink.MAVLink_autopilot_version_message(
-            CAPABILITIES, 0x00010000, 0, 0, 0, b"hauv\0\0\0\0", b"\0" * 8, b"\0" * 8,
+            CAPABILITIES, version, 0, 0, 0, b"hauv\0\0\0\0", b"\0" * 8, b"\0" * 8,
             0, 0, 0, [0] * 18)
 
     # receiving
@@ -404,7 +434,7 @@ class GcsLink:
                 msgs = [self.autopilot_version()]
             elif want == mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES:
                 idx = int(p[1]) if math.isfinite(p[1]) and 0 <= p[1] <= 255 else 0
-                msgs = telemetry.available_modes(idx)
+                msgs = telemetry.available_modes(idx, self.identity)
             elif want in ftp.REQUESTABLE:
                 msgs = self.ftp.request(want)
             elif want in telemetry.ON_REQUEST:
@@ -436,11 +466,10 @@ class GcsLink:
             st = self.ap.state
             if st is None or not math.isfinite(p[0]):
                 return mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
-            info = telemetry.mode_by_standard(int(p[0]), st.in_water)
-            if info is None:
+            f = telemetry.mode_by_standard(int(p[0]), st.in_water, self.identity)
+            if f is None:
                 return no, f"Mode: no mode for standard mode {int(p[0])}"
-            r = self.ap.commander.set_mode(info.name, st)
-            return (ok, "") if r.ok else (no, r.reason)
+            return commands.switch_to(self.ap.commander, st, f)
         return None
 
     def _keep_mission(self, mission) -> None:
@@ -454,7 +483,8 @@ class GcsLink:
                             mavlink.MAV_SEVERITY_ERROR)
 
     def after_command(self) -> None:
+        """A HEARTBEAT at once if the command changed the arming, mode or status."""
         c = self.ap.commander
-        if self._seen_state != (c.armed, c.mode.number, self._status()):
+        if self._seen_state != (c.armed, self.custom_mode(), self._status()):
             self.heartbeat()
 

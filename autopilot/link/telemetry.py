@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 from pymavlink.dialects.v20 import development as mavlink
 
 from autopilot import failsafe as fs
-from hauv import media
+from hauv import media, modes
 from hauv import mission as msn
 from hauv.frames import euler_321
 from hauv.media import AIR, MEDIUM_NUMBER, WATER
@@ -207,9 +207,11 @@ def mission_current(ap: Autopilot, progress: tuple[int, int, int, int] | None = 
 
 
 def current_mode(ap: Autopilot) -> list:
-    info = ap.commander.mode
-    std = standard_number(info.standard)
-    return [mavlink.MAVLink_current_mode_message(std, info.number, info.number)]
+    """CURRENT_MODE: the mode as the identity numbers it (hauv.modes.face)."""
+    c = ap.commander
+    f = modes.face(c.mode, ap.params.identity, c.taking_off)
+    return [mavlink.MAVLink_current_mode_message(standard_number(f.standard), f.custom_mode,
+                                                 f.custom_mode)]
 
 
 def system_time(ap: Autopilot, start_unix_us: int | None = None) -> list:
@@ -247,27 +249,31 @@ def standard_number(name: str | None) -> int:
     return getattr(mavlink, f"MAV_STANDARD_MODE_{name}")
 
 
-def available_modes(index: int = 0) -> list:
-    """AVAILABLE_MODES for mode `index` (1-based), or all of them for 0."""
+def available_modes(index: int = 0, ident: str = modes.GENERIC) -> list:
+    """AVAILABLE_MODES for mode `index` (1-based), or all of them for 0, as the identity
+    names and numbers them."""
     out = []
-    for i, info in enumerate(MODES, start=1):
+    every = modes.faces(ident)
+    for i, f in enumerate(every, start=1):
         if index not in (0, i):
             continue
         out.append(mavlink.MAVLink_available_modes_message(
-            len(MODES), i, standard_number(info.standard), info.number, 0,
-            info.name.encode()))
+            len(every), i, standard_number(f.standard), f.custom_mode, 0, f.name.encode()))
     return out
 
 
-def mode_by_standard(number: int, in_water: bool):
-    """The registry mode for a MAV_STANDARD_MODE in the current medium, or None."""
+def mode_by_standard(number: int, in_water: bool, ident: str = modes.GENERIC
+                     ) -> modes.Face | None:
+    """The mode for a MAV_STANDARD_MODE in the current medium (the registry's `standard`;
+    under px4 also TAKEOFF, PX4's Takeoff), as the identity shows it, or None."""
     want = WATER if in_water else AIR
-    matches = [m for m in MODES if standard_number(m.standard) == number
-               and m.standard is not None]
-    for m in matches:
-        if want in m.media:
-            return m
-    return matches[0] if matches else None
+    matches = [m for m in MODES if m.standard is not None
+               and standard_number(m.standard) == number]
+    found = next((m for m in matches if want in m.media), matches[0] if matches else None)
+    if found is not None:
+        return modes.face(found, ident)
+    return next((f for f in modes.faces(ident) if f.takeoff and f.standard is not None
+                 and standard_number(f.standard) == number), None)
 
 
 # message id -> (default rate Hz, builder)
@@ -298,7 +304,7 @@ STATELESS = frozenset({  # answered before the first sensor frame: they need no 
 ON_REQUEST: dict[int, Callable[[Autopilot], list]] = {
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     mavlink.MAVLINK_MSG_ID_CURRENT_MODE: current_mode,
-    mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES: lambda _ap: available_modes(0),
+    mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES: lambda ap: available_modes(0, ap.params.identity),
     **{mid: fn for mid, (_, fn) in STREAMS.items()},
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: lambda ap: [mission_current(ap)],
 }

@@ -150,6 +150,10 @@ class Guided(Behaviour):
         self.leg.speed_max_m_s = self.c.speed_max_m_s  # DO_CHANGE_SPEED takes effect at once
         return self.leg.update(st)
 
+    def reached(self, target: tuple[float, float, float]) -> bool:
+        """Whether the leg to `target` (that very tuple: a takeoff's) has arrived."""
+        return self._target is target and self.leg is not None and self.leg.arrived
+
 
 class Auto(Behaviour):
     """Fly the mission from its current item."""
