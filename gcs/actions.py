@@ -17,6 +17,7 @@ from gcs.client import INT32_MAX, GcsError, Vehicle
 from hauv import mission as msn
 from hauv import missionfile as mf
 from hauv.media import MEDIUM_NAME
+from hauv.modes import PX4
 
 ARM_WAIT_S = 3.0  # the heartbeat that shows an arm or disarm comes within this
 AT_HORIZONTAL_M = 0.5  # "at the target": within this horizontally ...
@@ -134,8 +135,10 @@ def takeoff(v: Vehicle, alt_m: float) -> bool:
     armed_here = not v.armed
     if armed_here:
         arm(v)
+    # a PX4 vehicle takes NAV_TAKEOFF's altitude AMSL, as PX4 does: the surface's plus alt_m
+    alt = alt_m + site(v).surface_alt_amsl_m if v.identity == PX4 else alt_m
     try:
-        v.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, alt_m)
+        v.command(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, math.nan, 0, 0, alt)
     except GcsError:
         if armed_here:
             v.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0)

@@ -24,6 +24,7 @@ from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
 from hauv.media import MEDIUM_NAME
+from hauv.modes import PX4
 from hauv.ports import HOST, MAX_INSTANCE, Ports
 from hauv.signing import load_key
 
@@ -141,7 +142,8 @@ def status_text(v: Vehicle, rotors: int) -> str:
     """The status block; `rotors`: the vehicle's count (Vehicle.rotor_count), motors 1 to n."""
     last = v.last
     hb = last["HEARTBEAT"]
-    lines = [f"mode {v.mode_name(hb.custom_mode)}, {'ARMED' if v.armed else 'disarmed'}"]
+    px4 = f" (PX4 {v.listed_name(hb.custom_mode)})" if v.identity == PX4 else ""
+    lines = [f"mode {v.mode_name(hb.custom_mode)}{px4}, {'ARMED' if v.armed else 'disarmed'}"]
     named = v.named
     medium = MEDIUM_NAME.get(named.get("MEDIUM", -1), "?")
     if "LOCAL_POSITION_NED" in last:

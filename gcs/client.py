@@ -20,7 +20,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import development as mav
 
 from hauv import mission as msn
-from hauv import signing
+from hauv import modes, signing
 
 COMPID = 1  # the autopilot's component
 RESEND_S = 0.5  # a command or request unanswered this long is sent again (MAVSDK's default)
@@ -153,6 +153,12 @@ class Param:
     name: str
     value: float
     index: int
+
+
+def _mode_key(name: str) -> str:
+    """A mode name as it is matched: upper case, a space as an underscore (PX4's "Depth
+    Hold" is our DEPTH_HOLD)."""
+    return name.strip().upper().replace(" ", "_")
 
 
 class Vehicle:
@@ -331,6 +337,12 @@ class Vehicle:
     def armed(self) -> bool:
         return bool(self.last["HEARTBEAT"].base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
 
+    @property
+    def identity(self) -> str:
+        """What the vehicle presents itself as (hauv.modes: generic or px4), by its
+        HEARTBEAT's autopilot."""
+        return modes.wire_identity(self.last["HEARTBEAT"].autopilot)
+
     # commands
     def command(self, cmd: int, *params: float, allowed: tuple[int, ...] = ()) -> int:
         """COMMAND_LONG (resent until acked); GcsError with the MAV_RESULT's name and the
@@ -383,22 +395,41 @@ class Vehicle:
         return self._modes
 
     def mode_name(self, number: int) -> str:
+        """The mode of a custom_mode: ours (the registry's name) for a vehicle presenting
+        PX4's identity, else the vehicle's AVAILABLE_MODES name."""
+        if self.identity == modes.PX4 and (f := modes.decode(number, modes.PX4)) is not None:
+            return f.mode
+        return self.listed_name(number)
+
+    def listed_name(self, number: int) -> str:
+        """The vehicle's AVAILABLE_MODES name of a custom_mode (PX4's, under px4)."""
         names = {n: name for name, n in self.modes().items()}
         return names.get(number, f"Mode({number})")
 
     def set_mode(self, mode: str | int) -> str:
-        """Switch to a mode by name (any case) or by custom_mode number (MAVProxy's `mode 4`),
-        either one of the vehicle's (GcsError exit 2 listing them); returns its name."""
-        modes = self.modes()
+        """Switch to a mode by name (any case; a space as an underscore) or by custom_mode
+        number (MAVProxy's `mode 4`), either one of the vehicle's AVAILABLE_MODES (GcsError
+        exit 2 listing them) or, under px4, one of ours by the registry's name; returns its
+        name (ours under px4)."""
+        listed = self.modes()
+        px4 = self.identity == modes.PX4
+        number: int | None = None
         if isinstance(mode, int):
-            name = next((k for k, n in modes.items() if n == mode), None)
+            number = mode if mode in listed.values() else None
         else:
-            name = mode.upper() if mode.upper() in modes else None
-        if name is None:
-            listed = ", ".join(f"{k} ({n})" for k, n in modes.items())
-            raise GcsError(f"no mode {mode!r}; modes: {listed}", 2)
-        number = modes[name]
-        self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
+            key = _mode_key(mode)
+            number = next((n for k, n in listed.items() if _mode_key(k) == key), None)
+            if number is None and px4 and key in modes.BY_NAME:
+                number = modes.custom_mode(modes.BY_NAME[key], modes.PX4)
+        if number is None:
+            listed_s = ", ".join(f"{k} ({n})" for k, n in listed.items())
+            raise GcsError(f"no mode {mode!r}; modes: {listed_s}", 2)
+        name = self.mode_name(number)
+        if px4:  # PX4's DO_SET_MODE: the main mode in param2, the sub mode in param3
+            self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                         *modes.px4_main_sub(number))
+        else:
+            self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
         self.wait(lambda: self.last["HEARTBEAT"].custom_mode == number, f"mode {name}",
                   timeout_s=3.0)
         return name

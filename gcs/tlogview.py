@@ -17,7 +17,7 @@ from pymavlink import mavutil
 from gcs.actions import mission_text
 from gcs.client import MAX_ROTORS, ROTOR_COUNT, rotor_count_value, servo_channels
 from hauv.media import CROSSING, MEDIUM_NUMBER
-from hauv.modes import BY_NUMBER
+from hauv.modes import name_of
 from hauv.series import spans as _runs  # (start, end) of each run of true flags
 
 CROSSING_NUMBER = MEDIUM_NUMBER[CROSSING]
@@ -108,8 +108,7 @@ def read(path: str | Path) -> Flight:
                 ts.append(m.time_boot_ms / 1000.0)
                 vs.append(m.value)
             elif kind == "HEARTBEAT" and m.get_srcComponent() == 1:
-                info = BY_NUMBER.get(m.custom_mode)
-                name = info.name if info else f"Mode({m.custom_mode})"
+                name = name_of(m.custom_mode, m.autopilot) or f"Mode({m.custom_mode})"
                 if not f.modes or f.modes[-1][1] != name:
                     f.modes.append((now, name))
                 arm = bool(m.base_mode & 128)

@@ -17,7 +17,7 @@ from pymavlink.dialects.v20 import development as mav
 
 from hauv import mission as msn
 from hauv.datagram import DatagramParser
-from hauv.modes import BY_NUMBER
+from hauv.modes import name_of
 
 SYSID, COMPID = 255, 190  # a ground station's ids, as QGroundControl's
 TARGET = (1, 1)
@@ -108,8 +108,7 @@ class GroundStation:
         hb = self.last.get("HEARTBEAT")
         if hb is None:
             return "unknown"
-        info = BY_NUMBER.get(hb.custom_mode)
-        return info.name if info else str(hb.custom_mode)
+        return name_of(hb.custom_mode, hb.autopilot) or str(hb.custom_mode)
 
     def warning(self) -> str:
         """The last warning (or graver) text, or the last text, with its sim time."""

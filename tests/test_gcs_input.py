@@ -201,7 +201,7 @@ def test_status_numbers_mission_items_from_1_and_says_when_no_message_was_heard(
             "MISSION_CURRENT": SimpleNamespace(seq=6, total=7,
                                                mission_state=mav.MISSION_STATE_COMPLETE)}
     v = SimpleNamespace(last=last, named={"WET": 0b10000001}, texts=[], armed=False,
-                        mode_name=lambda n: {4: "GUIDED"}[n])
+                        mode_name=lambda n: {4: "GUIDED"}[n], identity="generic")
     text = gcs_cli.status_text(v, 8)
     assert "mission: item 7 of 7 (seq 6), complete" in text.splitlines(), text
     assert "wet rotors: 1, 8 (of 8)" in text.splitlines()  # motor numbers from 1, as ArduPilot's

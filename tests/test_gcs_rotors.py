@@ -123,7 +123,7 @@ def test_status_lists_the_wet_rotors_of_the_vehicles_count():
     """A flat quad's status: its four motors, from 1; a stray bit past them is not a rotor."""
     hb = SimpleNamespace(custom_mode=4, base_mode=0)
     v = SimpleNamespace(last={"HEARTBEAT": hb}, named={"WET": 0b110001001}, texts=[],
-                        armed=False, mode_name=lambda n: {4: "GUIDED"}[n])
+                        armed=False, mode_name=lambda n: {4: "GUIDED"}[n], identity="generic")
     assert "wet rotors: 1, 4 (of 4)" in gcs_cli.status_text(v, 4).splitlines()
     assert "wet rotors: 1, 4, 8, 9 (of 12)" in gcs_cli.status_text(v, 12).splitlines()
     v.named["WET"] = 0
