@@ -243,13 +243,15 @@ class Autopilot:
         """The attitude, height and horizontal filters: this tick's estimate, and whether the
         estimator is ready."""
         att = self.att_est.update(dt, imu.gyro_frd_rad_s, imu.accel_frd_m_s2, imu.mag_frd_gauss,
-                                  self.gps_accel.at(imu.time_s))
+                                  self.gps_accel.at(imu.time_s),
+                                  self.hor_est.velocity_innovation(imu.time_s))
         hgt = self.hgt_est.update(dt, att.quat, imu.accel_frd_m_s2, imu.abs_pressure_hpa)
         self.hor_est.predict(dt, att.quat, imu.accel_frd_m_s2)
         last = self.hor_est.last_fix_s
         age = math.inf if last is None else imu.time_s - last
         # under water and without GPS: dead reckoning leans on the vehicle model
-        self.hor_est.model(dt, self._thrust_ne_n, hgt.height_m < 0.0 and age >= 1.0)
+        self.hor_est.model(dt, self._thrust_ne_n, hgt.height_m < 0.0 and age >= 1.0,
+                           hgt.climb_m_s)
         pos_ne, vel_ne = tuple(self.hor_est.pos_ne_m), tuple(self.hor_est.vel_ne_m_s)
         pos_valid = age < 1.0 or (hgt.height_m < 0.0 and age < self.v["DR_MAX_S"])
         if age >= 1.0:

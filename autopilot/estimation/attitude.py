@@ -3,7 +3,12 @@
 The accelerometer pulls roll and pitch towards the measured down direction, faded out as
 |f| leaves g (thrust transients at the surface, contact); the magnetometer corrects heading
 only, about the world down axis, against the site's magnetic declination; an integral term
-tracks the gyro bias. Pure: dt is an argument.
+tracks the gyro bias. While GPS velocity is fresh, its innovation (GPS less the horizontal
+filter's velocity) turns the attitude instead: an attitude error rotates the specific force,
+the integrated acceleration walks away from GPS, and the innovation says which way (the
+coupling an EKF finds through its cross-covariance). That needs no differenced GPS velocity,
+so it does not lag a braking tilt, and it leaves no steady velocity error at rest; the
+accelerometer's levelling is then scaled by EST_ACC_AIDED. Pure: dt is an argument.
 """
 
 from __future__ import annotations
@@ -26,12 +31,14 @@ class AttitudeParams:
     declination_rad: float
     g_m_s2: float
     gyro_cal_s: float = 0.0  # the gyro averaged this long at rest, at boot, as its bias
+    vel_tilt: float = 0.0  # 1/s^2: the tilt correction from a velocity innovation
+    acc_aided: float = 1.0  # the accelerometer correction's share while velocity-aided
 
     @classmethod
     def from_values(cls, p: Mapping[str, Any]) -> AttitudeParams:
         return cls(p["EST_ATT_KP"], p["EST_ATT_KI"], p["EST_ACC_GATE"], p["EST_MAG_KP"],
                    math.radians(p["mag_declination_deg"]), p["g_air_m_s2"],
-                   p["EST_GYRO_CAL_S"])
+                   p["EST_GYRO_CAL_S"], p["EST_VEL_TILT"], p["EST_ACC_AIDED"])
 
 
 GYRO_CAL_MOVING_RAD_S = 0.05  # a boot gyro sample this far from the mean: not at rest
@@ -95,13 +102,17 @@ class AttitudeFilter:
 
     def update(self, dt: float, gyro: tuple[float, float, float],
                accel: tuple[float, float, float], mag: tuple[float, float, float],
-               accel_ned_ref: tuple[float, float, float] = (0.0, 0.0, 0.0)
+               accel_ned_ref: tuple[float, float, float] = (0.0, 0.0, 0.0),
+               vel_innov_ne: tuple[float, float] | None = None
                ) -> AttitudeEstimate:
         """Advance by dt (s) with one IMU sample (rad/s, m/s^2 specific force, gauss; FRD).
 
         accel_ned_ref is the vehicle's acceleration (m/s^2, NED) from another source (GPS
         velocity): the specific force is then expected along accel_ned_ref - g, not -g, so a
-        tilted, accelerating multirotor is not pulled towards level.
+        tilted, accelerating multirotor is not pulled towards level. vel_innov_ne (m/s, north
+        and east; None when GPS velocity is not fresh) is the last GPS velocity less the
+        estimate's: the attitude turns about the world axis that moves the rotated specific
+        force u towards u + innovation, at vel_tilt (u x innovation) / |u|^2 rad/s.
         """
         p = self.p
         if not self.initialised:
@@ -127,9 +138,22 @@ class AttitudeFilter:
                 vx = -(r00 * rn + r10 * re + r20 * rd) / nr
                 vy = -(r01 * rn + r11 * re + r21 * rd) / nr
                 vz = -(r02 * rn + r12 * re + r22 * rd) / nr
+                if vel_innov_ne is not None:
+                    w *= p.acc_aided
                 ex = w * (dy * vz - dz * vy)
                 ey = w * (dz * vx - dx * vz)
                 ez = w * (dx * vy - dy * vx)
+        tx = ty = tz = 0.0
+        if vel_innov_ne is not None and na > 1e-6 and p.vel_tilt > 0.0:
+            un = r00 * ax + r01 * ay + r02 * az
+            ue = r10 * ax + r11 * ay + r12 * az
+            ud = r20 * ax + r21 * ay + r22 * az
+            k = p.vel_tilt / (na * na)
+            vn_, ve_ = vel_innov_ne
+            wxn, wye, wzd = -ud * ve_ * k, ud * vn_ * k, (un * ve_ - ue * vn_) * k
+            tx = r00 * wxn + r10 * wye + r20 * wzd
+            ty = r01 * wxn + r11 * wye + r21 * wzd
+            tz = r02 * wxn + r12 * wye + r22 * wzd
         mx, my, mz = mag
         hn = r00 * mx + r01 * my + r02 * mz
         he = r10 * mx + r11 * my + r12 * mz
@@ -142,9 +166,9 @@ class AttitudeFilter:
         b[0] -= p.ki * (ex + mx_) * dt
         b[1] -= p.ki * (ey + my_) * dt
         b[2] -= p.ki * (ez + mz_) * dt
-        wx = gyro[0] - b[0] + p.kp * ex + p.mag_kp * mx_
-        wy = gyro[1] - b[1] + p.kp * ey + p.mag_kp * my_
-        wz = gyro[2] - b[2] + p.kp * ez + p.mag_kp * mz_
+        wx = gyro[0] - b[0] + p.kp * ex + p.mag_kp * mx_ + tx
+        wy = gyro[1] - b[1] + p.kp * ey + p.mag_kp * my_ + ty
+        wz = gyro[2] - b[2] + p.kp * ez + p.mag_kp * mz_ + tz
         self.q = quat_integrate(self.q, (wx, wy, wz), dt)
         return AttitudeEstimate(tuple(self.q), (gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2]),
                                 (b[0], b[1], b[2]))

@@ -3,15 +3,16 @@
 A second-order complementary filter per axis: the acceleration (specific force rotated to NED)
 is integrated every tick, and each GPS fix pulls position and velocity towards it. Without a
 fix (under water) it dead-reckons: the IMU's acceleration, pulled towards the velocity the
-vehicle model gives for the thrust it is making (quadratic drag on added mass, Table I's C_d and
-A), which bounds the velocity error an accelerometer bias would grow; the position still drifts,
-as it honestly must. North and east are measured from `origin` (the site's home, the pad's
-surveyed centre, so that mission targets and the pad share the frame wherever the vehicle
-boots); without one, from the first 3D fix. While GPS is continuous, a fix more than gate_m
-from the estimate is refused (a glitch, or a diverged estimate: the failsafes decide); so is,
-at any time, a velocity more than vgate_m_s from the estimate's. After reset_s of refusals the
-estimate is reset to GPS. After a gap (surfacing) the position is taken as it comes. A fix not
-newer than the last is ignored. Pure: times are arguments.
+vehicle model gives for the thrust it is making (quadratic drag on the whole speed through the
+water, climb included, on added mass, Table I's C_d and A), which bounds the velocity error an
+accelerometer bias would grow; the position still drifts, as it honestly must. North and east
+are measured from `origin` (the site's home, the pad's surveyed centre, so that mission targets
+and the pad share the frame wherever the vehicle boots); without one, from the first 3D fix.
+While GPS is continuous, a fix more than gate_m from the estimate is refused (a glitch, or a
+diverged estimate: the failsafes decide); so is, at any time, a velocity more than vgate_m_s
+from the estimate's. After reset_s of refusals the estimate is reset to GPS. After a gap
+(surfacing) the position is taken as it comes. A fix not newer than the last is ignored. Pure:
+times are arguments.
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ from typing import Any
 
 from autopilot.messages import GpsFix
 from hauv.frames import EARTH_RADIUS_M, rotation
+
+VEL_AIDED_S = 0.3  # a fix this recent aids the attitude (three 10 Hz fixes)
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,6 +63,7 @@ class HorizontalFilter:
         self.home: tuple[float, float] | None = origin_deg  # lat, lon (deg) of north, east = 0
         self._fixed = False  # the first fix has set the position
         self.last_fix_s: float | None = None
+        self.vel_innov_ne: tuple[float, float] = (0.0, 0.0)  # GPS less estimate at last_fix_s
 
     def predict(self, dt: float, quat: tuple[float, ...],
                 accel_frd_m_s2: tuple[float, float, float]) -> None:
@@ -70,9 +74,12 @@ class HorizontalFilter:
             self.pos_ne_m[i] += self.vel_ne_m_s[i] * dt + 0.5 * acc[i] * dt * dt
             self.vel_ne_m_s[i] += acc[i] * dt
 
-    def model(self, dt: float, force_ne_n: tuple[float, float], in_water: bool) -> None:
+    def model(self, dt: float, force_ne_n: tuple[float, float], in_water: bool,
+              climb_m_s: float = 0.0) -> None:
         """Under water, pull the velocity towards the vehicle model's for the horizontal
-        thrust force_ne_n (N); in air, do nothing (GPS aids there)."""
+        thrust force_ne_n (N); in air, do nothing (GPS aids there). The drag acts on the
+        speed through the water, the climb rate's (m/s) part of it too: a vehicle rising or
+        sinking through the water has its horizontal motion damped by its whole speed."""
         p = self.p
         if not in_water or p.model_tau_s <= 0.0:
             self.vel_model_ne_m_s = None
@@ -81,7 +88,7 @@ class HorizontalFilter:
         if vm is None:
             vm = self.vel_model_ne_m_s = list(self.vel_ne_m_s)
         k = min(1.0, dt / p.model_tau_s)
-        speed = math.hypot(vm[0], vm[1])
+        speed = math.sqrt(vm[0] * vm[0] + vm[1] * vm[1] + climb_m_s * climb_m_s)
         for i in range(2):
             vm[i] += dt * (force_ne_n[i] - p.drag_n_s2_m2 * speed * vm[i]) / p.mass_water_kg
             self.vel_ne_m_s[i] += k * (vm[i] - self.vel_ne_m_s[i])
@@ -120,6 +127,7 @@ class HorizontalFilter:
         self._vel_s = fix.time_s
         if not self._fixed:
             self._fixed = True
+            self.vel_innov_ne = (0.0, 0.0)
             self.pos_ne_m = list(meas)
             self.vel_ne_m_s = [fix.vel_ned_m_s[0], fix.vel_ned_m_s[1]]
             self.last_fix_s = fix.time_s
@@ -128,9 +136,19 @@ class HorizontalFilter:
         self.last_fix_s = fix.time_s
         k1 = min(1.0, 2.0 * dt / self.p.tau_s)
         k2 = min(1.0, dt / self.p.tau_s)
+        self.vel_innov_ne = (fix.vel_ned_m_s[0] - self.vel_ne_m_s[0],
+                             fix.vel_ned_m_s[1] - self.vel_ne_m_s[1])
         for i in range(2):
             self.pos_ne_m[i] += k1 * (meas[i] - self.pos_ne_m[i])
             self.vel_ne_m_s[i] += k2 * (fix.vel_ned_m_s[i] - self.vel_ne_m_s[i])
+
+    def velocity_innovation(self, now_s: float) -> tuple[float, float] | None:
+        """The last fused fix's velocity less the estimate's then (m/s, north, east), while it
+        is under VEL_AIDED_S old; None otherwise (under water, before the first fix)."""
+        last = self.last_fix_s
+        if last is None or not 0.0 <= now_s - last < VEL_AIDED_S:
+            return None
+        return self.vel_innov_ne
 
     def velocity_fresh(self, now_s: float) -> bool:
         """GPS velocity has been taken within the last second (the position may not)."""
