@@ -105,6 +105,18 @@ class ParamTable:
         return replace(d, value=self._in_force(name), source=SET if name in self._set
                        else d.source)
 
+    def sharing(self, name: str) -> list[str]:
+        """The other served names of name's value (its target and the target's aliases, or
+        its aliases): what a set of name changes too. Empty under generic."""
+        if not self._aliases:
+            return []
+        a = self._aliases.get(name)
+        target = a.target if a is not None else name
+        out = [n for n, x in self._aliases.items() if x.target == target]
+        if target in self._index:
+            out.append(target)
+        return [n for n in out if n != name]
+
     def _alias_settable(self, a: params.Alias) -> bool:
         return a.settable and a.target in self._index and a.target not in self._read_only
 

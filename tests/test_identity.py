@@ -346,3 +346,20 @@ def test_ground_stations_decode_both_identities():
     assert modes.name_of(4, mav.MAV_AUTOPILOT_PX4) is None
     assert modes.name_of(modes.px4_custom_mode(4, 3), mav.MAV_AUTOPILOT_GENERIC) is None
     assert gcs_link.sw_version(1, 15, 0) == 0x010F0000
+
+
+def test_a_set_of_an_alias_is_echoed_under_both_names():
+    """A ground station showing TKOFF_ALT_M sees a set of MIS_TAKEOFF_ALT, and the other way
+    round; generic echoes the one name, as before."""
+    for params, names in (({"MAV_IDENTITY": 1}, {"MIS_TAKEOFF_ALT", "TKOFF_ALT_M"}),
+                          ({}, {"TKOFF_ALT_M"})):
+        f = Flight(params)
+        f.link.params._send = f.link._send  # the parameter service's sends recorded too
+        for sent in sorted(names):
+            f.sent.clear()
+            f.send(f.g.param_set_encode(1, 1, sent.encode(), 2.5, mav.MAV_PARAM_TYPE_REAL32))
+            echoed = {m.param_id: m.param_value for m in f.of("PARAM_VALUE")}
+            assert echoed == dict.fromkeys(names, 2.5), (params, sent)
+        f.sent.clear()  # a refused set is echoed to its sender only, under its own name
+        f.send(f.g.param_set_encode(1, 1, b"TKOFF_ALT_M", 1e6, mav.MAV_PARAM_TYPE_REAL32))
+        assert [m.param_id for m in f.of("PARAM_VALUE")] == ["TKOFF_ALT_M"]

@@ -38,7 +38,7 @@ from pymavlink.dialects.v20 import development as mavlink
 from autopilot import failsafe as fs
 from autopilot.link import commands, ftp, signing, telemetry
 from autopilot.link.missions import MESSAGE_IDS, MissionService
-from autopilot.link.param_service import ParamService
+from autopilot.link.param_service import ParamService, param_name
 from autopilot.link.sim_link import Transport
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.statedir import StateDir
@@ -382,7 +382,11 @@ class GcsLink:
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ and self._for_us(m):
             self.params.on_request_read(m, addr)
         elif mid == mavlink.MAVLINK_MSG_ID_PARAM_SET and self._for_us(m):
+            version = self.table.version
             self.params.on_set(m, addr)
+            if self.table.version != version:  # taken: the same value's other names too
+                for name in self.table.sharing(param_name(m.param_id)):
+                    self._send(self.params.value_message(self.table.index(name)))
         elif mid == mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL and self._for_us(m):
             for reply in self.ftp.handle(m):
                 self._send(reply, to=addr)
