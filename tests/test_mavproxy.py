@@ -2,7 +2,8 @@
 user drives it: it connects, fetches every parameter, sets one (kept in --state-dir), loads a
 QGC WPL mission with underwater waypoints, lists it and saves it back equal, switches modes by
 name (the water modes too, with our MAVProxy module), arms and disarms, and hears a refusal's
-reason."""
+reason. And with --identity px4, by pymavlink's PX4 mode names (POSCTL, LOITER, MISSION...),
+which MAVProxy 1.8.75 can send only with our module, and PX4's parameter names."""
 
 import importlib.util
 import sys
@@ -106,6 +107,53 @@ def test_mavproxy_params_mission_modes_and_arming(tmp_path):
         mp.expect(r"^DISARMED", 10)
         log = sitl.log("autopilot")
         assert "Armed" in log and "Disarmed" in log
+    finally:
+        if mp is not None:
+            mp.close()
+        sitl.close()
+
+
+def test_mavproxy_with_the_px4_identity_uses_px4s_names(tmp_path):
+    site = msn.site_from_values(load_values())
+    items = mf.load(missions.path("naviator"), site).items
+    plan = tmp_path / "naviator.waypoints"
+    plan.write_text(mf.format_wpl(items, site))
+    sitl = Sitl(tmp_path / "logs", "--identity", "px4", "--state-dir", str(tmp_path / "state"))
+    mp = None
+    try:
+        mp = Child([sys.executable, "-m", "MAVProxy.mavproxy",
+                    f"--master=udpin:127.0.0.1:{sitl.ports.gcs}", "--nowait",
+                    f"--state-basedir={tmp_path}"], cwd=tmp_path)
+        mp.expect(r"Detected vehicle 1:1", 30)
+        mp.expect(r"Mode LOITER", 10)  # GUIDED at boot: PX4's Hold, AUTO.LOITER
+        n = len(paramtable.load({"MAV_IDENTITY": 1}))  # ours, then PX4's names
+        mp.expect(rf"Received {n} parameters", 30)
+        mp.send("param set MIS_TAKEOFF_ALT 2.5")  # PX4's name for TKOFF_ALT_M: one value
+        until(mp, "param show TKOFF_ALT_M", r"TKOFF_ALT_M\s+2\.5\b")
+        saved = yaml.safe_load((tmp_path / "state" / "params.yaml").read_text())
+        assert saved == {"TKOFF_ALT_M": 2.5}
+        mp.send("param set SYS_AUTOSTART 0")
+        mp.expect(r"Param refused: SYS_AUTOSTART: read-only", 10)
+
+        mp.send(f"wp load {plan}")
+        mp.expect(r"Got MISSION_ACK: TYPE_MISSION: ACCEPTED", 20)
+        mp.send("mode POSCTL")  # MAVProxy 1.8.75 cannot send a PX4 mode by name on its own
+        mp.expect(r"required argument is not a float", 10)
+        mp.send("module load gcs.mavproxy_hauv")
+        mp.expect(r"hauv: PX4 modes DEPTH_HOLD \(20\), CRUISE \(21\), SURFACE \(22\), "
+                  r"DIVE \(23\), BREACH \(24\)", 10)
+        for name, ours in (("POSCTL", "POSHOLD"), ("ALTCTL", "ALT_HOLD"),
+                           ("STABILIZED", "STABILIZE"), ("MISSION", "AUTO"),
+                           ("LOITER", "GUIDED")):
+            mp.send(f"mode {name}")
+            mp.expect(rf"AP: Mode {ours}\b", 10)
+            mp.expect(rf"^{name}>|Mode {name}", 10)
+        mp.send("mode DIVE")  # ours, by name too; on the pad it is refused, with why
+        mp.expect(r"DIVE: over the pad", 10)
+        mp.send("arm throttle")
+        mp.expect(r"^ARMED", 10)
+        mp.send("disarm")
+        mp.expect(r"^DISARMED", 10)
     finally:
         if mp is not None:
             mp.close()

@@ -105,10 +105,10 @@ async def session(grpc_port: int) -> dict:
     return out
 
 
-def with_mavsdk(tmp_path, script) -> tuple[dict, Sitl]:
-    """Run script(grpc_port) against hauv-sitl (lockstep, as fast as it goes) through a
-    mavsdk_server of our own."""
-    sitl = Sitl(tmp_path / "logs", speedup=0)
+def with_mavsdk(tmp_path, script, *extra: str) -> tuple[dict, Sitl]:
+    """Run script(grpc_port) against hauv-sitl (lockstep, as fast as it goes; extra: its
+    flags) through a mavsdk_server of our own."""
+    sitl = Sitl(tmp_path / "logs", *extra, speedup=0)
     grpc_port = free_tcp_port()
     server = subprocess.Popen([str(server_binary()), "-p", str(grpc_port),
                                f"udpin://127.0.0.1:{sitl.ports.api}"],
@@ -205,3 +205,85 @@ def test_mavsdk_version_mission_raw_params_and_action(tmp_path):
     assert abs(out["landed_m"]) < 0.5  # on the pool floor would be -3 m
     log = sitl.log("autopilot")
     assert "Armed" in log and "Landed: disarmed" in log
+
+
+async def px4_session(grpc_port: int) -> dict:
+    """MAVSDK's PX4 path, as against PX4's SITL: connect, arm, takeoff (to MIS_TAKEOFF_ALT),
+    hold, goto, RTL and land, with telemetry.flight_mode() read at each step and watched
+    throughout."""
+    from mavsdk_grpc import System
+    from mavsdk_grpc.telemetry import FlightMode
+    drone = System(mavsdk_server_address="127.0.0.1", port=grpc_port)
+    await drone.connect()
+    await until(drone.core.connection_state(), lambda s: s.is_connected, 30, "connection")
+    seen: list[str] = []
+
+    async def watch() -> None:
+        async for m in drone.telemetry.flight_mode():
+            if not seen or seen[-1] != m.name:
+                seen.append(m.name)
+
+    watcher = asyncio.ensure_future(watch())
+    modes: dict[str, str] = {}
+
+    async def step(name: str, action, want) -> None:
+        """Do action; the flight mode it shows (seen since, or still the one before): a
+        takeoff's, a few tenths of a second at this pace, is caught by the watcher."""
+        mark = max(len(seen) - 1, 0)
+        if action is not None:
+            await asyncio.wait_for(action, 10)
+        for _ in range(300):
+            if want.name in seen[mark:]:
+                modes[name] = want.name
+                return
+            await asyncio.sleep(0.05)
+        modes[name] = seen[-1] if seen else "none"
+
+    out: dict = {"version": await asyncio.wait_for(drone.info.get_version(), 10),
+                 "modes": modes, "seen": seen}
+    await step("connect", None, FlightMode.HOLD)
+    await asyncio.wait_for(drone.action.set_takeoff_altitude(2.0), 10)  # MIS_TAKEOFF_ALT
+    out["takeoff_alt"] = await asyncio.wait_for(drone.action.get_takeoff_altitude(), 10)
+    out["tkoff_alt_m"] = await asyncio.wait_for(drone.param.get_param_float("TKOFF_ALT_M"), 10)
+    await until(drone.telemetry.health(), lambda h: h.is_armable, 20, "armable (SYS_STATUS)")
+    await step("arm", drone.action.arm(), FlightMode.HOLD)
+    await step("takeoff", drone.action.takeoff(), FlightMode.TAKEOFF)
+    pos = await until(drone.telemetry.position(), lambda p: p.relative_altitude_m > 1.8, 40,
+                      "the takeoff to MIS_TAKEOFF_ALT, 2 m")
+    out["up_m"] = pos.relative_altitude_m
+    await step("takeoff done", None, FlightMode.HOLD)
+    await step("hold", drone.action.hold(), FlightMode.HOLD)
+    site = msn.site_from_values(load_values())
+    to_lat, to_lon = msn.from_local(4.0, 3.0, site)
+    await step("goto", drone.action.goto_location(  # its altitude is AMSL
+        to_lat, to_lon, site.surface_alt_amsl_m + 2.0, 0.0), FlightMode.HOLD)
+    await until(drone.telemetry.position(), lambda p: math.hypot(
+        (p.latitude_deg - to_lat) * 111_000.0, (p.longitude_deg - to_lon) * 84_500.0) < 0.4,
+        60, "the goto to 4 N 3 E")
+    await step("rtl", drone.action.return_to_launch(), FlightMode.RETURN_TO_LAUNCH)
+    home_lat, home_lon = msn.from_local(0.0, 0.0, site)
+    await until(drone.telemetry.position(), lambda p: math.hypot(
+        (p.latitude_deg - home_lat) * 111_000.0, (p.longitude_deg - home_lon) * 84_500.0)
+        < 1.0, 60, "RTL back over the pad")
+    await step("land", drone.action.land(), FlightMode.LAND)
+    await until(drone.telemetry.armed(), lambda a: not a, 60, "disarm after the landing")
+    out["landed_m"] = (await first(drone.telemetry.position(), 10)).relative_altitude_m
+    watcher.cancel()
+    return out
+
+
+def test_mavsdk_px4_path_names_every_flight_mode(tmp_path):
+    """--identity px4: MAVSDK decodes every mode of the flight by its PX4 name, none UNKNOWN
+    (a generic autopilot's are all UNKNOWN to it), and its takeoff altitude is ours."""
+    out, sitl = with_mavsdk(tmp_path, px4_session, "--identity", "px4")
+    v = out["version"]
+    assert (v.flight_sw_major, v.flight_sw_minor, v.flight_sw_patch) == (1, 15, 0)
+    assert out["modes"] == {"connect": "HOLD", "arm": "HOLD", "takeoff": "TAKEOFF",
+                            "takeoff done": "HOLD", "hold": "HOLD", "goto": "HOLD",
+                            "rtl": "RETURN_TO_LAUNCH", "land": "LAND"}
+    print("flight modes seen:", " > ".join(out["seen"]))
+    assert "UNKNOWN" not in out["seen"] and out["seen"][:3] == ["HOLD", "TAKEOFF", "HOLD"]
+    assert out["takeoff_alt"] == pytest.approx(2.0) and out["tkoff_alt_m"] == pytest.approx(2.0)
+    assert abs(out["up_m"] - 2.0) < 0.3 and abs(out["landed_m"]) < 0.5
+    log = sitl.log("autopilot")
+    assert "(px4)" in log and "Landed: disarmed" in log
