@@ -30,7 +30,7 @@ READ_ONLY = frozenset({
     mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
     mavlink.MAVLINK_MSG_ID_MISSION_REQUEST,
     mavlink.MAVLINK_MSG_ID_MISSION_ACK,  # the end of a download; the link acts on none
-    mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL,  # only ever NAKed here
+    mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL,  # a read-only server: it changes nothing
     mavlink.MAVLINK_MSG_ID_RADIO_STATUS,  # a radio modem cannot sign (ArduPilot lets it in)
     mavlink.MAVLINK_MSG_ID_TIMESYNC,  # answered with the vehicle's clock; it changes nothing
 })
