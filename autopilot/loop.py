@@ -24,6 +24,7 @@ from autopilot.control.gains import GainSchedule
 from autopilot.control.horizontal import HorizontalGains, PositionController
 from autopilot.control.vertical import HeightController, VerticalGains
 from autopilot.estimation.attitude import AttitudeFilter, AttitudeParams
+from autopilot.estimation.extnav import ExtNav, ExtNavParams, SourceState, Verdict
 from autopilot.estimation.gps_accel import GpsAccel
 from autopilot.estimation.height import HeightFilter, HeightParams
 from autopilot.estimation.horizontal import HorizontalFilter, HorizontalParams
@@ -35,7 +36,10 @@ from autopilot.messages import (
     GpsFix,
     HeightEstimate,
     ImuFrame,
+    PositionAid,
+    RangeAid,
     TruthState,
+    VelocityAid,
 )
 from autopilot.mixing.allocation import Allocation, Allocator, Saturation, Wrench
 from autopilot.mixing.effectiveness import Effectiveness, effectiveness
@@ -110,12 +114,13 @@ class Autopilot:
                                         (v["home_lat_deg"], v["home_lon_deg"]))
         self.load_medium = RotorLoadMedium(MediumParams.from_values(v, self.geom))
         self.surface = SurfaceOffset(SurfaceParams.from_values(v))
+        self.extnav = ExtNav(ExtNavParams.from_values(v))
         self.cut = InterfaceCut(CutParams.from_values(v), n, [g.upper for g in self.geom])
         self._tuned: tuple[tuple[Any, Callable[[Mapping[str, Any]], Any]], ...] = (
             (self.att_est, AttitudeParams.from_values), (self.hgt_est, HeightParams.from_values),
             (self.hor_est, HorizontalParams.from_values),
             (self.load_medium, lambda values: MediumParams.from_values(values, self.geom)),
-            (self.surface, SurfaceParams.from_values),
+            (self.surface, SurfaceParams.from_values), (self.extnav, ExtNavParams.from_values),
             (self.cut, CutParams.from_values))  # each takes .p = build(v) on a set
         self.att_ctl = AttitudeController(AttitudeGains.from_values(v))
         self.pos_ctl = PositionController(HorizontalGains.from_values(v))
@@ -193,6 +198,20 @@ class Autopilot:
         self.gps_accel.gps(fix)
         self.hor_est.gps(fix)
 
+    def external_nav(self, aid: VelocityAid | PositionAid | RangeAid) -> Verdict:
+        """Take an external navigation aid (a DVL, an acoustic fix, a companion's odometry;
+        autopilot.link.extnav decodes the messages): gated and, while GPS is not fresh, fused
+        (autopilot.estimation.extnav). It arrives between ticks; its time is on the sim clock."""
+        last = self._last_t
+        if last is None:
+            return self.extnav.refuse(aid.source, "no sensor frame yet")
+        return self.extnav.take(aid, last, self.hor_est, self.hor_est.velocity_fresh(last))
+
+    @property
+    def nav_sources(self) -> tuple[SourceState, ...]:
+        """Every external navigation source heard: in use since when, or dropped."""
+        return self.extnav.states(self._last_t or 0.0)
+
     @property
     def last_output(self) -> TickOutput | None:
         """The last tick's output."""
@@ -252,8 +271,14 @@ class Autopilot:
         # under water and without GPS: dead reckoning leans on the vehicle model
         self.hor_est.model(dt, self._thrust_ne_n, hgt.height_m < 0.0 and age >= 1.0,
                            hgt.climb_m_s)
+        ext = self.extnav
+        ext.record(imu.time_s, self.hor_est, rotation(*att.quat))
+        for text in ext.poll(imu.time_s):
+            self.commander.say(text)
+        fixed = age if ext.last_pos_s is None else min(age, imu.time_s - ext.last_pos_s)
         pos_ne, vel_ne = tuple(self.hor_est.pos_ne_m), tuple(self.hor_est.vel_ne_m_s)
-        pos_valid = age < 1.0 or (hgt.height_m < 0.0 and age < self.v["DR_MAX_S"])
+        # a position fix (GPS, or an external one) within 1 s, or dead reckoning from one
+        pos_valid = fixed < 1.0 or (hgt.height_m < 0.0 and fixed < self.v["DR_MAX_S"])
         if age >= 1.0:
             self._gps_since = None
         elif self._gps_since is None:

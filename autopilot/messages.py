@@ -72,3 +72,38 @@ class TruthState:
     rate_frd_rad_s: tuple[float, float, float]
     pos_ned_m: tuple[float, float, float]
     vel_ned_m_s: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class VelocityAid:
+    """An external velocity (a DVL, a companion's odometry): m/s in body FRD axes when
+    body_frd, else north, east, down; its 1-sigma error per axis (m/s); time on the vehicle's
+    clock (s) when it was measured; source names the sender (message, system/component)."""
+
+    time_s: float
+    vel_m_s: tuple[float, float, float]
+    body_frd: bool
+    sigma_m_s: float
+    source: str
+
+
+@dataclass(frozen=True, slots=True)
+class PositionAid:
+    """An external horizontal position (an acoustic fix, a companion's vision): m north and
+    east of home, as the estimate's; its 1-sigma error per axis (m); time as VelocityAid's."""
+
+    time_s: float
+    n_m: float
+    e_m: float
+    sigma_m: float
+    source: str
+
+
+@dataclass(frozen=True, slots=True)
+class RangeAid:
+    """A downward range to the floor (m, along body down) and its 1-sigma error (m)."""
+
+    time_s: float
+    floor_range_m: float
+    sigma_m: float
+    source: str

@@ -31,6 +31,7 @@ from typing import Protocol
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot import failsafe as fs
+from autopilot.link import extnav
 from autopilot.loop import Autopilot, TickOutput
 from autopilot.messages import EscTelemetry, GpsFix, ImuFrame, TruthState
 from hauv.datagram import DatagramParser
@@ -135,6 +136,7 @@ class SimLinkStats:
     bad_datagrams: int = 0
     losses: int = 0  # times the link was lost (FS_SIM_TIMEOUT_S without a frame)
     foreign: int = 0  # messages from a second sender while the first is alive
+    extnav: int = 0  # external navigation messages (the sim's DVL, acoustic fix)
 
 
 class SimLink:
@@ -262,6 +264,9 @@ class SimLink:
                                      d[bus_v], d[bus_a]))
         elif mid == TRUTH_ID and self.ap.ground_truth:
             self.ap.truth(self._truth(m))
+        elif mid in extnav.MESSAGE_IDS:  # the sim's DVL, its acoustic fix
+            self.stats.extnav += 1
+            extnav.on_message(self.ap, m)
 
     def _from_sim(self, addr: tuple) -> bool:
         """The simulator's address, or any once it has been silent FS_SIM_TIMEOUT_S."""
