@@ -248,3 +248,29 @@ def test_an_aid_kind_not_enabled_is_refused():
     b = Bench(EV_CTRL=1)  # horizontal position only
     b.off(vel=(0.3, 0.0))
     refused_moves_nothing(b, b.odometry(b.t), "velocity not enabled")
+
+
+def test_the_ground_station_link_takes_aids_from_this_vehicle_s_components_only():
+    """A companion is a component of the vehicle (its system id); an ODOMETRY from another
+    system (a second vehicle's companion on a shared ground-station port) moves nothing."""
+    from autopilot.link.gcs_link import GcsLink
+
+    for sender, taken in ((COMPANION[0], True), (COMPANION[0] + 41, False)):
+        b = Bench()
+        b.off(vel=(0.3, -0.2))
+        link = GcsLink(b.ap, [])
+        enc = mavlink.MAVLink(None, srcSystem=sender, srcComponent=COMPANION[1])
+        try:
+            def companion(t: float, link=link, enc=enc) -> None:
+                if round(t / DT) % 13 == 0:
+                    vc = [0.03 ** 2 if i in (0, 6, 11) else NAN for i in range(21)]
+                    msg = mavlink.MAVLink_odometry_message(
+                        round(t * 1e6), mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD,
+                        NAN, NAN, NAN, [NAN] * 4, 0.0, 0.0, 0.0, NAN, NAN, NAN, COV_NAN, vc, 0,
+                        mavlink.MAV_ESTIMATOR_TYPE_VIO, 80)
+                    link.handle(msg.pack(enc), ("127.0.0.1", 5))
+            b.run(2.0, companion)
+        finally:
+            link.sock.close()
+        assert (math.hypot(*b.vel) < 0.04) is taken, (sender, b.vel)
+        assert bool(b.ap.nav_sources) is taken

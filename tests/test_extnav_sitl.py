@@ -7,21 +7,16 @@ companion stops says it is dropped."""
 import math
 import socket
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import development as mav
 
-from autopilot.link import gcs_link
 from sitl.harness import last_row
 from tests.helpers.sitlproc import Sitl
 from tests.helpers.udpgcs import Gcs
 
-HOOKED = "extnav" in Path(gcs_link.__file__).read_text()
-pytestmark = [pytest.mark.sitl, pytest.mark.skipif(
-    not HOOKED, reason="needs the ground-station link's hook: autopilot/link/gcs_link.py "
-                       "handing ODOMETRY & co to autopilot.link.extnav.on_message")]
+pytestmark = [pytest.mark.sitl]
 
 OFFSET_N_M = 0.8
 NAN = math.nan

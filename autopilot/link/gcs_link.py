@@ -4,7 +4,10 @@ standard mode, with AVAILABLE_MODES for names), pilot input, GUIDED targets, par
 (autopilot.link.telemetry) and message requests. Over UDP to 127.0.0.1:14550 and 14540 (and
 --out URLs), and to whoever talks to it.
 
-MAVLink FTP is answered with a NAK (autopilot.link.ftp). A TIMESYNC request (tc1 0) is
+MAVLink FTP is answered by a read-only server of the component metadata files
+(autopilot.link.ftp); REQUEST_MESSAGE 397 by COMPONENT_METADATA naming them. External
+navigation (ODOMETRY, VISION_*, GPS_INPUT, DISTANCE_SENSOR) from a component of this vehicle
+(its system id: a companion computer) goes to autopilot.link.extnav. A TIMESYNC request (tc1 0) is
 answered as PX4 answers it: tc1 the vehicle's time in ns (the sim clock; before the first
 frame, the time since the link started), ts1 echoed; one with tc1 set answers someone else's.
 The heartbeat runs on the wall clock (ground stations time out on it); the streams run on the
@@ -36,7 +39,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import development as mavlink
 
 from autopilot import failsafe as fs
-from autopilot.link import commands, ftp, signing, telemetry
+from autopilot.link import commands, extnav, ftp, signing, telemetry
 from autopilot.link.missions import MESSAGE_IDS, MissionService
 from autopilot.link.param_service import ParamService, param_name
 from autopilot.link.sim_link import Transport
@@ -406,6 +409,8 @@ class GcsLink:
             if why:
                 self.statustext(why, mavlink.MAV_SEVERITY_WARNING)
             self.after_command()
+        elif mid in extnav.MESSAGE_IDS and m.get_srcSystem() == self.sysid:
+            extnav.on_message(self.ap, m)  # a companion's (a component of this vehicle)
         elif mid == mavlink.MAVLINK_MSG_ID_MANUAL_CONTROL and m.target in (0, self.sysid):
             commands.manual_control(self.ap.commander, st, m)
         elif (mid in (mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED,
