@@ -147,6 +147,10 @@ def test_mavproxy_fetches_parameters_at_once_and_gets_the_files(tmp_path):
             local = tmp_path / name.split("/")[1]
             mp.send(f"ftp get {name} {local}")
             mp.expect(rf"Wrote {len(FILES[name])} bytes to {re.escape(str(local))}", 20)
+            # MAVProxy prints "Wrote" before it closes the file: wait for the last bytes
+            deadline = time.monotonic() + 10.0
+            while local.stat().st_size < len(FILES[name]) and time.monotonic() < deadline:
+                time.sleep(0.05)
         check_files((tmp_path / "general.json").read_bytes(),
                     (tmp_path / "parameters.json.xz").read_bytes())
         mp.send(f"ftp crc {metadata.PARAMETERS_XZ}")
