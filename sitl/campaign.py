@@ -199,6 +199,7 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
     script = Script(gcs, spec, d.start_s, flight)
     controls: tuple[float, ...] = (0.0,) * len(sim.model.rotors)
     armed = False
+    fix_s: float | None = None  # the last GPS fix taken before this frame's tick
     sim.step(controls, False)  # as hauv-sim: the first frame after one stopped step
     limit = spec.sim_limit_s
     while True:
@@ -216,7 +217,8 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
         sim.step(controls, armed)
         track.step(sim)
         if ap.state is not None:
-            track.estimate(sim, ap.state.pos_ne_m)
+            track.estimate(sim, ap.state.pos_ne_m, fix_s, *aiding(ap))
+        fix_s = ap.hor_est.last_fix_s  # a fix in this frame came after its tick: the next's
         out = ap.last_output
         if out is not None and out.armed:
             track.held(sim, ap.wet, out.cut_scale)
@@ -231,6 +233,20 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
         if sim.time_s >= limit:
             return (False, f"sim-time limit {limit:g} s reached: {gcs.where()}; truth: "
                     f"{track.story()}", sim.time_s)
+
+
+def aiding(ap) -> tuple[bool, bool]:
+    """Whether an external velocity aid and an external position aid are in use by the
+    autopilot's estimate now (its last tick): one of that kind was fused within the time the
+    estimator keeps a source in use without a new one (autopilot.estimation.extnav: DROP_AGES
+    times the kind's age limit, EV_MAX_AGE_S or EV_POS_MAX_AGE_S)."""
+    from autopilot.estimation.extnav import DROP_AGES, POSITION, VELOCITY
+    ext, now = ap.extnav, ap.last_time_s
+    if now is None:
+        return False, False
+    vel, pos = ext.last_vel_s, ext.last_pos_s
+    return (vel is not None and now - vel <= DROP_AGES * ext.age_s(VELOCITY),
+            pos is not None and now - pos <= DROP_AGES * ext.age_s(POSITION))
 
 
 class Script:

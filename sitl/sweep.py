@@ -234,6 +234,11 @@ def main(argv: list[str] | None = None) -> int:
             so.make_folder(out)
         else:
             done = so.prepare(out, c, args.resume)
+            older = so.missing_columns(out) if done[0] else []
+            if older:
+                print(f"hauv-sitl sweep: the {len(done[0])} rows kept were written before the "
+                      f"columns {', '.join(older)}: those are blank for them (a figure's n "
+                      "in the summary counts the rows that have it)", file=sys.stderr)
     except ValueError as exc:
         print(f"hauv-sitl sweep: {exc}", file=sys.stderr)
         return 2

@@ -14,14 +14,18 @@ from pathlib import Path
 
 from sitl.campaign import RunRow, Vary
 
+NAV_FIGURES = ("est_drift_m", "under_water_s", "aid_vel_s", "aid_pos_s", "dvl_lock_frac")
 FIGURES = ("dive_crossing_s", "breach_crossing_s", "dive_tilt_deg", "breach_tilt_deg",
            "max_depth_m", "peak_current_a", "dive_reversal_m", "breach_reversal_m",
-           "rotor_limit_ratio", "est_err_m", "dry_held_s")
-COLUMNS = ("run", "seed", "completed", "reason", *FIGURES, "sim_s", "wall_s")
+           "rotor_limit_ratio", "est_err_m", "dry_held_s", *NAV_FIGURES)  # Figures' order
+# the columns of older sweeps where they were, the figures added since after them
+COLUMNS = ("run", "seed", "completed", "reason", *FIGURES[:-len(NAV_FIGURES)], "sim_s",
+           "wall_s", *NAV_FIGURES)
 DECIMALS = {"dive_crossing_s": 4, "breach_crossing_s": 4, "dive_tilt_deg": 3,
             "breach_tilt_deg": 3, "max_depth_m": 4, "peak_current_a": 3, "sim_s": 4,
             "dive_reversal_m": 4, "breach_reversal_m": 4, "rotor_limit_ratio": 3,
-            "est_err_m": 3, "dry_held_s": 4,
+            "est_err_m": 3, "dry_held_s": 4, "est_drift_m": 3, "under_water_s": 3,
+            "aid_vel_s": 3, "aid_pos_s": 3, "dvl_lock_frac": 4,
             "wall_s": 3}
 PERCENTILES = (50, 90, 99)
 RECORD = "campaign.json"  # the campaign's identity, in its folder before its first run
@@ -236,10 +240,23 @@ def write_csv(path: Path, rows: list[RunRow], vary: tuple[Vary, ...]) -> None:
         w.writerow([*COLUMNS, *(v.name for v in vary)])
         for r in sorted(rows, key=lambda r: r.run):
             values = dict(r.values)
-            w.writerow([r.run, r.seed, int(r.completed), r.reason,
-                        *(cell(n, figure(r, n)) for n in FIGURES), cell("sim_s", r.sim_s),
-                        cell("wall_s", r.wall_s),
-                        *(repr(values[v.name]) if v.name in values else "" for v in vary)])
+            fixed = {"run": r.run, "seed": r.seed, "completed": int(r.completed),
+                     "reason": r.reason, "sim_s": cell("sim_s", r.sim_s),
+                     "wall_s": cell("wall_s", r.wall_s)}
+            w.writerow([fixed[n] if n in fixed else cell(n, figure(r, n)) for n in COLUMNS]
+                       + [repr(values[v.name]) if v.name in values else "" for v in vary])
+
+
+def missing_columns(out: Path) -> list[str]:
+    """The figures a campaign's runs.csv in out has no column for (written by an older sweep:
+    its rows read back without them, blank in the runs.csv written again); [] if there is no
+    runs.csv."""
+    path = out / "runs.csv"
+    if not path.exists():
+        return []
+    with path.open(newline="") as f:
+        header = next(csv.reader(f), [])
+    return [n for n in FIGURES if n not in header]
 
 
 def read_csv(path: Path) -> list[dict[str, str]]:

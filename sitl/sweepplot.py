@@ -1,9 +1,9 @@
 """summary.png of a campaign, titled with its mission, seed and --vary ranges: histograms of
 the crossing times, the crossing tilts and the deepest point (failed runs stacked in red), of
 the height reversals, the rotor speeds over their limits and the estimate's error under
-water, then one row per varied parameter: the parameter against the dive and breach crossing
-times and the breach tilt, failed runs marked with a red cross. Needs matplotlib (the `plot`
-extra)."""
+water (and its growth since the last GPS fix), then one row per varied parameter: the
+parameter against the dive and breach crossing times and the breach tilt, failed runs marked
+with a red cross. Needs matplotlib (the `plot` extra)."""
 
 from __future__ import annotations
 
@@ -109,9 +109,10 @@ def plot(rows: list[RunRow], vary: tuple[Vary, ...], path: Path, title: str) -> 
     _hist(b[1], rows, ("rotor_limit_ratio",), (OK_DIVE,), ("run's highest",),
           "rotor speed over its medium's limit, outside the band")
     b[1].set_title("rotor speed limits")
-    _hist(b[2], rows, ("est_err_m",), (OK_DIVE,), ("run's largest",),
-          "horizontal error of the estimate under water (m)")
-    b[2].set_title("dead reckoning")
+    _hist(b[2], rows, ("est_err_m", "est_drift_m"), (OK_DIVE, OK_BREACH),
+          ("error", "growth since the last GPS fix"),
+          "largest horizontal error of the estimate under water (m)")
+    b[2].set_title("the estimate under water")
     _hist(b[3], rows, ("dry_held_s",), (OK_DIVE,), ("run's longest",),
           "a rotor wholly in the air held below its air limit (s)")
     b[3].set_title("the cut's lag behind the medium")

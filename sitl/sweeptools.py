@@ -45,6 +45,7 @@ def rerun(spec: RunSpec, out: Path) -> int:
               + (" (still open at the end)" if c.open else ""))
     print(f"  deepest {f.max_depth_m:.3f} m, peak current of a wetting rotor "
           + (f"{f.peak_current_a:.2f} A" if f.peak_current_a is not None else "-"))
+    print(f"  {navigation(f)}")
     print(f"truth: {truth_path}")
     try:
         from sim.plot import plot
@@ -56,6 +57,18 @@ def rerun(spec: RunSpec, out: Path) -> int:
     except ImportError:
         pass
     return 0 if row.completed else 1
+
+
+def navigation(f) -> str:
+    """A run's figures of the estimate under water, in one line (a figure the run has not:
+    "-")."""
+    def num(x: float | None, fmt: str) -> str:
+        return "-" if x is None else format(x, fmt)
+    lock = "" if f.dvl_lock_frac is None else f", the DVL locked {f.dvl_lock_frac:.1%} of it"
+    return (f"under water {num(f.under_water_s, '.2f')} s{lock}: external velocity aid in use "
+            f"{num(f.aid_vel_s, '.2f')} s, position aid {num(f.aid_pos_s, '.2f')} s; the "
+            f"estimate's error at most {num(f.est_err_m, '.3f')} m, grown at most "
+            f"{num(f.est_drift_m, '.3f')} m since the last GPS fix")
 
 
 def _timed(specs: list[RunSpec], workers: int) -> tuple[float, list[RunRow]]:

@@ -21,10 +21,23 @@ such move of the CG during it, m); over the run the highest rotor speed over its
 of a rotor wholly in one medium (ratio, each rotor against its own type's limits, the Model's
 rotor_omega_max_air/water_rad_s: a water thruster against its own, not the air rotors'; the
 band's rotors are the cut's business); and, where the run feeds the autopilot's estimate
-(estimate()), the largest horizontal error of its position under water (m): dead reckoning's;
-and where it feeds the autopilot's hold on each rotor (held()), the longest a rotor wholly in
+(estimate()), the largest horizontal error of its position under water (m) and the largest
+growth of that error since the estimate last took a GPS fix (est_drift_m, below), and the
+seconds under water with an external velocity or position aid in use; and where it feeds the
+autopilot's hold on each rotor (held()), the longest a rotor wholly in
 the air (its hub above its own wetting band, the Model's rotor_band_m) was held below its air
-limit, cut, ramping back or taken for wet (s): the cut's lag behind the medium.
+limit, cut, ramping back or taken for wet (s): the cut's lag behind the medium. Under water
+means the CG below the (mean) surface, as for est_err_m; the time under water is counted
+frame by frame, and so is, with the sim's DVL on, the part of it the DVL was bottom-locked
+(its last ping had three good beams or more).
+
+est_drift_m: err(t) is the estimate less the truth, north and east (m). t_fix is the last
+frame whose estimate includes a GPS fix, at or before t (the caller says which fix the estimate
+includes: gps_fix_s). est_drift_m is the largest |err(t) - err(t_fix)| over the frames with the
+CG under water: what dead reckoning and the aids added to the error GPS left, without that
+error itself (the GPS's own, 0.3 m per axis, which no aid under water can remove). The antenna
+sits above the CG, so GPS is lost a little after the CG goes under: until then t_fix follows
+the fixes and the growth stays near zero.
 """
 
 from __future__ import annotations
@@ -69,6 +82,11 @@ class Figures:
     rotor_limit_ratio: float | None = None  # speed over its medium's limit, outside the band
     est_err_m: float | None = None  # the estimate's largest horizontal error under water
     dry_held_s: float | None = None  # longest a rotor wholly in the air was held slow
+    est_drift_m: float | None = None  # the error's largest growth since the last GPS fix
+    under_water_s: float | None = None  # seconds the CG was under water
+    aid_vel_s: float | None = None  # ... of them with an external velocity aid in use
+    aid_pos_s: float | None = None  # ... with an external position aid in use
+    dvl_lock_frac: float | None = None  # the part of them the sim's DVL was bottom-locked
 
 
 def tilt_deg(qw: float, qx: float, qy: float, qz: float) -> float:
@@ -108,6 +126,14 @@ class TruthTrack:
         self.depth_m = 0.0  # the CG's, at the last sample
         self.medium = ""  # of the rotors at the last sample: one of MEDIA
         self.medium_since_s = 0.0  # ... since this sample
+        self.under_water_s = 0.0  # the CG under water, summed over the samples (s)
+        self._dvl_s = self._dvl_locked_s = 0.0  # of those with a DVL: all, and locked (s)
+        self.est_drift_m: float | None = None
+        self.aid_vel_s: float | None = None  # None until estimate() is fed
+        self.aid_pos_s: float | None = None
+        self._est_t: float | None = None  # the last estimate()'s sim time
+        self._fix_s: float | None = None  # the GPS fix the estimate included then
+        self._err_at_fix: tuple[float, float] | None = None  # err (m, NE) at that fix
 
     def step(self, sim) -> None:
         """One frame of a sim.simulator.Simulator, after its step."""
@@ -119,8 +145,15 @@ class TruthTrack:
             self._limits = tuple(zip(m.rotor_omega_max_air_rad_s, m.rotor_omega_max_water_rad_s,
                                      strict=True))
             self._pad_m = pad_reach_m(m)
+        dt = sim.time_s - self.t_s
         self.feed(sim.time_s, s[2], tilt_deg(s[6], s[7], s[8], s[9]), r.wet,
                   sim.motors.current_a, over_pad(s[0], s[1], self._pad_m))
+        dvl = getattr(sim, "dvl", None)
+        if dvl is not None and s[2] > 0.0:
+            self._dvl_s += dt
+            ping = dvl.last_ping
+            if ping is not None and ping.locked:
+                self._dvl_locked_s += dt
         worst = self.limit_ratio or 0.0
         for w, wet, (air, water) in zip(r.omega_rad_s, r.wet, self._limits, strict=True):
             if wet <= 0.0 and w > worst * air:
@@ -129,14 +162,34 @@ class TruthTrack:
                 worst = w / water
         self.limit_ratio = worst
 
-    def estimate(self, sim, pos_ne_m: tuple[float, float]) -> None:
+    def estimate(self, sim, pos_ne_m: tuple[float, float], gps_fix_s: float | None = None,
+                 aid_vel: bool = False, aid_pos: bool = False) -> None:
         """The autopilot's horizontal position estimate (m, NE) this frame, against the
-        truth while the CG is under water."""
+        truth while the CG is under water; gps_fix_s: the time stamp (sim s) of the last GPS
+        fix that estimate includes (None: none yet); aid_vel, aid_pos: an external velocity,
+        position aid in use."""
         s = sim.body.state
+        t = sim.time_s
+        dt = 0.0 if self._est_t is None else t - self._est_t
+        self._est_t = t
+        en, ee = pos_ne_m[0] - s[0], pos_ne_m[1] - s[1]
+        if gps_fix_s is not None and gps_fix_s != self._fix_s:
+            self._fix_s, self._err_at_fix = gps_fix_s, (en, ee)
+        if self.aid_vel_s is None or self.aid_pos_s is None:
+            self.aid_vel_s = self.aid_pos_s = 0.0
         if s[2] > 0.0:
-            err = math.hypot(pos_ne_m[0] - s[0], pos_ne_m[1] - s[1])
+            err = math.hypot(en, ee)
             if self.est_err_m is None or err > self.est_err_m:
                 self.est_err_m = err
+            ref = self._err_at_fix
+            if ref is not None:
+                drift = math.hypot(en - ref[0], ee - ref[1])
+                if self.est_drift_m is None or drift > self.est_drift_m:
+                    self.est_drift_m = drift
+            if aid_vel:
+                self.aid_vel_s += dt
+            if aid_pos:
+                self.aid_pos_s += dt
 
     def held(self, sim, wet_est, cut_scale) -> None:
         """The autopilot's hold on each rotor this frame, after step(): the medium it takes
@@ -160,6 +213,8 @@ class TruthTrack:
              over_pad: bool = False) -> None:
         """One sample: sim time (s), CG depth (m, down positive), tilt (deg), each rotor's wet
         fraction (0 air .. 1 water) and motor current (A), and whether it is over the pad."""
+        if depth_m > 0.0:
+            self.under_water_s += t_s - self.t_s
         self.t_s = t_s
         self.depth_m = depth_m
         if depth_m > self.max_depth_m:
@@ -268,7 +323,8 @@ class TruthTrack:
             self.max_depth_m, peak, tuple(spans),
             None if dive is None else dive.reversal_m,
             None if breach is None else breach.reversal_m, self.limit_ratio, self.est_err_m,
-            self.dry_held_s)
+            self.dry_held_s, self.est_drift_m, self.under_water_s, self.aid_vel_s,
+            self.aid_pos_s, self._dvl_locked_s / self._dvl_s if self._dvl_s > 0.0 else None)
 
 
 def from_log(log: dict[str, list[float]], pad_m: float = 0.0) -> Figures:

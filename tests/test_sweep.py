@@ -289,7 +289,8 @@ def test_runs_are_identical_on_one_local_worker_and_on_an_existing_two_worker_cl
         for p in procs:
             end(p, 10.0)
     one = csv_rows(tmp_path / "w1" / "runs.csv")
-    assert list(one[0])[-3:] == ["sim_s", "wall_s", "mass_kg"]
+    from sitl.sweepout import NAV_FIGURES  # the figures added after the older columns
+    assert list(one[0])[-8:] == ["sim_s", "wall_s", *NAV_FIGURES, "mass_kg"]
     assert all(r["completed"] == "1" for r in one)
     assert but_wall(csv_rows(tmp_path / "ext" / "runs.csv")) == but_wall(one)
     assert (tmp_path / "w1" / "summary.json").stat().st_size > 0
