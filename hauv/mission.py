@@ -50,6 +50,7 @@ MAX_ITEMS = 1000
 ARRIVED_W_M_S = 0.1  # under water a target is reached only slower than this (m/s, each of
 # horizontal and vertical): a vehicle still coasting through it has not arrived
 MAX_RANGE_M = 5000.0  # a target farther from home than this is refused (a typo, or garbage)
+FLOOR_MARGIN_M = 0.3  # a target keeps its CG this far off the charted floor
 # the params each command needs (must be finite); any other may be NaN ("unused", as MAVSDK
 # fills them); NAV_WAYPOINT's hold time (param1) NaN is no hold
 USED_PARAMS = {NAV_LOITER_TIME: ("param1",), NAV_DELAY: ("param1",),
@@ -136,18 +137,42 @@ class Site:
     """Where the mission is flown: home (WGS84 deg) on the water surface (m AMSL), how deep a
     target may be (m), and the launch pad's half-width around home (m; 0: none). Home here is
     the launch pad: the origin of north and east (GPS_GLOBAL_ORIGIN on the wire); a
-    DO_SET_HOME moves only where RTL lands (HOME_POSITION), never this."""
+    DO_SET_HOME moves only where RTL lands (HOME_POSITION), never this.
+
+    The chart of the floor (the world's declaration, prior knowledge, not the truth): flat at
+    max_depth_m + FLOOR_MARGIN_M, or through (floor_ref_n_m, floor_ref_e_m) at that depth and
+    deeper by floor_grad_n (floor_grad_e) per metre north (east), never above the surface."""
 
     home_lat_deg: float
     home_lon_deg: float
     surface_alt_amsl_m: float
     max_depth_m: float = 100.0
     pad_half_m: float = 0.0
+    floor_ref_n_m: float = 0.0
+    floor_ref_e_m: float = 0.0
+    floor_grad_n: float = 0.0
+    floor_grad_e: float = 0.0
 
     def over_pad(self, north_m: float, east_m: float, margin_m: float = 0.5) -> bool:
         """(north, east) over the pad or within margin_m of its edge."""
         h = self.pad_half_m + margin_m
         return self.pad_half_m > 0.0 and abs(north_m) < h and abs(east_m) < h
+
+    @property
+    def sloped(self) -> bool:
+        """The chart's floor slopes (else it is flat at max_depth_m + FLOOR_MARGIN_M)."""
+        return self.floor_grad_n != 0.0 or self.floor_grad_e != 0.0
+
+    def floor_depth_m(self, north_m: float, east_m: float) -> float:
+        """The charted floor's depth (m, >= 0) at (north_m, east_m) from home."""
+        d = (self.max_depth_m + FLOOR_MARGIN_M + self.floor_grad_n * (north_m - self.floor_ref_n_m)
+             + self.floor_grad_e * (east_m - self.floor_ref_e_m))
+        return d if d > 0.0 else 0.0
+
+    def depth_allowed_m(self, north_m: float, east_m: float) -> float:
+        """How deep a target at (north_m, east_m) may be (m): FLOOR_MARGIN_M off the charted
+        floor there, and never deeper than max_depth_m."""
+        return min(self.max_depth_m, self.floor_depth_m(north_m, east_m) - FLOOR_MARGIN_M)
 
 
 def _finite(seq: int, name: str, value: float, field: str) -> None:
@@ -220,7 +245,41 @@ def validate(items: list[MissionItem] | tuple[MissionItem, ...], site: Site,
         if target < seq and not any(it.command in NAV_COMMANDS for it in items[target:seq]):
             raise MissionError(seq, f"DO_JUMP back to {target} loops over no navigation item",
                                "param1")
+    if site.sloped:
+        check_chart(items, site)
     return Mission(tuple(items))
+
+
+def check_chart(items: list[MissionItem] | tuple[MissionItem, ...], site: Site) -> None:
+    """MissionError naming the first leg under water deeper than the charted floor allows
+    (Site.depth_allowed_m) at its point, or where it starts: at the point before it, when that
+    is under water too (an underwater leg takes its depth there first, and the floor between
+    two points is no shallower than at one of them). A point at latitude and longitude 0 is
+    the one before it; after a takeoff, landing or return the next dive starts from the air.
+    Items are taken in their order (a DO_JUMP's target is not followed)."""
+    prev: tuple[float, float, float] | None = None  # the point before: north, east, height
+    for seq, item in enumerate(items):
+        if item.command in (NAV_TAKEOFF, NAV_LAND, NAV_RETURN_TO_LAUNCH):
+            prev = None
+            continue
+        if item.command not in POSITIONAL or is_here(item):
+            continue
+        n, e, h = local_target(item, site)
+        if math.isnan(n):
+            if prev is None:
+                continue
+            n, e = prev[0], prev[1]
+        name = COMMAND_NAMES[item.command]
+        if h < 0.0:
+            ends = [("there", n, e)]
+            if prev is not None and prev[2] < 0.0:
+                ends.append(("where its leg starts (the point before it)", prev[0], prev[1]))
+            for where, pn, pe in ends:
+                if -h > site.depth_allowed_m(pn, pe):
+                    raise MissionError(seq, f"{name}: depth {-h:.2f} m is below the charted "
+                                            f"floor {where}: {site.floor_depth_m(pn, pe):.2f} m "
+                                            f"deep, less {FLOOR_MARGIN_M:g} m", "z")
+        prev = (n, e, h)
 
 
 def is_here(item: MissionItem) -> bool:
@@ -264,6 +323,12 @@ def from_local(n_m: float, e_m: float, site: Site) -> tuple[float, float]:
 
 
 def site_from_values(v: dict) -> Site:
-    """The Site of params/world.yaml's values (a target keeps 0.3 m off the pool floor)."""
+    """The Site of params/world.yaml's values (a target keeps FLOOR_MARGIN_M off the pool
+    floor), its chart the declared floor (flat, or floor_slope_deg toward floor_downhill_deg
+    through floor_ref_n_m, floor_ref_e_m, where it is water_depth_m deep)."""
+    tan = math.tan(math.radians(v.get("floor_slope_deg", 0.0)))
+    down = math.radians(v.get("floor_downhill_deg", 0.0))
     return Site(v["home_lat_deg"], v["home_lon_deg"], v["surface_alt_amsl_m"],
-                v["water_depth_m"] - 0.3, 0.5 * v["pad_size_m"])
+                v["water_depth_m"] - FLOOR_MARGIN_M, 0.5 * v["pad_size_m"],
+                v.get("floor_ref_n_m", 0.0), v.get("floor_ref_e_m", 0.0),
+                tan * math.cos(down) if tan else 0.0, tan * math.sin(down) if tan else 0.0)
