@@ -4,7 +4,9 @@ Pure: each request takes the vehicle state (time on the sim clock) and returns a
 MAVLink link turns Replies into COMMAND_ACKs and STATUSTEXTs. Mode identity comes from the one
 registry (hauv.modes), behaviour from autopilot.modes.behaviours: the commander is the
 behaviours' ModeContext and carries out the Handovers they return. Parameter values are read
-from the one table (autopilot.paramtable), in force as soon as they are set.
+from the one table (autopilot.paramtable), in force as soon as they are set. Every mode's
+demand is kept off the floor the DVL sees (autopilot.modes.floor: FLOOR_CLEAR_M), and the
+vehicle says so when that stops a descent.
 """
 
 from __future__ import annotations
@@ -17,11 +19,13 @@ from typing import Any
 
 from autopilot import failsafe as fs
 from autopilot import prearm
+from autopilot.modes import floor
 from autopilot.modes.auto import MissionRunner
 from autopilot.modes.behaviours import BEHAVIOURS, DEADBAND, Behaviour, Guided
 from autopilot.modes.context import Handover
 from autopilot.modes.leg import LegParams
 from autopilot.modes.nav import Nav, PilotInput, VehicleState
+from autopilot.outer import horizontal_authority
 from autopilot.paramtable import ParamTable, as_table
 from hauv import mission as m
 from hauv.modes import AIR, ARMABLE, WATER, ModeInfo, mode
@@ -35,6 +39,8 @@ class Reply:
 
 OK = Reply(True)
 IDLE = Nav()  # disarmed, or armed on the ground before a takeoff: rotors stopped
+FLOOR_SAY_AGAIN_S = 5.0  # the floor's limit is said again once it has let go this long
+FLOOR_SAY_CUT_M = 0.05  # ... and said once it cuts a depth target by more than this (m)
 # the modes with requests of their own: the mission, the target, the depth
 AUTO, GUIDED, DIVE = mode("AUTO"), mode("GUIDED"), mode("DIVE")
 # the media a mode flies in, where its registry's (where it may be entered) do not say: a
@@ -60,6 +66,7 @@ class Commander:
         self.v = self.params.values
         self.site = m.site_from_values(self.v)
         self.leg_params = self.params.derived(LegParams.from_values)
+        self._g_h_water = self.params.derived(lambda v: horizontal_authority(v, 1.0)[0])
         self.armed = False
         self.landed = True  # on the pad (or held) and not yet asked to fly
         self.mode: ModeInfo = GUIDED  # at boot: holds, once flying, until told
@@ -83,6 +90,8 @@ class Commander:
         self._pilot: PilotInput | None = None
         # where the vehicle's rotors cannot fly it (medium -> why): refused there
         self.lacking = prearm.lacking_media(self.params.vehicle)
+        self._floor_said: tuple | None = None  # what the floor's limit was last said for
+        self._floor_s = -math.inf  # when it last limited a demand (sim s)
 
     @property
     def dive_depth_m(self) -> float:
@@ -165,7 +174,38 @@ class Commander:
                 self.fs_mode = out.mode
             kw = {} if out.hold_height_m is None else {"hold_height_m": out.hold_height_m}
             self._switch(out.mode, st, reason=out.reason, **kw)
-            return out.nav
+            return self._off_floor(out.nav, st)
+        return self._off_floor(out, st)
+
+    def _off_floor(self, nav: Nav, st: VehicleState) -> Nav:
+        """nav kept off the floor the DVL sees (autopilot.modes.floor); the first time it
+        stops a descent for this mode (and mission item, or target), the vehicle says why."""
+        p = self.leg_params().floor
+        lim = floor.limit_of(st, p)
+        out, bit = floor.limit(nav, st, lim, p)
+        out = floor.keep_lock(out, lim, p, self._g_h_water())
+        if not bit or lim is None:
+            return out
+        again = st.time_s - self._floor_s > FLOOR_SAY_AGAIN_S
+        self._floor_s = st.time_s
+        sought = nav.height_m if nav.climb_m_s is None else None  # None: a sink demand
+        if sought is not None and lim.height_m - sought <= FLOOR_SAY_CUT_M:
+            return out
+        seq = self.runner.flown_seq if self.mode is AUTO and self.runner is not None else None
+        key = (self.mode.name, id(self.behaviour), seq, self.guided_target)
+        if key == self._floor_said and not again:
+            return out
+        self._floor_said = key
+        if seq is not None:
+            what = f"mission item {seq + self.mission.wire_offset}'s"
+        elif self.mode is GUIDED:
+            what = "the GUIDED target's"
+        else:
+            what = f"{self.mode.name}'s"
+        what += " descent" if sought is None else f" depth {-sought:.2f} m"
+        self.say(f"Floor: {what} stopped at {-lim.height_m:.2f} m, FLOOR_CLEAR_M "
+                 f"{p.clear_m:g} m over the floor the DVL sees {lim.floor_depth_m:.2f} m down",
+                 fs.WARNING)
         return out
 
     def _wants_to_fly(self, st: VehicleState) -> bool:
@@ -286,6 +326,10 @@ class Commander:
             if depth > self.site.max_depth_m:
                 return Reply(False, f"DIVE: {depth:.2f} m is too near the "
                                     f"{self.v['water_depth_m']:.1f} m floor")
+            if self.site.sloped and st.pos_valid \
+                    and depth > self.site.depth_allowed_m(*st.pos_ne_m):
+                return Reply(False, f"DIVE: {depth:.2f} m is too near the charted floor here, "
+                                    f"{self.site.floor_depth_m(*st.pos_ne_m):.2f} m deep")
         return OK
 
     def _enter(self, info: ModeInfo, st: VehicleState) -> None:
@@ -345,6 +389,9 @@ class Commander:
         if (why := self.lacking.get(prearm.medium_of_height(height_m))) is not None:
             return Reply(False, f"Goto: {why}")
         n, e = st.pos_ne_m if math.isnan(north_m) else (north_m, east_m)
+        if self.site.sloped and -height_m > self.site.depth_allowed_m(n, e):
+            return Reply(False, f"Goto: below the charted floor there, "
+                                f"{self.site.floor_depth_m(n, e):.2f} m deep")
         if math.hypot(n, e) > m.MAX_RANGE_M:
             return Reply(False, f"Goto: {math.hypot(n, e):.0f} m from home, beyond "
                                 f"{m.MAX_RANGE_M:.0f} m")

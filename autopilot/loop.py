@@ -295,7 +295,7 @@ class Autopilot:
                 pos_valid = True
         _, pitch, yaw = euler_321(*att.quat)
         st = VehicleState(imu.time_s, pos_ne, vel_ne, hgt.height_m, hgt.climb_m_s, yaw, pitch,
-                          pos_valid, gps_s)
+                          pos_valid, gps_s, ext.floor(imu.time_s))
         self.state, self.attitude = st, att
         return att, hgt, st, ready
 

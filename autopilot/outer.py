@@ -83,7 +83,10 @@ def outer_loops(pos_ctl: PositionController, hgt_ctl: HeightController, dt: floa
     """(north, east, up) acceleration (m/s^2) over dt (s); vel_valid: the estimate's velocity
     is on GPS; sat: the last allocation's saturation, thrust_clipped: its thrust was below none
     (the integrators hold against them); acc_max_m_s2: the horizontal acceleration the tilt
-    limit allows here (None: the gains' own, air's)."""
+    limit allows here (None: the gains' own, air's), or the Nav's if that is less."""
+    if nav.acc_max_m_s2 is not None:
+        acc_max_m_s2 = nav.acc_max_m_s2 if acc_max_m_s2 is None \
+            else min(acc_max_m_s2, nav.acc_max_m_s2)
     a_n = a_e = 0.0
     if nav.tilt_rp_rad is None and (st.pos_valid or vel_valid) and nav.vel_ne_m_s is not None:
         a_n, a_e = pos_ctl.update_velocity(dt, nav.vel_ne_m_s, st.vel_ne_m_s,

@@ -5,6 +5,12 @@ cruises); NAV_LOITER_TIME and a waypoint's hold time wait at the target; NAV_DEL
 it is; DO_JUMP repeats; DO_CHANGE_SPEED sets the horizontal speed limit; NAV_LAND and
 NAV_RETURN_TO_LAUNCH end with a landing. After the last item it holds where it is. The legs
 read their parameters in force each tick (leg_params), so a set takes effect mid-mission.
+
+A leg whose depth the floor's clearance (FLOOR_CLEAR_M, while the DVL sees the floor) does not
+allow is flown at the clearance; once at its point there (the horizontal part done, still,
+upright) it counts as reached, the vehicle says how far above its depth, and the mission goes
+on, as a survey over a floor higher than planned would: the next item may be shallower, and
+each is held off the floor the same way.
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ class MissionRunner:
         self._speed: float | None = None
         self._hold: Leg | None = None
         self._last_target: tuple[float, float, float] | None = None  # of the last leg flown
+        self.flown_seq: int | None = None  # the item whose demand the last update gave
 
     @property
     def current(self) -> m.MissionItem | None:
@@ -84,6 +91,7 @@ class MissionRunner:
         """This tick's demand: the current item's, moving on to the next as each is done."""
         for _ in range(len(self.mission) + 1):  # DO_ items take no time: run them at once
             item = self.current
+            self.flown_seq = self.seq if item is not None else None
             if item is None:
                 self.finished = True
                 if self._hold is None:
@@ -132,6 +140,11 @@ class MissionRunner:
             if self._wait_until is None:
                 self._wait_until = st.time_s + hold
             if st.time_s >= self._wait_until:
+                leg = self._leg
+                if leg.height_sp_m is not None and leg.height_sp_m > leg.target[2] + 0.01:
+                    self.say(f"Mission: item {self.seq + self.mission.wire_offset} reached "
+                             f"{leg.height_sp_m - leg.target[2]:.2f} m above its depth, held "
+                             "off the floor (FLOOR_CLEAR_M); on to the next")
                 self._next(st)
         return nav
 

@@ -237,8 +237,13 @@ class Crossing(Behaviour):
 
     def update(self, st: VehicleState) -> Nav | Handover:
         nav = self.leg.update(st)
-        if self.leg.arrived:
-            return Handover(nav, self.then, self.done, hold_height_m=self.leg.target[2])
+        leg = self.leg
+        if leg.arrived:
+            if leg.height_sp_m is not None and leg.height_sp_m > leg.target[2] + 0.01:
+                # held off the floor the DVL sees: DEPTH_HOLD holds it there
+                return Handover(nav, self.then, f"{self.done}: as deep as FLOOR_CLEAR_M lets it",
+                                hold_height_m=leg.height_sp_m)
+            return Handover(nav, self.then, self.done, hold_height_m=leg.target[2])
         return nav
 
 

@@ -6,6 +6,12 @@ breaches where the vehicle is (BREACH) and then flies. Under water, a leg longer
 CRUISE_MIN_M is flown in the paper's horizontal mode (CRUISE): first the depth, then rotate to
 CRUISE_PITCH_DEG and go, then rotate back upright short of the target. Under water the position
 is dead-reckoned.
+
+While the DVL says how far the floor is (autopilot.modes.floor), a depth below FLOOR_CLEAR_M
+over it is flown at that clearance: the leg decides on the limited depth (it is at depth, it
+has dived, it has arrived) and, once limited, is flown upright rather than in CRUISE, where the
+DVL, looking down the body, loses the floor. The Nav keeps the leg's own target: the
+commander limits every mode's demand.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from autopilot.modes.floor import FloorParams, limit_of, limited_height_m
 from autopilot.modes.nav import Nav, VehicleState, wrap_pi
 from hauv import mission as m
 
@@ -34,12 +41,14 @@ class LegParams:
     cruise_stop_m: float
     dive_speed_m_s: float
     cruise_rot_rad_s: float = math.radians(10.0)
+    floor: FloorParams = FloorParams()
 
     @classmethod
     def from_values(cls, v: Mapping[str, Any]) -> LegParams:
         return cls(v["WP_RADIUS_M"], v["WP_RADIUS_W_M"], v["WP_HGT_TOL_M"],
                    math.radians(v["CRUISE_PITCH_DEG"]), v["CRUISE_MIN_M"], v["CRUISE_STOP_M"],
-                   v["DIVE_SPEED_M_S"], math.radians(v["CRUISE_ROT_DEG_S"]))
+                   v["DIVE_SPEED_M_S"], math.radians(v["CRUISE_ROT_DEG_S"]),
+                   FloorParams.from_values(v))
 
 
 class Leg:
@@ -57,6 +66,8 @@ class Leg:
         self._dived = False  # it came down through the surface, on GPS, above the target
         self._here = False  # the target is where the leg started
         self._recapture = False  # ... and that must be taken again once GPS has settled
+        self.floored = False  # the floor has limited its depth (it is then flown upright)
+        self.height_sp_m: float | None = None  # the height it flew to last (floor-limited)
 
     def _start(self, st: VehicleState) -> None:
         n, e, h = self.target
@@ -79,6 +90,10 @@ class Leg:
             self._start(st)
         p = self.params()
         n, e, h = self.target
+        h_fly = limited_height_m(h, limit_of(st, p.floor))  # h without a floor range
+        if h_fly > h:
+            self.floored = True
+        self.height_sp_m = h_fly
         dist = self.distance_m(st)
         bearing = math.atan2(e - st.pos_ne_m[1], n - st.pos_ne_m[0])
         if self.phase == AIR and self._recapture:
@@ -100,7 +115,7 @@ class Leg:
                 self.arrived = dist <= p.radius_m and abs(st.height_m - h) <= p.height_tol_m
                 return Nav(pos_ne_m=(n, e), height_m=h, speed_max_m_s=self.speed_max_m_s)
         if self.phase == DIVE:
-            if st.in_water and st.height_m < h + p.height_tol_m:
+            if st.in_water and st.height_m < h_fly + p.height_tol_m:
                 self.phase, self._dived = WATER, True
             else:  # on GPS above the surface; below it, level (no chasing dead reckoning)
                 return Nav(pos_ne_m=None if st.in_water else (n, e), height_m=h,
@@ -116,8 +131,8 @@ class Leg:
             if h >= 0.0:
                 self.phase = BREACH
                 return Nav(height_m=h)
-            depth_ok = abs(st.height_m - h) <= p.height_tol_m
-            if dist > p.cruise_min_m and depth_ok:
+            depth_ok = abs(st.height_m - h_fly) <= p.height_tol_m
+            if dist > p.cruise_min_m and depth_ok and not self.floored:
                 self.phase = CRUISE
             else:
                 # reached: upright and still (m.ARRIVED_W_M_S), not coasting through it
@@ -135,7 +150,7 @@ class Leg:
         coast = 0.5 * math.hypot(*st.vel_ne_m_s) * p.cruise_pitch_rad / p.cruise_rot_rad_s
         stop = max(p.cruise_stop_m, coast)
         behind = abs(wrap_pi(bearing - st.yaw_rad)) > math.radians(100.0)
-        if dist <= stop or (behind and dist < 2.0 * stop):
+        if dist <= stop or (behind and dist < 2.0 * stop) or self.floored:
             self.phase = WATER
             return Nav(pos_ne_m=(n, e), height_m=h)
         return Nav(height_m=h, yaw_rad=bearing, cruise_pitch_rad=p.cruise_pitch_rad)

@@ -23,6 +23,8 @@ class VehicleState:
     pitch_rad: float
     pos_valid: bool  # GPS fresh, or dead reckoning under water not yet too old
     gps_s: float = 0.0  # how long GPS has been fresh without a break (0: not fresh)
+    floor_m: float | None = None  # the DVL's height over the floor (m, vertical; None: no
+    # fresh range)
 
     @property
     def in_water(self) -> bool:
@@ -60,6 +62,8 @@ class Nav:
     speed_max_m_s: float | None = None
     sink_max_m_s: float | None = None
     land: bool = False  # descending to touch down: disarm when it does
+    acc_max_m_s2: float | None = None  # the position loop's horizontal acceleration, and so
+    # its tilt, at most this (None: the tilt limit's)
 
 
 def wrap_pi(a: float) -> float:
