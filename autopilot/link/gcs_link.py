@@ -5,7 +5,9 @@ standard mode, with AVAILABLE_MODES for names), pilot input, GUIDED targets, par
 --out URLs), and to whoever talks to it.
 
 MAVLink FTP is answered by a read-only server of the component metadata files
-(autopilot.link.ftp); REQUEST_MESSAGE 397 by COMPONENT_METADATA naming them. External
+(autopilot.link.ftp); REQUEST_MESSAGE 397 by COMPONENT_METADATA naming them (a request of
+a stream with nothing to send now, no valid position or no floor in sight, is refused as
+TEMPORARILY_REJECTED). External
 navigation (ODOMETRY, VISION_*, GPS_INPUT, DISTANCE_SENSOR) from a component of this vehicle
 (its system id: a companion computer) goes to autopilot.link.extnav. A TIMESYNC request (tc1 0) is
 answered as PX4 answers it: tc1 the vehicle's time in ns (the sim clock; before the first
@@ -450,6 +452,8 @@ class GcsLink:
                 if self.ap.state is None and want not in telemetry.STATELESS:
                     return mavlink.MAV_RESULT_TEMPORARILY_REJECTED, "No sensor data yet"
                 msgs = self.streams.build(want, self.ap)
+                if not msgs:  # nothing to say now: no valid position, no floor in sight
+                    return mavlink.MAV_RESULT_TEMPORARILY_REJECTED, ""
             else:
                 return mavlink.MAV_RESULT_UNSUPPORTED, ""
             for msg in msgs:

@@ -8,6 +8,14 @@ set: motor i + 1 in water); SERVO_OUTPUT_RAW gives motors 1 to 16 as servo1..16 
 vehicle's rotor count). SYSTEM_TIME gives the sim clock as time_boot_ms and, as
 time_unix_usec, the wall clock at the autopilot's start plus the sim clock (a lockstep run's
 dates agree with its own clock, not with the wall's).
+
+LOCAL_POSITION_NED and GLOBAL_POSITION_INT go while the horizontal position is valid, whatever
+its source (GPS, an external aid, dead reckoning within DR_MAX_S: VehicleState.pos_valid), as
+PX4 sends LOCAL_POSITION_NED only while xy_valid; otherwise neither is sent (a request of
+either is refused as TEMPORARILY_REJECTED), and the height, climb and heading still go in
+VFR_HUD, the loss in SYS_STATUS (GPS unhealthy) and ESTIMATOR_STATUS (POS_HORIZ_* cleared).
+ESTIMATOR_STATUS (with NAMED_VALUE_INT `NAVSRC`, the sources in use) and DISTANCE_SENSOR (the
+height above the floor while a DVL sees it) are autopilot.link.navstatus's.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from typing import TYPE_CHECKING
 from pymavlink.dialects.v20 import development as mavlink
 
 from autopilot import failsafe as fs
+from autopilot.link import navstatus
 from hauv import media, modes
 from hauv import mission as msn
 from hauv.frames import euler_321
@@ -81,6 +90,8 @@ def position(ap: Autopilot) -> list:
     st, c = ap.state, ap.commander
     n, e = st.pos_ne_m  # type: ignore[union-attr]
     vn, ve = st.vel_ne_m_s  # type: ignore[union-attr]
+    if not st.pos_valid:  # type: ignore[union-attr]
+        return []  # no position to show (VFR_HUD still has the height)
     if not _finite(n, e, vn, ve, st.height_m, st.climb_m_s, st.yaw_rad):  # type: ignore
         return []  # a broken estimate is not sent as numbers (SYS_STATUS says unhealthy)
     lat, lon = msn.from_local(n, e, c.site)
@@ -290,6 +301,8 @@ STREAMS: dict[int, tuple[float, Callable[[Autopilot], list]]] = {
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: (1.0, system_time),  # Streams gives it the start
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: (0.2, home_position),
     mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: (0.2, gps_global_origin),
+    mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS: (1.0, navstatus.estimator_status),  # and NAVSRC
+    mavlink.MAVLINK_MSG_ID_DISTANCE_SENSOR: (5.0, navstatus.distance_sensor),  # the position's
 }
 ALIASES = {  # messages sent with another stream: their interval is that stream's
     mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: mavlink.MAVLINK_MSG_ID_ATTITUDE,
