@@ -13,9 +13,10 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import development as mav
 
-from gcs.client import INT32_MAX, GcsError, Vehicle
+from gcs.client import INT32_MAX, GcsError, Vehicle, floor_m, fresh
 from hauv import mission as msn
 from hauv import missionfile as mf
+from hauv import navsource
 from hauv.media import MEDIUM_NAME
 from hauv.modes import PX4
 
@@ -24,14 +25,18 @@ AT_HORIZONTAL_M = 0.5  # "at the target": within this horizontally ...
 AT_VERTICAL_M = 0.25  # ... and this vertically
 UPRIGHT_DEG = 10.0  # under water, also tilted less than this (and still: msn.ARRIVED_W_M_S)
 AT_HEIGHT_M = 0.1  # a takeoff or dive is done within this of its height
+HEIGHT_FRESH_S = 0.5  # a LOCAL_POSITION_NED older than this: the height is VFR_HUD's
 
 
 @dataclass(frozen=True)
 class Status:
     """The vehicle as its telemetry shows it. up_m: metres above the surface (negative under
-    water, from LOCAL_POSITION_NED); north_m, east_m from home; medium: "air", "crossing" or
-    "water" (hauv.media, the autopilot's estimate); wet: its per-rotor wet flags, motor
-    order, one for each of its rotors (Vehicle.rotor_count: wet[0] is motor 1)."""
+    water, from LOCAL_POSITION_NED, or VFR_HUD without a valid position); north_m, east_m
+    from home (NaN without a valid position); medium: "air", "crossing" or "water"
+    (hauv.media, the autopilot's estimate); wet: its per-rotor wet flags, motor order, one for
+    each of its rotors (Vehicle.rotor_count: wet[0] is motor 1); nav: the navigation sources
+    in words (hauv.navsource.words: "gps", "dvl", ..., "?" if not heard); floor_m: the height
+    above the floor while the vehicle's DVL sees it (None otherwise)."""
 
     mode: str
     armed: bool
@@ -40,6 +45,8 @@ class Status:
     north_m: float
     east_m: float
     wet: tuple[bool, ...]
+    nav: str = "?"
+    floor_m: float | None = None
 
 
 def site(v: Vehicle) -> msn.Site:
@@ -72,8 +79,28 @@ def set_home(v: Vehicle, lat_deg: float | None, lon_deg: float | None) -> None:
                       math.nan, round(lat_deg * 1e7), round(lon_deg * 1e7), math.nan)
 
 
+def position(v: Vehicle):
+    """The latest LOCAL_POSITION_NED if it is fresh (client.fresh), else None: the vehicle
+    sends it only while its position is valid (GPS, an aid, or dead reckoning in its limit)."""
+    p = v.last.get("LOCAL_POSITION_NED")
+    return p if p is not None and fresh(v, p) else None
+
+
+def position_known(v: Vehicle) -> bool:
+    """A LOCAL_POSITION_NED has been heard, or SYS_STATUS says there is no valid position
+    (its GPS bit unhealthy): what a status can be shown on."""
+    s = v.last.get("SYS_STATUS")
+    return "LOCAL_POSITION_NED" in v.last or (
+        s is not None and not s.onboard_control_sensors_health & mav.MAV_SYS_STATUS_SENSOR_GPS)
+
+
 def up_m(v: Vehicle) -> float:
-    """Height above the surface from the latest LOCAL_POSITION_NED (m; < 0 under water)."""
+    """Height above the surface (m; < 0 under water) from the latest LOCAL_POSITION_NED, or
+    from VFR_HUD (the same estimate's height) once that is older than HEIGHT_FRESH_S: the
+    vehicle sends no position while it is not valid (a breach, until GPS is back)."""
+    p = v.last.get("LOCAL_POSITION_NED")
+    if "VFR_HUD" in v.last and (p is None or not fresh(v, p, HEIGHT_FRESH_S)):
+        return v.last["VFR_HUD"].alt
     return -v.last["LOCAL_POSITION_NED"].z
 
 
@@ -180,7 +207,9 @@ def wait_at(v: Vehicle, north_m: float, east_m: float, up_m_: float, timeout_s: 
     way) and upright (UPRIGHT_DEG), as the vehicle counts it: not coasting through."""
     def there() -> bool:
         still_in(v, "GUIDED")
-        p = v.last["LOCAL_POSITION_NED"]
+        p = position(v)
+        if p is None:
+            return False
         at = (math.hypot(p.x - north_m, p.y - east_m) < AT_HORIZONTAL_M
               and abs(-p.z - up_m_) < AT_VERTICAL_M)
         if not at or up_m_ >= 0.0:
@@ -258,9 +287,11 @@ def status(v: Vehicle) -> Status:
     """The latest telemetry as a Status (waits for the position and the medium if unseen;
     the rotor count is read once per connection)."""
     n = v.rotor_count()
-    v.wait(lambda: "LOCAL_POSITION_NED" in v.last and "MEDIUM" in v.named,
-           "the vehicle's position and medium", timeout_s=5.0)
-    p = v.last["LOCAL_POSITION_NED"]
+    v.wait(lambda: ("LOCAL_POSITION_NED" in v.last or "VFR_HUD" in v.last)
+           and "MEDIUM" in v.named, "the vehicle's position and medium", timeout_s=5.0)
+    p = position(v)
     wet = v.named.get("WET", 0)
-    return Status(mode_now(v), v.armed, MEDIUM_NAME.get(v.named["MEDIUM"], "?"), -p.z, p.x,
-                  p.y, tuple(bool(wet >> i & 1) for i in range(n)))
+    north, east = (math.nan, math.nan) if p is None else (p.x, p.y)
+    return Status(mode_now(v), v.armed, MEDIUM_NAME.get(v.named["MEDIUM"], "?"), up_m(v),
+                  north, east, tuple(bool(wet >> i & 1) for i in range(n)),
+                  navsource.words(v.named.get(navsource.NAME)), floor_m(v))

@@ -19,10 +19,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gcs import actions as act
-from gcs.client import ROTOR_COUNT, SERIAL_BAUD, GcsError, Vehicle
+from gcs.client import ROTOR_COUNT, SERIAL_BAUD, GcsError, Vehicle, floor_m
 from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
+from hauv import navsource
 from hauv.media import MEDIUM_NAME
 from hauv.modes import PX4
 from hauv.ports import HOST, MAX_INSTANCE, Ports
@@ -135,7 +136,18 @@ def cmd_reboot(v: Vehicle, a) -> None:
 
 # status
 LINK_LOST_S = 2.0  # watch: no message from the vehicle for this long (heartbeat at 1 Hz)
-STATUS_MSGS = ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "VFR_HUD", "SYS_STATUS")
+STATUS_MSGS = ("HEARTBEAT", "ATTITUDE", "VFR_HUD", "SYS_STATUS")  # and the position, if valid
+
+
+def _where(up_m: float) -> str:
+    return f"height {up_m:.2f} m" if up_m >= 0 else f"depth {-up_m:.2f} m"
+
+
+def _telemetry(v: Vehicle) -> None:
+    """Until the status block's messages are in: the position too, unless SYS_STATUS says
+    there is no valid one (the vehicle sends none then)."""
+    v.wait(lambda: all(k in v.last for k in STATUS_MSGS) and act.position_known(v),
+           "telemetry", timeout_s=5.0)
 
 
 def status_text(v: Vehicle, rotors: int) -> str:
@@ -146,10 +158,14 @@ def status_text(v: Vehicle, rotors: int) -> str:
     lines = [f"mode {v.mode_name(hb.custom_mode)}{px4}, {'ARMED' if v.armed else 'disarmed'}"]
     named = v.named
     medium = MEDIUM_NAME.get(named.get("MEDIUM", -1), "?")
-    if "LOCAL_POSITION_NED" in last:
-        p = last["LOCAL_POSITION_NED"]
-        where = f"height {-p.z:.2f} m" if p.z <= 0 else f"depth {p.z:.2f} m"
-        lines.append(f"medium {medium}, {where}, N {p.x:.2f} E {p.y:.2f} m")
+    p = act.position(v)
+    if p is not None:
+        lines.append(f"medium {medium}, {_where(-p.z)}, N {p.x:.2f} E {p.y:.2f} m")
+    elif "VFR_HUD" in last:  # no valid position: the vehicle sends none, the height still
+        lines.append(f"medium {medium}, {_where(last['VFR_HUD'].alt)}, position not valid")
+    floor = floor_m(v)
+    lines.append(f"nav {navsource.words(v.named.get(navsource.NAME))}"
+                 + ("" if floor is None else f", {floor:.2f} m above the floor"))
     if "ATTITUDE" in last:
         at = last["ATTITUDE"]
         lines.append(f"attitude roll {math.degrees(at.roll):.1f} pitch "
@@ -174,15 +190,17 @@ def status_text(v: Vehicle, rotors: int) -> str:
 
 
 def cmd_status(v: Vehicle, a) -> None:
-    v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
+    _telemetry(v)
     rotors = v.rotor_count()
     v.pump(0.3)
+    v.nav_sources()
     _say(status_text(v, rotors))
 
 
 def cmd_watch(v: Vehicle, a) -> None:
-    v.wait(lambda: all(k in v.last for k in STATUS_MSGS), "telemetry", timeout_s=5.0)
+    _telemetry(v)
     rotors = v.rotor_count()
+    v.nav_sources()
     end = time.monotonic() + (math.inf if a.seconds is None else a.seconds)  # from the first
     try:
         while True:

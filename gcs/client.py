@@ -20,7 +20,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import development as mav
 
 from hauv import mission as msn
-from hauv import modes, signing
+from hauv import modes, navsource, signing
 
 COMPID = 1  # the autopilot's component
 RESEND_S = 0.5  # a command or request unanswered this long is sent again (MAVSDK's default)
@@ -31,6 +31,9 @@ ROTOR_COUNT = "CA_ROTOR_COUNT"  # the vehicle's rotors, a read-only parameter (P
 MAX_ROTORS = 16  # SERVO_OUTPUT_RAW's channels
 SERVO_BASE_CHANNELS = 8  # SERVO_OUTPUT_RAW without its extension: a vehicle that says nothing
 ROTOR_COUNT_WAIT_S = 1.5  # CA_ROTOR_COUNT unanswered this long: a vehicle without it
+NAV_WAIT_S = 1.5  # NAVSRC asked for and not heard this long: a vehicle that sends none
+FRESH_S = 2.0  # a position or floor range older than this on the vehicle's clock is stale
+UINT16_MAX = 65535
 
 
 class GcsError(RuntimeError):
@@ -148,6 +151,24 @@ def rotor_count_value(m) -> int | None:
     return int(n) if math.isfinite(n) and n == int(n) and 1 <= n <= MAX_ROTORS else None
 
 
+def fresh(v, m, within_s: float = FRESH_S) -> bool:
+    """Whether message m (with time_boot_ms) is no older than within_s on the vehicle's clock
+    (Vehicle.time_s: the newest time_boot_ms heard); True where either is unknown."""
+    now, ms = getattr(v, "time_s", None), getattr(m, "time_boot_ms", None)
+    return now is None or ms is None or now - ms * 1e-3 <= within_s
+
+
+def floor_m(v) -> float | None:
+    """The height above the floor (m) from the autopilot's fresh DISTANCE_SENSOR pointing
+    down (the DVL's, relayed), or None."""
+    d = v.last.get("DISTANCE_SENSOR")
+    if d is None or d.orientation != mav.MAV_SENSOR_ROTATION_PITCH_270 or not fresh(v, d) \
+            or d.current_distance == UINT16_MAX \
+            or not d.min_distance <= d.current_distance <= d.max_distance:
+        return None
+    return d.current_distance * 0.01
+
+
 @dataclass
 class Param:
     name: str
@@ -183,7 +204,7 @@ class Vehicle:
         self._modes: dict[str, int] | None = None
         self._chunks: dict[int, dict[int, str]] = {}
         self._hb_due = 0.0
-        self.named: dict[str, int] = {}  # the latest NAMED_VALUE_INT by name (MEDIUM, WET)
+        self.named: dict[str, int] = {}  # the latest NAMED_VALUE_INT by name (MEDIUM, ...)
         self.time_s: float | None = None  # the vehicle's clock (time_boot_ms), s
         self._heard: tuple[int, int] | None = None  # an autopilot heard before its heartbeat
         self.heard_at = time.monotonic()  # when the vehicle last sent anything (monotonic s)
@@ -684,6 +705,30 @@ class Vehicle:
             if calls[0] > 1:
                 send()
         return again
+
+    def nav_sources(self, timeout_s: float = NAV_WAIT_S) -> int | None:
+        """NAVSRC's bits (hauv.navsource): the latest heard, else asked for with
+        REQUEST_MESSAGE ESTIMATOR_STATUS, which brings it; None from a vehicle that sends none
+        (an older one of ours refuses the request at once, another may ignore it: timeout_s)."""
+        if navsource.NAME in self.named:
+            return self.named[navsource.NAME]
+        refused = [False]
+
+        def take(m) -> None:
+            if m.get_type() == "COMMAND_ACK" and m.command == mav.MAV_CMD_REQUEST_MESSAGE \
+                    and m.result != mav.MAV_RESULT_ACCEPTED:
+                refused[0] = True
+        self.listeners.append(take)
+        try:
+            with contextlib.suppress(GcsError):
+                self.wait(lambda: navsource.NAME in self.named or refused[0], navsource.NAME,
+                          timeout_s=timeout_s, each=lambda: self.conn.mav.command_long_send(
+                              *self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0,
+                              mav.MAVLINK_MSG_ID_ESTIMATOR_STATUS, 0, 0, 0, 0, 0, 0),
+                          every_s=self.resend_s)
+        finally:
+            self.listeners.remove(take)
+        return self.named.get(navsource.NAME)
 
     def home(self) -> tuple[float, float, float]:
         """Home (where RTL lands): latitude, longitude (deg) and altitude (m AMSL)."""

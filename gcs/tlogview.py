@@ -1,7 +1,8 @@
 """What a tlog of ours says: the ground station's view of a flight (`hauv-gcs log summary`,
 `hauv-gcs log plot`). Time is the vehicle's (ATTITUDE.time_boot_ms, the sim clock in lockstep);
 positions are LOCAL_POSITION_NED from home on the surface; the medium and the wet rotors are
-the NAMED_VALUE_INTs MEDIUM and WET; rotor commands are SERVO_OUTPUT_RAW (1000-2000 us as
+the NAMED_VALUE_INTs MEDIUM and WET, the navigation sources NAVSRC (hauv.navsource; a log of
+a vehicle that sends none has none); rotor commands are SERVO_OUTPUT_RAW (1000-2000 us as
 0-1 of the air maximum speed). The rotors are counted from the log itself (Flight.rotors): the
 vehicle's CA_ROTOR_COUNT if a PARAM_VALUE of it was logged, else the highest SERVO_OUTPUT_RAW
 channel that ever carried a value, else the highest WET bit seen.
@@ -16,6 +17,7 @@ from pymavlink import mavutil
 
 from gcs.actions import mission_text
 from gcs.client import MAX_ROTORS, ROTOR_COUNT, rotor_count_value, servo_channels
+from hauv import navsource
 from hauv.media import CROSSING, MEDIUM_NUMBER
 from hauv.modes import name_of
 from hauv.series import spans as _runs  # (start, end) of each run of true flags
@@ -42,6 +44,7 @@ class Flight:
     medium_t_s: list[float] = field(default_factory=list)
     medium: list[int] = field(default_factory=list)  # hauv.media.MEDIUM_NUMBER
     modes: list[tuple[float, str]] = field(default_factory=list)  # each change
+    nav: list[tuple[float, int]] = field(default_factory=list)  # NAVSRC, each change
     armed: list[tuple[float, bool]] = field(default_factory=list)
     texts: list[tuple[float, str]] = field(default_factory=list)
     mission: tuple[int, int, int] | None = None  # the last MISSION_CURRENT: seq, total, state
@@ -103,6 +106,9 @@ def read(path: str | Path) -> Flight:
             elif kind == "PARAM_VALUE" and m.param_id == ROTOR_COUNT:
                 n = rotor_count_value(m)
                 f.rotor_param = n if n is not None else f.rotor_param
+            elif kind == "NAMED_VALUE_INT" and m.name == navsource.NAME:
+                if not f.nav or f.nav[-1][1] != m.value:
+                    f.nav.append((m.time_boot_ms / 1000.0, m.value))
             elif kind == "NAMED_VALUE_INT" and m.name in ("WET", "MEDIUM"):
                 ts, vs = (f.wet_t_s, f.wet) if m.name == "WET" else (f.medium_t_s, f.medium)
                 ts.append(m.time_boot_ms / 1000.0)
@@ -140,8 +146,8 @@ def crossings(f: Flight) -> list[tuple[float, float]]:
 
 
 def summary(f: Flight) -> str:
-    """A few lines: span, rotors, modes, crossings, time under water and depth, mission,
-    texts."""
+    """A few lines: span, rotors, modes, crossings, time under water and depth, the nav
+    sources, mission, texts."""
     lines = []
     if f.t_s:
         lines.append(f"flight: {f.t_s[0]:.1f}-{f.t_s[-1]:.1f} s, highest {max(f.up_m):.2f} m, "
@@ -157,6 +163,9 @@ def summary(f: Flight) -> str:
                  + (", ".join(f"{b - a:.2f} s at {a:.1f} s" for a, b in cross) or "none"))
     if f.modes:
         lines.append("modes: " + " > ".join(f"{name} ({t:.1f} s)" for t, name in f.modes))
+    if f.nav:
+        lines.append("nav: " + " > ".join(f"{navsource.words(bits)} ({t:.1f} s)"
+                                          for t, bits in f.nav))
     if f.mission is not None:
         lines.append("mission: " + mission_text(*f.mission))
     lines.append(f"messages from the vehicle: {f.messages}, status texts: {len(f.texts)}"
