@@ -81,9 +81,12 @@ def test_a_companion_odometry_moves_the_estimate_and_is_dropped_when_it_stops(si
                                       for dn, de in errs[-20:])
 
     gcs.wait(follows, 20, "the estimate following the companion")
-    stopped = time.monotonic()
-    gcs.wait(lambda: any("ODOMETRY 1/197 dropped" in t for t in gcs.texts), 5, "the drop")
-    assert time.monotonic() - stopped < 2.0  # 0.4 s of sim time, real time, and the link
+    # dropped after the gate's time on the sim clock (the text says it; a loaded machine
+    # stretches the wall time, so the wait is only a bound)
+    gcs.wait(lambda: any("ODOMETRY 1/197 dropped" in t for t in gcs.texts), 10, "the drop")
+    said = "".join(gcs.texts)  # a text over 50 bytes comes in chunks
+    # its odometry holds a position: twice EV_POS_MAX_AGE_S
+    assert "ODOMETRY 1/197 dropped: nothing accepted for 2 s" in said, gcs.texts
     assert (last_row(truth_csv) or {"up_m": 0.0})["up_m"] < -0.5  # all of it under water
     sock.close()
     print(f"sent {sent[0]}, last error north {errs[-1][0]:.2f} m, east {errs[-1][1]:.2f} m")
