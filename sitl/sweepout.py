@@ -28,6 +28,7 @@ DECIMALS = {"dive_crossing_s": 4, "breach_crossing_s": 4, "dive_tilt_deg": 3,
             "aid_vel_s": 3, "aid_pos_s": 3, "dvl_lock_frac": 4,
             "wall_s": 3}
 PERCENTILES = (50, 90, 99)
+LOW_WORST = ("aid_vel_s", "aid_pos_s", "dvl_lock_frac")  # less is worse: their tail is low
 RECORD = "campaign.json"  # the campaign's identity, in its folder before its first run
 OUTPUTS = ("runs.csv", "summary.json", "summary.png")
 IDENTITY_NEEDS = ("mission", "campaign_seed", "runs_asked", "sim_limit_s", "vary")  # summary.json
@@ -309,10 +310,11 @@ def percentile(xs: list[float], q: float) -> float:
 
 
 def stats(xs: list[float]) -> dict[str, float | int]:
-    """n, min, the PERCENTILES, max (the worst of a duration or a tilt) and the mean."""
+    """n, min, p1 (the tail of a figure of which less is worse), the PERCENTILES, max (the
+    worst of a duration or a tilt) and the mean."""
     if not xs:
         return {"n": 0}
-    out: dict[str, float | int] = {"n": len(xs), "min": min(xs)}
+    out: dict[str, float | int] = {"n": len(xs), "min": min(xs), "p1": percentile(xs, 1)}
     out.update({f"p{q}": percentile(xs, q) for q in PERCENTILES})
     out.update({"max": max(xs), "mean": sum(xs) / len(xs)})
     return out
@@ -361,20 +363,26 @@ def write_json(path: Path, doc: dict) -> None:
 
 
 def text(doc: dict) -> str:
-    """The printed summary: completion, each figure's median, p99 and worst, the failures."""
+    """The printed summary: completion, each figure's median, p99 and worst (of a figure of
+    which less is worse, LOW_WORST, marked "(low)": p1 and the least), the failures."""
     lines = [f"{doc['mission']} on {vehicle_name(doc.get('vehicle', PRE_VEHICLE))}: "
              f"{doc['completed']}/{doc['runs']} runs completed "
              f"({doc['completion_rate'] * 100:.1f}%)"
              + (f", stopped after {doc['runs']} of {doc['runs_asked']}"
                 if doc["interrupted"] else "")
              + f" in {doc['wall_s']:.0f} s of wall time ({doc['workers']})"]
-    lines.append(f"  {'figure':<18} {'n':>4} {'median':>9} {'p99':>9} {'worst':>9}")
+    lines.append(f"  {'figure':<20} {'n':>4} {'median':>9} {'p99':>9} {'worst':>9}")
     for name, s in doc["figures"].items():
+        low = name in LOW_WORST
+        label = f"{name} (low)" if low else name
         if s["n"]:
-            lines.append(f"  {name:<18} {s['n']:>4} {s['p50']:>9.3f} {s['p99']:>9.3f} "
-                         f"{s['max']:>9.3f}")
+            tail, worst = (s.get("p1", s["min"]), s["min"]) if low else (s["p99"], s["max"])
+            lines.append(f"  {label:<20} {s['n']:>4} {s['p50']:>9.3f} {tail:>9.3f} "
+                         f"{worst:>9.3f}")
         else:
-            lines.append(f"  {name:<18} {0:>4} {'-':>9} {'-':>9} {'-':>9}")
+            lines.append(f"  {label:<20} {0:>4} {'-':>9} {'-':>9} {'-':>9}")
+    if any(doc["figures"].get(n, {}).get("n") for n in LOW_WORST):
+        lines.append("  (low): less is worse; p1 and the least in its p99 and worst columns")
     fails = doc["failures"]
     if fails:
         lines.append(f"  failed runs ({len(fails)}):")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import math
+from dataclasses import replace
 from types import SimpleNamespace
 
 import pytest
@@ -138,14 +139,19 @@ def test_the_nav_columns_come_after_the_older_ones_and_read_back(tmp_path):
     c = so.Campaign("m.yaml", 2, 0, (), 300.0, "hauv-sitl sweep m.yaml")
     f = Figures(0.4, 0.5, 1.0, 2.0, 1.4, 4.5, (), 0.0, 0.0, 0.9, 0.8, 0.2, 0.125, 41.25,
                 40.0, 0.0, 0.975)
-    rows = [so.RunRow(0, 7, True, "", f, 60.0, 1.5, ())]
+    rows = [so.RunRow(0, 7, True, "", f, 60.0, 1.5, ()),
+            so.RunRow(1, 8, True, "", replace(f, aid_vel_s=30.0, dvl_lock_frac=0.5), 60.0, 1.5,
+                      ())]
     so.write_csv(tmp_path / "runs.csv", rows, ())
     so.write_json(tmp_path / "summary.json", so.summary(rows, c, 3.0, "1 worker", False))
     back, _ = so.read_rows(tmp_path, c)
     assert back == rows
     doc = so.summary(rows, c, 3.0, "1 worker", False)
-    assert doc["figures"]["aid_vel_s"]["p50"] == 40.0
-    assert "dvl_lock_frac" in so.text(doc)
+    assert doc["figures"]["aid_vel_s"]["p50"] == 35.0
+    lines = {ln.split()[0]: ln.split() for ln in so.text(doc).splitlines()[2:]}
+    assert lines["est_drift_m"][-1] == "0.125"  # the most: the worst growth
+    assert lines["aid_vel_s"][1:] == ["(low)", "2", "35.000", "30.100", "30.000"]  # the least
+    assert lines["dvl_lock_frac"][-1] == "0.500"
 
 
 def test_an_older_campaigns_folder_resumes_with_its_rows_blank_in_the_new_columns(
