@@ -22,12 +22,13 @@ from sim.truthlog import DVL_COLUMNS, TruthLog, read
 from tests.helpers.simhelpers import CFG, OFF, RATE
 
 FLAT = Floor.flat(3.0)
+DOWN = {"dvl_pitch_deg": 0.0}  # looking straight down (the naviator's is pitched 30 deg)
 EXACT = {"dvl_noise_m_s": 0.0, "dvl_scale_error": 0.0, "dvl_range_noise_m": 0.0,
          "dvl_dropout_prob": 0.0, "dvl_latency_s": 0.0}
 
 
 def dvl(floor: Floor = FLAT, seed: int = 0, **kw) -> Dvl:
-    return Dvl(DvlParams.from_values({**CFG.values, **kw}), floor, seed)
+    return Dvl(DvlParams.from_values({**CFG.values, **DOWN, **kw}), floor, seed)
 
 
 def state(pos=(5.0, 5.0, 1.0), vel=(0.0, 0.0, 0.0), rate=(0.0, 0.0, 0.0), roll=0.0, pitch=0.0,
@@ -258,7 +259,8 @@ def _parsed(data: bytes) -> list:
 
 
 def _frames(over: dict, n: int, start=(5.0, 5.0, 1.0), seed: int = 3, held: bool = False):
-    sim = Simulator(load_config(overrides=over), start_ned_m=start, seed=seed, rate_hz=RATE)
+    sim = Simulator(load_config(overrides={**DOWN, **over}), start_ned_m=start, seed=seed,
+                    rate_hz=RATE)
     sim.held = held
     codec = HilCodec()
     return [(o := sim.step(OFF, False), codec.frame(o)) for _ in range(n)]
@@ -330,8 +332,8 @@ def test_enabling_the_dvl_leaves_the_other_sensors_noise_unchanged():
 
 
 def test_the_truth_log_holds_the_last_report_beside_the_truth(tmp_path):
-    sim = Simulator(load_config(overrides={"dvl_enabled": 1}), start_ned_m=(5.0, 5.0, 1.0),
-                    seed=5)
+    sim = Simulator(load_config(overrides={"dvl_enabled": 1, **DOWN}),
+                    start_ned_m=(5.0, 5.0, 1.0), seed=5)
     path = tmp_path / "t.csv"
     log = TruthLog(path, 8)
     for _ in range(400):
@@ -361,3 +363,30 @@ def test_the_declarations_are_ordinary_ones():
     text = " ".join(parser().format_help().split())
     for name in ("ODOMETRY", "DISTANCE_SENSOR", "GPS_INPUT", "dvl_enabled", "usbl_enabled"):
         assert name in text
+
+
+def test_a_tilted_mount_says_its_axis_in_the_distance_sensor():
+    """Straight down: PITCH_270 (the bytes of before); tilted: CUSTOM with the quaternion
+    that turns body x onto the sensor's axis, which the autopilot's decoder reads back."""
+    import math as _m
+
+    from pymavlink.dialects.v20 import common as mav
+
+    from autopilot.link import extnav as ext_link
+    from sim.dvl import DvlReport
+    from sim.hil import _distance
+
+    def report(axis):
+        return DvlReport(1_000_000, 1_000_000, (0.0, 0.0, 0.0), (0.0,) * 9, 0.01, 2.0, 0.01,
+                         4, 0.05, 50.0, (0.0, 0.0, 0.0), axis)
+
+    assert _distance(report((0.0, 0.0, 1.0))).orientation == mav.MAV_SENSOR_ROTATION_PITCH_270
+    s, c = _m.sin(_m.radians(30)), _m.cos(_m.radians(30))
+    for axis in ((s, 0.0, c), (0.0, -s, c)):
+        msg = _distance(report(axis))
+        assert msg.orientation == mav.MAV_SENSOR_ROTATION_CUSTOM
+        enc = mav.MAVLink(None, srcSystem=1, srcComponent=197)
+        dec = mav.MAVLink(None)
+        (m,) = [x for x in [dec.parse_char(bytes([b])) for b in msg.pack(enc)] if x]
+        aid = ext_link._range(m, "DISTANCE_SENSOR 1/197", 1.0)
+        assert all(abs(a - b) < 1e-6 for a, b in zip(aid.axis_frd, axis, strict=True))

@@ -230,3 +230,26 @@ def test_a_flight_with_the_dvl_is_velocity_aided_under_water_and_one_without_is_
     assert d.under_water_s - 2.0 < d.aid_vel_s < d.under_water_s, d
     assert u.aid_vel_s == 0.0 and u.dvl_lock_frac is None, u
     assert u.under_water_s - 2.0 < u.aid_pos_s < u.under_water_s, u
+
+
+def test_the_naviators_dvl_mount_keeps_lock_level_and_in_the_cruise():
+    """Its declared mount, over the pool's flat floor at the mission's depth: four beams
+    from 12 deg nose up to 72 deg nose down (the cruise is at CRUISE_PITCH_DEG nose down);
+    looking straight down it has two in the cruise, no lock."""
+    from params import load
+    from sim.dvl import Dvl, DvlParams
+    from sim.dynamics import initial_state
+    from sim.floor import Floor
+    from sim.model import load_config
+    values = load_config().values
+    cruise = load("autopilot")["CRUISE_PITCH_DEG"].value
+
+    def good(pitch_deg: float, mount: dict | None = None) -> int:
+        d = Dvl(DvlParams.from_values({**values, **(mount or {})}), Floor.flat(3.0), 0)
+        s = initial_state((5.0, 5.0, 1.35), pitch_rad=math.radians(pitch_deg))
+        return sum(d.ping(0.0, s)[0].good)
+    assert values["dvl_pitch_deg"] == 30.0
+    for pitch in (12.0, 9.6, 0.0, -35.0, -cruise, -72.0):
+        assert good(pitch) == 4, pitch
+    assert good(13.0) < 3 and good(-73.0) < 3  # the mount's window, no wider
+    assert good(-cruise, {"dvl_pitch_deg": 0.0}) == 2
