@@ -272,7 +272,7 @@ class Autopilot:
         self.hor_est.model(dt, self._thrust_ne_n, hgt.height_m < 0.0 and age >= 1.0,
                            hgt.climb_m_s)
         ext = self.extnav
-        ext.record(imu.time_s, self.hor_est, rotation(*att.quat))
+        ext.record(imu.time_s, self.hor_est, rotation(*att.quat), att.rate_frd_rad_s)
         for text in ext.poll(imu.time_s):
             self.commander.say(text)
         fixed = age if ext.last_pos_s is None else min(age, imu.time_s - ext.last_pos_s)

@@ -101,9 +101,11 @@ class PositionAid:
 
 @dataclass(frozen=True, slots=True)
 class RangeAid:
-    """A downward range to the floor (m, along body down) and its 1-sigma error (m)."""
+    """A range to the floor (m) along the sensor's axis (a unit vector in body FRD: straight
+    down unless the sender says otherwise) and its 1-sigma error (m)."""
 
     time_s: float
     floor_range_m: float
     sigma_m: float
     source: str
+    axis_frd: tuple[float, float, float] = (0.0, 0.0, 1.0)

@@ -104,6 +104,7 @@ class DvlReport:
     range_min_m: float  # the sensor's declared range
     range_max_m: float
     true_vel_frd_m_s: Vec3  # truth: the sensor point's velocity then (not sent)
+    axis_frd: Vec3 = (0.0, 0.0, 1.0)  # the sensor's axis (its Z) in body FRD: the mount
 
 
 @dataclass(frozen=True, slots=True)
@@ -132,6 +133,7 @@ class Dvl:
         rbs = np.array(rotation(*quat_from_euler(r, pi, y))).reshape(3, 3)  # sensor -> body
         beams_s = np.array(beam_axes(p.beam_angle_deg))
         self.beams_frd = tuple(tuple(float(x) for x in rbs @ b) for b in beams_s)
+        self.axis_frd: Vec3 = tuple(float(x) for x in rbs[:, 2])  # type: ignore[assignment]
         self._cos_beam = math.cos(math.radians(p.beam_angle_deg))
         self._cos_inc = math.cos(math.radians(p.max_incidence_deg))
         # per set of good beams: the least-squares map (3 x k, beam velocities -> body FRD
@@ -208,4 +210,5 @@ class Dvl:
         vel = tuple(sum(lsq[row * k + j] * meas[j] for j in range(k)) for row in range(3))
         usec = round(t_s * 1e6)
         return ping, DvlReport(usec, usec, vel, cov, fom, alt,  # type: ignore[arg-type]
-                               cos_b * p.range_noise_m / math.sqrt(k), k, lo, hi, (vx, vy, vz))
+                               cos_b * p.range_noise_m / math.sqrt(k), k, lo, hi, (vx, vy, vz),
+                               self.axis_frd)

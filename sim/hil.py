@@ -231,13 +231,23 @@ def _odometry(r: DvlReport) -> mavlink.MAVLink_message:
 
 
 def _distance(r: DvlReport) -> mavlink.MAVLink_message:
-    """DISTANCE_SENSOR of a DVL report's altitude (module docstring)."""
+    """DISTANCE_SENSOR of a DVL report's altitude along its axis (module docstring): PITCH_270
+    for a mount looking straight down, else CUSTOM with the quaternion that turns body x (the
+    field's zero rotation) onto the sensor's axis."""
     lo, hi = round(100 * r.range_min_m), round(100 * r.range_max_m)
     var_cm2 = (100.0 * r.altitude_std_m) ** 2
+    ax, ay, az = r.axis_frd
+    if az > 1.0 - 1e-9:
+        orientation, quat = mavlink.MAV_SENSOR_ROTATION_PITCH_270, [0.0] * 4
+    else:  # the shortest arc from (1, 0, 0) to the axis
+        w, x, y, z = 1.0 + ax, 0.0, -az, ay
+        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        orientation = mavlink.MAV_SENSOR_ROTATION_CUSTOM
+        quat = [w / norm, x / norm, y / norm, z / norm]
     return mavlink.MAVLink_distance_sensor_message(
         r.time_usec // 1000, min(lo, 65535), min(hi, 65535),
         max(0, min(round(100 * r.altitude_m), 65535)), mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND, 0,
-        mavlink.MAV_SENSOR_ROTATION_PITCH_270, min(254, round(var_cm2)),
+        orientation, min(254, round(var_cm2)), quaternion=quat,
         signal_quality=dvl_quality(r.fom_m_s))
 
 

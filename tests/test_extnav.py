@@ -274,3 +274,53 @@ def test_the_ground_station_link_takes_aids_from_this_vehicle_s_components_only(
             link.sock.close()
         assert (math.hypot(*b.vel) < 0.04) is taken, (sender, b.vel)
         assert bool(b.ap.nav_sources) is taken
+
+
+def test_a_body_velocity_is_the_sensor_point_s_less_omega_cross_r():
+    """A DVL 0.13 m below the CG of a vehicle pitching at 0.5 rad/s, still otherwise, sees
+    omega x r = 0.065 m/s forward: with its mount as the lever arm that is no motion at all;
+    taken as the CG's it would move the estimate."""
+    from autopilot.estimation.extnav import ExtNav, ExtNavParams
+    from autopilot.estimation.horizontal import HorizontalFilter, HorizontalParams
+    from autopilot.messages import VelocityAid
+
+    level = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    moved = {}
+    for lever in ((0.0, 0.0, 0.13), (0.0, 0.0, 0.0)):
+        ext = ExtNav(ExtNavParams(lever_frd_m=lever))
+        hor = HorizontalFilter(HorizontalParams(1.0), (47.0, 8.0))
+        for k in range(5):
+            ext.record(0.1 * k, hor, level, (0.0, 0.5, 0.0))
+        v = ext.take(VelocityAid(0.4, (0.5 * 0.13, 0.0, 0.0), True, 0.02, "DVL"), 0.4, hor,
+                     False)
+        assert v.accepted, v
+        moved[lever[2]] = hor.vel_ne_m_s[0]
+    assert abs(moved[0.13]) < 1e-12
+    assert moved[0.0] > 0.03
+
+
+def test_a_tilted_range_is_made_vertical_by_its_own_axis():
+    """A DVL pitched 30 deg on a level vehicle reports its range along its axis (DISTANCE_SENSOR
+    CUSTOM, the quaternion turning body x onto that axis): the floor is range x cos 30 below;
+    a quaternion that is not a unit one, or an axis near the horizontal, is refused."""
+    b = Bench()
+    s30, c30 = math.sin(math.radians(30)), math.cos(math.radians(30))
+    axis = (s30, 0.0, c30)  # nose-down mount: the axis tilted forward
+    w, x, y, z = 1.0 + axis[0], 0.0, -axis[2], axis[1]
+    n = math.sqrt(w * w + y * y + z * z)
+    quat = [w / n, x / n, y / n, z / n]
+
+    def rng(q, orientation=mavlink.MAV_SENSOR_ROTATION_CUSTOM, cm=200):
+        return b.send(mavlink.MAVLink_distance_sensor_message(
+            round(b.t * 1e3), 5, 5000, cm, mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND, 0,
+            orientation, 4, quaternion=q, signal_quality=90))
+
+    (v,) = rng(quat)
+    assert v.accepted, v
+    assert abs(b.ap.extnav.floor(b.t) - 2.0 * c30) < 1e-6
+    b.run(0.05)
+    (v,) = rng([0.5, 0.5, 0.5, 0.2])
+    assert not v.accepted and "unit" in v.reason
+    b.run(0.05)
+    (v,) = rng([1.0, 0.0, 0.0, 0.0])  # body x: forward, horizontal
+    assert not v.accepted and "deg from body down" in v.reason

@@ -37,7 +37,9 @@ POS_VAR_MAX = 1.0e4  # m^2
 
 @dataclass(frozen=True, slots=True)
 class ExtNavParams:
-    """EV_* of params/autopilot.yaml."""
+    """EV_* of params/autopilot.yaml, and where a body-frame velocity is measured: the DVL's
+    mount in body FRD (m from the CG: the vehicle's dvl_x_m, dvl_y_m, dvl_z_m), whose own
+    velocity is the CG's plus omega x r."""
 
     ctrl: int = POSITION | VELOCITY | RANGE
     delay_s: float = 0.0
@@ -50,12 +52,14 @@ class ExtNavParams:
     pos_gate: float = 5.0
     acc_nse: float = 0.1
     vel_nse: float = 0.05
+    lever_frd_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @classmethod
     def from_values(cls, v: Mapping[str, Any]) -> ExtNavParams:
         return cls(int(v["EV_CTRL"]), v["EV_DELAY_S"], v["EV_MAX_AGE_S"], v["EV_POS_MAX_AGE_S"],
                    v["EV_RATE_HZ"], v["EV_VEL_SIG_MAX"], v["EV_POS_SIG_MAX"],
-                   v["EV_VEL_GATE"], v["EV_POS_GATE"], v["EV_ACC_NSE"], v["EV_VEL_NSE"])
+                   v["EV_VEL_GATE"], v["EV_POS_GATE"], v["EV_ACC_NSE"], v["EV_VEL_NSE"],
+                   (v["dvl_x_m"], v["dvl_y_m"], v["dvl_z_m"]))
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,7 +109,9 @@ class ExtNav:
         self.p = p
         self.sources: dict[str, _Source] = {}
         # per tick: (t, pos n e, vel n e, body -> NED rows 0 and 1, r22, the corrections so
-        # far: pos n e, vel n e); a past estimate is its entry plus the corrections since
+        # far: pos n e, vel n e, then r20, r21 and the body rates p q r); a past estimate is
+        # its entry plus the corrections since: (t, pos, vel, rows 0 and 1, r22, r20, r21,
+        # p, q, r)
         self._hist: deque[tuple[float, ...]] = deque()
         self._corr = [0.0, 0.0, 0.0, 0.0]
         self._var = {VELOCITY: VEL_VAR_MAX, POSITION: POS_VAR_MAX}  # the estimate's, per axis
@@ -123,15 +129,16 @@ class ExtNav:
         """How long a source may go without an accepted aid before it is dropped (s)."""
         return DROP_AGES * max((self.age_s(k) for k in src.kinds), default=self.p.max_age_s)
 
-    def record(self, t_s: float, hor: HorizontalFilter, rot: tuple[float, ...]) -> None:
-        """Keep this tick's estimate (and attitude: rot, body -> NED row-major) for aids
-        measured in the past."""
+    def record(self, t_s: float, hor: HorizontalFilter, rot: tuple[float, ...],
+               rate_frd_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+        """Keep this tick's estimate (and attitude: rot, body -> NED row-major; the body
+        rates) for aids measured in the past."""
         h = self._hist
         keep_s = max(self.p.max_age_s, self.p.pos_max_age_s) + self.p.delay_s
         c = self._corr
         p, v = hor.pos_ne_m, hor.vel_ne_m_s
         h.append((t_s, p[0], p[1], v[0], v[1], rot[0], rot[1], rot[2], rot[3], rot[4], rot[5],
-                  rot[8], c[0], c[1], c[2], c[3]))
+                  rot[8], c[0], c[1], c[2], c[3], rot[6], rot[7], *rate_frd_rad_s))
         while h and h[0][0] < t_s - keep_s:
             h.popleft()
 
@@ -148,7 +155,7 @@ class ExtNav:
                 break
         c = self._corr
         return (e[0], e[1] + c[0] - e[12], e[2] + c[1] - e[13], e[3] + c[2] - e[14],
-                e[4] + c[3] - e[15], *e[5:12])
+                e[4] + c[3] - e[15], *e[5:12], *e[16:21])
 
     def _variance(self, kind: int, t_s: float, gps_s: float | None) -> float:
         """The estimate's variance per axis for a kind at t_s: grown since its last aid (or
@@ -210,6 +217,10 @@ class ExtNav:
             vx, vy, vz = aid.vel_m_s  # type: ignore[union-attr]
             if aid.body_frd:  # type: ignore[union-attr]
                 r00, r01, r02, r10, r11, r12 = past[5:11]
+                wp, wq, wr = past[14:17]
+                rx, ry, rz = p.lever_frd_m  # the sensor point's velocity less omega x r
+                vx, vy, vz = vx - (wq * rz - wr * ry), vy - (wr * rx - wp * rz), \
+                    vz - (wp * ry - wq * rx)
                 meas = (r00 * vx + r01 * vy + r02 * vz, r10 * vx + r11 * vy + r12 * vz)
             else:
                 meas = (vx, vy)
@@ -244,10 +255,12 @@ class ExtNav:
         if not 0.0 < aid.sigma_m < 10.0:
             return self.refuse(aid.source, f"sigma {aid.sigma_m:g} not in (0, 10)")
         src._last_kind_s[RANGE] = t
-        r22 = 1.0 if past is None else past[11]
-        if r22 < 0.5:
-            return self.refuse(aid.source, "tilted over 60 degrees: not the floor below")
-        self.floor_m, self.floor_s = aid.floor_range_m * r22, t
+        ax, ay, az = aid.axis_frd
+        down = az if past is None else past[12] * ax + past[13] * ay + past[11] * az
+        if down < 0.5:
+            return self.refuse(aid.source, "its axis over 60 degrees from down: not the floor "
+                                           "below")
+        self.floor_m, self.floor_s = aid.floor_range_m * down, t
         self._accepted(src, now_s)
         return Verdict(True)
 

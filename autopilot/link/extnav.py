@@ -9,8 +9,9 @@ last sensor frame's. Positions are north and east of the vehicle's home (LOCAL_P
 frame); GPS_INPUT's latitude and longitude are turned into it. Refused: a field that is not a
 number, a frame not named, a time beyond the last sensor frame by more than EV_FUTURE_S, an
 ODOMETRY of quality under EV_QUAL_MIN, a covariance below zero, a GPS_INPUT without a 3D fix,
-a range outside the sensor's own limits or not pointing down. Pure but for on_message, which
-hands the aids to an Autopilot.
+a range outside the sensor's own limits or not pointing down (PITCH_270, or CUSTOM with a unit
+quaternion turning body x onto an axis within 60 deg of body down, as a tilted DVL reports it).
+Pure but for on_message, which hands the aids to an Autopilot.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ MESSAGE_IDS = frozenset((mavlink.MAVLINK_MSG_ID_ODOMETRY,
                          mavlink.MAVLINK_MSG_ID_DISTANCE_SENSOR))
 BODY_FRD, LOCAL_NED = mavlink.MAV_FRAME_BODY_FRD, mavlink.MAV_FRAME_LOCAL_NED
 DOWN = mavlink.MAV_SENSOR_ROTATION_PITCH_270
+CUSTOM = mavlink.MAV_SENSOR_ROTATION_CUSTOM
 IGNORE_VEL_H = mavlink.GPS_INPUT_IGNORE_FLAG_VEL_HORIZ
 IGNORE_SPEED_ACC = mavlink.GPS_INPUT_IGNORE_FLAG_SPEED_ACCURACY
 IGNORE_HORIZ_ACC = mavlink.GPS_INPUT_IGNORE_FLAG_HORIZONTAL_ACCURACY
@@ -150,8 +152,20 @@ def _gps_input(m, src: str, t: float, home_deg: tuple[float, float] | None,
 
 
 def _range(m, src: str, t: float) -> RangeAid:
-    if m.orientation != DOWN:
-        raise Refused(f"orientation {m.orientation}: not pointing down (PITCH_270 {DOWN})")
+    axis = (0.0, 0.0, 1.0)
+    if m.orientation == CUSTOM:
+        w, x, y, z = m.quaternion
+        _finite(w, x, y, z)
+        if abs(w * w + x * x + y * y + z * z - 1.0) > 1e-3:
+            raise Refused("orientation CUSTOM: its quaternion is not a unit one")
+        axis = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y))
+        if axis[2] < 0.5:
+            off_deg = math.degrees(math.acos(max(-1.0, min(1.0, axis[2]))))
+            raise Refused(f"orientation CUSTOM: its axis is {off_deg:.0f} deg from body down "
+                          "(60 at most)")
+    elif m.orientation != DOWN:
+        raise Refused(f"orientation {m.orientation}: not pointing down (PITCH_270 {DOWN}, or "
+                      f"CUSTOM {CUSTOM} with a quaternion)")
     if not m.min_distance <= m.current_distance <= m.max_distance:
         raise Refused(f"{m.current_distance} cm outside its range {m.min_distance}-"
                       f"{m.max_distance} cm")
@@ -159,7 +173,7 @@ def _range(m, src: str, t: float) -> RangeAid:
         raise Refused("signal quality 1: invalid")
     cov = m.covariance  # cm^2, 255 unknown
     sigma = 0.01 * math.sqrt(cov) if cov not in (0, 255) else 0.01 * max(1, m.min_distance)
-    return RangeAid(t, m.current_distance * 0.01, max(sigma, 0.01), src)
+    return RangeAid(t, m.current_distance * 0.01, max(sigma, 0.01), src, axis)
 
 
 def on_message(ap: Autopilot, m) -> list[Verdict]:
