@@ -22,6 +22,7 @@ from pymavlink.dialects.v20 import development as mav
 
 from hauv import mission as msn
 from sim.truthlog import read
+from sitl.harness import last_row
 from tests.helpers.sitlproc import Sitl
 from tests.helpers.udpgcs import Gcs, upload
 
@@ -80,7 +81,8 @@ def _sitl(tmp: Path, **params: float) -> Sitl:
 def _fly(tmp: Path, clear_m: float) -> tuple[dict, Gcs]:
     """The mission on the uncharted slope with FLOOR_CLEAR_M clear_m: the truth log and the
     ground station (its STATUSTEXTs and MISSION_ITEM_REACHEDs), once the loiter after the leg
-    is done, or 150 s of sim time have passed since the dive (the leg stuck on the floor)."""
+    is done, or (without floor keeping) the truth log has the vehicle on the floor under water,
+    or 150 s of sim time have passed since the dive (the leg stuck on the floor)."""
     sitl = _sitl(tmp, FLOOR_CLEAR_M=clear_m, CRUISE_MIN_M=20.0, floor_slope_deg=0.0)
     try:
         gcs = Gcs(sitl.ports.gcs, keep=("MISSION_ITEM_REACHED", "STATUSTEXT"))
@@ -91,7 +93,13 @@ def _fly(tmp: Path, clear_m: float) -> tuple[dict, Gcs]:
         reached = gcs.all["MISSION_ITEM_REACHED"]
         gcs.wait(lambda: any(m.seq == 2 for m in reached), 300, "the dive")
         dived = gcs.t()
-        gcs.wait(lambda: any(m.seq == len(MISSION) - 1 for m in reached)
+
+        def on_the_floor() -> bool:
+            truth = next(sitl.log_dir.glob("*-truth.csv"), None)
+            row = None if clear_m > 0.0 or truth is None else last_row(truth)
+            return row is not None and row["up_m"] < -0.3 and row["clearance_m"] <= 0.02
+
+        gcs.wait(lambda: any(m.seq == len(MISSION) - 1 for m in reached) or on_the_floor()
                  or gcs.t() > dived + 150.0, 600, "the leg and the loiter, or 150 s")
     finally:
         sitl.close()
