@@ -13,7 +13,7 @@ import pytest
 from pymavlink.dialects.v20 import development as mav
 
 from sitl.harness import last_row
-from tests.helpers.sitlproc import Sitl
+from tests.helpers.sitlproc import Sitl, dive_mission
 from tests.helpers.udpgcs import Gcs
 
 pytestmark = [pytest.mark.sitl]
@@ -24,11 +24,7 @@ NAN = math.nan
 
 @pytest.fixture
 def sitl(tmp_path):
-    mission = tmp_path / "dive.yaml"
-    mission.write_text("mission:\n  - takeoff: {alt: 1.0}\n"
-                       "  - waypoint: {north: 2, east: 0, alt: -1.0}\n"
-                       "  - loiter: {seconds: 25}\n  - waypoint: {north: 2, east: 0, alt: 1.0}\n"
-                       "  - rtl: {}\n")
+    mission = dive_mission(tmp_path)
     s = Sitl(tmp_path / "logs", "--mission", str(mission), speedup=1.0)
     s.lines.expect(r"uploaded 5 items", 30)
     yield s

@@ -12,7 +12,6 @@ import lzma
 import os
 import re
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -21,7 +20,7 @@ import pytest
 from autopilot import paramtable
 from autopilot.link import metadata
 from sitl.launcher import free_tcp_port
-from tests.helpers.sitlproc import Child, Sitl, end
+from tests.helpers.sitlproc import Sitl, end, mavproxy
 
 pytestmark = [pytest.mark.sitl, pytest.mark.clients]
 FILES = metadata.build(paramtable.load()).files  # what the SITL serves: the same declarations
@@ -131,10 +130,7 @@ def test_mavproxy_fetches_parameters_at_once_and_gets_the_files(tmp_path):
     sitl = Sitl(tmp_path / "logs")
     mp = None
     try:
-        mp = Child([sys.executable, "-m", "MAVProxy.mavproxy",
-                    f"--master=udpin:127.0.0.1:{sitl.ports.gcs}", "--nowait",
-                    f"--state-basedir={tmp_path}"], cwd=tmp_path)
-        mp.expect(r"Detected vehicle 1:1", 30)
+        mp = mavproxy(sitl, tmp_path)
         t0 = time.monotonic()
         mp.expect(rf"Received {len(paramtable.load())} parameters", 30)
         fetch_s = time.monotonic() - t0

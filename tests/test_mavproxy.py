@@ -6,7 +6,6 @@ reason. And with --identity px4, by pymavlink's PX4 mode names (POSCTL, LOITER, 
 which MAVProxy 1.8.75 can send only with our module, and PX4's parameter names."""
 
 import importlib.util
-import sys
 import time
 
 import pytest
@@ -17,7 +16,7 @@ from autopilot import paramtable
 from autopilot.loop import load_values
 from hauv import mission as msn
 from hauv import missionfile as mf
-from tests.helpers.sitlproc import Child, Sitl
+from tests.helpers.sitlproc import Child, Sitl, mavproxy
 
 pytestmark = [pytest.mark.sitl, pytest.mark.clients, pytest.mark.skipif(
     importlib.util.find_spec("MAVProxy") is None,
@@ -50,10 +49,7 @@ def test_mavproxy_params_mission_modes_and_arming(tmp_path):
     sitl = Sitl(tmp_path / "logs", "--state-dir", str(tmp_path / "state"))
     mp = None
     try:
-        mp = Child([sys.executable, "-m", "MAVProxy.mavproxy",
-                    f"--master=udpin:127.0.0.1:{sitl.ports.gcs}", "--nowait",
-                    f"--state-basedir={tmp_path}"], cwd=tmp_path)
-        mp.expect(r"Detected vehicle 1:1", 30)
+        mp = mavproxy(sitl, tmp_path)
         n = len(paramtable.load())  # the autopilot's and the read-only CA_ROTOR_COUNT
         mp.expect(rf"Received {n} parameters", 30)
         mp.send("param set HGT_KP 1.25")
@@ -121,10 +117,7 @@ def test_mavproxy_with_the_px4_identity_uses_px4s_names(tmp_path):
     sitl = Sitl(tmp_path / "logs", "--identity", "px4", "--state-dir", str(tmp_path / "state"))
     mp = None
     try:
-        mp = Child([sys.executable, "-m", "MAVProxy.mavproxy",
-                    f"--master=udpin:127.0.0.1:{sitl.ports.gcs}", "--nowait",
-                    f"--state-basedir={tmp_path}"], cwd=tmp_path)
-        mp.expect(r"Detected vehicle 1:1", 30)
+        mp = mavproxy(sitl, tmp_path)
         mp.expect(r"Mode LOITER", 10)  # GUIDED at boot: PX4's Hold, AUTO.LOITER
         n = len(paramtable.load({"MAV_IDENTITY": 1}))  # ours, then PX4's names
         mp.expect(rf"Received {n} parameters", 30)

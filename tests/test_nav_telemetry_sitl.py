@@ -17,7 +17,7 @@ from pymavlink.dialects.v20 import development as mav
 from sitl.harness import last_row
 from sitl.launcher import free_udp_port
 from tests.helpers.gcsmain import gcs_main
-from tests.helpers.sitlproc import Sitl
+from tests.helpers.sitlproc import Sitl, dive_mission
 from tests.helpers.udpgcs import Gcs
 
 pytestmark = [pytest.mark.sitl]
@@ -27,11 +27,7 @@ NAN = math.nan
 
 @pytest.fixture
 def sitl(tmp_path):
-    mission = tmp_path / "dive.yaml"
-    mission.write_text("mission:\n  - takeoff: {alt: 1.0}\n"
-                       "  - waypoint: {north: 2, east: 0, alt: -1.0}\n"
-                       "  - loiter: {seconds: 25}\n  - waypoint: {north: 2, east: 0, alt: 1.0}\n"
-                       "  - rtl: {}\n")
+    mission = dive_mission(tmp_path)
     port = free_udp_port()
     s = Sitl(tmp_path / "logs", "--mission", str(mission), "--out", f"udp:127.0.0.1:{port}",
              speedup=1.0)

@@ -212,3 +212,27 @@ class Child:
                 self.send("")
                 self.proc.stdin.close()  # type: ignore[union-attr]
         end(self.proc, 10.0)
+
+
+def mavproxy(sitl: Sitl, state_dir: Path) -> Child:
+    """MAVProxy headless on the SITL's GCS port, its state in state_dir, once it has detected
+    the vehicle (the caller ends it)."""
+    mp = Child([sys.executable, "-m", "MAVProxy.mavproxy",
+                f"--master=udpin:127.0.0.1:{sitl.ports.gcs}", "--nowait",
+                f"--state-basedir={state_dir}"], cwd=state_dir)
+    try:
+        mp.expect(r"Detected vehicle 1:1", 30)
+    except BaseException:
+        mp.close()
+        raise
+    return mp
+
+
+def dive_mission(folder: Path) -> Path:
+    """A mission file in folder: take off, dive to 1 m 2 m north, 25 s there, surface, RTL."""
+    path = folder / "dive.yaml"
+    path.write_text("mission:\n  - takeoff: {alt: 1.0}\n"
+                    "  - waypoint: {north: 2, east: 0, alt: -1.0}\n"
+                    "  - loiter: {seconds: 25}\n  - waypoint: {north: 2, east: 0, alt: 1.0}\n"
+                    "  - rtl: {}\n")
+    return path
