@@ -58,6 +58,7 @@ from hauv import media
 from hauv.frames import euler_321, quat_from_euler, rotation
 
 StageTimer = Callable[[str, float], None]  # (stage, wall seconds spent in it this tick)
+ScheduleTrace = Callable[[int, str], None]  # (frame, group): a slow group ran in that frame
 AllocateStage = Callable[[Wrench, list[float], list[float]], Allocation]
 
 
@@ -91,6 +92,9 @@ class Autopilot:
         self.ground_truth = ground_truth  # fly on the sim's truth: for debugging only
         # told after each tick the wall s of "estimator", "allocation", "modes and control"
         self.stage_timer: StageTimer | None = None
+        # told (frame, group) each time a slow group runs (the autopilot's and the links')
+        self.trace: ScheduleTrace | None = None
+        self.frame = 0  # sensor frames ticked on since start (a resent frame counts once)
         self.geom = geometry(self.params.vehicle, self.v)  # the vehicle's rotors, motor order
         g = self.geom  # per-rotor constants as plain-float tuples, for the hot path
         self._w_air = tuple(r.omega_max_air_rad_s for r in g)
@@ -228,6 +232,7 @@ class Autopilot:
             return self._last_out  # the same frame again (a resend): answer as before
         dt = 1.0 / 400.0 if self._last_t is None else min(0.1, imu.time_s - self._last_t)
         self._last_t = imu.time_s
+        self.frame += 1
         self.last_imu = imu
         timer = self.stage_timer
         if timer is None:
