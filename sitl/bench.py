@@ -6,7 +6,9 @@ in one run, with the per-tick budget, a paced real-time run, the transitions' qu
      processes (sitl.simbench), no physics, no control.
   2. The full stack: hauv-sim and hauv-autopilot in lockstep at 400 Hz, the estimator, the
      whole cascade, the allocation and the default streams to a GCS socket, over a fixed
-     mission (takeoff, a dive, a breach, RTL): real-time factor and its ratio to (1).
+     mission (takeoff, a dive, a breach, RTL), and an air-only one: real-time factor, its
+     ratio to (1), and each process's user + system CPU microseconds a frame (from the first
+     telemetry, imports and boot done, to the sim's end).
   3. Per tick, in process (microseconds): physics, sensors, codec both ways, estimator, modes
      and control, allocation, telemetry.
   4. Paced (speedup 1) for --paced seconds: the mean frame rate and the fraction of late
@@ -20,34 +22,21 @@ in one run, with the per-tick budget, a paced real-time run, the transitions' qu
 Both lockstep processes are pinned to one CPU by default (--no-pin: the scheduler decides).
 --vehicle NAME|FILE: what (2)-(6) fly (default: the naviator); a mission it cannot complete is
 said so in its part, and (7)'s recorded corpus stays the naviator's.
+--against DIR: parts 1, 2, 3 and 7 of this checkout and of another (sitl.benchab), alternately.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 import platform
 import statistics
 import sys
 import tempfile
-import time
-from dataclasses import dataclass
 from pathlib import Path
 
-from sitl.launcher import Options, Sitl, free_udp_port
+from sitl import benchflights as bf
+from sitl.benchflights import BenchError, StackRun
 
-BENCH_MISSION = """mission:
-  - takeoff: {alt: 1.2}
-  - waypoint: {north: 4, east: 0, alt: 1.0}
-  - waypoint: {north: 4, east: 0, alt: -1.0}
-  - waypoint: {north: 4, east: 0, alt: 1.2}
-  - rtl: {}
-"""
-AIR_MISSION = """mission:
-  - takeoff: {alt: 3.0}
-  - waypoint: {north: 10, east: 0, alt: 3.0}
-  - rtl: {}
-"""  # the landing is back on the pad: 10 m north is over the water
 TARGETS = {"rtf": 15.0, "air_rtf": 15.0, "ratio": 0.5, "rate_err": 0.01, "late": 0.01,
            "cross_s": 1.5, "reversal_m": 0.2, "tilt_deg": 10.0, "cut_ratio": 3.0, "upload_s": 1.0}
 
@@ -63,51 +52,6 @@ def machine() -> str:
         crc = "pure-Python CRC"
     return (f"{cpu_name()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
             f"pymavlink {pymavlink.__version__}, {crc}")
-
-
-@dataclass(frozen=True)
-class Where:
-    """Where the runs go: the log folder, the CPU both processes are pinned to (None: the
-    scheduler's choice) and the vehicle they fly. Every run picks its own ports and sends to no
-    ground station but the bench's own."""
-
-    tmp: Path
-    cpu: int | None
-    vehicle: str | None = None  # what flies (vehicles.load: a name or a file; None: default)
-
-    def options(self, name: str, speedup: float = 0.0) -> Options:
-        return Options(self.tmp / name, name, speedup=speedup, sim_port=free_udp_port(),
-                       cpu=self.cpu, default_outs=False, vehicle=self.vehicle)
-
-    def vehicle_args(self) -> list[str]:
-        """--vehicle for hauv-sim and hauv-autopilot started here (none for the default)."""
-        return [] if self.vehicle is None else ["--vehicle", self.vehicle]
-
-
-def full_stack(w: Where, k: int, text: str = BENCH_MISSION, name: str = "stack"
-               ) -> tuple[float, float]:
-    """(real-time factor, frames per second) of one lockstep flight of a mission (YAML text;
-    BENCH_MISSION by default), from the upload to the sim's end."""
-    from sitl.flight import fly, ground_station
-    mission = w.tmp / f"{name}.yaml"
-    mission.write_text(text)
-    opt = w.options(f"{name}{k}")
-    gcs, port = ground_station()
-    opt.outs.append(f"udp:127.0.0.1:{port}")
-    opt.stop_on_disarm_s, opt.duration_s = 0.5, 600.0
-    with contextlib.closing(gcs), Sitl(opt) as sitl:
-        t0 = time.monotonic()
-        if not fly(sitl, str(mission), gcs, True, 300.0):
-            what = {"stack": "the mission with a dive and a breach", "air": "the air-only "
-                    "mission"}.get(name, f"the {name} mission")
-            raise BenchError(f"{what} did not complete on {Path(w.vehicle or 'naviator').name}"
-                             ": no real-time factor measured")
-        while not sitl.sim_done:
-            sitl.run_for(0.05)
-        wall = time.monotonic() - t0
-    from sim.truthlog import read
-    t = read(sitl.truth)["t_s"]
-    return (t[-1] - t[0]) / wall, (t[-1] - t[0]) * 400.0 / wall
 
 
 class Sink:
@@ -181,106 +125,6 @@ def per_tick(seconds: float, vehicle: str | None = None) -> dict[str, float]:
     return {k: v / frames * 1e6 for k, v in spent.items()}
 
 
-def paced(seconds: float, w: Where) -> tuple[float, float]:
-    """(mean frames per second, fraction of late frames) of a hover at speedup 1, from the
-    sim's own counters."""
-    import json
-    import subprocess
-    port = free_udp_port()
-    stats = w.tmp / "paced-stats.json"
-    ap = subprocess.Popen([sys.executable, "-m", "autopilot.cli", "--sim",
-                           f"udpin:127.0.0.1:{port}", "--height", "1.5", "--no-default-outs",
-                           *w.vehicle_args()],
-                          stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
-    try:
-        sim = subprocess.run([sys.executable, "-m", "sim.cli", "--autopilot",
-                              f"127.0.0.1:{port}", "--speedup", "1", "--duration",
-                              str(seconds), "--stats", str(stats), *w.vehicle_args()],
-                             capture_output=True, text=True, timeout=seconds * 3 + 60)
-    finally:
-        ap.terminate()
-        ap.wait(timeout=30)
-    if not stats.exists():
-        raise RuntimeError(f"hauv-sim wrote no counters: {sim.stderr[-300:]}")
-    c = json.loads(stats.read_text())
-    return c["frames"] / c["wall_s"], c["late_frames"] / max(1, c["frames"])
-
-
-def transitions(w: Where, cut: int) -> dict:
-    """The demo mission, cut on or off: whether it completed, and its crossing_figures."""
-    import missions
-    from sim.truthlog import read
-    from sitl.flight import fly, ground_station
-    opt = w.options(f"cut{cut}")
-    opt.params = str(w.tmp / f"cut{cut}.yaml")
-    # without the cut the dive bounces off the water: the crossing timeout only reports, so
-    # that the mission flies on and its crossings are measured as the cut's are
-    Path(opt.params).write_text(f"CUT_ENABLE: {cut}\n" + ("" if cut else "FS_CROSS_ACTION: 0\n"))
-    gcs, port = ground_station()
-    opt.outs.append(f"udp:127.0.0.1:{port}")
-    opt.stop_on_disarm_s, opt.duration_s, opt.seed = 0.5, 150.0, 3  # the demo takes ~70 s
-    with contextlib.closing(gcs), Sitl(opt) as sitl:
-        done = fly(sitl, str(missions.path("naviator")), gcs, True, 400.0)
-        while not sitl.sim_done:
-            sitl.run_for(0.05)
-    return {"done": bool(done), **crossing_figures(read(sitl.truth))}
-
-
-def crossing_figures(log: dict[str, list[float]]) -> dict:
-    """Of a truth log: per crossing (duration s, height reversal m, largest tilt deg), and the
-    first crossing's peaks (wetting rotor A, vertical accel m/s^2)."""
-    from sim.truthlog import crossing_peaks, crossings
-    spans = crossings(log)
-    t, up = log["t_s"], log["up_m"]
-    rows = []
-    for a, b in spans:
-        ks = [k for k, tk in enumerate(t) if a - 0.5 <= tk <= b + 0.5]
-        hs = [up[k] for k in ks]
-        going_down = hs[0] > hs[-1]
-        reversal = max((h - min(hs[:i + 1]) if going_down else max(hs[:i + 1]) - h)
-                       for i, h in enumerate(hs))
-        tilt = max(max(abs(log["roll_deg"][k]), abs(log["pitch_deg"][k])) for k in ks)
-        rows.append((b - a, reversal, tilt))
-    cur, _bus, acc = crossing_peaks(log, spans[:1])
-    return {"crossings": rows, "current_a": cur, "accel_m_s2": acc}
-
-
-def upload_100(w: Where, repeats: int) -> list[float]:
-    """Seconds to upload a 100-item mission (99 waypoints and an RTL) over loopback."""
-    from gcs.client import Vehicle
-    from hauv import mission as msn
-    opt = w.options("upload", speedup=1.0)
-    port = free_udp_port()
-    opt.outs.append(f"udp:127.0.0.1:{port}")
-    with Sitl(opt) as sitl:
-        v = Vehicle(f"udpin:127.0.0.1:{port}", 15.0)
-        try:
-            v.wait(lambda: "HEARTBEAT" in v.last, "the heartbeat",
-                   each=lambda: sitl.run_for(0.0))
-            lat, lon, alt = v.origin()
-            site = msn.Site(lat, lon, alt)
-            items = []
-            for k in range(99):
-                la, lo = msn.from_local(3.0 + 0.1 * k, 2.0, site)
-                items.append(msn.MissionItem(msn.NAV_WAYPOINT, lat_deg=la, lon_deg=lo,
-                                             alt_m=1.0 + 0.01 * k))
-            items.append(msn.MissionItem(msn.NAV_RETURN_TO_LAUNCH))
-            times = []
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                v.mission_upload(items)
-                times.append(time.perf_counter() - t0)
-            if len(v.mission_download()) != 100:
-                raise RuntimeError("the 100 items did not all arrive")
-            return times
-        finally:
-            v.close()
-
-
-class BenchError(RuntimeError):
-    """A part that could not measure on this vehicle (its flight did not complete)."""
-
-
 def check_vehicle(spec: str | None) -> tuple[str | None, int]:
     """--vehicle as the children get it (a shipped name, or a file's absolute path) and its
     rotors; ValueError in one line (the file's line and the reason) if it cannot be flown."""
@@ -298,6 +142,18 @@ def _verdict(ok: bool) -> str:
     return "meets" if ok else "MISSES"
 
 
+def cpu_line(runs: list[StackRun], label: str = "") -> str:
+    """The CPU a frame of each lockstep process, medians over runs, against the wall's."""
+    ap = [r.autopilot_cpu_us for r in runs if r.autopilot_cpu_us is not None]
+    sim = [r.sim_cpu_us for r in runs if r.sim_cpu_us is not None]
+    if not ap or not sim:
+        return f"   {label}CPU a frame: not readable here (no /proc)"
+    a, b = statistics.median(ap), statistics.median(sim)
+    wall = 1e6 / statistics.median(r.fps for r in runs)
+    return (f"   {label}CPU a frame: hauv-autopilot {a:.1f} us, hauv-sim {b:.1f} us, together "
+            f"{a + b:.1f} of the {wall:.1f} us of wall")
+
+
 def main(argv: list[str] | None = None) -> int:
     import argparse
     ap = argparse.ArgumentParser(prog="hauv-sitl bench", description=__doc__.splitlines()[0])
@@ -313,7 +169,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--vehicle", default=None, metavar="NAME|FILE",
                     help="what flies: a shipped vehicle (`hauv-sitl vehicle list`) or a vehicle "
                          "file (default: naviator); part 7's corpus is the naviator's")
+    ap.add_argument("--against", default=None, metavar="DIR",
+                    help="compare with another checkout of this project (e.g. a git worktree "
+                         "of main): parts 1, 2, 3 and 7 run alternately on both, each side in "
+                         "its own processes; medians and ratios this/DIR")
+    ap.add_argument("--json", default=None, metavar="FILE",
+                    help="with --against: also write every run, the medians and the ratios here")
     args = ap.parse_args(argv)
+    if args.against is not None:
+        from sitl.benchab import main as against
+        return against(args)
+    if args.json is not None:
+        print("hauv-sitl bench: --json needs --against DIR", file=sys.stderr)
+        return 2
     try:
         vehicle, n_rotors = check_vehicle(args.vehicle)
     except ValueError as exc:
@@ -339,10 +207,12 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="hauv-bench-") as d:
         tmp = Path(args.keep or d)
         tmp.mkdir(parents=True, exist_ok=True)
-        w = Where(tmp, cpu, vehicle)
+        w = bf.Where(tmp, cpu, vehicle)
         floor = rtf = None
         if "1" not in skip or "2" not in skip:
-            floors, stacks, airs = [], [], []
+            floors: list[float] = []
+            stacks: list[StackRun] = []
+            airs: list[StackRun] = []
             no_stack = no_air = ""
             for k in range(args.repeats):  # side by side: floor, stacks, floor, stacks...
                 if "1" not in skip:
@@ -350,12 +220,12 @@ def main(argv: list[str] | None = None) -> int:
                 if "2" not in skip:
                     if not no_stack:
                         try:
-                            stacks.append(full_stack(w, k))
+                            stacks.append(bf.full_stack(w, k))
                         except BenchError as exc:
                             no_stack = str(exc)
                     if not no_air:
                         try:
-                            airs.append(full_stack(w, k, AIR_MISSION, "air"))
+                            airs.append(bf.full_stack(w, k, bf.AIR_MISSION, "air"))
                         except BenchError as exc:
                             no_air = str(exc)
             if floors:
@@ -365,10 +235,11 @@ def main(argv: list[str] | None = None) -> int:
             if no_stack:
                 print(f"2. full stack: {no_stack}")
             elif stacks:
-                rtf = statistics.median(x[0] for x in stacks)
-                fps = statistics.median(x[1] for x in stacks)
+                rtf = statistics.median(x.rtf for x in stacks)
+                fps = statistics.median(x.fps for x in stacks)
                 print(f"2. full stack, lockstep at 400 Hz: {fps:8.0f} frames/s = {rtf:.1f}x "
-                      f"real time   runs: " + " ".join(f"{x[0]:.1f}x" for x in stacks))
+                      f"real time   runs: " + " ".join(f"{x.rtf:.1f}x" for x in stacks))
+                print(cpu_line(stacks))
                 print(f"   target >= {T['rtf']:.0f}x: {_verdict(rtf >= T['rtf'])}")
                 if floor:
                     print(f"   ratio to the floor: {fps / floor:.2f} (target >= "
@@ -376,10 +247,12 @@ def main(argv: list[str] | None = None) -> int:
             if no_air:
                 print(f"   air only: {no_air}")
             elif airs:
-                air = statistics.median(x[0] for x in airs)
+                air = statistics.median(x.rtf for x in airs)
                 print(f"   air only (takeoff to 3 m, 10 m north, home to land): {air:.1f}x real "
-                      "time   runs: " + " ".join(f"{x[0]:.1f}x" for x in airs)
+                      f"time, {statistics.median(x.fps for x in airs):.0f} frames/s   runs: "
+                      + " ".join(f"{x.rtf:.1f}x" for x in airs)
                       + f"   (target >= {T['air_rtf']:.0f}x: {_verdict(air >= T['air_rtf'])})")
+                print(cpu_line(airs, "air only, "))
             print(flush=True)
         if "3" not in skip:
             per = per_tick(args.tick_seconds, vehicle)
@@ -392,14 +265,14 @@ def main(argv: list[str] | None = None) -> int:
                   f"{1e6 / (15 * 400):.0f} us a frame for both processes and the link)\n",
                   flush=True)
         if "4" not in skip:
-            rate, late = paced(args.paced, w)
+            rate, late = bf.paced(args.paced, w)
             print(f"4. paced at speedup 1 for {args.paced:g} s: {rate:.1f} frames/s "
                   f"({abs(rate / 400 - 1) * 100:.2f}% from 400), late frames {late * 100:.2f}%")
             print(f"   targets within 1% and under 1% late: "
                   f"{_verdict(abs(rate / 400 - 1) <= T['rate_err'] and late < T['late'])}\n",
                   flush=True)
         if "5" not in skip:
-            on, off = transitions(w, 1), transitions(w, 0)
+            on, off = bf.transitions(w, 1), bf.transitions(w, 0)
             print("5. the demo mission's crossings (seed 3):")
             for name, r in (("cut", on), ("no cut", off)):
                 print(f"   {name:<7} " + "; ".join(
@@ -421,7 +294,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{T['cut_ratio']:.0f} {_verdict(min(rc, ra) >= T['cut_ratio'])}\n",
                   flush=True)
         if "6" not in skip:
-            times = upload_100(w, args.repeats)
+            times = bf.upload_100(w, args.repeats)
             med = statistics.median(times)
             print(f"6. 100-item mission upload on loopback: {med * 1000:.0f} ms   runs: "
                   + " ".join(f"{x * 1000:.0f}" for x in times)

@@ -3,7 +3,8 @@ matching loopback ports, each writing its own log, plus a tlog of the ground-sta
 
 Ports for instance N are hauv.ports' plan (as PX4 and ArduPilot SITL number them). The tlog
 recorder is one more output on a free port. Children are ended by PID: SIGTERM, then SIGKILL
-after a grace period.
+after a grace period. Each child's CPU time is read from /proc while it runs and just before
+it is reaped (Sitl.cpu_s).
 """
 
 from __future__ import annotations
@@ -120,6 +121,7 @@ class Sitl:
         self.recorder: TlogRecorder | None = None
         self.autopilot: subprocess.Popen | None = None
         self.sim: subprocess.Popen | None = None
+        self._cpu_s: dict[str, float] = {}  # each child's last CPU reading
 
     def __enter__(self) -> Sitl:
         try:
@@ -195,10 +197,25 @@ class Sitl:
         raise LaunchError(f"hauv-autopilot did not start within {READY_TIMEOUT_S:.0f} s; "
                           f"see {self.ap_log}")
 
+    def cpu_s(self) -> dict[str, float]:
+        """User + system CPU seconds so far of each child, "autopilot" and "sim", all its threads:
+        read now while it is not reaped, else as last read (just before this Sitl reaped it);
+        a child never read (not Linux, never started) is absent."""
+        self._note_cpu()
+        return dict(self._cpu_s)
+
+    def _note_cpu(self) -> None:
+        for name, p in (("autopilot", self.autopilot), ("sim", self.sim)):
+            if p is not None and p.returncode is None:  # not reaped: its pid is still its own
+                s = proc_cpu_s(p.pid)
+                if s is not None:
+                    self._cpu_s[name] = s
+
     def check(self) -> None:
         """LaunchError if a child has died; the sim ending by itself (duration, disarm) is not
         a death when it exited 0."""
         assert self.autopilot is not None and self.sim is not None
+        self._note_cpu()  # before a poll reaps one
         if self.autopilot.poll() is not None:
             raise LaunchError(f"hauv-autopilot ended (exit {self.autopilot.returncode}): "
                               f"{last_line(self.ap_log.read_text())}; see {self.ap_log}")
@@ -208,6 +225,7 @@ class Sitl:
 
     @property
     def sim_done(self) -> bool:
+        self._note_cpu()
         return self.sim is not None and self.sim.poll() == 0
 
     def run_for(self, seconds: float) -> None:
@@ -218,6 +236,7 @@ class Sitl:
     def stop(self) -> None:
         """End the children by PID (SIGTERM, then SIGKILL after GRACE_S) and close the tlog."""
         children = [p for p in (self.sim, self.autopilot) if p is not None]
+        self._note_cpu()
         for p in children:
             if p.poll() is None:
                 os.kill(p.pid, signal.SIGTERM)
@@ -231,6 +250,23 @@ class Sitl:
             self.recorder.poll(0.0)  # what the autopilot sent before it ended: its last words
             self.recorder.close()
             self.recorder = None
+
+
+def proc_cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of process pid so far, all its threads (Linux /proc/PID/stat;
+    an ended child not yet reaped: its totals); None where it cannot be read."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as f:
+            return stat_cpu_s(f.read(), os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def stat_cpu_s(line: str, ticks_per_s: int) -> float:
+    """utime + stime of a /proc/PID/stat line, in seconds: fields 14 and 15, counted after the
+    command name's last ')' (the name, field 2, may hold spaces and parentheses)."""
+    fields = line.rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / ticks_per_s
 
 
 def last_line(text: str) -> str:

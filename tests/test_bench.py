@@ -12,7 +12,8 @@ import sys
 import pytest
 
 from sim.truthlog import read
-from sitl.bench import STAGES, crossing_figures
+from sitl.bench import STAGES
+from sitl.benchflights import crossing_figures
 
 pytestmark = pytest.mark.sitl
 
