@@ -24,7 +24,7 @@ import math
 import selectors
 import socket
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -44,6 +44,7 @@ ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 PLAUSIBLE = (2000.0,) * 3 + (100.0,) * 3 + (100.0,) * 3
 BATCH = 64  # datagrams read from one socket before the others get a turn ...
 ROUND_S = 0.005  # ... or this much of its handlers' time (s), whichever comes first
+IDLE_S = 0.02  # serve() calls idle() this often (wall s): the failsafe watch, the heartbeat
 CONTROLS_LEN = 16  # HIL_ACTUATOR_CONTROLS' controls field
 TRUTH_ID = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
 
@@ -57,43 +58,60 @@ class Transport(Protocol):
 
 
 def serve(socks: list[tuple[socket.socket, Callable[[bytes, tuple], None]]],
-          should_stop: Callable[[], bool], idle: Callable[[], None] | None = None) -> None:
+          should_stop: Callable[[], bool], idle: Callable[[], None] | None = None,
+          one_each: Collection[socket.socket] = ()) -> None:
     """Read datagrams from every socket as they come and hand each to its handler, and call
-    idle() after each batch and at least every 0.05 s; a socket error other than a refused
-    port (ICMP) ends the loop. At most BATCH datagrams, or ROUND_S of their handling, from one
-    socket per round: a flood on one (the GCS port) cannot starve another (the sim's frames)
-    or the heartbeat."""
+    idle() every IDLE_S of wall time (first at the start); a socket error other than a refused
+    port (ICMP) ends the loop. A socket in one_each gives one datagram per select (the sim's:
+    lockstep keeps one frame in flight, so a second read would only find none; a backlog is
+    still read, one per round); the others at most BATCH datagrams, or ROUND_S of their
+    handling, per round: a flood on one (the GCS port) cannot starve another (the sim's
+    frames) or the heartbeat."""
     sel = selectors.DefaultSelector()
     for sock, handler in socks:
         sock.setblocking(False)
-        sel.register(sock, selectors.EVENT_READ, handler)
+        sel.register(sock, selectors.EVENT_READ, (handler, sock in one_each))
+    clock = time.perf_counter
+    next_idle = clock()
     try:
         while not should_stop():
-            for key, _ in sel.select(0.05):
-                sock = key.fileobj
-                until = time.perf_counter() + ROUND_S
-                for _ in range(BATCH):  # lockstep keeps one in flight, a GCS may burst
+            now = clock()
+            if now >= next_idle:
+                next_idle = now + IDLE_S
+                if idle is not None:
                     try:
-                        data, addr = sock.recvfrom(65535)  # type: ignore[union-attr]
-                    except (BlockingIOError, InterruptedError):
-                        break
-                    except OSError as exc:
-                        if exc.errno == errno.ECONNREFUSED:
-                            break
-                        raise
-                    try:
-                        key.data(data, addr)
-                    except Exception as exc:  # noqa: BLE001 - one bad datagram never ends it
+                        idle()
+                    except Exception as exc:  # noqa: BLE001 - as for a datagram's handler
                         _report(exc)
-                    if time.perf_counter() >= until:
+            for key, _ in sel.select(max(0.0, next_idle - now)):
+                sock = key.fileobj
+                handler, single = key.data
+                if single:
+                    _read(sock, handler)  # type: ignore[arg-type]
+                    continue
+                until = clock() + ROUND_S
+                for _ in range(BATCH):  # a GCS may burst
+                    if not _read(sock, handler) or clock() >= until:  # type: ignore[arg-type]
                         break
-            if idle is not None:
-                try:
-                    idle()
-                except Exception as exc:  # noqa: BLE001 - as for a datagram's handler
-                    _report(exc)
     finally:
         sel.close()
+
+
+def _read(sock: socket.socket, handler: Callable[[bytes, tuple], None]) -> bool:
+    """One datagram from sock to its handler; False if there was none."""
+    try:
+        data, addr = sock.recvfrom(65535)
+    except (BlockingIOError, InterruptedError):
+        return False
+    except OSError as exc:
+        if exc.errno == errno.ECONNREFUSED:
+            return False
+        raise
+    try:
+        handler(data, addr)
+    except Exception as exc:  # noqa: BLE001 - one bad datagram never ends it
+        _report(exc)
+    return True
 
 
 _reported: set[str] = set()
@@ -186,13 +204,13 @@ class SimLink:
     def run(self, others: list[tuple[socket.socket, Callable[[bytes, tuple], None]]] = (),
             idle: Callable[[], None] | None = None) -> SimLinkStats:
         """Serve until stop(): this link's socket (a UDP one, not a transport) and any others
-        (socket, handler), one datagram at a time as they come; idle() at least every 0.1 s."""
+        (socket, handler), one datagram at a time as they come; idle() every IDLE_S."""
         def _idle() -> None:
             self.watch()
             if idle is not None:
                 idle()
         serve([(self.sock, self.handle), *others],  # type: ignore[list-item]
-              lambda: self._stop, _idle)
+              lambda: self._stop, _idle, one_each=(self.sock,))  # type: ignore[arg-type]
         return self.stats
 
     def watch(self, now: float | None = None) -> None:
