@@ -41,11 +41,13 @@ from hauv.hil import ESC_ARRAY_ID, esc_layout
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 # beyond any IMU's full scale (200 g, 100 rad/s, 100 gauss), each axis: not a reading. The
 # sim's IMU does not saturate; a rigid touchdown peaks near 60 g.
-PLAUSIBLE = (2000.0,) * 3 + (100.0,) * 3 + (100.0,) * 3
+ACCEL_MAX, GYRO_MAX, MAG_MAX = 2000.0, 100.0, 100.0  # m/s^2, rad/s, gauss
+PLAUSIBLE = (ACCEL_MAX,) * 3 + (GYRO_MAX,) * 3 + (MAG_MAX,) * 3
 BATCH = 64  # datagrams read from one socket before the others get a turn ...
 ROUND_S = 0.005  # ... or this much of its handlers' time (s), whichever comes first
 IDLE_S = 0.02  # serve() calls idle() this often (wall s): the failsafe watch, the heartbeat
 CONTROLS_LEN = 16  # HIL_ACTUATOR_CONTROLS' controls field
+ZEROS = (0.0,) * CONTROLS_LEN  # its controls past the vehicle's rotors
 TRUTH_ID = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
 
 
@@ -130,12 +132,13 @@ def _report(exc: Exception) -> None:
 
 
 def _reading(m) -> bool:
-    """A HIL_SENSOR whose IMU axes are within PLAUSIBLE and whose pressure is finite."""
-    for x, bound in zip((m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.xmag, m.ymag,
-                         m.zmag), PLAUSIBLE, strict=True):
-        if not -bound <= x <= bound:  # NaN too
-            return False
-    return math.isfinite(m.abs_pressure)
+    """A HIL_SENSOR whose IMU axes are within PLAUSIBLE and whose pressure is finite (a NaN
+    is within no bound)."""
+    a, g, b = ACCEL_MAX, GYRO_MAX, MAG_MAX
+    return (-a <= m.xacc <= a and -a <= m.yacc <= a and -a <= m.zacc <= a
+            and -g <= m.xgyro <= g and -g <= m.ygyro <= g and -g <= m.zgyro <= g
+            and -b <= m.xmag <= b and -b <= m.ymag <= b and -b <= m.zmag <= b
+            and math.isfinite(m.abs_pressure))
 
 
 def parse_udpin(url: str, any_port: bool = False) -> tuple[str, int]:
@@ -333,7 +336,8 @@ class SimLink:
         t0 = 0.0 if timer is None else time.perf_counter()
         r = self._reply
         r.time_usec = m.time_usec
-        r.controls = [*out.commands, *([0.0] * (CONTROLS_LEN - len(out.commands)))]
+        cmds = out.commands
+        r.controls = tuple(cmds) + ZEROS[len(cmds):]
         r.mode = ARMED if out.armed else 0
         data = r.pack(self.mav)
         if timer is not None:
