@@ -37,10 +37,11 @@ if TYPE_CHECKING:
 
 
 def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = None,
-            vehicle: str | None = None) -> str:
-    """What the truth log says of a flight; with wall_s, also its real-time factor. world,
-    vehicle: the --world and --vehicle it was flown with (the pad's reach: a wave over the
-    deck is no crossing). Crossings as
+            vehicle: str | None = None, floor_x: float | None = None) -> str:
+    """What the truth log says of a flight; with wall_s, also its real-time factor (and with
+    floor_x, the machine's bare MAVLink floor as a real-time factor, and the fraction of it the
+    flight ran at). world, vehicle: the --world and --vehicle it was flown with (the pad's
+    reach: a wave over the deck is no crossing). Crossings as
     a sweep's runs.csv counts them (sitl.truthtrack: a wave's touch merged into its crossing)."""
     from sim.model import load_config
     from sim.truthlog import pad_reach_m, read
@@ -68,8 +69,26 @@ def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = No
     if wall_s:
         lines.append(f"speed: {t[-1]:.1f} s of sim time in {wall_s:.1f} s of wall time, "
                      f"{t[-1] / wall_s:.1f}x real time (both processes started, booted, "
-                     "flown and ended)")
+                     "flown and ended)"
+                     + (f"; the machine's bare MAVLink floor {floor_x:.1f}x: "
+                        f"{t[-1] / wall_s / floor_x:.2f} of it" if floor_x else ""))
     return "\n".join(lines)
+
+
+FLOOR_ROUND_TRIPS = 6000  # about a second of the bare ping-pong
+
+
+def machine_floor_x() -> float | None:
+    """The machine's bare pymavlink floor now (sitl.simbench's HIL ping-pong between two fresh
+    processes, about a second, unpinned as the demo's processes are) as a real-time factor at
+    400 Hz; None if it could not be measured."""
+    import subprocess
+
+    from sitl.simbench import echo_floor
+    try:
+        return echo_floor(FLOOR_ROUND_TRIPS, None) / 400.0
+    except (RuntimeError, OSError, ValueError, IndexError, subprocess.SubprocessError):
+        return None
 
 
 SEED_MAX = 2 ** 32 - 1  # hauv-sim's: numpy's generators take no negative seed
@@ -204,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
                 done = fly(sitl, args.mission, gcs, auto, args.timeout)
                 if auto:
                     return report(sitl, done, args.mission, plot=args.demo,
-                                  wall_s=time.monotonic() - started)
+                                  wall_s=time.monotonic() - started, floor=args.demo)
             while not sitl.sim_done:
                 sitl.run_for(0.2)
                 sitl.check()
@@ -363,11 +382,14 @@ def banner(sitl: Sitl, speedup: float) -> str:
                if sitl.opt.signing_key else ""))
 
 
-def report(sitl: Sitl, done: Outcome, mission: str, plot: bool, wall_s: float) -> int:
+def report(sitl: Sitl, done: Outcome, mission: str, plot: bool, wall_s: float,
+           floor: bool = False) -> int:
     """The summary (and the demo's plot) and the paths; 0 only if the mission completed.
-    wall_s: from the start of both processes to the end of the flight."""
+    wall_s: from the start of both processes to the end of the flight; floor: also measure the
+    machine's bare MAVLink floor (once both have ended) and say the flight's share of it."""
     sitl.stop()  # the truth log is complete once the sim has ended
-    print(summary(sitl.truth, wall_s, sitl.opt.world, sitl.opt.vehicle))
+    floor_x = machine_floor_x() if floor else None
+    print(summary(sitl.truth, wall_s, sitl.opt.world, sitl.opt.vehicle, floor_x))
     print(f"mission: {done.progress} items, " + ("completed, landed and disarmed" if done
                                                  else "NOT completed")
           + (f" ({done.why})" if done.why else ""))

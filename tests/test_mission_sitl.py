@@ -78,6 +78,13 @@ def test_hauv_sitl_demo_flies_the_mission_and_writes_its_logs(demo):
                       r"real time", r.stdout, re.M)
     assert speed and abs(float(speed.group(1)) / float(speed.group(2))
                          - float(speed.group(3))) < 0.1, r.stdout
+    # and the machine's bare MAVLink floor, measured after the flight, with the flight's share
+    floor = re.search(r"^speed: .*, ([\d.]+)x real time \(both processes started, booted, flown "
+                      r"and ended\); the machine's bare MAVLink floor ([\d.]+)x: ([\d.]+) of it$",
+                      r.stdout, re.M)
+    assert floor and float(floor.group(2)) > 1.0, r.stdout
+    assert abs(float(floor.group(1)) / float(floor.group(2)) - float(floor.group(3))) < 0.02, \
+        r.stdout
     tlog = next(out.glob("*.tlog"))
     log = mavutil.mavlink_connection(str(tlog), dialect="development")
     types, uplink = set(), set()
