@@ -13,6 +13,7 @@ import pytest
 
 from sim.truthlog import read
 from sitl.bench import STAGES
+from sitl.benchab import parse
 from sitl.benchflights import crossing_figures
 
 pytestmark = pytest.mark.sitl
@@ -31,6 +32,14 @@ def test_a_short_bench_run_measures_every_part(tmp_path):
     air = re.search(r"^   air only \(takeoff to 3 m, 10 m north, home to land\): ([\d.]+)x", out,
                     re.M)
     assert air and float(air.group(1)) > 0.5, out
+    for cpu in re.finditer(r"^   (air only, )?CPU a frame: hauv-autopilot ([\d.]+) us, hauv-sim "
+                           r"([\d.]+) us", out, re.M):
+        assert all(1.0 < float(x) < 1e5 for x in cpu.groups()[1:]), out
+    got, notes = parse(out)  # what `--against` reads of it: every number of parts 1, 2, 3, 7
+    assert notes == [] and {"floor", "stack fps", "stack autopilot cpu us", "stack sim cpu us",
+                            "air fps", "air autopilot cpu us", "air sim cpu us", "tick total",
+                            "alloc median us", "alloc p99 us"} <= set(got), got
+    assert {k[5:] for k in got if k.startswith("tick ")} == {*STAGES, "total"}, got
     for stage in STAGES:  # every stage timed, none left at zero
         m = re.search(rf"^   {re.escape(stage)} +([\d.]+)$", out, re.M)
         assert m and float(m.group(1)) > 0.0, (stage, out)
