@@ -273,8 +273,12 @@ def table(this: Side, other: Side, a: dict[str, float], b: dict[str, float]) -> 
     return lines
 
 
-def summary(a: dict[str, float], b: dict[str, float]) -> list[str]:
-    """The ratios a user comparing a change looks at first."""
+NOISY = 1.25  # the floor's largest run over its smallest: the machine was busy
+
+
+def summary(a: dict[str, float], b: dict[str, float], floors: list[float]) -> list[str]:
+    """The ratios a user comparing a change looks at first; floors: every floor run of the
+    session (the same code on both sides: how much the machine itself moved)."""
     def r(key: str, label: str) -> str:
         return f"{label} {a[key] / b[key]:.3f}" if key in a and b.get(key) else ""
 
@@ -293,6 +297,10 @@ def summary(a: dict[str, float], b: dict[str, float]) -> list[str]:
     if floor := r("floor", "floor"):
         out.append(f"  {floor} (the same pymavlink code on both sides: how far the machine moved "
                    "between their runs)")
+    if len(floors) > 1 and max(floors) > NOISY * min(floors):
+        out.append(f"  the machine was busy: the floor ran {min(floors):.0f} to {max(floors):.0f} "
+                   f"round trips/s across the runs ({max(floors) / min(floors):.2f}x); ratios "
+                   "inside that spread say little (more --repeats, a quieter machine)")
     return out
 
 
@@ -364,7 +372,7 @@ def compare(args: argparse.Namespace) -> int:
     if "2" in parts and "stack autopilot cpu us" in a and "stack autopilot cpu us" not in b:
         print("DIR: its bench does not report the CPU a frame (-)")
     print()
-    print(*summary(a, b), sep="\n")
+    print(*summary(a, b, floors), sep="\n")
     if args.json:
         doc = {"machine": this.machine, "order": [s.name for s in order], "parts": parts,
                "session_floor": floor,

@@ -131,3 +131,20 @@ def test_json_alone_is_refused():
     r = _bench("--json", "x.json", timeout_s=60)
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr == "hauv-sitl bench: --json needs --against DIR\n"
+
+
+def test_the_summary_gives_the_ratios_and_says_when_the_machine_moved_too_much():
+    from sitl.benchab import summary
+    a = {"stack fps": 6000.0, "air fps": 6600.0, "tick total": 120.0, "floor": 9000.0,
+         "stack ratio": 0.6, "stack autopilot cpu us": 50.0}
+    b = {"stack fps": 5000.0, "air fps": 6000.0, "tick total": 150.0, "floor": 9100.0,
+         "stack ratio": 0.5}
+    quiet = summary(a, b, [9000.0, 9100.0, 8900.0])
+    assert quiet[1:] == ["  frames/s: full stack (the dive) 1.200, air only 1.100",
+                         "  us: per tick 0.800",  # DIR has no CPU a frame: no ratio of it
+                         "  share of the session's floor (the dive): this 0.600, DIR 0.500",
+                         "  floor 0.989 (the same pymavlink code on both sides: how far the "
+                         "machine moved between their runs)"]
+    busy = summary(a, b, [9000.0, 6000.0])
+    assert busy[:-1] == quiet and busy[-1].startswith(
+        "  the machine was busy: the floor ran 6000 to 9000 round trips/s across the runs (1.50x)")
