@@ -44,7 +44,8 @@ def test_rotor_loads_fast_paths_equal_the_band_formula():
 
 def test_streams_due_at_once_give_what_each_streams_own_time_gives(monkeypatch):
     """Streams.due skips a tick that no stream is due in: the streams built at each tick are
-    the ones a check of each stream's own due time finds, through interval changes."""
+    the ones a check of each stream's own due time finds (a twin whose skip is defeated),
+    through interval changes."""
     ap = Autopilot(load_values())
     run(Simulator(load_config(), seed=2), ap, 1.0)
     built: list[int] = []
@@ -57,20 +58,23 @@ def test_streams_due_at_once_give_what_each_streams_own_time_gives(monkeypatch):
 
     for mid, (hz, _) in list(telemetry.STREAMS.items()):
         monkeypatch.setitem(telemetry.STREAMS, mid, (hz, spy(mid)))
-    streams = telemetry.Streams()
-    due = dict.fromkeys(telemetry.STREAMS, 0.0)
+    streams, every = telemetry.Streams(), telemetry.Streams()
     rng = random.Random(3)
     for k in range(4000):
         now = k * 0.0025
         if rng.random() < 0.003:
-            mid = rng.choice(list(due))
-            streams.set_interval(mid, rng.choice([-1, 0, 1e5, 2.5e3]))
-            due[mid] = 0.0
+            mid = rng.choice(list(telemetry.STREAMS))
+            interval = rng.choice([-1, 0, 1e5, 2.5e3])
+            for s in (streams, every):
+                s.set_interval(mid, interval)
         if rng.random() < 0.001:
-            streams.set_all(rng.choice([0.0, 20.0]), rng.random() < 0.8)
-        want = [mid for mid in due if now >= due[mid]]
-        for mid in want:
-            due[mid] = now + streams.interval_s[mid]
+            rate, on = rng.choice([0.0, 20.0]), rng.random() < 0.8
+            for s in (streams, every):
+                s.set_all(rate, on)
+        built.clear()
+        every.next_due_s = -math.inf  # checks each stream's time at every tick
+        every.due(ap, now)
+        want = list(built)
         built.clear()
         streams.due(ap, now)
         assert built == want, (k, built, want)

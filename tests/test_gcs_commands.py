@@ -187,7 +187,8 @@ def test_set_home_moves_only_where_rtl_lands(flying):
     sim, lk = send.sim, send.link
     c, site = ap.commander, ap.commander.site
     assert c.home_ne_m == (0.0, 0.0)
-    lk.after_tick(None)  # every stream sent once: the next HOME_POSITION is due in 5 s
+    assert ap.frame % 2 == 0  # a telemetry frame: the link's after_tick runs in it
+    lk.after_tick(None)  # the streams start: HOME_POSITION's time is later (its phase)
     replies(send.gcs)
     lat, lon = latlon(site, 3.0, 0.0)
     got = send(g.command_int_encode(1, 1, mav.MAV_FRAME_GLOBAL_INT, mav.MAV_CMD_DO_SET_HOME,

@@ -148,15 +148,17 @@ def test_both_links_run_on_transports_and_time_their_stages(monkeypatch):
         monkeypatch.setattr(module, "time", types.SimpleNamespace(
             monotonic=module.time.monotonic, perf_counter=no_clock))
     sl.handle(frame(1), sim)
+    sl.handle(frame(2), sim)  # the telemetry's frame: the second, an even one
     monkeypatch.undo()
-    assert len(sim_out.sent) == 1 and gcs_out.sent
+    assert len(sim_out.sent) == 2 and gcs_out.sent
     spent: dict[str, list[float]] = {}
     sl.stage_timer = lk.stage_timer = lambda stage, s: spent.setdefault(stage, []).append(s)
-    for k in range(2, 12):
+    for k in range(3, 13):
         sl.handle(frame(k), sim)
     assert sorted(spent) == ["autopilot decode", "autopilot encode", "telemetry"]
-    assert all(len(v) == 10 and all(0.0 <= s < 1.0 for s in v) for v in spent.values())
-    assert [to for _, to in sim_out.sent] == [sim] * 11
+    assert all(len(v) == (5 if stage == "telemetry" else 10) and all(0.0 <= s < 1.0 for s in v)
+               for stage, v in spent.items())  # telemetry on every other frame
+    assert [to for _, to in sim_out.sent] == [sim] * 12
     reply = mav.MAVLink(None, 255, 1).parse_buffer(sim_out.sent[-1][0])[0]
-    assert reply.get_type() == "HIL_ACTUATOR_CONTROLS" and reply.time_usec == 11 * 2500
+    assert reply.get_type() == "HIL_ACTUATOR_CONTROLS" and reply.time_usec == 12 * 2500
     assert {to for _, to in gcs_out.sent} == {("127.0.0.1", 9)}

@@ -265,6 +265,7 @@ def test_the_source_in_use_shows_in_navsrc_as_it_changes_and_its_stream_is_setta
     b = Bench(DR_MAX_S=60.0)
     b.dive()
     b.sent.clear()
+    b.run(1.0)  # dead reckoning: a 1 Hz status of it before the aid, whatever the phase
     b.run(2.0, b.dvl)
     b.run(2.0)
 

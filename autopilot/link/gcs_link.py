@@ -13,7 +13,12 @@ navigation (ODOMETRY, VISION_*, GPS_INPUT, DISTANCE_SENSOR) from a component of 
 answered as PX4 answers it: tc1 the vehicle's time in ns (the sim clock; before the first
 frame, the time since the link started), ts1 echoed; one with tc1 set answers someone else's.
 The heartbeat runs on the wall clock (ground stations time out on it); the streams run on the
-sim clock, so in lockstep they come as fast as the sim runs. Garbage and messages for other
+sim clock, so in lockstep they come as fast as the sim runs. The telemetry after a tick (the
+streams, each at its own phase, and what shows at once: a mode, an arming, a mission item, a
+rotor wetting, home) runs on even frames only, the odd ones being the autopilot's own slow
+groups, so a change shows within 5 ms of sim time; what it sends goes to each destination in
+one datagram of several messages (split past BUNDLE_B), as PX4 fills a UDP buffer. The answers
+to requests go at once, each in its own datagram. Garbage and messages for other
 systems are dropped, never fatal. Dialect: development (common plus the standard modes). With a
 key, messages are signed and only read-only ones taken unsigned (autopilot.link.signing), the
 others answered as refused.
@@ -59,6 +64,7 @@ MAV_TYPES = ((2, mavlink.MAV_TYPE_COAXIAL), (3, mavlink.MAV_TYPE_TRICOPTER),
              (8, mavlink.MAV_TYPE_OCTOROTOR), (10, mavlink.MAV_TYPE_DECAROTOR),
              (12, mavlink.MAV_TYPE_DODECAROTOR), (16, mavlink.MAV_TYPE_DODECAROTOR))  # by rotors
 MAX_DATAGRAM_B = 8192
+BUNDLE_B = 1400  # a telemetry datagram's most bytes (PX4 fills a UDP buffer so): under an MTU
 MAX_PEERS = 16  # ground stations answered at once besides --out (a flood of senders is capped)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
@@ -136,6 +142,7 @@ class GcsLink:
         self._seen_mission: tuple[int, int, int] | None = None
         self._text_id = 0
         self._last_refusal = ("", 0.0)
+        self._bundle: list[bytes] | None = None  # while telemetry runs: what it sends
         ap.commander.listeners.append(self.statustext)
 
     @property
@@ -148,15 +155,42 @@ class GcsLink:
 
     # sending
     def _send(self, msg, to: tuple[str, int] | None = None) -> None:
+        """msg to `to`, or to every out and ground station (while the telemetry of a frame
+        runs: in its datagram)."""
         try:
             data = msg.pack(self.mav)
         except (struct.error, OverflowError, ValueError):  # a field beyond its type: an
             self.unsendable += 1  # estimate gone wild (1e21 m) is not worth a crash
             return
-        for addr in ([to] if to else [*self.outs, *(p for p in self.peers
-                                                    if p not in self.outs)]):
+        if to is None and self._bundle is not None:
+            self._bundle.append(data)
+            return
+        for addr in ([to] if to else self._everyone()):
             with contextlib.suppress(OSError):
                 self.sock.sendto(data, addr)
+
+    def _everyone(self) -> list[tuple[str, int]]:
+        """The outs, and the ground stations heard from that are not among them."""
+        outs = self.outs
+        return [*outs, *(p for p in self.peers if p not in outs)] if self.peers else outs
+
+    def _flush(self, packed: list[bytes]) -> None:
+        """Messages to everyone, as few datagrams of at most BUNDLE_B bytes as hold them whole
+        (ground stations parse a datagram as a stream of messages)."""
+        datagrams, size = [], 0
+        for data in packed:
+            if not datagrams or size + len(data) > BUNDLE_B:
+                datagrams.append([data])
+                size = len(data)
+            else:
+                datagrams[-1].append(data)
+                size += len(data)
+        joined = [parts[0] if len(parts) == 1 else b"".join(parts) for parts in datagrams]
+        sendto = self.sock.sendto
+        for addr in self._everyone():
+            for data in joined:
+                with contextlib.suppress(OSError):
+                    sendto(data, addr)
 
     @functools.cached_property
     def mav_type(self) -> int:
@@ -222,19 +256,29 @@ class GcsLink:
                 del self.peers[p]
 
     def after_tick(self, _out: TickOutput) -> None:
-        """Call after each tick: the streams due on the sim clock, and a changed mode."""
-        timer = self.stage_timer
-        if timer is None:
-            self._telemetry()
+        """Call after each tick: on even frames (the odd ones are the autopilot's own slow
+        groups), the streams due on the sim clock, each at its own phase, and a changed mode,
+        mission item, medium or home, all in one datagram per destination (split past
+        BUNDLE_B)."""
+        ap = self.ap
+        if ap.frame % 2 or ap.state is None:
             return
-        t0 = time.perf_counter()
-        self._telemetry()
-        timer("telemetry", time.perf_counter() - t0)
+        if ap.trace is not None:
+            ap.trace(ap.frame, "telemetry")
+        timer = self.stage_timer
+        t0 = 0.0 if timer is None else time.perf_counter()
+        self._bundle = []
+        try:
+            self._telemetry()
+        finally:
+            packed, self._bundle = self._bundle, None
+        if packed:
+            self._flush(packed)
+        if timer is not None:
+            timer("telemetry", time.perf_counter() - t0)
 
     def _telemetry(self) -> None:
         ap, c = self.ap, self.ap.commander
-        if ap.state is None:
-            return
         heard = self._gcs_heard
         ap.gcs_silent_s = None if heard is None else self.clock() - heard
         # the mission's news before the state's: a landing that ends the mission says its

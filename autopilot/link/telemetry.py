@@ -2,7 +2,9 @@
 autopilot's estimate and state (never from the sim's truth), on the sim clock.
 
 Rates follow PX4's and ArduPilot's defaults for a GCS link; SET_MESSAGE_INTERVAL changes one
-(by message id), REQUEST_DATA_STREAM all of them (MAVProxy sends it). The medium and each
+(by message id), REQUEST_DATA_STREAM all of them (MAVProxy sends it). Each stream goes at its
+own phase (Streams); the link checks them every other frame, so at 400 Hz no stream goes
+faster than 200 Hz. The medium and each
 rotor's wet state go as NAMED_VALUE_INT `MEDIUM` (0 air, 1 crossing, 2 water) and `WET` (bit i
 set: motor i + 1 in water); SERVO_OUTPUT_RAW gives motors 1 to 16 as servo1..16 (0 past the
 vehicle's rotor count). SYSTEM_TIME gives the sim clock as time_boot_ms and, as
@@ -323,10 +325,20 @@ ON_REQUEST: dict[int, Callable[[Autopilot], list]] = {
 }
 
 
+PHASE_STEP_S = 0.005  # stream i's times are offset i of these from the first (sim s) ...
+EPS_S = 1e-6  # ... and a time this close to one is on it (sums of float seconds)
+
+
 class Streams:
     """When each stream is next due, on the sim clock; intervals settable per message.
     start_unix_us: the wall clock at the autopilot's start (default: now), SYSTEM_TIME's
-    origin."""
+    origin.
+
+    Each stream keeps to its own times, its phase (PHASE_STEP_S times its place in STREAMS,
+    within its interval) plus whole intervals from its origin, so that the streams take
+    turns rather than all going in one frame: the origin is the first call of due() (a clock
+    gone back, a new simulation, starts them all again). A set interval sends the stream's
+    next message at once (off too); its origin is then one interval after that."""
 
     def __init__(self, start_unix_us: int | None = None) -> None:
         self.start_unix_us = time.time_ns() // 1000 if start_unix_us is None else start_unix_us
@@ -334,6 +346,10 @@ class Streams:
             mid: functools.partial(system_time, start_unix_us=self.start_unix_us)
             if build is system_time else build for mid, (_, build) in STREAMS.items()}
         self.interval_s = {mid: 1.0 / hz for mid, (hz, _) in STREAMS.items()}
+        self.phase_s = {mid: i * PHASE_STEP_S for i, mid in enumerate(STREAMS)}
+        self._origin_s: dict[int, float] = {}  # sim s; empty until the first due()
+        self._at_once: set[int] = set()  # streams whose interval was set: one now
+        self._last_s = -math.inf
         self._due = dict.fromkeys(STREAMS, 0.0)
         self.next_due_s = 0.0  # the soonest of them: before it, no tick has any to build
 
@@ -349,6 +365,7 @@ class Streams:
         else:
             self.interval_s[mid] = max(1e-3, interval_us * 1e-6)
         self._due[mid] = self.next_due_s = 0.0
+        self._at_once.add(mid)
         return True
 
     def set_all(self, rate_hz: float, on: bool) -> None:
@@ -365,15 +382,35 @@ class Streams:
         """The messages of ON_REQUEST's msg_id, as the streams would send them now."""
         return self.builders.get(msg_id, ON_REQUEST[msg_id])(ap)
 
+    def _after(self, mid: int, t_s: float) -> float:
+        """The stream's first time after t_s and not before its origin (sim s)."""
+        period = self.interval_s[mid]
+        if period == math.inf:
+            return math.inf
+        origin = self._origin_s[mid]
+        anchor = origin + self.phase_s[mid] % period
+        t_s = max(t_s, origin - 2 * EPS_S)
+        return anchor + (math.floor((t_s + EPS_S - anchor) / period) + 1) * period
+
     def due(self, ap: Autopilot, now_s: float) -> list:
         """The messages due at now_s (sim s)."""
-        if now_s < self.next_due_s:
+        due = self._due
+        if now_s < self._last_s or not self._origin_s:  # the first call, or a new clock
+            self._origin_s = dict.fromkeys(STREAMS, now_s)
+            for mid in due:
+                due[mid] = 0.0 if mid in self._at_once else self._after(mid, now_s - 2 * EPS_S)
+            self.next_due_s = min(due.values())
+        self._last_s = now_s
+        if now_s < self.next_due_s - EPS_S:
             return []
         out = []
-        due = self._due
         for mid, build in self.builders.items():
-            if now_s >= due[mid]:
-                due[mid] = now_s + self.interval_s[mid]
+            if now_s >= due[mid] - EPS_S:
+                if mid in self._at_once:
+                    self._at_once.discard(mid)
+                    period = self.interval_s[mid]
+                    self._origin_s[mid] = now_s + (period if period < math.inf else 0.0)
+                due[mid] = self._after(mid, now_s)
                 out += build(ap)
         self.next_due_s = min(due.values())
         return out
