@@ -54,9 +54,18 @@ external_nav:
   EV_ACC_NSE:       {value: 0.1,   unit: m/s^2/sqrt(Hz), min: 0.001, max: 10.0, source: assumption, doc: "how fast the estimate's velocity grows uncertain between aids (its variance by this squared per second): with the aid's sigma it sets each aid's gain, as a Kalman filter's, and the gate; under water the vehicle model holds the velocity to a few cm/s"}
   EV_VEL_NSE:       {value: 0.05,  unit: m/s/sqrt(Hz), min: 0.001, max: 10.0, source: assumption, doc: "how fast the estimate's position grows uncertain between position aids (its variance by this squared per second since the last GPS fix or position aid): with the aid's sigma it sets the gain and the gate"}
 
+schedule:
+  # The tick's rates, each a whole number of sensor frames (autopilot/schedule.py). The rate
+  # loop, the allocation, the rotors' media and the interface cut run every frame. The slow
+  # groups run on odd frames only, one a frame (the even frames are the link's telemetry), so
+  # each runs every even number of frames and together they take at most half of them.
+  LOOP_RATE_HZ:     {value: 400,   unit: Hz,    min: 50,  max: 2000,  source: "ArduPilot SCHED_LOOP_RATE (400 Hz on a copter)", doc: "the sensor frame rate the schedule counts in: every period below is a whole number of these frames (the sim sends 400 Hz; a frame's own time still gives every loop its dt)"}
+  ATT_LOOP_HZ:      {value: 200.0, unit: Hz,    min: 10.0, max: 2000.0, source: "ArduCopter Copter.cpp (update_flight_mode runs the attitude controllers in the 400 Hz fast loop)", doc: "attitude loop rate: a whole number of frames (400 or 200 Hz at 400 Hz frames); it runs in the frames the position loops run in, after them"}
+  EST_HOR_HZ:       {value: 100.0, unit: Hz,    min: 10.0, max: 1000.0, source: "PX4 EKF2_PREDICT_US (10 ms, a whole number of IMU samples)", doc: "horizontal estimator's slow part: the vehicle model's pull under water, the history external aids are fused against and their sources' notices (the IMU's acceleration is integrated every frame); a slow group"}
+  CMD_LOOP_HZ:      {value: 50.0,  unit: Hz,    min: 10.0, max: 1000.0, source: "ArduCopter Copter.cpp run_nav_updates 50 Hz (PX4's commander polls every 10 ms)", doc: "the commander's rate: failsafes, the mode's demand, the mission, floor keeping; between its runs the loops fly its last demand (a GCS request acts at once on the commander, its demand from the next run); a slow group"}
+  POS_LOOP_HZ:      {value: 50.0,  unit: Hz,    min: 5.0, max: 1000.0, source: "PX4 mc_pos_control (at the local position's rate), ArduCopter run_nav_updates 50 Hz", doc: "position, velocity, height and climb loops' rate; a slow group"}
+
 control:
-  ATT_LOOP_HZ:      {value: 200.0, unit: Hz,    min: 10.0, max: 1000.0, source: assumption, doc: "attitude loop rate (the rate loop runs every sensor frame, 400 Hz)"}
-  POS_LOOP_HZ:      {value: 50.0,  unit: Hz,    min: 5.0, max: 1000.0, source: assumption, doc: "position, velocity, height and climb loops' rate"}
   RATE_KP:          {value: 12.0,  unit: 1/s,   min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop: angular acceleration per rad/s of rate error (times the inertia gives torque)"}
   RATE_KI:          {value: 4.0,   unit: 1/s^2, min: 0.0, max: 100.0, source: assumption, doc: "body-rate loop integral gain"}
   RATE_IMAX:        {value: 8.0,   unit: rad/s^2, min: 0.0, max: 50.0, source: assumption, doc: "limit of the rate integrator's angular acceleration (it holds the buoyancy righting moment at cruise pitch: 0.23 N m at 70 deg)"}
