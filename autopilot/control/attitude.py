@@ -80,10 +80,12 @@ class AttitudeController:
                     hold: tuple[bool, bool, bool] = (False, False, False)
                     ) -> tuple[float, float, float]:
         """The rate loop: torque (N m, FRD) to fly body rates sp."""
-        g = self.g
-        return tuple(i * pid.update(dt, s, m, hold_up=h, hold_down=h)  # type: ignore
-                     for i, pid, s, m, h in zip(g.inertia_kg_m2, self.rate, sp, rate_frd, hold,
-                                                strict=True))
+        ix, iy, iz = self.g.inertia_kg_m2
+        px, py, pz = self.rate
+        hx, hy, hz = hold
+        return (ix * px.update(dt, sp[0], rate_frd[0], hx, hx),
+                iy * py.update(dt, sp[1], rate_frd[1], hy, hy),
+                iz * pz.update(dt, sp[2], rate_frd[2], hz, hz))
 
 
 def tilt_quat(yaw_rad: float, force_ned: tuple[float, float, float], tilt_max_rad: float

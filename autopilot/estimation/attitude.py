@@ -58,6 +58,16 @@ class AttitudeFilter:
         self.initialised = False  # until a sample at about 1 g levels it (see update)
         self._cal = [0.0, 0.0, 0.0, 0.0, 0.0]  # the boot gyro calibration: sums x y z, n, s
         self.calibrated = params.gyro_cal_s <= 0.0
+        self._rot_of: list[float] | None = None  # the q whose rotation _rot is
+        self._rot = rotation(1.0, 0.0, 0.0, 0.0)
+
+    def rotation(self) -> tuple[float, ...]:
+        """R of q (body FRD -> NED, row-major, hauv.frames.rotation), made once per q: the
+        tick's other stages take it from here."""
+        q = self.q
+        if self._rot_of is not q:
+            self._rot_of, self._rot = q, rotation(*q)
+        return self._rot
 
     @property
     def ready(self) -> bool:
@@ -123,7 +133,7 @@ class AttitudeFilter:
             self.align(accel, mag)
         if not self.calibrated:
             self._calibrate(dt, gyro)
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(*self.q)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self.rotation()
         ex = ey = ez = 0.0
         ax, ay, az = accel
         na = math.sqrt(ax * ax + ay * ay + az * az)

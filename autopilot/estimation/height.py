@@ -92,10 +92,11 @@ class HeightFilter:
         return dp / (ga if dp > 0.0 else gw)
 
     def update(self, dt: float, quat: tuple[float, float, float, float],
-               accel_frd_m_s2: tuple[float, float, float], pressure_hpa: float
-               ) -> HeightEstimate:
+               accel_frd_m_s2: tuple[float, float, float], pressure_hpa: float,
+               rot: tuple[float, ...] | None = None) -> HeightEstimate:
+        """Advance by dt (s) with one sample; rot: quat's rotation if already made."""
         p = self.p
-        _, _, _, _, _, _, r20, r21, r22 = rotation(*quat)
+        _, _, _, _, _, _, r20, r21, r22 = rotation(*quat) if rot is None else rot
         bx, by, bz = p.baro_frd_m
         sensor_below_cg = r20 * bx + r21 * by + r22 * bz  # m, + when the sensor is lower
         low, high = p.plausible_hpa  # outside: not fused, the accelerometer carries it

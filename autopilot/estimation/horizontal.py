@@ -66,13 +66,19 @@ class HorizontalFilter:
         self.vel_innov_ne: tuple[float, float] = (0.0, 0.0)  # GPS less estimate at last_fix_s
 
     def predict(self, dt: float, quat: tuple[float, ...],
-                accel_frd_m_s2: tuple[float, float, float]) -> None:
-        r00, r01, r02, r10, r11, r12, _, _, _ = rotation(*quat)
+                accel_frd_m_s2: tuple[float, float, float],
+                rot: tuple[float, ...] | None = None) -> None:
+        """Integrate one IMU sample's acceleration over dt (s); rot: quat's rotation if
+        already made."""
+        r00, r01, r02, r10, r11, r12, _, _, _ = rotation(*quat) if rot is None else rot
         ax, ay, az = accel_frd_m_s2
-        acc = (r00 * ax + r01 * ay + r02 * az, r10 * ax + r11 * ay + r12 * az)
-        for i in range(2):
-            self.pos_ne_m[i] += self.vel_ne_m_s[i] * dt + 0.5 * acc[i] * dt * dt
-            self.vel_ne_m_s[i] += acc[i] * dt
+        an = r00 * ax + r01 * ay + r02 * az
+        ae = r10 * ax + r11 * ay + r12 * az
+        p, v = self.pos_ne_m, self.vel_ne_m_s
+        p[0] += v[0] * dt + 0.5 * an * dt * dt
+        v[0] += an * dt
+        p[1] += v[1] * dt + 0.5 * ae * dt * dt
+        v[1] += ae * dt
 
     def model(self, dt: float, force_ne_n: tuple[float, float], in_water: bool,
               climb_m_s: float = 0.0) -> None:
