@@ -108,6 +108,7 @@ class Autopilot:
         self.trace: ScheduleTrace | None = None
         self.frame = 0  # sensor frames ticked on since start (a resent frame counts once)
         self.schedule = sch.make(self.v)
+        self._slots = self.schedule.slots
         self._rates = {n: self.v[n] for n in sch.NAMES}  # the rates the schedule is of
         self.geom = geometry(self.params.vehicle, self.v)  # the vehicle's rotors, motor order
         g = self.geom  # per-rotor constants as plain-float tuples, for the hot path
@@ -188,12 +189,13 @@ class Autopilot:
         v = self.v
         if name in sch.NAMES and v[name] != self._rates[name]:
             try:
-                self.schedule = sch.make(v)
+                schedule = sch.make(v)
             except sch.ScheduleError as exc:
                 self.params.set(name, self._rates[name])  # told again, with the old value
                 self.commander.say(f"Param refused: {exc}; {name} stays "
                                    f"{self._rates[name]:g}", fs.WARNING)
                 return
+            self.schedule, self._slots = schedule, schedule.slots
             self._rates = {n: v[n] for n in sch.NAMES}
         self.gains.retune(v)
         for part, build in self._tuned:
@@ -262,7 +264,8 @@ class Autopilot:
         self._last_t = imu.time_s
         self.frame += 1
         self.last_imu = imu
-        group, att_due = self.schedule.at(self.frame)
+        slots = self._slots
+        group, att_due = slots[self.frame % len(slots)]  # schedule.at, without the call
         timer = self.stage_timer
         if timer is None:
             estimate = self._estimate(imu, dt, group)

@@ -50,9 +50,11 @@ class RotorMedia:
         raw = [h + r20 * x + r21 * y + r22 * z for x, y, z in self._hubs]
         load = self.load.latest
         off = self.surface.update(dt, raw, load.steady or self._none)
-        depth = tuple(d + off for d in raw)
-        by_load = load.wet or self._none
-        return depth, [d > 0.0 or lw is True for d, lw in zip(depth, by_load, strict=True)]
+        depth = tuple(raw) if off == 0.0 else tuple([d + off for d in raw])
+        by_load = load.wet
+        if not by_load:  # no verdicts (no ESC telemetry yet): the pose alone
+            return depth, [d > 0.0 for d in depth]
+        return depth, [d > 0.0 or lw is True for d, lw in zip(depth, by_load)]
 
     def bounds(self, t_s: float, depth: tuple[float, ...], wet: list[bool], climb_m_s: float
                ) -> tuple[list[float], list[float], tuple[float, ...]]:
