@@ -191,9 +191,11 @@ class Autopilot:
             try:
                 schedule = sch.make(v)
             except sch.ScheduleError as exc:
+                fits = sch.suggest(v, name)
                 self.params.set(name, self._rates[name])  # told again, with the old value
-                self.commander.say(f"Param refused: {exc}; {name} stays "
-                                   f"{self._rates[name]:g}", fs.WARNING)
+                self.commander.say(f"Param refused: {exc}; {name} stays {self._rates[name]:g}"
+                                   + (f" ({' or '.join(f'{x:g}' for x in fits)} would fit)"
+                                      if fits else ""), fs.WARNING)
                 return
             self.schedule, self._slots = schedule, schedule.slots
             self._rates = {n: v[n] for n in sch.NAMES}

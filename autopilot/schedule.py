@@ -86,14 +86,24 @@ def period_frames(param: str, rate_hz: float, loop_hz: float) -> int:
                             f"frames ({FRAME_RATE})")
     if abs(p - k) > TOL * p:
         raise ScheduleError(f"{param} {rate_hz:g} Hz is not a whole number of {loop_hz:g} Hz "
-                            f"frames ({p:.3g}): {_near(param, loop_hz, p)}")
+                            f"frames ({p:.3g})")
     return k
 
 
-def _near(param: str, loop_hz: float, p: float) -> str:
-    lo, hi = max(1, math.floor(p)), math.ceil(p)
-    rates = sorted({loop_hz / hi, loop_hz / lo}, reverse=True)
-    return "use " + " or ".join(f"{r:g}" for r in rates) + f" Hz for {param}"
+def suggest(values: Mapping[str, Any], param: str, most: int = 2) -> list[float]:
+    """The rates of param nearest its value in values that the schedule would keep, the
+    others as they are (at most `most`, fastest first)."""
+    loop_hz = float(values[FRAME_RATE])
+    if param == FRAME_RATE:
+        return []
+    p = loop_hz / float(values[param])
+    fits = []
+    for k in sorted(range(1, 4 * math.ceil(p) + 8), key=lambda k: (abs(k - p), k)):
+        if check({**values, param: loop_hz / k}) is None:
+            fits.append(loop_hz / k)
+            if len(fits) == most:
+                break
+    return sorted(fits, reverse=True)
 
 
 def _offsets(periods: list[int]) -> list[int] | None:
@@ -144,10 +154,9 @@ def make(values: Mapping[str, Any]) -> Schedule:
         if p % 2:
             what = "every frame" if p == 1 else f"every {p} frames"
             raise ScheduleError(
-                f"{param} {rate:g} Hz runs {what}, on even frames too: a slow group runs on "
-                f"odd frames only (the even ones are the link's), so at {loop_hz:g} Hz "
-                f"({FRAME_RATE}) its rate is {loop_hz:g} Hz over an even number: "
-                f"{loop_hz / 2:g}, {loop_hz / 4:g}, {loop_hz / 6:g} Hz ...")
+                f"{param} {rate:g} Hz runs {what}, even ones too: a slow group runs every even "
+                f"number of frames ({loop_hz:g} Hz over 2, 4, 6 ...), on odd frames only (the "
+                "even ones are the link's)")
         periods.append(p)
     offsets = _offsets(periods)
     if offsets is None:

@@ -61,8 +61,8 @@ def test_the_default_rates_run_the_estimator_then_the_commander_then_the_outer_l
 
 @pytest.mark.parametrize(("hz", "why"), [
     ({"POS_LOOP_HZ": 60.0}, "not a whole number of 400 Hz frames"),
-    ({"POS_LOOP_HZ": 400.0}, "every frame, on even frames too"),
-    ({"CMD_LOOP_HZ": 80.0}, "every 5 frames, on even frames too"),
+    ({"POS_LOOP_HZ": 400.0}, "every frame, even ones too"),
+    ({"CMD_LOOP_HZ": 80.0}, "every 5 frames, even ones too"),
     ({"POS_LOOP_HZ": 100.0}, "no way to give each its own odd frames .they would take "
                              "125% of the odd frames"),
     ({"EST_HOR_HZ": 200.0}, "no way to give each its own odd frames"),
@@ -173,7 +173,8 @@ def test_a_rate_that_collides_is_refused_and_the_old_one_kept():
     assert echo and echo[-1].param_value == 50.0  # the ground station sees the value kept
     severity, text = f.said("Param refused")
     assert severity == mav.MAV_SEVERITY_WARNING
-    assert "no way to give each its own odd frames" in text and "stays 50" in text
+    assert "no way to give each its own odd frames" in text
+    assert "POS_LOOP_HZ stays 50 (50 or 25 would fit)" in text
     for name, bad in (("POS_LOOP_HZ", 60.0), ("ATT_LOOP_HZ", 300.0), ("CMD_LOOP_HZ", 400.0)):
         old = ap.v[name]
         table.set(name, bad)
@@ -182,6 +183,14 @@ def test_a_rate_that_collides_is_refused_and_the_old_one_kept():
     assert ap.schedule.group(sch.POSITION).period_frames == 16
     assert table.set("POS_LOOP_HZ", 100.0)[0] and ap.v["POS_LOOP_HZ"] == 25.0
     assert table.set("POS_LOOP_HZ", 50.0)[0] and ap.schedule == before
+
+
+def test_a_refusal_names_the_nearest_rates_that_fit():
+    assert sch.suggest(rates(POS_LOOP_HZ=60.0), "POS_LOOP_HZ") == [50.0, 25.0]
+    assert sch.suggest(rates(ATT_LOOP_HZ=300.0), "ATT_LOOP_HZ") == [400.0, 200.0]
+    assert sch.suggest(rates(EST_HOR_HZ=200.0), "EST_HOR_HZ") == [100.0, 50.0]
+    for fit in sch.suggest(rates(CMD_LOOP_HZ=80.0), "CMD_LOOP_HZ", most=5):
+        assert sch.check(rates(CMD_LOOP_HZ=fit)) is None
 
 
 def test_rates_that_cannot_be_scheduled_stop_a_start():
