@@ -52,7 +52,7 @@ from autopilot.messages import (
 )
 from autopilot.mixing.allocation import MET, Allocation, Allocator, Saturation, Wrench
 from autopilot.mixing.effectiveness import Effectiveness, effectiveness
-from autopilot.mixing.geometry import UP, geometry
+from autopilot.mixing.geometry import geometry
 from autopilot.modes.nav import Nav, VehicleState
 from autopilot.outer import (
     horizontal_authority,
@@ -113,9 +113,6 @@ class Autopilot:
         self.geom = geometry(self.params.vehicle, self.v)  # the vehicle's rotors, motor order
         g = self.geom  # per-rotor constants as plain-float tuples, for the hot path
         self._full_scale = tuple(r.full_scale_rad_s for r in g)
-        self._k_t = tuple(r.k_t_m4 for r in g)
-        self._axes = None if all(r.axis_frd == UP for r in g) else tuple(
-            tuple(r.k_t_m4 * a for a in r.axis_frd) for r in g)  # None: every rotor pushes up
         n = len(g)
         self._idle_out = ((0.0,) * n, (1.0,) * n)  # a stopped frame's commands, cut scales
         self._boot(Commander(self.params, self.sensor_failures))
@@ -322,18 +319,8 @@ class Autopilot:
     def _thrust_ne_n(self) -> tuple[float, float]:
         """The horizontal thrust (N, north and east) of the last frame's rotor speeds, for
         dead reckoning; none while stopped."""
-        if self._spent is None:
-            return 0.0, 0.0
-        rho, omega, rot = self._spent
-        r00, r01, r02, r10, r11, r12 = rot[:6]
-        if self._axes is None:  # every rotor pushes along body up
-            total = sum(k * r * w * w for k, r, w in zip(self._k_t, rho, omega))
-            return -r02 * total, -r12 * total
-        rw2 = [r * w * w for r, w in zip(rho, omega)]  # the rotors' force in body axes
-        fx = sum(a[0] * q for a, q in zip(self._axes, rw2))
-        fy = sum(a[1] * q for a, q in zip(self._axes, rw2))
-        fz = sum(a[2] * q for a, q in zip(self._axes, rw2))
-        return r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz
+        spent = self._spent
+        return (0.0, 0.0) if spent is None else self.rotors.thrust_ne_n(*spent)
 
     def _rest(self) -> None:
         """The controllers and what the loops keep between ticks, as on the ground."""

@@ -2,7 +2,8 @@
 from the estimated pose (the surface's offset from the height estimate's told by the rotors'
 loads, autopilot.estimation.surface), wet by that depth or by its load
 (autopilot.estimation.medium), the interface cut (autopilot.transition) and the probe of a
-rotor back from the cut on the air side. Pure: times are arguments.
+rotor back from the cut on the air side; and the horizontal thrust the rotors make. Pure:
+times are arguments.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Any
 
 from autopilot.estimation.medium import MediumParams, RotorLoadMedium
 from autopilot.estimation.surface import SurfaceOffset, SurfaceParams
-from autopilot.mixing.geometry import RotorGeometry
+from autopilot.mixing.geometry import UP, RotorGeometry
 from autopilot.transition import CutParams, InterfaceCut
 
 
@@ -28,6 +29,9 @@ class RotorMedia:
         self._hubs = tuple((g.x_m, g.y_m, g.z_m) for g in geom)
         self._w_air = tuple(g.omega_max_air_rad_s for g in geom)
         self._w_water = tuple(g.omega_max_water_rad_s for g in geom)
+        self._k_t = tuple(g.k_t_m4 for g in geom)
+        self._axes = None if all(g.axis_frd == UP for g in geom) else tuple(
+            tuple(g.k_t_m4 * a for a in g.axis_frd) for g in geom)  # None: all push body up
         self._none: tuple[None, ...] = (None,) * n
         self._probe_until = [-math.inf] * n  # back from the cut: held to water speed until
         self._cut_air_side = [False] * n  # it entered its cut zone from the air, sinking
@@ -96,3 +100,17 @@ class RotorMedia:
             if t < until[i] and w_max[i] > cap:
                 w_max[i] = cap
         self._probing = any(u != -math.inf for u in until)
+
+    def thrust_ne_n(self, rho: Sequence[float], omega: Sequence[float], rot: Sequence[float]
+                    ) -> tuple[float, float]:
+        """The horizontal thrust (N, north and east) of rotor speeds omega (rad/s) in
+        densities rho (kg/m^3) at the attitude's rotation (body to NED, row-major)."""
+        r00, r01, r02, r10, r11, r12 = rot[:6]
+        if self._axes is None:  # every rotor pushes along body up
+            total = sum(k * r * w * w for k, r, w in zip(self._k_t, rho, omega))
+            return -r02 * total, -r12 * total
+        rw2 = [r * w * w for r, w in zip(rho, omega)]  # the rotors' force in body axes
+        fx = sum(a[0] * q for a, q in zip(self._axes, rw2))
+        fy = sum(a[1] * q for a, q in zip(self._axes, rw2))
+        fz = sum(a[2] * q for a, q in zip(self._axes, rw2))
+        return r00 * fx + r01 * fy + r02 * fz, r10 * fx + r11 * fy + r12 * fz
