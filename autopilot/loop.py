@@ -445,9 +445,9 @@ class Autopilot:
             self._ran(group)
             self._command(t, att, hgt, st, ready)
         c, nav = self.commander, self._nav
-        if not c.armed or nav is IDLE:
-            if not c.armed:
-                self._nav = IDLE  # an arming waits for the commander's next demand
+        if not c.armed or c.landed or nav is IDLE:
+            if not c.armed or c.landed:  # an arming (or a disarm and an arming between two
+                self._nav = IDLE  # frames) waits for the commander's next demand
             self.wet = self.rotors.depth(dt, rot, hgt.height_m)[1]  # stopped: the pose tells
             return self._idle(hgt.height_m, c.armed)
         self._resting = False

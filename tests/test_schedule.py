@@ -231,3 +231,24 @@ def test_the_rate_loop_and_the_allocation_run_every_frame_on_that_frames_gyro():
         assert rate == tuple(g - b for g, b in zip(gyro, bias))  # the bias then
     assert len({g for g in gyros}) == len(gyros)  # the noisy gyro changes every frame ...
     assert all(a.commands != b.commands for a, b in itertools.pairwise(outs))  # ... so do they
+
+
+@pytest.mark.sitl
+def test_an_arming_between_frames_waits_for_the_commanders_demand():
+    """A disarm and an arming between two frames (a ground station's, in flight): the loops
+    do not fly the demand the commander made before them; the rotors stay stopped until its
+    next run says what to do (here: nothing, GUIDED without a target on arming)."""
+    f = Flight()
+    f.takeoff(1.2)
+    c, ap = f.c, f.ap
+    assert any(ap.last_output.commands)
+    assert c.disarm(ap.state, force=True).ok and c.arm(ap.state).ok
+    cmd = ap.schedule.group(sch.COMMANDER)
+    while True:
+        f.step()
+        assert not any(ap.last_output.commands), ap.frame
+        if cmd.runs(ap.frame):
+            break
+    for _ in range(2 * cmd.period_frames):  # and it says: stay on the ground
+        f.step()
+        assert not any(ap.last_output.commands), ap.frame
