@@ -342,8 +342,10 @@ class SimLink:
         data = r.pack(self.mav)
         if timer is not None:
             timer("autopilot encode", time.perf_counter() - t0)
-        with contextlib.suppress(OSError):  # the sim may be gone; it resends if it is not
+        try:  # noqa: SIM105 - every frame: suppress() costs half a microsecond
             self.sock.sendto(data, addr)
+        except OSError:  # the sim may be gone; it resends if it is not
+            pass
         for fn in self.after_tick:  # the answer is out first: nothing here can hold it up
             try:
                 fn(out)
