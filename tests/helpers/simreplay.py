@@ -4,11 +4,13 @@ the decoded replies, the truth log's rows) across its regimes, for comparing two
 sim exactly (tests/test_sim_replay.py).
 
 Scenarios (each a vehicle and a world): on the pad, spin-up and a climb in air; a drop from
-the air through the surface band, a sink under water and a breach at full command; waves with
-a current, the DVL and the acoustic fix, truth every frame; a sloped floor to settle on; held
-in the hand, two substeps a frame and ideal motors; and the UDP server in lockstep against a
-scripted autopilot thread. The commands come from the script and a small attitude loop on the
-true state, so two builds that agree on the state agree on the commands.
+the air through the surface band, a breach at full command cut for a moment (the ESCs brake
+at their limit); a dive from under water with the DVL and the acoustic fix; waves with a
+current and the aids, truth every frame; a sloped floor to settle on, with the stage timers
+on; held in the hand, two substeps a frame and ideal motors; a battery drawn past empty; and
+the UDP server in lockstep against a scripted autopilot thread. The commands come from the
+script and a small attitude loop on the true state, so two builds that agree on the state
+agree on the commands.
 
 Only sim's public entry points are used (Simulator, HilCodec, SimServer, TruthLog), so it
 runs against an older tree as well: `PYTHONPATH=OLD python tests/helpers/simreplay.py OUT`.
@@ -37,6 +39,7 @@ TILTED_VEHICLE = (
     "  - {x_m: -0.2, y_m: 0.2, z_m: 0.05, spin: cw, type: small}\n")
 WAVES = {"wave_hs_m": 0.3, "wave_tp_s": 2.5, "wave_spread_deg": 20.0, "current_n_m_s": 0.2,
          "current_e_m_s": -0.1, "dvl_enabled": 1, "usbl_enabled": 1}
+EMPTY = {"battery_soc_initial": 0.02, "battery_capacity_mah": 10.0}  # drawn past empty
 AIDS = {"dvl_enabled": 1, "usbl_enabled": 1}
 SLOPE = {"floor_slope_deg": 10.0, "floor_downhill_deg": 30.0, "floor_ref_n_m": 5.0,
          "floor_ref_e_m": 5.0}
@@ -136,10 +139,14 @@ def _core(name: str, vehicle: str | None, overrides: dict | None, start, frames:
 
     effects = kw.pop("effects", None)
     held_until = kw.pop("held_until", 0)
+    timed = kw.pop("timed", False)
     cfg = load_config(vehicle_file=vehicle, overrides=overrides)
     sim = Simulator(cfg, start_ned_m=start, seed=7, effects=Effects(**effects) if effects
                     else None, **kw)
     codec = HilCodec()
+    if timed:  # the stage timers' path (the in-process bench's)
+        spent: dict[str, float] = {}
+        sim.stage_timer = codec.stage_timer = lambda k, s: spent.__setitem__(k, s)
     ap = mavlink.MAVLink(None, 1, 1)
     logf = tmp / f"{name}.csv"
     log = TruthLog(logf, len(sim.model.rotors), 50.0)
@@ -173,6 +180,8 @@ def pad_climb(k: int, sim) -> tuple[float, bool]:
 
 
 def splash(k: int, sim) -> tuple[float, bool]:
+    if 700 <= k < 720:
+        return 0.0, True  # cut at full speed: the ESCs brake at their current limit
     return (0.0 if k < 500 else 1.0), True  # dropped in, then full command: the breach
 
 
@@ -201,9 +210,10 @@ def scenarios(tmp: Path, vehicle_file: Path, short: bool = False) -> Iterator[st
     yield from _core("waves", None, WAVES, (5.0, 5.0, -0.25), n(900), waves, tmp,
                      truth_rate_hz=400.0)
     yield from _core("floor", None, SLOPE, (5.0, 5.0, 2.5), n(600), settle, tmp,
-                     yaw_rad=0.5, pitch_rad=0.2)
+                     yaw_rad=0.5, pitch_rad=0.2, timed=True)
     yield from _core("held", None, None, (5.0, 5.0, -2.0), n(300), hover, tmp, substeps=2,
                      held_until=n(100), effects={"ideal_motors": True, "gyroscopic": False})
+    yield from _core("empty", None, EMPTY, None, n(900), pad_climb, tmp)
     for veh in ("hydrone", "flatquad", str(vehicle_file)):
         tag = Path(veh).stem
         yield from _core(f"{tag} pad", veh, None, None, n(700), pad_climb, tmp)
