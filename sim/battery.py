@@ -42,9 +42,22 @@ class Battery:
         """Draw load_a (A, motors; negative charges) plus avionics for dt s; return volts."""
         i = load_a + self.avionics_a
         self.current_a = i
-        self.soc = max(-1.0, min(1.0, self.soc - i * dt / self.capacity_as))
+        # max(-1, min(1, x)) and then open_circuit_v, written out: the same comparisons
+        soc = self.soc - i * dt / self.capacity_as
+        soc = soc if soc < 1.0 else 1.0
+        soc = self.soc = soc if soc > -1.0 else -1.0
         self.consumed_mah += i * dt / 3.6
-        v = self.open_circuit_v() - self.resistance_ohm * i
-        self.voltage_v = v if v > 0.0 else 0.0
-        self.energy_j += self.voltage_v * i * dt
-        return self.voltage_v
+        table = self.ocv_table
+        if soc < 0.0:
+            ocv = table[0] + self.empty_slope_v * soc
+            ocv = ocv if ocv > 0.0 else 0.0
+        else:
+            top = len(table) - 1
+            x = (1.0 if soc > 1.0 else soc) * top  # max(soc, 0) is soc here
+            k = int(x)
+            k = top - 1 if top - 1 < k else k
+            ocv = table[k] + (x - k) * (table[k + 1] - table[k])
+        v = self.cells * ocv - self.resistance_ohm * i
+        v = self.voltage_v = v if v > 0.0 else 0.0
+        self.energy_j += v * i * dt
+        return v

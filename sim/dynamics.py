@@ -21,6 +21,11 @@ d + eta + slope . (dn, de) + deta/dt (t - t0). Drag and added mass act on the ve
 to the water, and the water's acceleration adds its Froude-Krylov and added-mass forces
 (rho V_sub + M_A) a_water: the linear pressure field's gradient and the added mass carried
 with the flow. With no patch (the calm pool) the code is the pool's, float for float.
+
+The hot path is plain floats with the model's constants held in tuples: the rotation of a
+stage's quaternion is written out (hauv.frames.rotation's very operations, so the same floats),
+each RK4 stage is one list, and the constants any stage would recompute are computed once with
+the same operations in the same order.
 """
 
 from __future__ import annotations
@@ -28,10 +33,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from hauv.frames import quat_from_euler, rotation
+from hauv.frames import quat_from_euler
 from sim.contact import Floor, contact_wrench
-from sim.model import Model, smoothstep
-from sim.sea import Patch
+from sim.medium import RotorMedia, band_signal
+from sim.model import Model
+
+__all__ = ["Effects", "RigidBody", "band_signal", "initial_state"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,26 +62,17 @@ def initial_state(pos_ned_m: tuple[float, float, float], yaw_rad: float = 0.0,
             0.0, 0.0, 0.0]
 
 
-def band_signal(t: float, phase: float, hz: float) -> float:
-    """Deterministic unsteady signal in [-1, 1] for the surface band (two incommensurate tones)."""
-    w = 2.0 * math.pi * hz * t
-    return 0.6 * math.sin(w + phase) + 0.4 * math.sin(2.37 * w + 1.7 * phase)
-
-
-class RigidBody:
+class RigidBody(RotorMedia):
     """The vehicle's rigid-body state and its RK4 integration (see module docstring)."""
 
     def __init__(self, model: Model, effects: Effects, band_phases: list[float],
                  state: list[float]) -> None:
-        self.m, self.floor = model, Floor.flat(model.floor_depth_m)  # the sim's own: sim.floor
+        self.m, self._floor = model, Floor.flat(model.floor_depth_m)  # the sim's own: sim.floor
         self.fx = effects
         self.phases = band_phases
         self.state = list(state)
-        self.rx = [r.pos_frd_m[0] for r in model.rotors]
-        self.ry = [r.pos_frd_m[1] for r in model.rotors]
-        self.rz = [r.pos_frd_m[2] for r in model.rotors]
+        self._init_media(model, effects.ventilation)
         self.spin = [r.spin_z for r in model.rotors]
-        self._rotor_xyz = [r.pos_frd_m for r in model.rotors]
         # per-rotor constants as tuples; K_T and the inertia relative to the first rotor's
         # (1.0 when they are all the same: the sums then are those of one common K_T)
         rho_a, rho_w = model.rho_air_kg_m3, model.rho_water_kg_m3
@@ -87,12 +85,11 @@ class RigidBody:
                                 for r, i in zip(model.rotors, inertias, strict=True))
         self._i0 = inertias[0]
         self._ka, self._kw = kts[0] * rho_a, kts[0] * rho_w
-        self._kq = model.rotor_k_q_m5
-        self._bands = model.rotor_band_m
         # in the surface band: hub, band half-width and width, K_T rho_air, K_T (rho_w - rho_a)
         self._band_rows = tuple((x, y, z, b, 2.0 * b, k * rho_a, k * (rho_w - rho_a))
                                 for (x, y, z), b, k in zip(self._rotor_xyz, self._bands, kts,
                                                            strict=True))
+        self._spin_rows = tuple(zip(self.rx, self.ry, self.spin))
         # a thrust axis off body up: each rotor's axis and r x a
         self._axes = model.rotor_axis_frd
         self._arms = tuple((y * az - z * ay, z * ax - x * az, x * ay - y * ax)
@@ -102,113 +99,45 @@ class RigidBody:
         self._lat = (0.0, 0.0, 0.0, 0.0)  # reaction torque x, y; rotor momentum x, y
         # the free-flight derivative: along body z alone, or with thrust off it
         self._free = self._deriv_air if model.upright else self._deriv_air_tilted
-        self._elems = list(zip(model.elem_x_m, model.elem_y_m, model.elem_z_m, model.elem_vol_m3,
-                               model.elem_half_m, strict=True))
+        # hull elements: position, volume, half-extent and its double
+        self._elems = tuple((x, y, z, v, hf, 2.0 * hf) for x, y, z, v, hf in zip(
+            model.elem_x_m, model.elem_y_m, model.elem_z_m, model.elem_vol_m3,
+            model.elem_half_m, strict=True))
         self._w2 = [0.0] * len(model.rotors)
-        self._dry = [0.0] * len(model.rotors)  # shared, never mutated
-        self._ones = [1.0] * len(model.rotors)
-        self._load_air = [k * model.rho_air_kg_m3 for k in self._kq]
-        self._load_water = [k * model.rho_water_kg_m3 for k in self._kq]
         self._air = (0.0, 0.0, 0.0)
         self._water = (0.0, 0.0, 0.0)
         self._tz = 0.0
         self._h = 0.0
         self.immersion = 0.0  # immersed hull volume fraction at the last derivative evaluation
-        self._patch: Patch | None = None  # the sea near the vehicle (None: the calm pool)
-        self._sea: tuple[float, ...] | None = None  # the patch as plain coefficients
         self.crest_m = 0.0  # the highest crest the sea can raise (m): widens the air fast path
         # constants of the free-flight derivative
-        self._inv_mass = 1.0 / model.mass_kg
-        self._g = model.g_m_s2
-        self._drag_air = -0.5 * model.rho_air_kg_m3 * model.cd_area_m2 if effects.drag else 0.0
-        self._damp_air = model.ang_damp_air_nms if effects.angular_damping else 0.0
-        self._inertia = (model.ixx_kg_m2, model.iyy_kg_m2, model.izz_kg_m2)
+        ix, iy, iz = model.ixx_kg_m2, model.iyy_kg_m2, model.izz_kg_m2
+        self._air_k = (1.0 / model.mass_kg, model.g_m_s2,
+                       -0.5 * model.rho_air_kg_m3 * model.cd_area_m2 if effects.drag else 0.0,
+                       model.ang_damp_air_nms if effects.angular_damping else 0.0,
+                       ix, iy, iz, iz - iy, ix - iz, iy - ix)
+        # constants of the general derivative, each as the formula it stands for computes it
+        m, g = model, model.g_m_s2
+        self._gen_k = (g, rho_a, rho_w, m.reach_m, m.mass_kg, m.mass_kg * g,
+                       m.displaced_volume_m3, rho_w * g * m.displaced_volume_m3, rho_w * g,
+                       rho_w - rho_a, m.cb_frd_m, m.cd_area_m2, m.ang_damp_air_nms,
+                       m.ang_damp_water_nms, m.ang_drag_water_m5, m.added_mass_kg,
+                       m.added_inertia, ix, iy, iz, m.pad_half_m, m.pad_thickness_m + m.reach_m,
+                       m.pad_half_m + m.reach_m, m.wet_r_m, m.wet_margin_m, m.wet_zmin_m,
+                       m.wet_zmax_m)
+        self._fx_k = (effects.drag, effects.buoyancy_torque, effects.angular_damping,
+                      effects.contact, effects.added_mass)
+        self._near_d = self._floor.depth_ref_m - m.reach_m  # a flat floor's near_d_m
 
     @property
-    def patch(self) -> Patch | None:
-        """The sea near the vehicle (sim.sea; None: the calm pool), set by the simulator."""
-        return self._patch
+    def floor(self) -> Floor:
+        """The sea floor the contact meets (sim.floor), set by the simulator."""
+        return self._floor
 
-    @patch.setter
-    def patch(self, pt: Patch | None) -> None:
-        self._patch = pt
-        self._sea = None if pt is None else pt.plane()  # the hot path reads floats
-
-    # --- per-rotor medium -----------------------------------------------------------------
-    def local_frame(self, s: list[float], rot: tuple[float, ...], t: float
-                    ) -> tuple[float, float, float, float]:
-        """(depth of the CG under the local surface, and the body-axis gradient of a body
-        point's depth under it): a point at body FRD (x, y, z) is under it by d + c20 x + c21 y
-        + c22 z. In the calm pool: (d, r20, r21, r22)."""
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
-        sea = self._sea
-        if sea is None:
-            return s[2], r20, r21, r22
-        a0, gn, ge, et = sea[:4]
-        return (s[2] + a0 + gn * s[0] + ge * s[1] + et * t, r20 + gn * r00 + ge * r10,
-                r21 + gn * r01 + ge * r11, r22 + gn * r02 + ge * r12)
-
-    def rotor_depths_m(self, s: list[float] | None = None, t: float | None = None
-                       ) -> list[float]:
-        """Each rotor hub's depth below the local surface (m; negative above), from the full
-        pose, at time t (s; None: the patch's time)."""
-        s = s or self.state
-        pt = self.patch
-        tt = t if t is not None else (pt.t0_s if pt is not None else 0.0)
-        d, c20, c21, c22 = self.local_frame(s, rotation(*s[6:10]), tt)
-        return [d + c20 * x + c21 * y + c22 * z for x, y, z in zip(self.rx, self.ry, self.rz,
-                                                                   strict=True)]
-
-    def rotor_media(self, t: float, s: list[float] | None = None
-                    ) -> tuple[list[float], list[float]]:
-        """(wet fraction 0..1, thrust/torque factor) per rotor at time t (s)."""
-        medium = self._clear_of_surface(s or self.state, t)
-        if medium < 0:
-            return self._dry, self._ones
-        if medium > 0:
-            return self._ones, self._ones
-        wet, factor = [], []
-        for i, (depth, band) in enumerate(zip(self.rotor_depths_m(s, t), self._bands,
-                                              strict=True)):
-            w = smoothstep((depth + band) / (2.0 * band))
-            wet.append(w)
-            factor.append(self._band_factor(w, t, i))
-        return wet, factor
-
-    def rotor_loads(self, t: float) -> tuple[list[float], list[float]]:
-        """(wet fraction, load coefficient k in Q = k omega^2 (N m s^2)) per rotor at time t."""
-        m = self.m
-        medium = self._clear_of_surface(self.state, t)
-        if medium < 0:
-            return self._dry, self._load_air
-        if medium > 0:
-            return self._ones, self._load_water
-        wet, factor = self.rotor_media(t)
-        rho_a, drho = m.rho_air_kg_m3, m.rho_water_kg_m3 - m.rho_air_kg_m3
-        return wet, [kq * (rho_a + w * drho) * f for kq, w, f in zip(self._kq, wet, factor)]
-
-    def _clear_of_surface(self, s: list[float], t: float) -> int:
-        """-1 if every rotor and hull element is above the surface band, 1 if all are below it,
-        0 if any may be in it (a cheap bound from the attitude)."""
-        return self._medium_bound(*self.local_frame(s, rotation(*s[6:10]), t))
-
-    def _medium_bound(self, d: float, r20: float, r21: float, r22: float) -> int:
-        m = self.m
-        side = math.sqrt(r20 * r20 + r21 * r21) * m.wet_r_m + m.wet_margin_m
-        lo, hi = (r22 * m.wet_zmin_m, r22 * m.wet_zmax_m) if r22 >= 0.0 else (
-            r22 * m.wet_zmax_m, r22 * m.wet_zmin_m)
-        if d + hi + side < 0.0:
-            return -1
-        return 1 if d + lo - side > 0.0 else 0
-
-    def _band_factor(self, wet: float, t: float, i: int) -> float:
-        if not self.fx.ventilation or wet <= 0.0 or wet >= 1.0:
-            return 1.0
-        m = self.m
-        bump = 4.0 * wet * (1.0 - wet)
-        unsteady = m.ventilation_unsteady * band_signal(t, self.phases[i], m.ventilation_hz)
-        f = 1.0 - bump * (m.ventilation_loss + unsteady * (1.0 - m.ventilation_loss))
-        return f if f > 0.0 else 0.0
+    @floor.setter
+    def floor(self, floor: Floor) -> None:
+        self._floor = floor
+        self._near_d = (floor.depth_ref_m - self.m.reach_m if floor.is_flat else None)
 
     # --- integration ----------------------------------------------------------------------
     def set_rotors(self, omega_rad_s: list[float], motor_torque_nm: list[float]) -> None:
@@ -266,57 +195,82 @@ class RigidBody:
         speed = abs(s[5]) + 50.0 * dt  # bound on the vertical speed within the step (50 m/s^2)
         f = (self._free if s[2] < -self.m.reach_m - self.crest_m - speed * dt
              else self.deriv)
-        k1 = f(s, t)
-        k2 = f([a + h2 * b for a, b in zip(s, k1)], t + h2)
-        k3 = f([a + h2 * b for a, b in zip(s, k2)], t + h2)
-        k4 = f([a + dt * b for a, b in zip(s, k3)], t + dt)
+        s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11, s12 = s
+        a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12 = f(s, t, self.rotation_of(s))
+        b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, b12 = f(
+            [s0 + h2 * a0, s1 + h2 * a1, s2 + h2 * a2, s3 + h2 * a3, s4 + h2 * a4,
+             s5 + h2 * a5, s6 + h2 * a6, s7 + h2 * a7, s8 + h2 * a8, s9 + h2 * a9,
+             s10 + h2 * a10, s11 + h2 * a11, s12 + h2 * a12], t + h2)
+        c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12 = f(
+            [s0 + h2 * b0, s1 + h2 * b1, s2 + h2 * b2, s3 + h2 * b3, s4 + h2 * b4,
+             s5 + h2 * b5, s6 + h2 * b6, s7 + h2 * b7, s8 + h2 * b8, s9 + h2 * b9,
+             s10 + h2 * b10, s11 + h2 * b11, s12 + h2 * b12], t + h2)
+        d0, d1, d2, d3, d4, d5, d6, d7, d8, d9, d10, d11, d12 = f(
+            [s0 + dt * c0, s1 + dt * c1, s2 + dt * c2, s3 + dt * c3, s4 + dt * c4,
+             s5 + dt * c5, s6 + dt * c6, s7 + dt * c7, s8 + dt * c8, s9 + dt * c9,
+             s10 + dt * c10, s11 + dt * c11, s12 + dt * c12], t + dt)
         h6 = dt / 6.0
-        s = [a + h6 * (b + 2.0 * (c + d) + e)
-             for a, b, c, d, e in zip(s, k1, k2, k3, k4)]
-        qn = 1.0 / math.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
-        s[6] *= qn
-        s[7] *= qn
-        s[8] *= qn
-        s[9] *= qn
-        self.state = s
+        qw = s6 + h6 * (a6 + 2.0 * (b6 + c6) + d6)
+        qx = s7 + h6 * (a7 + 2.0 * (b7 + c7) + d7)
+        qy = s8 + h6 * (a8 + 2.0 * (b8 + c8) + d8)
+        qz = s9 + h6 * (a9 + 2.0 * (b9 + c9) + d9)
+        qn = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        self.state = [s0 + h6 * (a0 + 2.0 * (b0 + c0) + d0), s1 + h6 * (a1 + 2.0 * (b1 + c1) + d1),
+                      s2 + h6 * (a2 + 2.0 * (b2 + c2) + d2), s3 + h6 * (a3 + 2.0 * (b3 + c3) + d3),
+                      s4 + h6 * (a4 + 2.0 * (b4 + c4) + d4), s5 + h6 * (a5 + 2.0 * (b5 + c5) + d5),
+                      qw * qn, qx * qn, qy * qn, qz * qn,
+                      s10 + h6 * (a10 + 2.0 * (b10 + c10) + d10),
+                      s11 + h6 * (a11 + 2.0 * (b11 + c11) + d11),
+                      s12 + h6 * (a12 + 2.0 * (b12 + c12) + d12)]
 
-    def _deriv_air(self, s: list[float], t: float) -> list[float]:
+    def _deriv_air(self, s: list[float], t: float, rot: tuple[float, ...] | None = None
+                   ) -> list[float]:
         """deriv() where nothing touches water, deck or floor: the same physics, fewer branches
-        (every thrust axis body up)."""
+        (every thrust axis body up). rot: hauv.frames.rotation of s's quaternion, if known."""
         n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
-        _, _, r02, _, _, r12, _, _, r22 = rotation(qw, qx, qy, qz)
+        if rot is None:  # the third column of hauv.frames.rotation, its operations
+            r02 = 2 * (qx * qz + qw * qy)
+            r12 = 2 * (qy * qz - qw * qx)
+            r22 = 1 - 2 * (qx * qx + qy * qy)
+        else:
+            r02, r12, r22 = rot[2], rot[5], rot[8]
         fz, tx, ty = self._air
-        inv_m = self._inv_mass
-        k = self._drag_air * math.sqrt(vn * vn + ve * ve + vd * vd)
+        inv_m, g, drag, c, ix, iy, iz, izy, ixz, iyx = self._air_k
+        k = drag * math.sqrt(vn * vn + ve * ve + vd * vd)
         h = self._h
-        c = self._damp_air
-        ix, iy, iz = self._inertia
         self.immersion = 0.0
         return [vn, ve, vd,
                 (r02 * fz + k * vn) * inv_m,
                 (r12 * fz + k * ve) * inv_m,
-                (r22 * fz + k * vd) * inv_m + self._g,
+                (r22 * fz + k * vd) * inv_m + g,
                 -0.5 * (qx * p + qy * q + qz * r),
                 0.5 * (qw * p + qy * r - qz * q),
                 0.5 * (qw * q - qx * r + qz * p),
                 0.5 * (qw * r + qx * q - qy * p),
-                (tx - q * h - c * p - (iz - iy) * q * r) / ix,
-                (ty + p * h - c * q - (ix - iz) * r * p) / iy,
-                (self._tz - c * r - (iy - ix) * p * q) / iz]
+                (tx - q * h - c * p - izy * q * r) / ix,
+                (ty + p * h - c * q - ixz * r * p) / iy,
+                (self._tz - c * r - iyx * p * q) / iz]
 
-    def _deriv_air_tilted(self, s: list[float], t: float) -> list[float]:
+    def _deriv_air_tilted(self, s: list[float], t: float, rot: tuple[float, ...] | None = None
+                          ) -> list[float]:
         """_deriv_air with thrust off body z: its lateral force and moment about z, and the
         reaction and gyroscopic torques of axes off body z."""
         n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
+        if rot is None:  # hauv.frames.rotation, its operations
+            xx, yy, zz = qx * qx, qy * qy, qz * qz
+            xy, xz, yz = qx * qy, qx * qz, qy * qz
+            wx, wy, wz = qw * qx, qw * qy, qw * qz
+            r00, r01, r02 = 1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)
+            r10, r11, r12 = 2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx)
+            r20, r21, r22 = 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)
+        else:
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
         fz, tx, ty = self._air
         fbx, fby, tzb = self._air_lat
         lx, ly, hx, hy = self._lat
-        inv_m = self._inv_mass
-        k = self._drag_air * math.sqrt(vn * vn + ve * ve + vd * vd)
+        inv_m, g, drag, c, ix, iy, iz, izy, ixz, iyx = self._air_k
+        k = drag * math.sqrt(vn * vn + ve * ve + vd * vd)
         h = self._h
-        c = self._damp_air
-        ix, iy, iz = self._inertia
         self.immersion = 0.0
         tx += lx + r * hy
         ty += ly - r * hx
@@ -324,25 +278,32 @@ class RigidBody:
         return [vn, ve, vd,
                 (r00 * fbx + r01 * fby + r02 * fz + k * vn) * inv_m,
                 (r10 * fbx + r11 * fby + r12 * fz + k * ve) * inv_m,
-                (r20 * fbx + r21 * fby + r22 * fz + k * vd) * inv_m + self._g,
+                (r20 * fbx + r21 * fby + r22 * fz + k * vd) * inv_m + g,
                 -0.5 * (qx * p + qy * q + qz * r),
                 0.5 * (qw * p + qy * r - qz * q),
                 0.5 * (qw * q - qx * r + qz * p),
                 0.5 * (qw * r + qx * q - qy * p),
-                (tx - q * h - c * p - (iz - iy) * q * r) / ix,
-                (ty + p * h - c * q - (ix - iz) * r * p) / iy,
-                (tz - c * r - (iy - ix) * p * q) / iz]
+                (tx - q * h - c * p - izy * q * r) / ix,
+                (ty + p * h - c * q - ixz * r * p) / iy,
+                (tz - c * r - iyx * p * q) / iz]
 
-    def deriv(self, s: list[float], t: float) -> list[float]:
-        """Time derivative of the state (see module docstring for the layout)."""
-        m = self.m
-        fx = self.fx
+    def deriv(self, s: list[float], t: float, rot: tuple[float, ...] | None = None
+              ) -> list[float]:
+        """Time derivative of the state (see module docstring for the layout). rot:
+        hauv.frames.rotation of s's quaternion, if known."""
+        (g, rho_a, rho_w, reach, mass, mass_g, vol, buoy_full, rho_w_g, drho, cb, cd_area,
+         damp_air, damp_water, drag_water, added_mass, added_inertia, ixx, iyy, izz, pad_half,
+         pad_deep, pad_wide, wet_r, wet_margin, zmin, zmax) = self._gen_k
+        drag_on, buoy_torque_on, damping_on, contact_on, added_on = self._fx_k
         n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
-        rot = rotation(qw, qx, qy, qz)
+        if rot is None:  # hauv.frames.rotation, its operations
+            xx, yy, zz = qx * qx, qy * qy, qz * qz
+            xy, xz, yz = qx * qy, qx * qz, qy * qz
+            wx, wy, wz = qw * qx, qw * qy, qw * qz
+            rot = (1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy),
+                   2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx),
+                   2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy))
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
-        g = m.g_m_s2
-        rho_a, rho_w = m.rho_air_kg_m3, m.rho_water_kg_m3
-        reach = m.reach_m
         sea = self._sea
         if sea is None:  # the calm pool: the water at rest, its surface at d = 0
             dl, l20, l21, l22 = d, r20, r21, r22
@@ -354,23 +315,25 @@ class RigidBody:
             un, ue, ud = un + an_w * t, ue + ae_w * t, ud + ad_w * t
 
         # rotors, hull buoyancy: fast paths when everything is clear of the surface band
+        # (RotorMedia._medium_bound, written out)
         tx = ty = 0.0
         upright = self._upright
-        medium = self._medium_bound(dl, l20, l21, l22)
-        if medium < 0:
+        side = math.sqrt(l20 * l20 + l21 * l21) * wet_r + wet_margin
+        lo, hi = (l22 * zmin, l22 * zmax) if l22 >= 0.0 else (l22 * zmax, l22 * zmin)
+        if dl + hi + side < 0.0:
             fz, tx, ty = self._air
             if not upright:
                 fbx, fby, tzb = self._air_lat
             frac = 0.0
             buoy = 0.0
             cbx = cby = cbz = 0.0
-        elif medium > 0:
+        elif dl + lo - side > 0.0:
             fz, tx, ty = self._water
             if not upright:
                 fbx, fby, tzb = self._water_lat
             frac = 1.0
-            buoy = rho_w * g * m.displaced_volume_m3
-            cbx, cby, cbz = m.cb_frd_m
+            buoy = buoy_full
+            cbx, cby, cbz = cb
         else:
             fz = 0.0
             w2 = self._w2
@@ -406,17 +369,17 @@ class RigidBody:
                     ty += cy * thrust
                     tzb += cz * thrust
             vsub = sx = sy = sz = 0.0
-            for x, y, z, vol, half in self._elems:
-                u = (dl + l20 * x + l21 * y + l22 * z + half) / (2.0 * half)
+            for x, y, z, vol_e, half, half2 in self._elems:
+                u = (dl + l20 * x + l21 * y + l22 * z + half) / half2
                 if u <= 0.0:
                     continue
-                v = vol if u >= 1.0 else vol * u * u * (3.0 - 2.0 * u)  # smoothstep
+                v = vol_e if u >= 1.0 else vol_e * u * u * (3.0 - 2.0 * u)  # smoothstep
                 vsub += v
                 sx += v * x
                 sy += v * y
                 sz += v * z
-            frac = vsub / m.displaced_volume_m3
-            buoy = rho_w * g * vsub
+            frac = vsub / vol
+            buoy = rho_w_g * vsub
             if vsub > 0.0:
                 cbx, cby, cbz = sx / vsub, sy / vsub, sz / vsub
             else:
@@ -426,7 +389,7 @@ class RigidBody:
         # forces in NED: gravity, thrust, buoyancy, drag (on the velocity through the medium)
         f_n = r02 * fz
         f_e = r12 * fz
-        f_d = r22 * fz + m.mass_kg * g - buoy
+        f_d = r22 * fz + mass_g - buoy
         if sea is not None:  # through the water: its velocity; its acceleration's pressure
             wn, we, wd = vn - frac * un, ve - frac * ue, vd - frac * ud
             rho_v = buoy / g
@@ -435,9 +398,9 @@ class RigidBody:
             f_d += rho_v * ad_w
         else:
             wn, we, wd = vn, ve, vd
-        if fx.drag:
-            rho = rho_a + frac * (rho_w - rho_a)
-            k = -0.5 * rho * m.cd_area_m2 * math.sqrt(wn * wn + we * we + wd * wd)
+        if drag_on:
+            rho = rho_a + frac * drho
+            k = -0.5 * rho * cd_area * math.sqrt(wn * wn + we * we + wd * wd)
             f_n += k * wn
             f_e += k * we
             f_d += k * wd
@@ -456,37 +419,38 @@ class RigidBody:
             t_x += lx + r * hy
             t_y += ly - r * hx
             t_z += tzb + q * hx - p * hy
-        if buoy > 0.0 and fx.buoyancy_torque:
+        if buoy > 0.0 and buoy_torque_on:
             # buoyancy in body axes is -buoy * (r20, r21, r22); torque = r_cb x F
             bx, by, bz = -buoy * r20, -buoy * r21, -buoy * r22
             t_x += cby * bz - cbz * by
             t_y += cbz * bx - cbx * bz
             t_z += cbx * by - cby * bx
-        if fx.angular_damping:
-            c_lin = m.ang_damp_air_nms + frac * m.ang_damp_water_nms
-            c_quad = frac * rho_w * m.ang_drag_water_m5
+        if damping_on:
+            c_lin = damp_air + frac * damp_water
+            c_quad = frac * rho_w * drag_water
             t_x -= (c_lin + c_quad * abs(p)) * p
             t_y -= (c_lin + c_quad * abs(q)) * q
             t_z -= (c_lin + c_quad * abs(r)) * r
 
-        if fx.contact and (d > self.floor.near_d_m(n, e, reach) or (
-                m.pad_half_m > 0.0 and -reach < d < m.pad_thickness_m + reach
-                and abs(n) < m.pad_half_m + reach and abs(e) < m.pad_half_m + reach)):
-            cn, ce, cd, cx, cy, cz = contact_wrench(m, s, rot, self.floor)
-            f_n += cn
-            f_e += ce
-            f_d += cd
-            t_x += cx
-            t_y += cy
-            t_z += cz
+        if contact_on:
+            near = self._near_d
+            if near is None:
+                near = self._floor.near_d_m(n, e, reach)
+            if d > near or (pad_half > 0.0 and -reach < d < pad_deep and abs(n) < pad_wide
+                            and abs(e) < pad_wide):
+                cn, ce, cd, cx, cy, cz = contact_wrench(self.m, s, rot, self._floor)
+                f_n += cn
+                f_e += ce
+                f_d += cd
+                t_x += cx
+                t_y += cy
+                t_z += cz
 
         # translational acceleration; in water Kirchhoff's equations with added mass along the
         # body axes: d(M v_b)/dt + w x M v_b = F_b, and the Munk moment -v_b x M_A v_b, with v_b
         # the velocity relative to the water (in a flow the added mass also takes M_A a_water)
-        mass = m.mass_kg
-        if frac > 0.0 and fx.added_mass:
-            ma = m.added_mass_kg
-            max_, may, maz = frac * ma[0], frac * ma[1], frac * ma[2]
+        if frac > 0.0 and added_on:
+            max_, may, maz = frac * added_mass[0], frac * added_mass[1], frac * added_mass[2]
             mx, my, mz = mass + max_, mass + may, mass + maz
             f_bx = r00 * f_n + r10 * f_e + r20 * f_d
             f_by = r01 * f_n + r11 * f_e + r21 * f_d
@@ -515,8 +479,8 @@ class RigidBody:
             a_n, a_e, a_d = f_n / mass, f_e / mass, f_d / mass
 
         # Euler's equations (eq 7), with added inertia in water
-        scale = 1.0 + frac * m.added_inertia if fx.added_mass else 1.0
-        ix, iy, iz = m.ixx_kg_m2 * scale, m.iyy_kg_m2 * scale, m.izz_kg_m2 * scale
+        scale = 1.0 + frac * added_inertia if added_on else 1.0
+        ix, iy, iz = ixx * scale, iyy * scale, izz * scale
         dp = (t_x - (iz - iy) * q * r) / ix
         dq = (t_y - (ix - iz) * r * p) / iy
         dr = (t_z - (iy - ix) * p * q) / iz

@@ -90,9 +90,10 @@ def _i16(x: float) -> int:
     return -_INT16 if x < -_INT16 else (_INT16 if x > _INT16 else int(round(x)))
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class ActuatorReply:
-    """A decoded HIL_ACTUATOR_CONTROLS."""
+    """A decoded HIL_ACTUATOR_CONTROLS. Read-only by convention (one a frame: not frozen, whose
+    __init__ costs five times a plain one's)."""
 
     time_usec: int
     controls: tuple[float, ...]

@@ -93,13 +93,16 @@ class MotorBank:
                     bus += duty_l[i] * cur[i]
             self.bus_current_a = bus
             return bus
+        sqrt = math.sqrt
         for mp, ix in self._groups:
             ke, res, imax, kp, ki, ir = (mp.ke_v_s_rad, mp.resistance_ohm, mp.current_max_a,
                                          mp.kp, mp.ki, mp.inertia_kg_m2)
             kv_r = ke * v / res
+            # the group's constants of the step, as the per-rotor formulas compute them
+            b = ir + dt * ke * ke / res
+            bb, irr, dkv, dke, nimax = b * b, ir * ir, dt * kv_r, dt * ke, -imax
             for i in ix:
                 w_cmd = cmd_rad_s[i]
-                k = load_k[i]
                 w = omega[i]
                 err = w_cmd - w
                 if w_cmd <= 0.0:
@@ -107,27 +110,25 @@ class MotorBank:
                 u = ke * w_cmd / v + kp * err + integ[i]
                 u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
                 # unclipped current: (I_r + dt Kt Ke/R) w' + dt k w'^2 = I_r w + dt Kt u V / R
-                a = dt * k
-                b = ir + dt * ke * ke / res
-                c = ir * w + dt * kv_r * u
-                w1 = 2.0 * c / (b + math.sqrt(b * b + 4.0 * a * c)) if c > 0.0 else 0.0
+                a = dt * load_k[i]
+                irw = ir * w
+                c = irw + dkv * u
+                w1 = 2.0 * c / (b + sqrt(bb + 4.0 * a * c)) if c > 0.0 else 0.0
                 i_m = (u * v - ke * w1) / res
-                limited = False
-                if i_m > imax or i_m < -imax:
-                    limited = True
-                    i_m = imax if i_m > 0.0 else -imax
-                    c = ir * w + dt * ke * i_m
+                if i_m > imax or i_m < nimax:
+                    i_m = imax if i_m > 0.0 else nimax
+                    c = irw + dke * i_m
                     if c > 0.0:
-                        w1 = 2.0 * c / (ir + math.sqrt(ir * ir + 4.0 * a * c))
+                        w1 = 2.0 * c / (ir + sqrt(irr + 4.0 * a * c))
                     else:  # braking stops the rotor within the step; the ESC never reverses it
                         w1 = 0.0
-                        i_m = -ir * w / (dt * ke) if dt > 0.0 else 0.0
-                # integrate only while it can act (no wind-up at the duty or current limit)
-                if w_cmd > 0.0 and not limited and (0.0 < u < 1.0 or (u >= 1.0) == (err < 0.0)):
-                    integ[i] += ki * err * dt
-                if limited:  # the ESC lowers its duty to hold the current at the limit
+                        i_m = -ir * w / dke if dt > 0.0 else 0.0
+                    # the ESC lowers its duty to hold the current at the limit (no wind-up)
                     u = (res * i_m + ke * w1) / v
                     u = 0.0 if u < 0.0 else (1.0 if u > 1.0 else u)
+                elif w_cmd > 0.0 and (0.0 < u < 1.0 or (u >= 1.0) == (err < 0.0)):
+                    # integrate only while it can act (no wind-up at the duty limit)
+                    integ[i] += ki * err * dt
                 omega[i] = w1
                 cur[i] = i_m
                 torque[i] = ke * i_m

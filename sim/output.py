@@ -13,9 +13,10 @@ from sim.dvl import DvlReport
 from sim.sensors import GpsSample, ImuSample
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class RotorReport:
-    """Per-rotor truth at the end of a frame (motor order)."""
+    """Per-rotor truth at the end of a frame (motor order). Read-only by convention (a campaign
+    asks for one every frame: not frozen, whose __init__ costs five times a plain one's)."""
 
     omega_rad_s: tuple[float, ...]
     current_a: tuple[float, ...]
@@ -62,12 +63,14 @@ class GroundTruth:
     surface_up_m: float = 0.0  # the local surface's elevation under the CG (0: the calm pool)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class FrameOutput:
     """Everything the sim reports at one frame's time. The IMU sample is in every frame; the
     others are None in frames where they are not due (GPS at gps_rate_hz, ESC at
     esc_telemetry_hz, battery at battery_telemetry_hz, truth at the sim's truth rate, a DVL
-    report or an acoustic fix in the frame it is ready in, when enabled: sim.dvl, sim.acoustic)."""
+    report or an acoustic fix in the frame it is ready in, when enabled: sim.dvl, sim.acoustic).
+    Read-only by convention (made every frame: not frozen, whose __init__ costs five times a
+    plain one's)."""
 
     frame: int
     time_usec: int

@@ -19,6 +19,8 @@ from sim.sea import Patch
 ISA_T0_K = 288.15
 ISA_LAPSE_K_M = 0.0065
 ISA_EXP = 5.255877  # g M / (R L)
+ISA_ALT_M = ISA_T0_K / ISA_LAPSE_K_M  # isa_altitude_m's factor and exponent, as it computes them
+ISA_INV_EXP = 1.0 / ISA_EXP
 GPS_FIX_NONE = 1  # GPS_FIX_TYPE_NO_FIX: receiver present, no fix (HIL_GPS: 0-1 no fix)
 GPS_FIX_3D = 3
 
@@ -40,9 +42,11 @@ class NoiseBlock:
         return row
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class ImuSample:
-    """One HIL_SENSOR frame: body FRD specific force, rates, field; pressure at the sensor."""
+    """One HIL_SENSOR frame: body FRD specific force, rates, field; pressure at the sensor.
+    Read-only by convention: made every frame, and a frozen dataclass's __init__ costs five
+    times a plain one's."""
 
     time_usec: int
     accel_frd_m_s2: tuple[float, float, float]
@@ -101,6 +105,12 @@ class Sensors:
         self._sigma_dt = -1.0  # dt the noise scales below were computed for
         self._sg = self._sa = self._bg = self._ba = 0.0
         self.p_surface_hpa = isa_pressure_hpa(p["surface_alt_amsl_m"], p["sea_level_pressure_hpa"])
+        self._rho_g = rho_water * g  # pressure_hpa's rho g, as it computes it
+        # the per-frame values: mag and baro noise, sea-level pressure, the media's temperatures,
+        # the surface's altitude
+        self._imu_k = (p["mag_noise_gauss"], p["baro_noise_hpa"], p["sea_level_pressure_hpa"],
+                       p["water_temperature_degc"], p["air_temperature_degc"],
+                       p["surface_alt_amsl_m"])
         # GPS
         self.gps_period_s = 1.0 / p["gps_rate_hz"]
         self.next_gps_s = 0.0
@@ -126,14 +136,17 @@ class Sensors:
                 p["air_temperature_degc"])
 
     def imu(self, time_usec: int, s: list[float], accel_ned_m_s2: tuple[float, float, float],
-            dt: float, eta_m: float = 0.0, head_m: float = 0.0) -> ImuSample:
+            dt: float, eta_m: float = 0.0, head_m: float = 0.0,
+            rot: tuple[float, ...] | None = None) -> ImuSample:
         """HIL_SENSOR sample at the state s, given the true acceleration over the last step (and
-        in waves the local surface's elevation and the dynamic pressure head, m)."""
-        p = self.p
+        in waves the local surface's elevation and the dynamic pressure head, m). rot:
+        hauv.frames.rotation of s's quaternion, if known."""
         _, _, d, _, _, _, qw, qx, qy, qz, wp, wq, wr = s
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = (rotation(qw, qx, qy, qz) if rot is None
+                                                       else rot)
         w = self.noise.next()
         if dt != self._sigma_dt:
+            p = self.p
             rate = 1.0 / dt
             self._sg = p["imu_gyro_noise_rad_s_rthz"] * math.sqrt(rate)
             self._sa = p["imu_accel_noise_m_s2_rthz"] * math.sqrt(rate)
@@ -142,35 +155,48 @@ class Sensors:
             self._sigma_dt = dt
         sg, sa, bg, ba = self._sg, self._sa, self._bg, self._ba
         gb, ab = self.gyro_bias, self.accel_bias
-        for i in range(3):
-            gb[i] += bg * w[6 + i]
-            ab[i] += ba * w[9 + i]
+        gb[0] += bg * w[6]
+        gb[1] += bg * w[7]
+        gb[2] += bg * w[8]
+        ab[0] += ba * w[9]
+        ab[1] += ba * w[10]
+        ab[2] += ba * w[11]
         fn, fe, fd = accel_ned_m_s2[0], accel_ned_m_s2[1], accel_ned_m_s2[2] - self.g
         acc = (r00 * fn + r10 * fe + r20 * fd + ab[0] + sa * w[0],
                r01 * fn + r11 * fe + r21 * fd + ab[1] + sa * w[1],
                r02 * fn + r12 * fe + r22 * fd + ab[2] + sa * w[2])
         gyro = (wp + gb[0] + sg * w[3], wq + gb[1] + sg * w[4], wr + gb[2] + sg * w[5])
         mn, me, md = self.mag_ned
-        sm = p["mag_noise_gauss"]
+        sm, sb, slp, water_t, air_t, surf_alt = self._imu_k
         mag = (r00 * mn + r10 * me + r20 * md + sm * w[12],
                r01 * mn + r11 * me + r21 * md + sm * w[13],
                r02 * mn + r12 * me + r22 * md + sm * w[14])
         bx, by, bz = self.baro_frd
-        pres, temp = self.pressure_hpa(d + r20 * bx + r21 * by + r22 * bz, eta_m, head_m)
-        pres += p["baro_noise_hpa"] * w[15]
+        depth = d + r20 * bx + r21 * by + r22 * bz
+        # pressure_hpa, written out
+        if depth + eta_m > 0.0:
+            head = depth + head_m
+            pres = self.p_surface_hpa + self._rho_g * (head if head > 0.0 else 0.0) / 100.0
+            temp = water_t
+        else:
+            pres = isa_pressure_hpa(surf_alt - depth, slp)
+            temp = air_t
+        pres += sb * w[15]
+        ratio = (1e-3 if pres < 1e-3 else pres) / slp  # isa_altitude_m, written out
         return ImuSample(time_usec, acc, gyro, mag, pres,
-                         isa_altitude_m(pres, p["sea_level_pressure_hpa"]), temp)
+                         ISA_ALT_M * (1.0 - ratio ** ISA_INV_EXP), temp)
 
-    def gps(self, t_s: float, time_usec: int, s: list[float], sea: Patch | None = None
-            ) -> GpsSample | None:
+    def gps(self, t_s: float, time_usec: int, s: list[float], sea: Patch | None = None,
+            rot: tuple[float, ...] | None = None) -> GpsSample | None:
         """HIL_GPS sample when one is due at t_s (s), else None. No fix while the antenna is
-        under the (local, with `sea`) surface."""
+        under the (local, with `sea`) surface. rot: hauv.frames.rotation of s's quaternion, if
+        known."""
         if t_s + 1e-9 < self.next_gps_s:
             return None
         self.next_gps_s += self.gps_period_s
         p = self.p
         n, e, d, vn, ve, vd, qw, qx, qy, qz = s[:10]
-        _, _, r02, _, _, r12, _, _, r22 = rotation(qw, qx, qy, qz)
+        _, _, r02, _, _, r12, _, _, r22 = rotation(qw, qx, qy, qz) if rot is None else rot
         ant_z = p["gps_antenna_z_m"]
         ant_n, ant_e, ant_d = n + r02 * ant_z, e + r12 * ant_z, d + r22 * ant_z
         wet = ant_d > 0.0 if sea is None else ant_d + sea.eta_at(ant_n, ant_e, t_s) > 0.0

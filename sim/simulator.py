@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from hauv.frames import EARTH_RADIUS_M, rotation
+from hauv.frames import EARTH_RADIUS_M
 from sim.acoustic import AcousticParams, AcousticPositioner
 from sim.battery import Battery
 from sim.dvl import Dvl, DvlParams
@@ -183,29 +183,32 @@ class Simulator:
 
     def _advance(self, cmd: list[float]) -> None:
         """Rigid body, motors and battery over one frame."""
-        h = self.dt_s / self.substeps
+        n_sub = self.substeps
+        h = self.dt_s / n_sub
         body, motors, battery = self.body, self.motors, self.battery
         free = not self.held
+        s = body.state
         if not free:
-            s = body.state
             s[3] = s[4] = s[5] = s[10] = s[11] = s[12] = 0.0
-        v0n, v0e, v0d = body.state[3:6]
+        v0n, v0e, v0d = s[3], s[4], s[5]
         sea = not self.sea.calm
-        for _ in range(self.substeps):
+        omega, torque = motors.omega_rad_s, motors.torque_nm
+        for _ in range(n_sub):
             t = self.time_s
             if sea:
                 self._refresh_patch(t)
-            self._wet, self._load = body.rotor_loads(t)
-            battery.step(motors.step(cmd, self._load, battery.voltage_v, h), h)
-            body.set_rotors(motors.omega_rad_s, motors.torque_nm)
+            self._wet, load = body.rotor_loads(t)
+            self._load = load
+            battery.step(motors.step(cmd, load, battery.voltage_v, h), h)
+            body.set_rotors(omega, torque)
             if free:
                 body.step(t, h)
             self.time_s = t + h
-        self.frame += 1
-        self.time_s = self.frame * self.dt_s  # no drift from summing h
-        _, _, _, v1n, v1e, v1d = body.state[:6]
+        k = self.frame = self.frame + 1
+        self.time_s = k * self.dt_s  # no drift from summing h
+        s = body.state
         inv = self.rate_hz
-        self.accel_ned_m_s2 = ((v1n - v0n) * inv, (v1e - v0e) * inv, (v1d - v0d) * inv)
+        self.accel_ned_m_s2 = ((s[3] - v0n) * inv, (s[4] - v0e) * inv, (s[5] - v0d) * inv)
 
     def _refresh_patch(self, t: float) -> None:
         """The sea near the vehicle for the next frames: a new patch every PATCH_S while
@@ -229,19 +232,23 @@ class Simulator:
 
     def _sample(self) -> FrameOutput:
         """The sensors (IMU, then GPS: they share one noise stream) and the reports due now."""
-        k, usec, s = self.frame, self.time_usec, self.body.state
-        pt = self.body.patch
+        k, t, body = self.frame, self.time_s, self.body
+        s = body.state
+        usec = round(t * 1e6)  # time_usec
+        rot = body.rotation_of(s)
+        sensors = self.sensors
+        pt = body.patch
         eta = 0.0
+        due = t + 1e-9 >= sensors.next_gps_s  # else Sensors.gps gives None
         if pt is None:
-            imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s)
-            gps = self.sensors.gps(self.time_s, usec, s)
+            imu = sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s, 0.0, 0.0, rot)
+            gps = sensors.gps(t, usec, s, None, rot) if due else None
         else:
-            t = self.time_s
             eta = pt.eta_at(s[0], s[1], t)
-            imu = self.sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s, eta, pt.head_at(t))
-            gps = self.sensors.gps(t, usec, s, pt)
-        dvl = None if self.dvl is None else self.dvl.step(self.time_s, s, eta)
-        fix = None if self.usbl is None else self.usbl.step(self.time_s, s, eta)
+            imu = sensors.imu(usec, s, self.accel_ned_m_s2, self.dt_s, eta, pt.head_at(t), rot)
+            gps = sensors.gps(t, usec, s, pt, rot) if due else None
+        dvl = None if self.dvl is None else self.dvl.step(t, s, eta)
+        fix = None if self.usbl is None else self.usbl.step(t, s, eta)
         esc_n, bat_n, truth_n = self.esc_every, self.battery_every, self.truth_every
         esc = bat = truth = None
         if esc_n and k % esc_n == 0:
@@ -254,14 +261,14 @@ class Simulator:
                                 b.soc)
         if truth_n and k % truth_n == 0:
             truth = self._truth()
-        return FrameOutput(k, usec, self.time_s, imu, gps, esc, bat, truth, dvl, fix)
+        return FrameOutput(k, usec, t, imu, gps, esc, bat, truth, dvl, fix)
 
     def _truth(self) -> GroundTruth:
         s, vals = self.body.state, self.cfg.values
         n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s[:13]
         an, ae, ad = self.accel_ned_m_s2
         ad -= self.model.g_m_s2
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(qw, qx, qy, qz)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self.body.rotation_of(s)
         force = (r00 * an + r10 * ae + r20 * ad, r01 * an + r11 * ae + r21 * ad,
                  r02 * an + r12 * ae + r22 * ad)
         lat = vals["home_lat_deg"] + math.degrees(n / EARTH_RADIUS_M)
@@ -281,6 +288,6 @@ class Simulator:
     def rotors(self) -> RotorReport:
         """Per-rotor truth at the last step: speed, motor current, thrust, wet fraction."""
         mb = self.motors
-        thrust = tuple(k * ld * w * w for k, ld, w in zip(self._kt_over_kq, self._load,
-                                                          mb.omega_rad_s, strict=True))
+        thrust = tuple([k * ld * w * w for k, ld, w in zip(self._kt_over_kq, self._load,
+                                                           mb.omega_rad_s, strict=True)])
         return RotorReport(tuple(mb.omega_rad_s), tuple(mb.current_a), thrust, tuple(self._wet))
