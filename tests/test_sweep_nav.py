@@ -211,6 +211,7 @@ def fly_hold(*vary: str):
     return fly(RunSpec(HOLD, "hold.yaml", 3, 0, sweep.parse_vary(list(vary))))
 
 
+@pytest.mark.sitl  # three flights, in process
 def test_a_flight_with_the_dvl_is_velocity_aided_under_water_and_one_without_is_not():
     """A level dive held 0.5 m deep, about 8 s under water: without aids nothing is in use and
     dead reckoning adds centimetres to the error GPS left (est_drift_m against est_err_m);
