@@ -50,6 +50,7 @@ def test_the_rotor_type_table_is_the_declarations():
 
 @pytest.mark.sitl
 def test_the_example_flies_the_five_stages(tmp_path):
+    from gcs.actions import up_m
     from sim.model import load_config
     from sim.truthlog import pad_reach_m, read
     from sitl.harness import HauvSitl
@@ -59,11 +60,18 @@ def test_the_example_flies_the_five_stages(tmp_path):
         v = sitl.vehicle
         v.upload(missions.path("naviator"))
         v.start_mission()
-        v.wait_landed(timeout_s=200.0)
-        assert len(v.status().wet) == 12
-        f = from_log(read(sitl.logs.truth), pad_reach_m(load_config(vehicle_file=six).model))
+        under = []
+
+        def climbed_out() -> bool:  # the five stages flown: under water, then back up in the
+            height = up_m(v.client)  # air climbing to the mission's 1.5 m (the rest is the
+            under.append(height < -1.0)  # way home)
+            return any(under) and height > 1.4
+        v.client.wait(climbed_out, "the climb after the breach", timeout_s=150.0)
+        assert v.status().mode == "AUTO" and len(v.status().wet) == 12
+    f = from_log(read(sitl.logs.truth), pad_reach_m(load_config(vehicle_file=six).model))
     print(f"six arms: dive {f.dive_crossing_s:.2f} s, breach {f.breach_crossing_s:.2f} s, "
           f"deepest {f.max_depth_m:.2f} m")
+    assert [c.kind for c in f.crossings] == ["dive", "breach"] and not f.crossings[-1].open
     assert f.dive_crossing_s is not None and f.dive_crossing_s <= 1.5
     assert f.breach_crossing_s is not None and f.breach_crossing_s <= 1.5
     assert f.max_depth_m > 1.0
