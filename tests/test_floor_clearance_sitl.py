@@ -3,9 +3,10 @@
 (the truth log's clearance_m) or refuses the leg.
 
 The world: the floor 3 m deep at 4 m north of the pad, rising 12 deg to the north, so 1.30 m
-deep at 12 m north; the sim's DVL on, looking straight down. The mission dives at 4 m north to
-1.5 m and runs north at that depth to 12 m: the feet (0.23 m under the CG) meet the slope near
-10 m north. Legs are flown upright (CRUISE_MIN_M 20: in CRUISE's 70 deg the DVL sees no floor).
+deep at 12 m north; the sim's DVL on, looking straight down. The mission dives at 6.5 m north
+(2.47 m of water) to 1.5 m and runs north at that depth to 12 m: the feet (0.23 m under the CG)
+meet the slope near 10 m north. Legs are flown upright (CRUISE_MIN_M 20: in CRUISE's 70 deg the
+DVL sees no floor).
 
 - The autopilot has the world's chart (hauv-sitl --world): the upload is refused, the item
   named.
@@ -36,6 +37,9 @@ TOLERANCE_M = 0.15
 WORLD = ("water_depth_m: 3.0\nfloor_slope_deg: 12.0\nfloor_downhill_deg: 180.0\n"
          "floor_ref_n_m: 4.0\ndvl_enabled: 1\ndvl_pitch_deg: 0.0\n")
 HOME = (40.5215, -74.4613)  # params/world.yaml's
+# where the dive goes down: held 0.5 m over the floor, the leg is flown at about 0.1 m/s
+# (FLOOR_TILT_DEG), so it starts where the floor is near enough to matter soon after it
+DIVE_N_M = 6.5
 
 
 def _wp(n: float, e: float, alt: float, cmd: int = msn.NAV_WAYPOINT,
@@ -46,8 +50,8 @@ def _wp(n: float, e: float, alt: float, cmd: int = msn.NAV_WAYPOINT,
 
 MISSION = [
     msn.MissionItem(msn.NAV_TAKEOFF, alt_m=1.0),
-    _wp(4.0, 0.0, 1.0),
-    _wp(4.0, 0.0, -1.5),  # the dive, over 3 m of water
+    _wp(DIVE_N_M, 0.0, 1.0),
+    _wp(DIVE_N_M, 0.0, -1.5),  # the dive, over 2.47 m of water
     _wp(12.0, 0.0, -1.5),  # level, north up the slope: it rises to 1.30 m under the point
     _wp(12.0, 0.0, -1.5, msn.NAV_LOITER_TIME, 3.0),
 ]
