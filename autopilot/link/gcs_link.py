@@ -270,10 +270,10 @@ class GcsLink:
         self._bundle = []
         try:
             self._telemetry()
-        finally:
+        finally:  # what was built goes, even if a builder raised
             packed, self._bundle = self._bundle, None
-        if packed:
-            self._flush(packed)
+            if packed:
+                self._flush(packed)
         if timer is not None:
             timer("telemetry", time.perf_counter() - t0)
 
