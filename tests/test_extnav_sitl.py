@@ -1,8 +1,9 @@
-"""A companion computer on the API port of a running `hauv-sitl` (both processes, real time):
-under water, where GPS is gone, it sends ODOMETRY (local NED position and velocity) from the
-simulator's truth plus noise, 0.8 m north of it (a companion whose frame is off, so that what
-it moves is plain); the vehicle's estimate follows it, says the source is in use, and when the
-companion stops says it is dropped."""
+"""A companion computer on the API port of a running `hauv-sitl` (both processes, at twice real
+time: the companion's 20 Hz of wall time are 10 Hz of the vehicle's, as a DVL's): under water,
+where GPS is gone, it sends ODOMETRY (local NED position and velocity) from the simulator's
+truth plus noise, 0.8 m north of it (a companion whose frame is off, so that what it moves is
+plain); the vehicle's estimate follows it, says the source is in use, and when the companion
+stops says it is dropped."""
 
 import math
 import socket
@@ -24,8 +25,8 @@ NAN = math.nan
 
 @pytest.fixture
 def sitl(tmp_path):
-    mission = dive_mission(tmp_path)
-    s = Sitl(tmp_path / "logs", "--mission", str(mission), speedup=1.0)
+    mission = dive_mission(tmp_path, loiter_s=50.0)  # as long on the wall clock as 25 s at 1x
+    s = Sitl(tmp_path / "logs", "--mission", str(mission), speedup=2.0)
     s.lines.expect(r"uploaded 5 items", 30)
     yield s
     s.close()

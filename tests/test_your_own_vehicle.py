@@ -87,13 +87,21 @@ def test_the_marker_takes_a_vehicle(hauv_sitl):
 def test_a_flat_quad_cannot_breach_and_says_why(tmp_path):
     """The paper's argument: with one layer no rotor is clear of the surface while the others
     cross, so the cut slows them all at once and the breach never leaves the water. The
-    crossing timeout sends it back under water, and hauv-sitl --auto ends there, naming it."""
+    crossing timeout sends it back under water, and hauv-sitl --auto ends there, naming it.
+    The mission is the naviator's without its cruise: the breach climbs from the dive's depth
+    held still and upright, as the naviator's does from the end of its cruise."""
     import subprocess
     import sys
 
     from tests.helpers.sitlproc import free_instance
+    mission = tmp_path / "dive-and-breach.yaml"
+    mission.write_text("mission:\n  - takeoff: {alt: 1.0}\n"
+                       "  - waypoint: {north: 4, east: 0, alt: 1.0}\n"
+                       "  - waypoint: {north: 4, east: 0, alt: -1.35}\n"
+                       "  - loiter: {seconds: 2}\n"
+                       "  - waypoint: {north: 4, east: 0, alt: 1.5}\n  - rtl: {}\n")
     r = subprocess.run([sys.executable, "-m", "sitl.cli", "--vehicle", "flatquad",
-                        "--mission", str(missions.path("naviator")), "--auto", "--speedup", "0",
+                        "--mission", str(mission), "--auto", "--speedup", "0",
                         "--instance", str(free_instance()), "--log-dir", str(tmp_path),
                         "--timeout", "120"], capture_output=True, text=True, timeout=180)
     assert r.returncode == 1, r.stdout + r.stderr

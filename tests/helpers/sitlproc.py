@@ -228,11 +228,12 @@ def mavproxy(sitl: Sitl, state_dir: Path) -> Child:
     return mp
 
 
-def dive_mission(folder: Path) -> Path:
-    """A mission file in folder: take off, dive to 1 m 2 m north, 25 s there, surface, RTL."""
+def dive_mission(folder: Path, loiter_s: float = 25.0) -> Path:
+    """A mission file in folder: take off, dive to 1 m 2 m north, loiter_s there, surface,
+    RTL."""
     path = folder / "dive.yaml"
     path.write_text("mission:\n  - takeoff: {alt: 1.0}\n"
                     "  - waypoint: {north: 2, east: 0, alt: -1.0}\n"
-                    "  - loiter: {seconds: 25}\n  - waypoint: {north: 2, east: 0, alt: 1.0}\n"
-                    "  - rtl: {}\n")
+                    f"  - loiter: {{seconds: {loiter_s:g}}}\n"
+                    "  - waypoint: {north: 2, east: 0, alt: 1.0}\n  - rtl: {}\n")
     return path
