@@ -163,7 +163,7 @@ def test_the_papers_five_stages_over_udp(with_cut):
 
 def test_the_cut_lowers_the_crossing_peaks(with_cut, tmp_path):
     on_log = with_cut[0]
-    off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 16.0)  # to the dive
+    off_log, _, _ = fly_mission(tmp_path, missions.path("naviator"), 0, 11.0)  # the dive: 7 s
     on = crossing_peaks(on_log, crossings(on_log)[:1])  # the dive, where the spike is
     off = crossing_peaks(off_log, crossings(off_log)[:1])
     print(f"first crossing: peak current of a wet rotor cut {on[0]:.1f} A, no cut {off[0]:.1f} A;"
