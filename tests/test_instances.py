@@ -54,9 +54,11 @@ def test_three_instances_are_three_systems_and_a_command_moves_only_its_own(tmp_
     shared = free_udp_port()
     sitls: list[Sitl] = []
     try:
-        for k in range(3):
+        for k in range(3):  # all three started at once, then each awaited
             sitls.append(Sitl(tmp_path / f"run{k}", "--out", f"udp:127.0.0.1:{shared}",
-                              sysid=None))
+                              sysid=None, wait=False))
+        for s in sitls:
+            s.ready()
         ids = {s.instance: s.instance + 1 for s in sitls}
         heard = systems_heard([shared, *(Ports(s.instance).gcs for s in sitls)], 2.5)
         for s in sitls:

@@ -113,7 +113,8 @@ class Sitl:
     N + 1."""
 
     def __init__(self, log_dir: Path, *extra: str, speedup: float = 1.0,
-                 sysid: int | None = 1, idle_speedup: float = IDLE_SPEEDUP) -> None:
+                 sysid: int | None = 1, idle_speedup: float = IDLE_SPEEDUP,
+                 wait: bool = True) -> None:
         self.instance = free_instance()
         self.ports = Ports(self.instance)
         self.log_dir = log_dir
@@ -123,10 +124,19 @@ class Sitl:
              *([] if sysid is None else ["--sysid", str(sysid)]), *extra],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines = Lines(self.proc)
+        self.sysid: int | None = None
+        self.child_pids: list[int] = []
+        if wait:
+            self.ready()
+
+    def ready(self) -> Sitl:
+        """Until the banner names the system and both children's PIDs (what the constructor
+        waits for unless told wait=False, so that several can start at once)."""
         head = self.lines.expect(r"^hauv-sitl: instance \d+ \(system (\d+)\)", 30.0)
         self.sysid = int(head.group(1))  # as the banner says
         m = self.lines.expect(r"pids: hauv-autopilot (\d+), hauv-sim (\d+)", 30.0)
         self.child_pids = [int(m.group(1)), int(m.group(2))]
+        return self
 
     def close(self) -> None:
         if not end(self.proc, 25.0):  # it could not end its children: end them by PID
