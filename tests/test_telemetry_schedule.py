@@ -166,3 +166,14 @@ def test_a_mode_change_shows_within_a_telemetry_frame():
     beats = [m for _, _, sent in b.frames[before:] for data, addr in sent if addr == OUTS[0]
              for m in b.parsed(data) if m.get_type() == "HEARTBEAT"]
     assert beats and beats[-1].base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_streams_start_again_on_a_clock_gone_back():
+    """A new simulation's clock starts near 0: the streams start again at their phases (they
+    do not wait for the new clock to reach the old one's times)."""
+    b = Bench()
+    b.run(1.5)
+    s = b.link.streams
+    assert s.due(b.ap, 50.0) and s.due(b.ap, 50.1)
+    assert s.due(b.ap, 0.005)  # ATTITUDE's phase is 0: at once on the new clock
+    assert s.due(b.ap, 0.105)
