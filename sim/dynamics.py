@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 from hauv.frames import quat_from_euler
 from sim.contact import Floor, contact_wrench
+from sim.freeflight import FreeFlight
 from sim.medium import RotorMedia, band_signal
 from sim.model import Model
 
@@ -62,7 +63,26 @@ def initial_state(pos_ned_m: tuple[float, float, float], yaw_rad: float = 0.0,
             0.0, 0.0, 0.0]
 
 
-class RigidBody(RotorMedia):
+def _medium_k(frac: float, m: Model, added_on: bool) -> tuple:
+    """What the general derivative computes from the immersed fraction alone, computed as it
+    would: the drag factor -rho Cd A / 2, the angular damping's linear and quadratic factors,
+    the added masses, the masses with them, the inertias with the added inertia and their
+    differences in Euler's equations."""
+    rho_a, rho_w, mass = m.rho_air_kg_m3, m.rho_water_kg_m3, m.mass_kg
+    added_mass, added_inertia, cd_area = m.added_mass_kg, m.added_inertia, m.cd_area_m2
+    damp_air, damp_water, drag_water = (m.ang_damp_air_nms, m.ang_damp_water_nms,
+                                        m.ang_drag_water_m5)
+    ixx, iyy, izz = m.ixx_kg_m2, m.iyy_kg_m2, m.izz_kg_m2
+    rho = rho_a + frac * (rho_w - rho_a)
+    max_, may, maz = frac * added_mass[0], frac * added_mass[1], frac * added_mass[2]
+    scale = 1.0 + frac * added_inertia if added_on else 1.0
+    ix, iy, iz = ixx * scale, iyy * scale, izz * scale
+    return (-0.5 * rho * cd_area, damp_air + frac * damp_water, frac * rho_w * drag_water,
+            max_, may, maz, mass + max_, mass + may, mass + maz, ix, iy, iz, iz - iy, ix - iz,
+            iy - ix)
+
+
+class RigidBody(RotorMedia, FreeFlight):
     """The vehicle's rigid-body state and its RK4 integration (see module docstring)."""
 
     def __init__(self, model: Model, effects: Effects, band_phases: list[float],
@@ -99,6 +119,7 @@ class RigidBody(RotorMedia):
         self._lat = (0.0, 0.0, 0.0, 0.0)  # reaction torque x, y; rotor momentum x, y
         # the free-flight derivative: along body z alone, or with thrust off it
         self._free = self._deriv_air if model.upright else self._deriv_air_tilted
+        self._free_fused = model.upright  # its RK4 step written out: FreeFlight._step_air
         # hull elements: position, volume, half-extent and its double
         self._elems = tuple((x, y, z, v, hf, 2.0 * hf) for x, y, z, v, hf in zip(
             model.elem_x_m, model.elem_y_m, model.elem_z_m, model.elem_vol_m3,
@@ -118,16 +139,16 @@ class RigidBody(RotorMedia):
                        ix, iy, iz, iz - iy, ix - iz, iy - ix)
         # constants of the general derivative, each as the formula it stands for computes it
         m, g = model, model.g_m_s2
-        self._gen_k = (g, rho_a, rho_w, m.reach_m, m.mass_kg, m.mass_kg * g,
-                       m.displaced_volume_m3, rho_w * g * m.displaced_volume_m3, rho_w * g,
-                       rho_w - rho_a, m.cb_frd_m, m.cd_area_m2, m.ang_damp_air_nms,
-                       m.ang_damp_water_nms, m.ang_drag_water_m5, m.added_mass_kg,
-                       m.added_inertia, ix, iy, iz, m.pad_half_m, m.pad_thickness_m + m.reach_m,
-                       m.pad_half_m + m.reach_m, m.wet_r_m, m.wet_margin_m, m.wet_zmin_m,
-                       m.wet_zmax_m)
+        self._gen_k = (g, m.reach_m, m.mass_kg, m.mass_kg * g, m.displaced_volume_m3,
+                       rho_w * g * m.displaced_volume_m3, rho_w * g, m.cb_frd_m, m.pad_half_m,
+                       m.pad_thickness_m + m.reach_m, m.pad_half_m + m.reach_m, m.wet_r_m,
+                       m.wet_margin_m, m.wet_zmin_m, m.wet_zmax_m)
         self._fx_k = (effects.drag, effects.buoyancy_torque, effects.angular_damping,
                       effects.contact, effects.added_mass)
         self._near_d = self._floor.depth_ref_m - m.reach_m  # a flat floor's near_d_m
+        # what the general derivative computes from the immersion, clear of the band
+        self._air_mk = _medium_k(0.0, model, effects.added_mass)
+        self._water_mk = _medium_k(1.0, model, effects.added_mass)
 
     @property
     def floor(self) -> Floor:
@@ -193,22 +214,26 @@ class RigidBody(RotorMedia):
         h2 = 0.5 * dt
         # clear of water, deck and floor for the whole step: the free-flight derivative
         speed = abs(s[5]) + 50.0 * dt  # bound on the vertical speed within the step (50 m/s^2)
-        f = (self._free if s[2] < -self.m.reach_m - self.crest_m - speed * dt
-             else self.deriv)
+        free = s[2] < -self.m.reach_m - self.crest_m - speed * dt
+        if free and self._free_fused:
+            self.state = self._step_air(s, t, dt)
+            return
+        f = self._free if free else self.deriv
         s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11, s12 = s
         a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12 = f(s, t, self.rotation_of(s))
+        # the free-flight derivative reads no position: its stages' positions are left as s's
+        n, e, d = (s0, s1, s2) if free else (s0 + h2 * a0, s1 + h2 * a1, s2 + h2 * a2)
         b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, b12 = f(
-            [s0 + h2 * a0, s1 + h2 * a1, s2 + h2 * a2, s3 + h2 * a3, s4 + h2 * a4,
-             s5 + h2 * a5, s6 + h2 * a6, s7 + h2 * a7, s8 + h2 * a8, s9 + h2 * a9,
-             s10 + h2 * a10, s11 + h2 * a11, s12 + h2 * a12], t + h2)
+            [n, e, d, s3 + h2 * a3, s4 + h2 * a4, s5 + h2 * a5, s6 + h2 * a6, s7 + h2 * a7,
+             s8 + h2 * a8, s9 + h2 * a9, s10 + h2 * a10, s11 + h2 * a11, s12 + h2 * a12], t + h2)
+        n, e, d = (s0, s1, s2) if free else (s0 + h2 * b0, s1 + h2 * b1, s2 + h2 * b2)
         c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12 = f(
-            [s0 + h2 * b0, s1 + h2 * b1, s2 + h2 * b2, s3 + h2 * b3, s4 + h2 * b4,
-             s5 + h2 * b5, s6 + h2 * b6, s7 + h2 * b7, s8 + h2 * b8, s9 + h2 * b9,
-             s10 + h2 * b10, s11 + h2 * b11, s12 + h2 * b12], t + h2)
+            [n, e, d, s3 + h2 * b3, s4 + h2 * b4, s5 + h2 * b5, s6 + h2 * b6, s7 + h2 * b7,
+             s8 + h2 * b8, s9 + h2 * b9, s10 + h2 * b10, s11 + h2 * b11, s12 + h2 * b12], t + h2)
+        n, e, d = (s0, s1, s2) if free else (s0 + dt * c0, s1 + dt * c1, s2 + dt * c2)
         d0, d1, d2, d3, d4, d5, d6, d7, d8, d9, d10, d11, d12 = f(
-            [s0 + dt * c0, s1 + dt * c1, s2 + dt * c2, s3 + dt * c3, s4 + dt * c4,
-             s5 + dt * c5, s6 + dt * c6, s7 + dt * c7, s8 + dt * c8, s9 + dt * c9,
-             s10 + dt * c10, s11 + dt * c11, s12 + dt * c12], t + dt)
+            [n, e, d, s3 + dt * c3, s4 + dt * c4, s5 + dt * c5, s6 + dt * c6, s7 + dt * c7,
+             s8 + dt * c8, s9 + dt * c9, s10 + dt * c10, s11 + dt * c11, s12 + dt * c12], t + dt)
         h6 = dt / 6.0
         qw = s6 + h6 * (a6 + 2.0 * (b6 + c6) + d6)
         qx = s7 + h6 * (a7 + 2.0 * (b7 + c7) + d7)
@@ -223,77 +248,12 @@ class RigidBody(RotorMedia):
                       s11 + h6 * (a11 + 2.0 * (b11 + c11) + d11),
                       s12 + h6 * (a12 + 2.0 * (b12 + c12) + d12)]
 
-    def _deriv_air(self, s: list[float], t: float, rot: tuple[float, ...] | None = None
-                   ) -> list[float]:
-        """deriv() where nothing touches water, deck or floor: the same physics, fewer branches
-        (every thrust axis body up). rot: hauv.frames.rotation of s's quaternion, if known."""
-        n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
-        if rot is None:  # the third column of hauv.frames.rotation, its operations
-            r02 = 2 * (qx * qz + qw * qy)
-            r12 = 2 * (qy * qz - qw * qx)
-            r22 = 1 - 2 * (qx * qx + qy * qy)
-        else:
-            r02, r12, r22 = rot[2], rot[5], rot[8]
-        fz, tx, ty = self._air
-        inv_m, g, drag, c, ix, iy, iz, izy, ixz, iyx = self._air_k
-        k = drag * math.sqrt(vn * vn + ve * ve + vd * vd)
-        h = self._h
-        self.immersion = 0.0
-        return [vn, ve, vd,
-                (r02 * fz + k * vn) * inv_m,
-                (r12 * fz + k * ve) * inv_m,
-                (r22 * fz + k * vd) * inv_m + g,
-                -0.5 * (qx * p + qy * q + qz * r),
-                0.5 * (qw * p + qy * r - qz * q),
-                0.5 * (qw * q - qx * r + qz * p),
-                0.5 * (qw * r + qx * q - qy * p),
-                (tx - q * h - c * p - izy * q * r) / ix,
-                (ty + p * h - c * q - ixz * r * p) / iy,
-                (self._tz - c * r - iyx * p * q) / iz]
-
-    def _deriv_air_tilted(self, s: list[float], t: float, rot: tuple[float, ...] | None = None
-                          ) -> list[float]:
-        """_deriv_air with thrust off body z: its lateral force and moment about z, and the
-        reaction and gyroscopic torques of axes off body z."""
-        n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
-        if rot is None:  # hauv.frames.rotation, its operations
-            xx, yy, zz = qx * qx, qy * qy, qz * qz
-            xy, xz, yz = qx * qy, qx * qz, qy * qz
-            wx, wy, wz = qw * qx, qw * qy, qw * qz
-            r00, r01, r02 = 1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy)
-            r10, r11, r12 = 2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx)
-            r20, r21, r22 = 2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy)
-        else:
-            r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
-        fz, tx, ty = self._air
-        fbx, fby, tzb = self._air_lat
-        lx, ly, hx, hy = self._lat
-        inv_m, g, drag, c, ix, iy, iz, izy, ixz, iyx = self._air_k
-        k = drag * math.sqrt(vn * vn + ve * ve + vd * vd)
-        h = self._h
-        self.immersion = 0.0
-        tx += lx + r * hy
-        ty += ly - r * hx
-        tz = self._tz + tzb + q * hx - p * hy
-        return [vn, ve, vd,
-                (r00 * fbx + r01 * fby + r02 * fz + k * vn) * inv_m,
-                (r10 * fbx + r11 * fby + r12 * fz + k * ve) * inv_m,
-                (r20 * fbx + r21 * fby + r22 * fz + k * vd) * inv_m + g,
-                -0.5 * (qx * p + qy * q + qz * r),
-                0.5 * (qw * p + qy * r - qz * q),
-                0.5 * (qw * q - qx * r + qz * p),
-                0.5 * (qw * r + qx * q - qy * p),
-                (tx - q * h - c * p - izy * q * r) / ix,
-                (ty + p * h - c * q - ixz * r * p) / iy,
-                (tz - c * r - iyx * p * q) / iz]
-
     def deriv(self, s: list[float], t: float, rot: tuple[float, ...] | None = None
               ) -> list[float]:
         """Time derivative of the state (see module docstring for the layout). rot:
         hauv.frames.rotation of s's quaternion, if known."""
-        (g, rho_a, rho_w, reach, mass, mass_g, vol, buoy_full, rho_w_g, drho, cb, cd_area,
-         damp_air, damp_water, drag_water, added_mass, added_inertia, ixx, iyy, izz, pad_half,
-         pad_deep, pad_wide, wet_r, wet_margin, zmin, zmax) = self._gen_k
+        (g, reach, mass, mass_g, vol, buoy_full, rho_w_g, cb, pad_half, pad_deep, pad_wide,
+         wet_r, wet_margin, zmin, zmax) = self._gen_k
         drag_on, buoy_torque_on, damping_on, contact_on, added_on = self._fx_k
         n, e, d, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
         if rot is None:  # hauv.frames.rotation, its operations
@@ -327,6 +287,7 @@ class RigidBody(RotorMedia):
             frac = 0.0
             buoy = 0.0
             cbx = cby = cbz = 0.0
+            mk = self._air_mk
         elif dl + lo - side > 0.0:
             fz, tx, ty = self._water
             if not upright:
@@ -334,6 +295,7 @@ class RigidBody(RotorMedia):
             frac = 1.0
             buoy = buoy_full
             cbx, cby, cbz = cb
+            mk = self._water_mk
         else:
             fz = 0.0
             w2 = self._w2
@@ -384,7 +346,10 @@ class RigidBody(RotorMedia):
                 cbx, cby, cbz = sx / vsub, sy / vsub, sz / vsub
             else:
                 cbx = cby = cbz = 0.0
+            mk = _medium_k(frac, self.m, added_on)
         self.immersion = frac
+        (drag_k, c_lin, c_quad, max_, may, maz, mx, my, mz, ix, iy, iz, izy, ixz,
+         iyx) = mk
 
         # forces in NED: gravity, thrust, buoyancy, drag (on the velocity through the medium)
         f_n = r02 * fz
@@ -399,8 +364,7 @@ class RigidBody(RotorMedia):
         else:
             wn, we, wd = vn, ve, vd
         if drag_on:
-            rho = rho_a + frac * drho
-            k = -0.5 * rho * cd_area * math.sqrt(wn * wn + we * we + wd * wd)
+            k = drag_k * math.sqrt(wn * wn + we * we + wd * wd)
             f_n += k * wn
             f_e += k * we
             f_d += k * wd
@@ -426,8 +390,6 @@ class RigidBody(RotorMedia):
             t_y += cbz * bx - cbx * bz
             t_z += cbx * by - cby * bx
         if damping_on:
-            c_lin = damp_air + frac * damp_water
-            c_quad = frac * rho_w * drag_water
             t_x -= (c_lin + c_quad * abs(p)) * p
             t_y -= (c_lin + c_quad * abs(q)) * q
             t_z -= (c_lin + c_quad * abs(r)) * r
@@ -450,8 +412,6 @@ class RigidBody(RotorMedia):
         # body axes: d(M v_b)/dt + w x M v_b = F_b, and the Munk moment -v_b x M_A v_b, with v_b
         # the velocity relative to the water (in a flow the added mass also takes M_A a_water)
         if frac > 0.0 and added_on:
-            max_, may, maz = frac * added_mass[0], frac * added_mass[1], frac * added_mass[2]
-            mx, my, mz = mass + max_, mass + may, mass + maz
             f_bx = r00 * f_n + r10 * f_e + r20 * f_d
             f_by = r01 * f_n + r11 * f_e + r21 * f_d
             f_bz = r02 * f_n + r12 * f_e + r22 * f_d
@@ -479,11 +439,9 @@ class RigidBody(RotorMedia):
             a_n, a_e, a_d = f_n / mass, f_e / mass, f_d / mass
 
         # Euler's equations (eq 7), with added inertia in water
-        scale = 1.0 + frac * added_inertia if added_on else 1.0
-        ix, iy, iz = ixx * scale, iyy * scale, izz * scale
-        dp = (t_x - (iz - iy) * q * r) / ix
-        dq = (t_y - (ix - iz) * r * p) / iy
-        dr = (t_z - (iy - ix) * p * q) / iz
+        dp = (t_x - izy * q * r) / ix
+        dq = (t_y - ixz * r * p) / iy
+        dr = (t_z - iyx * p * q) / iz
 
         return [vn, ve, vd, a_n, a_e, a_d,
                 -0.5 * (qx * p + qy * q + qz * r),

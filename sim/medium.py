@@ -49,6 +49,10 @@ class RotorMedia:
         # the bound's constants: wet_r_m, wet_margin_m, wet_zmin_m, wet_zmax_m
         self._wet_box = (model.wet_r_m, model.wet_margin_m, model.wet_zmin_m, model.wet_zmax_m)
         self._rot_key: tuple = (None, None, None, None, None)
+        # ventilation: the unsteady part's amplitude, the loss, 1 - the loss, the frequency
+        self._vent_k = (model.ventilation_unsteady, model.ventilation_loss,
+                        1.0 - model.ventilation_loss, model.ventilation_hz)
+        self._unsteady: dict[tuple[float, float], float] = {}
 
     @property
     def patch(self) -> Patch | None:
@@ -140,8 +144,16 @@ class RotorMedia:
     def _band_factor(self, wet: float, t: float, i: int) -> float:
         if not self._ventilation or wet <= 0.0 or wet >= 1.0:
             return 1.0
-        m = self.m
+        vu, loss, keep, hz = self._vent_k
         bump = 4.0 * wet * (1.0 - wet)
-        unsteady = m.ventilation_unsteady * band_signal(t, self.phases[i], m.ventilation_hz)
-        f = 1.0 - bump * (m.ventilation_loss + unsteady * (1.0 - m.ventilation_loss))
+        # the unsteady part depends on time and phase alone: kept for the other evaluations at
+        # that time (RK4's middle stages, the frame's rotor loads and its first stage)
+        phase = self.phases[i]
+        cache = self._unsteady
+        unsteady = cache.get((t, phase))
+        if unsteady is None:
+            if len(cache) > 64:
+                cache.clear()
+            unsteady = cache[t, phase] = vu * band_signal(t, phase, hz)
+        f = 1.0 - bump * (loss + unsteady * keep)
         return f if f > 0.0 else 0.0

@@ -152,18 +152,21 @@ class SimServer:
         sim_t0 = sim.time_s
         paced_at = self._pace()
         self._last_reply = wall0
-        frame = self.codec.frame(sim.output)
-        self._send(frame)
-        sent_at = time.monotonic()
+        frame_of, send, receive = self.codec.frame, self._send, self._receive
+        monotonic, recent, lockstep = time.monotonic, self._recent, self.lockstep
+        frame = frame_of(sim.output)
+        send(frame)
+        sent_at = monotonic()
         while not self._stop and not (should_stop and should_stop()):
             if duration_s is not None and sim.time_s >= duration_s - 1e-9:
                 break
-            if self.lockstep:
-                if not self._receive(sim.time_usec, wait=True):
-                    if time.monotonic() - sent_at >= self.resend_s:
-                        self._send(frame)
+            usec = sim.time_usec
+            if lockstep:
+                if not receive(usec, wait=True):
+                    if monotonic() - sent_at >= self.resend_s:
+                        send(frame)
                         stats.resends += 1
-                        sent_at = time.monotonic()
+                        sent_at = monotonic()
                         if not self._warned and sent_at - self._last_reply >= 2.0:
                             host, port = self.autopilot
                             log(f"hauv-sim: no HIL_ACTUATOR_CONTROLS for 2 s: waiting for the "
@@ -176,9 +179,9 @@ class SimServer:
                             break
                     continue
             else:
-                while self._receive(-1, wait=False) is not None:
+                while receive(-1, wait=False) is not None:
                     pass
-            self._recent.append(sim.time_usec)
+            recent.append(usec)
             sim.step(self._controls, self._armed)
             stats.frames += 1
             if self.stop_on_disarm_s is not None and self._disarm_done():
@@ -187,21 +190,22 @@ class SimServer:
                 break
             pace = self._pace()
             if pace != paced_at:  # armed or disarmed: the new pace counts from here
-                paced_at, wall0, sim_t0 = pace, time.monotonic(), sim.time_s
+                paced_at, wall0, sim_t0 = pace, monotonic(), sim.time_s
             if pace > 0:
                 target = wall0 + (sim.time_s - sim_t0) / pace
-                lag = target - time.monotonic()
+                lag = target - monotonic()
                 if lag > 0:
                     time.sleep(lag)
                 elif lag < -sim.dt_s and pace == self.speedup:
                     stats.late_frames += 1
                 if lag < -0.5:  # far behind (suspended?): re-anchor instead of bursting
                     wall0 -= lag
-            frame = self.codec.frame(sim.output)
-            self._send(frame)
-            sent_at = time.monotonic()
-            if self.on_step is not None:
-                self.on_step(sim, self._armed)
+            frame = frame_of(sim.output)
+            send(frame)
+            sent_at = monotonic()
+            on_step = self.on_step
+            if on_step is not None:
+                on_step(sim, self._armed)
         return stats
 
     def _pace(self) -> float:

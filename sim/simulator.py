@@ -117,6 +117,7 @@ class Simulator:
         self._load = [0.0] * self._n
         self._wet = [0.0] * len(self.model.rotors)
         self._full_scale = self.model.rotor_full_scale_rad_s
+        self._one_scale = (self._full_scale[0] if len(set(self._full_scale)) == 1 else None)
         m = self.model
         self._kt_over_kq = tuple(kt / kq for kt, kq in zip(m.rotor_k_t_m4, m.rotor_k_q_m5,
                                                            strict=True))
@@ -178,6 +179,10 @@ class Simulator:
             raise ValueError(f"need {self._n} rotor commands, got {len(controls)}")
         if not armed:
             return self._stopped
+        wmax = self._one_scale
+        if wmax is not None:  # every rotor of one full scale (most vehicles)
+            return [0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax)
+                    for c in controls[:self._n]]
         return [0.0 if not c > 0.0 else (wmax if c >= 1.0 else c * wmax)
                 for c, wmax in zip(controls, self._full_scale)]
 

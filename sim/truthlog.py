@@ -87,8 +87,12 @@ def clearance_m(sim: Simulator) -> float:
     s, floor = sim.body.state, sim.floor
     n, e, d = s[:3]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation(*s[6:10])
-    return min(floor.depth_m(n + r00 * x + r01 * y + r02 * z, e + r10 * x + r11 * y + r12 * z)
-               - (d + r20 * x + r21 * y + r22 * z) for x, y, z in sim.model.contact_pts_frd_m)
+    pts = sim.model.contact_pts_frd_m
+    if floor.is_flat:  # the same depth under every point
+        ref = floor.depth_ref_m
+        return min([ref - (d + r20 * x + r21 * y + r22 * z) for x, y, z in pts])
+    return min([floor.depth_m(n + r00 * x + r01 * y + r02 * z, e + r10 * x + r11 * y + r12 * z)
+                - (d + r20 * x + r21 * y + r22 * z) for x, y, z in pts])
 
 
 class TruthLog:
@@ -106,6 +110,9 @@ class TruthLog:
         self._acc_peak = 0.0
         self._bus_peak = 0.0
         self._cur_peak = [0.0] * n_rotors
+        # a row's numbers, formatted as its columns are (columns(n), the floor's), in one go
+        self._fmt = ",".join(["%.4f"] * 4 + ["%.3f"] * 3 + ["%.4f"] * 3 + ["%.3f", "%.3f", "%d"]
+                             + ["%.2f", "%.3f", "%.3f", "%.4f"] * n_rotors + ["%.4f"] * 3)
 
     def step(self, sim: Simulator, armed: bool) -> None:
         """Call after each frame."""
@@ -119,13 +126,11 @@ class TruthLog:
         a = abs(sim.accel_ned_m_s2[2])
         if a > self._acc_peak:
             self._acc_peak = a
-        if sim.motors.bus_current_a > self._bus_peak:
-            self._bus_peak = sim.motors.bus_current_a
-        cur = sim.motors.current_a
-        peaks = self._cur_peak
-        for i in range(self._n):
-            if cur[i] > peaks[i]:
-                peaks[i] = cur[i]
+        mb = sim.motors
+        if mb.bus_current_a > self._bus_peak:
+            self._bus_peak = mb.bus_current_a
+        peaks = self._cur_peak = [c if c > p else p for c, p in zip(mb.current_a,
+                                                                   self._cur_peak)]
         if sim.time_s + 1e-9 < self._next_s:
             return
         self._next_s = sim.time_s + self.period_s
@@ -133,20 +138,20 @@ class TruthLog:
         roll, pitch, yaw = euler_321(*s[6:10])
         r = sim.rotors()
         depths = sim.body.rotor_depths_m(t=sim.time_s)
-        row = [f"{sim.time_s:.4f}", f"{s[0]:.4f}", f"{s[1]:.4f}", f"{-s[2]:.4f}",
-               f"{math.degrees(roll):.3f}", f"{math.degrees(pitch):.3f}",
-               f"{math.degrees(yaw):.3f}", f"{s[3]:.4f}", f"{s[4]:.4f}", f"{-s[5]:.4f}",
-               f"{self._acc_peak:.3f}", f"{self._bus_peak:.3f}", int(armed)]
+        vals = [sim.time_s, s[0], s[1], -s[2], math.degrees(roll), math.degrees(pitch),
+                math.degrees(yaw), s[3], s[4], -s[5], self._acc_peak, self._bus_peak,
+                int(armed)]
         for i in range(self._n):
-            row += [f"{r.omega_rad_s[i]:.2f}", f"{peaks[i]:.3f}", f"{r.wet[i]:.3f}",
-                    f"{depths[i]:.4f}"]
-        row.append(f"{sim.surface_up_m():.4f}")
-        row += [f"{sim.floor.depth_m(s[0], s[1]):.4f}", f"{clearance_m(sim):.4f}"]
+            vals += (r.omega_rad_s[i], peaks[i], r.wet[i], depths[i])
+        vals += (sim.surface_up_m(), sim.floor.depth_m(s[0], s[1]), clearance_m(sim))
+        # as csv.writer writes it (no field needs quoting): joined by commas, CRLF
+        line = self._fmt % tuple(vals)
         if sim.dvl is not None:
             ping = sim.dvl.last_ping
-            row += [*self._dvl, int(ping is not None and ping.locked)]
-        row += self._fix
-        self._w.writerow(row)
+            line += "".join("," + x for x in self._dvl)
+            line += f",{int(ping is not None and ping.locked)}"
+        line += "".join("," + x for x in self._fix)
+        self._f.write(line + "\r\n")
         self._f.flush()  # a reader (the pytest plugin's truth()) sees every row at once
         self._acc_peak = self._bus_peak = 0.0
         self._cur_peak = [0.0] * self._n
