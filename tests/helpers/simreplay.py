@@ -265,11 +265,11 @@ def server(tmp: Path, seconds: float) -> Iterator[str]:
     try:
         srv.run(duration_s=seconds)
     finally:
-        srv.sock.sendto(b"end", peer.getsockname())
+        srv.sock.sendto(b"end", peer.getsockname())  # after every frame: read them all
+        th.join(timeout=15.0)
         srv.close()
         log.close()
         peer.close()
-        th.join(timeout=15.0)
     yield "== server"
     for data in got:
         yield data.hex()
