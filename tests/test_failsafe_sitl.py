@@ -32,6 +32,7 @@ def dive(f: Flight, depth_m: float = 1.0) -> None:
 
 def reported(f: Flight, text: str, severity: int, status: int, bit: int | None) -> None:
     assert f.said(text)[0] == severity
+    f.run(0.005)  # the HEARTBEAT goes on the next telemetry frame (the even ones)
     assert f.system_status() == status
     if bit is not None:
         assert not f.healthy(bit)
