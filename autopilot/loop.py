@@ -294,11 +294,6 @@ class Autopilot:
         timer("modes and control", t2 - t1 - spent[0])
         return out
 
-    def _ran(self, group: str) -> None:
-        trace = self.trace
-        if trace is not None:
-            trace(self.frame, group)
-
     def _estimate(self, imu: ImuFrame, dt: float, group: str | None
                   ) -> tuple[AttitudeEstimate, HeightEstimate, Rotation, VehicleState, bool]:
         """This frame's estimate (autopilot.estimation.state), its rotation, and whether the
@@ -306,7 +301,8 @@ class Autopilot:
         est, t = self.est, imu.time_s
         att, hgt, rot = est.update(imu, dt)
         if group == sch.ESTIMATOR:
-            self._ran(group)
+            if self.trace is not None:
+                self.trace(self.frame, group)
             for text in est.slow(t, dt, hgt, rot, att.rate_frd_rad_s, self._thrust_ne_n()):
                 self.commander.say(text)
         truth = self._truth if self.ground_truth else None
@@ -442,7 +438,8 @@ class Autopilot:
         self.gains.update(immersed)
 
         if group == sch.COMMANDER:
-            self._ran(group)
+            if self.trace is not None:
+                self.trace(self.frame, group)
             self._command(t, att, hgt, st, ready)
         c, nav = self.commander, self._nav
         if not c.armed or c.landed or nav is IDLE:
@@ -452,7 +449,8 @@ class Autopilot:
             return self._idle(hgt.height_m, c.armed)
         self._resting = False
         if group == sch.POSITION:
-            self._ran(group)
+            if self.trace is not None:
+                self.trace(self.frame, group)
             self._outer(t, dt, nav, st, immersed)
         if att_due:
             self._attitude(t, dt, nav, att, hgt.height_m, st, immersed)
