@@ -124,7 +124,9 @@ class RigidBody(RotorMedia, FreeFlight):
         self._elems = tuple((x, y, z, v, hf, 2.0 * hf) for x, y, z, v, hf in zip(
             model.elem_x_m, model.elem_y_m, model.elem_z_m, model.elem_vol_m3,
             model.elem_half_m, strict=True))
-        self._w2 = [0.0] * len(model.rotors)
+        self._zeros = [0.0] * len(model.rotors)  # shared, never mutated
+        self._w2 = self._zeros
+        self._stopped = True  # every rotor stopped, no motor torque (set_rotors)
         self._air = (0.0, 0.0, 0.0)
         self._water = (0.0, 0.0, 0.0)
         self._tz = 0.0
@@ -163,13 +165,16 @@ class RigidBody(RotorMedia, FreeFlight):
     # --- integration ----------------------------------------------------------------------
     def set_rotors(self, omega_rad_s: list[float], motor_torque_nm: list[float]) -> None:
         """Hold rotor speeds and motor torques for the next step; precompute the fast sums."""
-        w2 = [w * w for w in omega_rad_s]
+        # every rotor stopped without torque (on the pad before arming): every term of the
+        # sums below is a zero, every sum +0.0, as the loops would make them
+        stopped = self._stopped = not any(omega_rad_s) and not any(motor_torque_nm)
+        w2 = self._zeros if stopped else [w * w for w in omega_rad_s]
         self._w2 = w2
         ka, kw = self._ka, self._kw
         if self._uniform:
             s0 = sx = sy = tz = h = 0.0
-            for x, y, sp, v, w, tq in zip(self.rx, self.ry, self.spin, w2, omega_rad_s,
-                                          motor_torque_nm):
+            for x, y, sp, v, w, tq in () if stopped else zip(
+                    self.rx, self.ry, self.spin, w2, omega_rad_s, motor_torque_nm):
                 s0 += v
                 sx += x * v
                 sy += y * v
@@ -183,7 +188,7 @@ class RigidBody(RotorMedia, FreeFlight):
             return
         # per unit of K_T0 rho: sum c a and sum c (r x a); the reaction s Q a; momentum / I0
         fx = fy = fz = mx = my = mz = qx = qy = qz = hx = hy = hz = 0.0
-        for (ax, ay, az), (cx, cy, cz), sp, kr, g, v, w, tq in zip(
+        for (ax, ay, az), (cx, cy, cz), sp, kr, g, v, w, tq in () if stopped else zip(
                 self._axes, self._arms, self.spin, self._kt_rel, self._gyro_spin, w2,
                 omega_rad_s, motor_torque_nm):
             c = kr * v
@@ -299,7 +304,10 @@ class RigidBody(RotorMedia, FreeFlight):
         else:
             fz = 0.0
             w2 = self._w2
-            if upright:
+            if self._stopped:  # every thrust a zero: the sums' +0.0 (set_rotors)
+                if not upright:
+                    fbx = fby = tzb = 0.0
+            elif upright:
                 for i, (x, y, z, band, band2, kta, ktw) in enumerate(self._band_rows):
                     u = (dl + l20 * x + l21 * y + l22 * z + band) / band2
                     if u <= 0.0:

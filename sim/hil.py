@@ -151,7 +151,9 @@ class HilCodec:
         m.abs_pressure = imu.abs_pressure_hpa
         m.pressure_alt = imu.pressure_alt_m
         m.temperature = imu.temperature_degc
-        data = self._pack(m)
+        mav = self.mav  # _pack, written out
+        data = m.pack(mav)
+        mav.seq = (mav.seq + 1) & 0xFF
         gps, esc, battery, truth, dvl, acoustic = (out.gps, out.esc, out.battery, out.truth,
                                                    out.dvl, out.fix)
         if (gps is None and esc is None and battery is None and truth is None and dvl is None

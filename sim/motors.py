@@ -72,6 +72,7 @@ class MotorBank:
         self.torque_nm = [0.0] * n
         self.duty = [0.0] * n
         self._integ = [0.0] * n
+        self._zeros = (0.0,) * n
         self.bus_current_a = 0.0
 
     def step(self, cmd_rad_s: list[float], load_k: list[float], v_bus: float, dt: float
@@ -81,6 +82,13 @@ class MotorBank:
                                              self.duty, self._integ)
         v = v_bus if v_bus > 1e-3 else 1e-3
         bus = 0.0
+        if not self.ideal and not any(cmd_rad_s) and not any(omega):
+            # stopped and told to stay so (on the pad before arming): each rotor's step below
+            # makes every figure +0.0 and leaves its integrator at 0
+            zeros = self._zeros
+            omega[:] = cur[:] = torque[:] = duty_l[:] = integ[:] = zeros
+            self.bus_current_a = 0.0
+            return 0.0
         if self.ideal:
             for mp, ix in self._groups:
                 ke, res = mp.ke_v_s_rad, mp.resistance_ohm
