@@ -1,7 +1,7 @@
 """The simulator's hot loops give, float for float, what their plain transcriptions give: the
 ESC and motor step (every branch: the duty and current limits, braking to a stop within a
 step, the integrator's anti-wind-up; the stop needs a negative load, the fluid driving the
-rotor: with loads >= 0 it cannot be reached) and the battery's step (through empty and while
+rotor: with loads >= 0 it cannot be reached; a bank at rest told to stay so) and the battery's step (through empty and while
 charging), over random inputs. The transcriptions below are the loops as they were written
 before they were made faster (494ce81)."""
 
@@ -81,8 +81,14 @@ def test_the_motor_step_is_its_transcription_float_for_float():
         fast, plain = MotorBank(ps), MotorBank(ps)
         fast._integ[:] = plain._integ[:] = [rng.uniform(-0.5, 1.5) for _ in ps]
         fast.omega_rad_s[:] = plain.omega_rad_s[:] = [rng.uniform(0.0, 900.0) for _ in ps]
+        stopped = case % 7 == 0  # at rest, told to stay so: the bank's shortcut
+        if stopped:
+            fast.omega_rad_s[:] = plain.omega_rad_s[:] = [rng.choice((0.0, -0.0)) for _ in ps]
+            fast.current_a[:] = plain.current_a[:] = [rng.uniform(-5, 5) for _ in ps]
         for _ in range(5):
             cmd = [rng.choice((0.0, -1.0, rng.uniform(0.0, 900.0))) for _ in ps]
+            if stopped:
+                cmd = [rng.choice((0.0, -0.0)) for _ in ps]
             # a negative load (the fluid driving the rotor) is the only way to the branch
             # that brakes a rotor to a stop within the step
             load = [rng.choice((1e-7, 1e-4, rng.uniform(0.0, 1e-3), -rng.uniform(0.0, 1e-3)))
