@@ -10,7 +10,7 @@ made last, each run taking the sim time since its last as its dt. The commander 
 modes, missions, failsafes) turns the estimate into a Nav demand; requests reach it through
 `ap.commander`, between ticks. Every value comes from one parameter table (`ap.params`); a
 set there is in force from the next tick on, the derived gains and limits made again at once
-(a set of rates the schedule cannot keep is taken back, and the vehicle says why). A
+(a set of a rate the schedule cannot keep is refused with the reason). A
 benchmark sets `ap.stage_timer` to be told each stage's wall seconds, and `ap.trace` to be
 told each slow group's frame.
 """
@@ -116,6 +116,7 @@ class Autopilot:
         n = len(g)
         self._idle_out = ((0.0,) * n, (1.0,) * n)  # a stopped frame's commands, cut scales
         self._boot(Commander(self.params, self.sensor_failures))
+        self.params.add_check(self._schedulable)
         self.params.subscribe(self._take_params)
 
     def _boot(self, commander: Commander) -> None:
@@ -179,22 +180,25 @@ class Autopilot:
         self._boot(Commander(self.params, self.sensor_failures, old.mission, old.listeners))
         self.commander.say(f"{why}: booting again, disarmed")
 
+    def _schedulable(self, name: str, values: Mapping[str, Any]) -> str | None:
+        """Why a set of a rate cannot be taken (the schedule cannot keep it), or None."""
+        if name not in sch.NAMES:
+            return None
+        why = sch.check(values)
+        if why is None:
+            return None
+        fits = sch.suggest(values, name)
+        return (f"{why}; {name} stays {self.v[name]:g}"
+                + (f" ({' or '.join(f'{x:g}' for x in fits)} would fit)" if fits else ""))
+
     def _take_params(self, name: str) -> None:
         """A value was set: the gains (blended again on the next tick), the estimators' and
         the cut's parameters, the schedule and the constants the frame reads are made again
-        from the table. A rate the schedule cannot keep is set back to the one in force."""
+        from the table (a rate the schedule cannot keep was refused: _schedulable)."""
         v = self.v
         if name in sch.NAMES and v[name] != self._rates[name]:
-            try:
-                schedule = sch.make(v)
-            except sch.ScheduleError as exc:
-                fits = sch.suggest(v, name)
-                self.params.set(name, self._rates[name])  # told again, with the old value
-                self.commander.say(f"Param refused: {exc}; {name} stays {self._rates[name]:g}"
-                                   + (f" ({' or '.join(f'{x:g}' for x in fits)} would fit)"
-                                      if fits else ""), fs.WARNING)
-                return
-            self.schedule, self._slots = schedule, schedule.slots
+            self.schedule = sch.make(v)
+            self._slots = self.schedule.slots
             self._rates = {n: v[n] for n in sch.NAMES}
         self.gains.retune(v)
         for part, build in self._tuned:

@@ -75,6 +75,8 @@ class ParamTable:
         self.decls: Mapping[str, params.Declaration] = _InForce(self)
         self.version = 0  # counts the sets taken
         self._subscribers: list[Callable[[str], None]] = []
+        # each asked (name, the values with the new one) before a set is taken: a reason refuses it
+        self._checks: list[Callable[[str, Mapping[str, Any]], str | None]] = []
 
     def __len__(self) -> int:
         return len(self.names)
@@ -144,12 +146,23 @@ class ParamTable:
             checked = d.checked(value)
         except params.ParamError as exc:
             return False, str(exc)
+        if self._checks:
+            trial = {**self._values, name: checked}
+            for check in self._checks:
+                why = check(name, trial)
+                if why:
+                    return False, why
         self._values[name] = checked
         self._set.add(name)
         self.version += 1
         for fn in list(self._subscribers):
             fn(name)
         return True, ""
+
+    def add_check(self, fn: Callable[[str, Mapping[str, Any]], str | None]) -> None:
+        """Ask fn(name, the values as they would be) before each set is taken; a reason it
+        returns refuses the set, the value in force kept (a check across parameters)."""
+        self._checks.append(fn)
 
     def subscribe(self, fn: Callable[[str], None]) -> None:
         """Tell fn the name of each value set, once it is in force."""

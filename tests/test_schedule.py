@@ -175,13 +175,15 @@ def test_a_rate_that_collides_is_refused_and_the_old_one_kept():
     assert severity == mav.MAV_SEVERITY_WARNING
     assert "no way to give each its own odd frames" in text
     assert "POS_LOOP_HZ stays 50 (50 or 25 would fit)" in text
+    assert [m for m in f.of("PARAM_ERROR") if m.param_id == "POS_LOOP_HZ"]  # refused, not taken
     for name, bad in (("POS_LOOP_HZ", 60.0), ("ATT_LOOP_HZ", 300.0), ("CMD_LOOP_HZ", 400.0)):
-        old = ap.v[name]
-        table.set(name, bad)
-        assert ap.v[name] == old and ap.schedule is before, name
+        old, version = ap.v[name], table.version
+        ok, why = table.set(name, bad)
+        assert not ok and f"{name} stays {old:g}" in why, (name, why)
+        assert ap.v[name] == old and ap.schedule is before and table.version == version, name
     assert table.set("POS_LOOP_HZ", 25.0)[0] and ap.v["POS_LOOP_HZ"] == 25.0  # one that fits
     assert ap.schedule.group(sch.POSITION).period_frames == 16
-    assert table.set("POS_LOOP_HZ", 100.0)[0] and ap.v["POS_LOOP_HZ"] == 25.0
+    assert not table.set("POS_LOOP_HZ", 100.0)[0] and ap.v["POS_LOOP_HZ"] == 25.0
     assert table.set("POS_LOOP_HZ", 50.0)[0] and ap.schedule == before
 
 
