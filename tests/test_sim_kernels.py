@@ -1,9 +1,9 @@
 """The simulator's hot loops give, float for float, what their plain transcriptions give: the
 ESC and motor step (every branch: the duty and current limits, braking to a stop within a
-step, the integrator's anti-wind-up; the stop needs a negative load, the fluid driving the
-rotor: with loads >= 0 it cannot be reached; a bank at rest told to stay so) and the battery's step (through empty and while
-charging), over random inputs. The transcriptions below are the loops as they were written
-before they were made faster (494ce81)."""
+step, the integrator's anti-wind-up, a bank at rest told to stay so; the stop needs a negative
+load, the fluid driving the rotor: with loads >= 0 it cannot be reached) and the battery's step
+(through empty and while charging), over random inputs. The transcriptions below are the loops
+as they were written before they were made faster (494ce81)."""
 
 from __future__ import annotations
 
