@@ -52,7 +52,6 @@ class RotorMedia:
         # ventilation: the unsteady part's amplitude, the loss, 1 - the loss, the frequency
         self._vent_k = (model.ventilation_unsteady, model.ventilation_loss,
                         1.0 - model.ventilation_loss, model.ventilation_hz)
-        self._unsteady: dict[tuple[float, float], float] = {}
 
     @property
     def patch(self) -> Patch | None:
@@ -146,14 +145,6 @@ class RotorMedia:
             return 1.0
         vu, loss, keep, hz = self._vent_k
         bump = 4.0 * wet * (1.0 - wet)
-        # the unsteady part depends on time and phase alone: kept for the other evaluations at
-        # that time (RK4's middle stages, the frame's rotor loads and its first stage)
-        phase = self.phases[i]
-        cache = self._unsteady
-        unsteady = cache.get((t, phase))
-        if unsteady is None:
-            if len(cache) > 64:
-                cache.clear()
-            unsteady = cache[t, phase] = vu * band_signal(t, phase, hz)
+        unsteady = vu * band_signal(t, self.phases[i], hz)
         f = 1.0 - bump * (loss + unsteady * keep)
         return f if f > 0.0 else 0.0
