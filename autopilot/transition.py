@@ -9,13 +9,16 @@ takes authority the vehicle needs: with both layers cut at once nothing lifts it
 wet rotor rising towards the surface is slow already: it gets no lead, and its zone is
 CUT_EXIT_M's (a band wider than that cut the lower layer while the top one was still in its
 zone). In the zone its speed bound is cut to CUT_FLOOR of its limit at once; out of it the
-bound ramps back to full over CUT_RAMP_S. The allocator gives the other rotors the thrust and
-torque the cut ones lose. The same logic serves a dive and a breach. Where the layers are
-closer than the zones are wide (a wide band, a short column gap), every rotor can be in its
-zone at once; sinking, the vehicle goes through by its weight, but rising it stops with nothing
-to lift it, falls back and bobs between the media. So when every rotor would be cut and none is
-sinking, the top layer (in the air: the only thrust that lifts the vehicle out; the lower
-layer, still wet, is held to the water's speed) runs on until it leaves its zone.
+bound ramps back to full over CUT_RAMP_S. A rotor rising out of the water stays in its zone
+until CUT_CLEAR_M above the surface: its blades dry after its hub, and the height estimate just
+past a breach (the pressure sensor in air) is the least sure it gets. The allocator gives the
+other rotors the thrust and torque the cut ones lose. The same logic serves a dive and a
+breach. Where the layers are closer than the zones are wide (a wide band, a short column gap),
+every rotor can be in its zone at once; sinking, the vehicle goes through by its weight, but
+rising it stops with nothing to lift it, falls back and bobs between the media. So when every
+rotor would be cut and none is sinking, the top layer (in the air: the only thrust that lifts
+the vehicle out; the lower layer, still wet, is held to the water's speed) runs on until it
+leaves its zone.
 """
 
 from __future__ import annotations
@@ -37,11 +40,13 @@ class CutParams:
     floor: float
     ramp_s: float
     exit_m: float
+    clear_m: float = 0.0  # rising out of the water: the zone's least half-width (0: exit_m's)
 
     @classmethod
     def from_values(cls, p: Mapping[str, Any]) -> CutParams:
+        exit_m = min(p["CUT_EXIT_M"], p["CUT_BAND_M"])
         return cls(bool(p["CUT_ENABLE"]), p["CUT_BAND_M"], p["CUT_LEAD_S"], p["CUT_FLOOR"],
-                   p["CUT_RAMP_S"], min(p["CUT_EXIT_M"], p["CUT_BAND_M"]))
+                   p["CUT_RAMP_S"], exit_m, max(p["CUT_CLEAR_M"], exit_m))
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,6 +76,7 @@ class InterfaceCut:
         vertical speed (m/s, + down)."""
         p = self.p
         band, lead, exit_m = p.band_m, p.lead_s, p.exit_m
+        clear_m = exit_m if p.clear_m < exit_m else p.clear_m
         if not any(self._cut) and min(map(abs, depth_m)) >= band + lead * max(
                 map(abs, v_down_m_s)):
             if any(self._released):
@@ -83,9 +89,11 @@ class InterfaceCut:
                 # exit's margin (slow already, it needs none; cut sooner, it would leave the
                 # vehicle with nothing lifting it while the top layer is still in its zone)
                 half = band + lead * toward if depth < 0.0 else exit_m
-            else:  # heading away: it leaves its zone sooner, never within exit_m
+            else:  # heading away: it leaves its zone sooner, never within exit_m, and a
+                # rotor rising out of the water not within clear_m (its blades dry first)
+                least = clear_m if depth < 0.0 and vd < 0.0 else exit_m
                 half = band + lead * toward
-                half = exit_m if half < exit_m else half
+                half = least if half < least else half
             zones.append(abs(depth) < half)
         released = self._released
         for i, inside in enumerate(zones):

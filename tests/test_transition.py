@@ -50,7 +50,7 @@ def test_breach_is_the_same_logic_upwards():
     trace = run_crossing(cut, 0.6, -0.4, 2.5)
     first_cut = [next(t for t, _, o in trace if o.in_zone[i]) for i in range(8)]
     assert max(first_cut[:4]) < min(first_cut[4:])  # upper layer breaks the surface first
-    out = max(P.exit_m, P.band_m - P.lead_s * 0.4)
+    out = max(P.clear_m, P.band_m - P.lead_s * 0.4)  # out of the water: its blades dry first
     for _, depths, o in trace:
         for i, depth in enumerate(depths):
             if -out < depth < P.band_m:  # a wet rotor rising is slow already: no lead
@@ -58,6 +58,20 @@ def test_breach_is_the_same_logic_upwards():
             if depth > P.band_m + 0.01 or depth < -out - 0.01:
                 assert not o.in_zone[i]
     assert trace[-1][2].scale == (1.0,) * 8
+
+
+def test_a_rotor_rising_out_of_the_water_stays_cut_until_its_blades_are_clear():
+    assert P.clear_m > P.exit_m  # the defaults: past the sim's 0.06 m wetting band, and more
+    between = -(P.exit_m + P.clear_m) / 2  # above the surface, inside clear_m, past exit_m
+    rising = InterfaceCut(P, 1)
+    assert rising.update(0.0, [0.01], [-0.5]).in_zone == (True,)  # wet, rising: cut
+    assert rising.update(0.1, [between], [-0.5]).in_zone == (True,)  # not dry enough yet
+    assert rising.update(0.2, [-P.clear_m - 0.005], [-0.5]).in_zone == (False,)
+    # in the air at the same height, hovering or sinking, the zone is the band's and the lead's
+    assert InterfaceCut(P, 1).update(0.0, [between], [0.0]).in_zone == (
+        (abs(between) < P.band_m,))
+    sinking = InterfaceCut(P, 1).update(0.0, [-P.band_m - 0.01], [0.5])
+    assert sinking.in_zone == (True,)  # the lead: a braking rotor needs time to stop
 
 
 def test_a_breach_never_cuts_both_layers_at_once():
