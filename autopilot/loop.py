@@ -78,10 +78,11 @@ def load_values(overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     return dict(paramtable.load(overrides).values)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class TickOutput:
     """Rotor commands (fractions of each rotor's full scale, motor order) and what the tick
-    saw; frame: the sensor frames ticked on since start, this one included."""
+    saw; frame: the sensor frames ticked on since start, this one included. Read-only by
+    convention (one a frame: not frozen, whose __init__ costs four times a plain one's)."""
 
     commands: tuple[float, ...]
     armed: bool

@@ -9,9 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class ImuFrame:
-    """One sensor frame (from HIL_SENSOR): time on the sim clock."""
+    """One sensor frame (from HIL_SENSOR): time on the sim clock. Read-only by convention (one
+    a frame: not frozen, whose __init__ costs four times a plain one's)."""
 
     time_s: float
     accel_frd_m_s2: tuple[float, float, float]  # specific force
@@ -20,18 +21,19 @@ class ImuFrame:
     abs_pressure_hpa: float
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class AttitudeEstimate:
-    """Attitude and rates, bias removed."""
+    """Attitude and rates, bias removed. Read-only by convention (one a frame: not frozen)."""
 
     quat: tuple[float, float, float, float]
     rate_frd_rad_s: tuple[float, float, float]
     gyro_bias_frd_rad_s: tuple[float, float, float]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class HeightEstimate:
-    """Height of the CG above the water surface (m, negative = depth) and its rate (m/s, up)."""
+    """Height of the CG above the water surface (m, negative = depth) and its rate (m/s, up).
+    Read-only by convention (one a frame: not frozen)."""
 
     height_m: float
     climb_m_s: float

@@ -10,9 +10,10 @@ import math
 from dataclasses import dataclass
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class VehicleState:
-    """The estimate, reduced to what a mode decides on."""
+    """The estimate, reduced to what a mode decides on. Read-only by convention (one a frame:
+    not frozen, whose __init__ costs four times a plain one's)."""
 
     time_s: float
     pos_ne_m: tuple[float, float]
