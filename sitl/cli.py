@@ -104,7 +104,8 @@ def parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="hauv-sitl", description=__doc__.splitlines()[0],
                                  epilog="`hauv-sitl bench --help`: the benchmarks; "
                                         "`hauv-sitl sweep --help`: Monte Carlo campaigns; "
-                                        "`hauv-sitl vehicle show NAME|FILE`: a vehicle")
+                                        "`hauv-sitl vehicle show NAME|FILE`: a vehicle; "
+                                        "`hauv-sitl params --markdown`: the reference pages")
     ap.add_argument("--demo", action="store_true",
                     help="fly the paper's five-stage mission as fast as lockstep allows and "
                          "write the log, plot and summary")
@@ -172,6 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["vehicle"]:
         from sitl.vehicleshow import main as vehicle
         return vehicle(argv[1:])
+    if argv[:1] == ["params"]:
+        from sitl.paramsdoc import main as params_doc
+        return params_doc(argv[1:])
     args = parser().parse_args(argv)
     auto = args.auto or args.demo
     speedup = args.speedup if args.speedup is not None else (0.0 if args.demo else 1.0)
