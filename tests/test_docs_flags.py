@@ -44,7 +44,8 @@ def test_a_made_up_flag_is_named(tmp_path: Path, cmds: Commands) -> None:
         "hauv-gcs disarm --force && hauv-sim plot truth.csv -o x.png --titel T\n"
         "```\n\n"
         "```\n$ hauv-autopilot \\\n    --sim udpin:127.0.0.1:4560 --speed-up 0\n```\n\n"
-        "```text\nhauv-sitl --not-checked-in-a-text-block\n```\n")
+        "```text\nhauv-sitl --not-checked-in-a-text-block\n```\n\n"
+        "Set it with `hauv-sitl --parms FILE`, a typo.\n")
     problems = flag_problems(root, cmds)
     named = sorted(p.split(": ", 1)[1] for p in problems)
     assert named == [
@@ -52,6 +53,7 @@ def test_a_made_up_flag_is_named(tmp_path: Path, cmds: Commands) -> None:
         "hauv-gcs param: --force is not a flag of `hauv-gcs param --help`",
         "hauv-sim plot: --titel is not a flag of `hauv-sim plot --help`",
         "hauv-sitl sweep: --worker is not a flag of `hauv-sitl sweep --help`",
+        "hauv-sitl: --parms is not a flag of `hauv-sitl --help`",
         "hauv-sitl: --vary is not a flag of `hauv-sitl --help`",
     ], problems
     assert any(p.startswith("docs/x.md:9: hauv-autopilot") for p in problems), problems

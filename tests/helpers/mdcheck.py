@@ -283,14 +283,23 @@ def _check(cmds: Commands, words: list[str]) -> list[str]:
     return bad
 
 
+def code_spans(doc: Path) -> list[tuple[int, str]]:
+    """(line number, text) of each inline code span of the prose that starts with one of
+    the project's commands (`hauv-sitl --world FILE`)."""
+    prose, _ = split(doc.read_text(encoding="utf-8"))
+    return [(k, span) for k, line in prose for span in re.findall(r"`([^`]+)`", line)
+            if span.split()[:1] and span.split()[0] in COMMANDS]
+
+
 def flag_problems(root: Path, cmds: Commands | None = None) -> list[str]:
-    """Every flag of hauv-sitl, hauv-gcs, hauv-sim or hauv-autopilot in a shell block of
-    README.md or docs/*.md that the command (or its subcommand) does not have."""
+    """Every flag of hauv-sitl, hauv-gcs, hauv-sim or hauv-autopilot in a shell block (or an
+    inline code span that starts with the command) of README.md or docs/*.md that the
+    command (or its subcommand) does not have."""
     cmds = cmds or Commands()
     problems = []
     for doc in docs(root):
         rel = doc.relative_to(root)
-        for k, line in shell_lines(doc):
+        for k, line in shell_lines(doc) + code_spans(doc):
             for seg in _segments(line):
                 while seg and (seg[0] in _PREFIX or re.match(r"^\w+=", seg[0])):
                     seg = seg[1:]
