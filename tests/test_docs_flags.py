@@ -4,7 +4,6 @@ built in process from each command's main, which stops at its parse (nothing run
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
@@ -34,8 +33,7 @@ def test_subcommands_are_their_own_parsers(cmds: Commands) -> None:
 
 def test_a_made_up_flag_is_named(tmp_path: Path, cmds: Commands) -> None:
     root = tmp_path / "tree"
-    (root / "docs").mkdir(parents=True)
-    shutil.copy(ROOT / "README.md", root)
+    (root / "docs").mkdir(parents=True)  # no README: only this page's flags
     (root / "docs" / "x.md").write_text(
         "```sh\n"
         "hauv-sitl sweep missions/naviator.yaml --runs 4 --vary mass_kg=1.8:2.2 --worker 2\n"

@@ -36,12 +36,13 @@ def _copy(tmp: Path) -> Path:
 
 def test_a_broken_link_and_anchor_are_named(tmp_path: Path) -> None:
     root = _copy(tmp_path)
+    before = set(link_problems(root))  # the tree's own (none, if test_every_link_resolves)
     page = root / "docs" / "vehicle-file.md"
     text = page.read_text()
     text = text.replace("](parameters.md#paramsvehicleyaml)", "](parameters.md#no-such-group)", 1)
     text = text.replace("](../vehicles/hydrone.yaml)", "](../vehicles/hydrofoil.yaml)")
     page.write_text(text + "\nSee [the sweep](../CAMPAIGN.md).\n")
-    problems = link_problems(root)
+    problems = sorted(set(link_problems(root)) - before)
     assert any("parameters.md#no-such-group: no heading" in p for p in problems), problems
     assert any("hydrofoil.yaml: no such file" in p for p in problems), problems
     assert any("../CAMPAIGN.md: no such file" in p for p in problems), problems

@@ -83,6 +83,7 @@ def test_the_sim_link_is_on_the_page(page: tuple[str, str]) -> None:
 
 
 def test_a_handler_missing_from_the_list_fails(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delitem(mavlinkdoc.RECEIVED, "MANUAL_CONTROL")
+    fewer = {k: v for k, v in mavlinkdoc.RECEIVED.items() if k != "MANUAL_CONTROL"}
+    monkeypatch.setattr(mavlinkdoc, "RECEIVED", fewer)  # the table's order kept
     with pytest.raises(AssertionError):
         test_every_message_the_link_dispatches_is_listed()

@@ -24,8 +24,8 @@ def made() -> dict[str, str]:
 
 def test_the_pages_are_current(made: dict[str, str]) -> None:
     stale = paramsdoc.stale(DOCS, made)
-    assert not stale, (f"docs/{', docs/'.join(stale)} differ from the declarations: run "
-                       "`hauv-sitl params --markdown` and commit docs/")
+    assert not stale, (f"stale, not what the declarations make: docs/{', docs/'.join(stale)}; "
+                       "run `hauv-sitl params --markdown` and commit docs/")
 
 
 def test_check_names_a_stale_page(tmp_path: Path, made: dict[str, str],
@@ -33,7 +33,7 @@ def test_check_names_a_stale_page(tmp_path: Path, made: dict[str, str],
     assert paramsdoc.main(["--markdown", "--out", str(tmp_path)]) == 0
     assert paramsdoc.main(["--markdown", "--check", "--out", str(tmp_path)]) == 0
     page = tmp_path / "parameters.md"
-    page.write_text(page.read_text().replace("| `RATE_KP` | 12.0 |", "| `RATE_KP` | 11.0 |"))
+    page.write_text(page.read_text() + "| `RATE_KP` | 11.0 | edited by hand |\n")
     (tmp_path / "mavlink.md").unlink()
     capsys.readouterr()
     assert paramsdoc.main(["--markdown", "--check", "--out", str(tmp_path)]) == 1
