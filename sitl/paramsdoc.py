@@ -136,9 +136,14 @@ def parameters_page() -> str:
         if aliases:
             out += ["", f"### {stem}: aliases", "",
                     "| Name | Stands for | A set of it |", "|---|---|---|"]
+            ours = {n: d for f in FILES if f != stem for n, d in params.load(f).items()}
+            where = {n: f for f in FILES if f != stem for n in params.load(f)}
             for a in aliases.values():
-                out.append(f"| `{a.name}` | `{a.target}` | "
-                           + ("sets it" if a.settable else "refused: read-only") + " |")
+                d = ours[a.target]
+                to = f"[`{a.target}`](#{slug(f'{where[a.target]}: {d.group}')})"
+                settable = a.settable and where[a.target] == "autopilot"  # a GCS's to set
+                out.append(f"| `{a.name}` | {to} | "
+                           + ("sets it" if settable else "refused: read-only") + " |")
         for group, decls in _groups(stem).items():
             out += ["", f"### {stem}: {group}", ""]
             if notes.get(group):
