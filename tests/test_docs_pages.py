@@ -72,3 +72,10 @@ def test_the_vehicle_file_examples_load(tmp_path: Path, made: dict[str, str]) ->
 def test_the_pages_are_deterministic(tmp_path: Path, made: dict[str, str]) -> None:
     shutil.copytree(DOCS, tmp_path / "docs")
     assert paramsdoc.pages() == made
+
+
+def test_hauv_sitl_dispatches_params(capsys: pytest.CaptureFixture[str]) -> None:
+    from sitl.cli import main
+    assert main(["params", "--markdown", "--check"]) == 0  # the tree's pages: current
+    assert main(["params"]) == 0
+    assert "autopilot RATE_KP" in capsys.readouterr().out
