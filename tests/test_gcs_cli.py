@@ -240,7 +240,8 @@ def test_params_set_get_save_load(sitl, tmp_path):
           "no parameter NOPE: MAV_PARAM_ERROR_DOES_NOT_EXIST")
     assert time.monotonic() - t0 < 3.0
     listed = ok(gcs(sitl, "param", "list", "CUT_*")).splitlines()
-    assert len(listed) == 6 and all(x.startswith("CUT_") for x in listed)
+    cut = [name for name in paramtable.load().names if name.startswith("CUT_")]
+    assert sorted(x.split()[0] for x in listed) == sorted(cut) and len(cut) >= 6, listed
     for ext in (".parm", ".params"):
         saved = tmp_path / f"p{ext}"
         n = len(paramtable.load())  # the autopilot's and the read-only CA_ROTOR_COUNT
