@@ -168,6 +168,11 @@ def load_table(name: str, table: str) -> list[dict[str, Any]]:
     return copy.deepcopy(_packaged(name)[1][table])
 
 
+def table_names(name: str) -> list[str]:
+    """The tables of a packaged file, in file order, e.g. table_names("vehicle")."""
+    return list(_packaged(name)[1])
+
+
 def load_aliases(name: str) -> dict[str, Alias]:
     """The aliases of a packaged file, e.g. load_aliases("px4")."""
     return dict(_packaged(name)[2])

@@ -124,7 +124,7 @@ def parameters_page() -> str:
            "## Files", ""]
     for stem in FILES:
         parts = (["aliases"] if params.load_aliases(stem) else []) + list(_groups(stem)) \
-            + list(params._packaged(stem)[1])
+            + params.table_names(stem)
         out.append(f"- [params/{stem}.yaml](#{slug(f'params/{stem}.yaml')}): "
                    + ", ".join(f"[{g}](#{slug(f'{stem}: {g}')})" for g in parts))
     for stem in FILES:
@@ -154,7 +154,7 @@ def parameters_page() -> str:
                 out.append(f"| `{d.name}` | {number(d.value)} | {cell(d.unit)} | "
                            f"{number(d.min, d.is_int)}..{number(d.max, d.is_int)} | "
                            f"{cell(d.source)} | {cell(d.doc)} |")
-        tables = params._packaged(stem)[1]
+        tables = params.table_names(stem)
         for name in tables:
             rows = params.load_table(stem, name)
             out += ["", f"### {stem}: {name}", "",
