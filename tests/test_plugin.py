@@ -1,5 +1,5 @@
-"""The pytest plugin as a user meets it: the README's example, copied out of the README into a
-folder of its own, run by a plain `python -m pytest` (the plugin found through its entry
+"""The pytest plugin as a user meets it: the example of docs/testing.md, copied out of the page
+into a folder of its own, run by a plain `python -m pytest` (the plugin found through its entry
 point, no conftest), two tests at once under xdist; a failing one shows where the logs are."""
 
 from __future__ import annotations
@@ -25,10 +25,10 @@ def test_fails_on_purpose(hauv_sitl):
 '''
 
 
-def readme_example() -> str:
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Testing with pytest", 1)[1].split("\n## ", 1)[0]
-    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+def docs_example() -> str:
+    """The first python block of docs/testing.md, the page's example test."""
+    text = (ROOT / "docs" / "testing.md").read_text()
+    return re.search(r"```python\n(.*?)```", text, re.S).group(1)
 
 
 def span_s(tlog: Path) -> tuple[float, float]:
@@ -44,8 +44,8 @@ def span_s(tlog: Path) -> tuple[float, float]:
 
 
 @pytest.mark.sitl
-def test_readme_example_passes_in_parallel_and_a_failure_shows_the_logs(tmp_path):
-    (tmp_path / "test_example.py").write_text(readme_example() + FAILING)
+def test_docs_example_passes_in_parallel_and_a_failure_shows_the_logs(tmp_path):
+    (tmp_path / "test_example.py").write_text(docs_example() + FAILING)
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_")}
     base = tmp_path / "base"
     run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "2", "-p",

@@ -1,6 +1,6 @@
-"""The README as a new user reads it: the quick start first, the speed said once, and every
-flag of hauv-sitl, hauv-sim and hauv-gcs in its section (a flag added to a command and not to
-its page fails here)."""
+"""The README as a new user reads it: the quick start first, the speed said once, a link to
+every page of docs/; and every flag of hauv-sitl, hauv-sim and hauv-gcs at the head of its
+page in docs/ (a flag added to a command and not to its page fails here)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,9 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+DOCS = ROOT / "docs"
 
 
 def sections() -> dict[str, str]:
@@ -33,6 +35,11 @@ def section(prefix: str) -> str:
     return found[0]
 
 
+def page_head(name: str) -> str:
+    """docs/NAME's text up to its first ## heading: the command's synopsis and flag table."""
+    return (DOCS / name).read_text().split("\n## ", 1)[0]
+
+
 def flags(ap: argparse.ArgumentParser) -> set[str]:
     """The long options of a parser (not its subcommands'), --help aside."""
     return {o for a in ap._actions for o in a.option_strings
@@ -52,20 +59,28 @@ def test_the_quick_start_comes_first_and_speed_is_said_once():
     assert len(said) == 1 and said[0] in quick, said
 
 
-@pytest.mark.parametrize(("prefix", "module"), [("## hauv-sim", "sim.cli"),
-                                                ("## hauv-sitl", "sitl.cli"),
-                                                ("## hauv-gcs", "gcs.cli")])
-def test_every_flag_of_a_command_is_in_its_section(prefix, module):
-    page = section(prefix)
+@pytest.mark.parametrize(("name", "module"), [("simulator.md", "sim.cli"),
+                                              ("sitl.md", "sitl.cli"),
+                                              ("gcs.md", "gcs.cli")])
+def test_every_flag_of_a_command_is_in_its_page(name, module):
+    page = page_head(name)
     synopsis = page.split("```")[1] if "```" in page else ""  # the section's first block
     rows = [line for line in page.splitlines() if line.startswith("| `--")]  # its flag table
     shown = set(re.findall(r"--[a-z][a-z0-9-]*", synopsis + "".join(r.split("|")[1] for r in rows)))
     missing = sorted(flags(importlib.import_module(module).parser()) - shown)
-    assert not missing, f"README {prefix!r} does not show {missing}"
+    assert not missing, f"docs/{name} does not show {missing}"
 
 
 def test_the_sentences_a_new_user_tripped_on():
-    text = " ".join(README.read_text().split())
+    pages = [README, *sorted(DOCS.glob("*.md"))]
+    text = " ".join(" ".join(p.read_text().split()) for p in pages)
     assert "The `development` dialect (common plus the standard modes)." not in text
     # the pytest plugin without this project's test extras
-    assert "pip install pytest" in section("## Testing with pytest")
+    assert "pip install pytest" in (DOCS / "testing.md").read_text()
+
+
+def test_every_page_of_docs_is_linked_from_the_readme():
+    linked = set(re.findall(r"\]\(docs/([\w.-]+\.md)(?:#[^)]*)?\)", README.read_text()))
+    pages = {p.name for p in DOCS.glob("*.md")}
+    assert pages, "no pages in docs/"
+    assert not pages - linked, f"README.md links no page {sorted(pages - linked)}"
