@@ -1,6 +1,7 @@
-"""The README as a new user reads it: the quick start first, the speed said once, a link to
-every page of docs/; and every flag of hauv-sitl, hauv-sim and hauv-gcs at the head of its
-page in docs/ (a flag added to a command and not to its page fails here)."""
+"""The README as a new user reads it: a front page of at most 250 lines, the quick start first,
+the speed said once, a link to every page of docs/; and every flag of hauv-sitl, hauv-sim and
+hauv-gcs at the head of its page in docs/ (a flag added to a command and not to its page fails
+here)."""
 
 from __future__ import annotations
 
@@ -77,6 +78,11 @@ def test_the_sentences_a_new_user_tripped_on():
     assert "The `development` dialect (common plus the standard modes)." not in text
     # the pytest plugin without this project's test extras
     assert "pip install pytest" in (DOCS / "testing.md").read_text()
+
+
+def test_the_readme_is_a_front_page():
+    lines = README.read_text().splitlines()
+    assert len(lines) <= 250, f"README.md has {len(lines)} lines: the reference goes in docs/"
 
 
 def test_every_page_of_docs_is_linked_from_the_readme():

@@ -1,4 +1,4 @@
-"""The README's "Your own vehicle": its six-arm example, copied out of the README, loads and
+"""docs/your-own-vehicle.md: its six-arm example, copied out of the page, loads and
 flies the paper's five stages through the hauv_sitl fixture (vehicle= in the marker, both
 processes in lockstep) with both crossings within 1.5 s; its table of rotor-type fields is
 the declarations'."""
@@ -14,19 +14,20 @@ import missions
 import params
 import vehicles
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+PAGE = Path(__file__).resolve().parents[1] / "docs" / "your-own-vehicle.md"
 
 
 def section() -> str:
-    text = README.read_text()
-    start = text.index("## Your own vehicle")
-    return text[start:text.index("\n## ", start + 1)]
+    """The page's text: the example, the tables and what the autopilot derives."""
+    text = PAGE.read_text()
+    assert text.startswith("# Your own vehicle"), text[:60]
+    return text
 
 
 def example(tmp: Path) -> Path:
-    """The README's example vehicle file, written to tmp as sixarm.yaml."""
+    """The page's example vehicle file, written to tmp as sixarm.yaml."""
     block = re.search(r"```yaml\n(.*?)```", section(), re.S)
-    assert block, "no yaml block in README 'Your own vehicle'"
+    assert block, "no yaml block in docs/your-own-vehicle.md"
     f = tmp / "sixarm.yaml"
     f.write_text(block.group(1))
     return f
