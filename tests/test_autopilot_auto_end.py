@@ -1,6 +1,6 @@
 """hauv-autopilot --auto ends once its mission has flown and the vehicle disarmed: END_S of
 sim time later, or at once when the simulator stops after the disarm (a hauv-sim run with
---stop-on-disarm ends first), exiting 0 only if the mission completed. The README's
+--stop-on-disarm ends first), exiting 0 only if the mission completed. docs/autopilot.md's
 two-process recipe ends with both processes."""
 
 from __future__ import annotations

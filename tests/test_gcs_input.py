@@ -114,7 +114,7 @@ def test_a_non_finite_number_is_refused_before_anything_is_sent(nowhere, args, t
 
 @pytest.mark.parametrize(("args", "text"), OUT_OF_RANGE, ids=[" ".join(a) for a, _ in OUT_OF_RANGE])
 def test_a_number_out_of_its_range_is_refused_before_anything_is_sent(nowhere, args, text):
-    """`watch --seconds -1` printed one block and exit 0; README: S at least 0.05."""
+    """`watch --seconds -1` printed one block and exit 0; docs/gcs.md: S at least 0.05."""
     refused_unsent(nowhere, args, text)
 
 
