@@ -19,7 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gcs import actions as act
-from gcs.client import ROTOR_COUNT, SERIAL_BAUD, GcsError, Vehicle, floor_m
+from gcs.client import ROTOR_COUNT, GcsError, Vehicle, floor_m
+from gcs.link import SERIAL_BAUD
 from gcs.paramfile import ParamFileError
 from hauv import mission as msn
 from hauv import missionfile as mf
