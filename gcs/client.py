@@ -1,7 +1,8 @@
 """A ground station's connection to one vehicle (the first autopilot heard, or system `sysid`;
-component 1), over pymavlink: commands
-with their acks and refusal reasons, modes by name (from AVAILABLE_MODES), parameters and the
-mission protocol. The CLI (gcs/cli.py) is a thin shell over it; every wait is bounded.
+component 1), over pymavlink: receiving and bounded waits, commands with their acks and
+refusal reasons, modes by name (from AVAILABLE_MODES), the rotor count; the parameter and
+mission protocols are gcs.parameters and gcs.missions, the link gcs.link. The CLI
+(gcs/cli.py) is a thin shell over it.
 """
 
 from __future__ import annotations
@@ -12,12 +13,13 @@ import os
 import struct
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import development as mav
 
 from gcs.errors import GcsError
 from gcs.link import open_link
+from gcs.missions import Missions
+from gcs.parameters import Param, Parameters
 from hauv import mission as msn
 from hauv import modes, navsource, signing
 
@@ -38,18 +40,6 @@ UINT16_MAX = 65535
 def result_name(result: int) -> str:
     return mav.enums["MAV_RESULT"][result].name if result in mav.enums["MAV_RESULT"] \
         else str(result)
-
-
-def param_error_name(error: int) -> str:
-    e = mav.enums["MAV_PARAM_ERROR"]
-    return e[error].name if error in e else str(error)
-
-
-def mission_result_name(result: int) -> str:
-    e = mav.enums["MAV_MISSION_RESULT"]
-    return e[result].name if result in e else str(result)
-
-
 
 
 def servo_channels(m) -> int:
@@ -88,13 +78,6 @@ def floor_m(v) -> float | None:
     return d.current_distance * 0.01
 
 
-@dataclass
-class Param:
-    name: str
-    value: float
-    index: int
-
-
 def _mode_key(name: str) -> str:
     """A mode name as it is matched: upper case, a space as an underscore (PX4's "Depth
     Hold" is our DEPTH_HOLD)."""
@@ -130,6 +113,8 @@ class Vehicle:
         self._rtt_s: float | None = None  # smoothed round trip of requests answered at once
         self.sim_time = False  # True: wait() timeouts count the vehicle's clock (a SITL's)
         self._rotors: int | None = None  # rotor_count(), once known
+        self.parameters = Parameters(self, RESEND_MIN_S)
+        self.missions = Missions(self)
 
     def close(self) -> None:
         self.conn.close()
@@ -208,7 +193,7 @@ class Vehicle:
             try:
                 if cond():
                     if every_s is None and sends == 1:  # Karn: only unambiguous samples
-                        self._round_trip(time.monotonic() - first_sent)
+                        self.round_trip(time.monotonic() - first_sent)
                     return
             except (KeyError, AttributeError, IndexError):
                 pass
@@ -231,7 +216,8 @@ class Vehicle:
             return RESEND_S
         return min(RESEND_S, max(RESEND_MIN_S, 4.0 * self._rtt_s))
 
-    def _round_trip(self, sample_s: float) -> None:
+    def round_trip(self, sample_s: float) -> None:
+        """Take one unambiguous round trip (s) into the smoothed one resend_s follows."""
         rtt = self._rtt_s
         self._rtt_s = sample_s if rtt is None else 0.875 * rtt + 0.125 * sample_s
 
@@ -415,191 +401,31 @@ class Vehicle:
         servo = self.last.get("SERVO_OUTPUT_RAW")
         return (servo_channels(servo) if servo is not None else 0) or SERVO_BASE_CHANNELS
 
-    # parameters
+    # parameters (gcs.parameters) and the mission (gcs.missions)
     def params(self, progress: Callable[[int, int], None] | None = None) -> list[Param]:
         """Every parameter (missing indices asked for again, as MAVProxy does)."""
-        got: dict[int, Param] = {}
-        count = [0]
-        heard = [-math.inf]  # when the last PARAM_VALUE came (monotonic s)
-        asked, asks = [-math.inf], [0]  # when they were last asked for, and how often
-
-        def take(m) -> None:
-            if m.get_type() == "PARAM_VALUE" and 0 <= m.param_index < 65535:
-                got[m.param_index] = Param(m.param_id, m.param_value, m.param_index)
-                count[0] = m.param_count
-                if heard[0] == -math.inf and asks[0] == 1:  # the list's first answer
-                    self._round_trip(time.monotonic() - asked[0])
-                heard[0] = time.monotonic()
-                if progress:
-                    progress(len(got), m.param_count)
-
-        def ask() -> None:
-            now = time.monotonic()
-            if now - max(heard[0], asked[0]) < self.resend_s:
-                return  # asked, or still coming: ask again (for what is missing) on a pause
-            asked[0] = now
-            asks[0] += 1
-            missing = [i for i in range(count[0]) if i not in got]
-            if not got or len(missing) > 20:
-                self.conn.mav.param_request_list_send(*self.ids)
-            else:
-                for i in missing:
-                    self.conn.mav.param_request_read_send(*self.ids, b"", i)
-
-        self.listeners.append(take)
-        try:
-            self.wait(lambda: count[0] > 0 and len(got) == count[0], "the parameter list",
-                      each=ask, every_s=RESEND_MIN_S)
-        finally:
-            self.listeners.remove(take)
-        return [got[i] for i in range(count[0])]
+        return self.parameters.all(progress)
 
     def param_get(self, name: str) -> float:
-        """GcsError (exit 2) if the vehicle says it has no such parameter (PARAM_ERROR, or
-        its STATUSTEXT from a vehicle without PARAM_ERROR)."""
-        self.last.pop("PARAM_VALUE", None)
-        self.last.pop("PARAM_ERROR", None)
-        seen = len(self.texts)
-        unknown = f"Param: no {name}"
-        self.wait(lambda: self._param_answer(name) or unknown in self.texts[seen:],
-                  f"parameter {name}",
-                  each=lambda: self.conn.mav.param_request_read_send(*self.ids, name.encode(), -1))
-        if "PARAM_VALUE" not in self.last or self.last["PARAM_VALUE"].param_id != name:
-            raise GcsError(f"no parameter {name}", 2)
-        return self.last["PARAM_VALUE"].param_value
-
-    def _param_answer(self, name: str) -> bool:
-        """A PARAM_VALUE or PARAM_ERROR of `name` has come (PARAM_VALUE last, if both)."""
-        value, error = self.last.get("PARAM_VALUE"), self.last.get("PARAM_ERROR")
-        return (value is not None and value.param_id == name) or (
-            error is not None and error.param_id == name)
+        """GcsError (exit 2) if the vehicle says it has no such parameter."""
+        return self.parameters.get(name)
 
     def param_set(self, name: str, value: float) -> float:
-        """Set and wait for the echo; GcsError with the vehicle's reason if it was refused
-        (exit 2 for a name it does not have)."""
-        seen = len(self.texts)
-        self.last.pop("PARAM_VALUE", None)
-        self.last.pop("PARAM_ERROR", None)
-        self.wait(lambda: self._param_answer(name), f"the echo of {name}",
-                  each=lambda: self.conn.mav.param_set_send(*self.ids, name.encode(), value,
-                                                            mav.MAV_PARAM_TYPE_REAL32))
-        held = self.last.get("PARAM_VALUE")
-        if held is not None and held.param_id == name and math.isclose(
-                held.param_value, value, rel_tol=1e-6, abs_tol=1e-7):
-            return held.param_value
-        self.pump(0.1)  # a refusal: the reason, PARAM_ERROR and the value in force, in turn
-        why = [t for t in self.texts[seen:] if "Param" in t or "Signing" in t]
-        reason = f": {why[-1]}" if why else ""
-        error = self.last.get("PARAM_ERROR")
-        kind = (f": {param_error_name(error.error)}" if error is not None
-                and error.param_id == name else "")
-        if error is not None and error.param_id == name and \
-                error.error == mav.MAV_PARAM_ERROR_DOES_NOT_EXIST:
-            raise GcsError(f"no parameter {name}{kind}", 2)
-        held = self.last.get("PARAM_VALUE")
-        still = (f" (still {held.param_value:g})" if held is not None and held.param_id == name
-                 else "")
-        raise GcsError(f"{name} refused{still}{kind}{reason}")
+        """Set and wait for the echo; GcsError with the vehicle's reason if it was refused."""
+        return self.parameters.set(name, value)
 
-    # missions
     def mission_upload(self, items: list[msn.MissionItem] | tuple[msn.MissionItem, ...],
                        progress: Callable[[int, int], None] | None = None,
                        seq0_current: bool = False) -> None:
-        """The mission protocol, seq k the items[k], seq 0 flagged current if asked (a WPL
-        file's home line, as MAVProxy sends it); GcsError naming the MAV_MISSION_RESULT and
-        the vehicle's reason if refused."""
-        seen, n = len(self.texts), len(items)
-        sent: set[int] = set()
-        self.last.pop("MISSION_ACK", None)
-        self.last.pop("MISSION_REQUEST_INT", None)
-        self.last.pop("MISSION_REQUEST", None)
-
-        def next_request():
-            if "MISSION_ACK" in self.last:
-                return None
-            for key in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-                r = self.last.pop(key, None)
-                if r is not None:
-                    return r
-            return None
-
-        self.wait(lambda: "MISSION_REQUEST_INT" in self.last or "MISSION_REQUEST" in self.last
-                  or "MISSION_ACK" in self.last, "the first mission request",
-                  each=lambda: self.conn.mav.mission_count_send(*self.ids, n, 0))
-        deadline = time.monotonic() + self.timeout_s + 0.05 * n
-
-        def send_item(seq: int) -> None:
-            it = items[seq]
-            self.conn.mav.mission_item_int_send(
-                *self.ids, seq, it.frame, it.command, int(seq == 0 and seq0_current),
-                int(it.autocontinue), it.param1,
-                it.param2, it.param3, it.param4, round(it.lat_deg * 1e7),
-                round(it.lon_deg * 1e7), it.alt_m, 0)
-
-        last_seq, last_at = None, time.monotonic()
-        while "MISSION_ACK" not in self.last:
-            req = next_request()
-            if req is None:
-                now = time.monotonic()
-                if now > deadline:
-                    raise GcsError(f"mission upload timed out on {self.url}", 3)
-                if now - last_at > self.resend_s:  # silence: the item or final ACK was lost
-                    if last_seq is None:
-                        self.conn.mav.mission_count_send(*self.ids, n, 0)
-                    else:
-                        send_item(last_seq)
-                    last_at = now
-                self.pump(0.05, first=True)
-                continue
-            if not 0 <= req.seq < n:
-                continue
-            send_item(req.seq)
-            last_seq, last_at = req.seq, time.monotonic()
-            sent.add(req.seq)
-            if progress:
-                progress(len(sent), n)
-        ack = self.last["MISSION_ACK"]
-        if ack.type != mav.MAV_MISSION_ACCEPTED:
-            self.pump(0.1)
-            why = [t for t in self.texts[seen:] if "Mission" in t or "Signing" in t]
-            raise GcsError(f"mission refused: {mission_result_name(ack.type)}"
-                           + (f": {why[-1]}" if why else ""))
+        """Upload `items` (seq k the items[k]); GcsError with the vehicle's reason if refused."""
+        self.missions.upload(items, progress, seq0_current)
 
     def mission_download(self) -> list[msn.MissionItem]:
-        """The mission as the wire numbers it (a home slot, if it was uploaded with one,
-        included: see hauv.missionfile.split_home)."""
-        self.last.pop("MISSION_COUNT", None)
-        self.wait(lambda: "MISSION_COUNT" in self.last, "the mission count",
-                  each=lambda: self.conn.mav.mission_request_list_send(*self.ids, 0))
-        n = self.last["MISSION_COUNT"].count
-        got: dict[int, object] = {}
-
-        def take(m) -> None:
-            if m.get_type() == "MISSION_ITEM_INT":
-                got[m.seq] = m
-
-        self.listeners.append(take)
-        try:
-            for seq in range(n):
-                self.wait(lambda s=seq: s in got, f"mission item {seq}",
-                          each=lambda s=seq: self.conn.mav.mission_request_int_send(
-                              *self.ids, s, 0))
-        finally:
-            self.listeners.remove(take)
-        self.conn.mav.mission_ack_send(*self.ids, mav.MAV_MISSION_ACCEPTED, 0)
-        return [msn.MissionItem(m.command, m.frame, m.param1, m.param2, m.param3, m.param4,
-                                m.x * 1e-7, m.y * 1e-7, m.z, bool(m.autocontinue))
-                for m in (got[s] for s in range(n))]
+        """The mission as the wire numbers it (a home slot included, if it has one)."""
+        return self.missions.download()
 
     def mission_clear(self) -> None:
-        self.last.pop("MISSION_ACK", None)
-        self.wait(lambda: "MISSION_ACK" in self.last, "the ack of the clear",
-                  each=lambda: self.conn.mav.mission_clear_all_send(*self.ids, 0))
-        ack = self.last["MISSION_ACK"]
-        if ack.type != mav.MAV_MISSION_ACCEPTED:
-            self.pump(0.1)
-            raise GcsError(f"mission clear refused: {mission_result_name(ack.type)}"
-                           + (f": {self.texts[-1]}" if self.texts else ""))
+        self.missions.clear()
 
     def request(self, msg_id: int, name: str, timeout_s: float = 3.0):
         """A message asked for with REQUEST_MESSAGE (GcsError if refused), asked again until
