@@ -42,10 +42,11 @@ def summary(truth_csv: Path, wall_s: float | None = None, world: str | None = No
     floor_x, the machine's bare MAVLink floor as a real-time factor, and the fraction of it the
     flight ran at). world, vehicle: the --world and --vehicle it was flown with (the pad's
     reach: a wave over the deck is no crossing). Crossings as
-    a sweep's runs.csv counts them (sitl.truthtrack: a wave's touch merged into its crossing)."""
+    a sweep's runs.csv counts them (sitl.sweep.truthtrack: a wave's touch merged into its
+    crossing)."""
     from sim.model import load_config
     from sim.truthlog import pad_reach_m, read
-    from sitl.truthtrack import from_log
+    from sitl.sweep.truthtrack import from_log
     log = read(truth_csv)
     t, up = log["t_s"], log["up_m"]
     nose = [-p for p in log["pitch_deg"]]
@@ -79,12 +80,12 @@ FLOOR_ROUND_TRIPS = 6000  # about a second of the bare ping-pong
 
 
 def machine_floor_x() -> float | None:
-    """The machine's bare pymavlink floor now (sitl.simbench's HIL ping-pong between two fresh
+    """The machine's bare pymavlink floor now (sitl.bench.sim's HIL ping-pong between two fresh
     processes, about a second, unpinned as the demo's processes are) as a real-time factor at
     400 Hz; None if it could not be measured."""
     import subprocess
 
-    from sitl.simbench import echo_floor
+    from sitl.bench.sim import echo_floor
     try:
         return echo_floor(FLOOR_ROUND_TRIPS, None) / 400.0
     except (RuntimeError, OSError, ValueError, IndexError, subprocess.SubprocessError):
@@ -165,10 +166,10 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["bench"]:
-        from sitl.bench import main as bench
+        from sitl.bench.cli import main as bench
         return bench(argv[1:])
     if argv[:1] == ["sweep"]:
-        from sitl.sweep import main as sweep
+        from sitl.sweep.cli import main as sweep
         return sweep(argv[1:])
     if argv[:1] == ["vehicle"]:
         from sitl.vehicleshow import main as vehicle
@@ -414,11 +415,11 @@ def report(sitl: Sitl, done: Outcome, mission: str, plot: bool, wall_s: float,
 
 
 def sim_main(argv: list[str] | None = None) -> int:
-    """The hauv-sim command: `hauv-sim bench` times the simulator (sitl.simbench, which needs
+    """The hauv-sim command: `hauv-sim bench` times the simulator (sitl.bench.sim, which needs
     the whole stack's tools); anything else is the physics process itself (sim.cli)."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["bench"]:
-        from sitl.simbench import main as bench
+        from sitl.bench.sim import main as bench
         return bench(argv[1:])
     from sim.cli import main as sim_cli
     return sim_cli(argv)

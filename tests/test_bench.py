@@ -12,9 +12,9 @@ import sys
 import pytest
 
 from sim.truthlog import read
-from sitl.bench import STAGES
-from sitl.benchab import parse
-from sitl.benchflights import crossing_figures
+from sitl.bench.ab import parse
+from sitl.bench.cli import STAGES
+from sitl.bench.flights import crossing_figures
 
 pytestmark = pytest.mark.sitl
 
@@ -57,7 +57,7 @@ def test_the_per_tick_flight_flies_the_vehicle_given(monkeypatch):
     """Part 3 in process on a flat quad (4 rotors) and a two-type vehicle: every stage timed;
     the controls sized to the vehicle's rotors, not to eight."""
     from sim.simulator import Simulator
-    from sitl.bench import per_tick
+    from sitl.bench.cli import per_tick
     sizes = set()
     step = Simulator.step
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from sitl.benchab import parse
+from sitl.bench.ab import parse
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -122,7 +122,7 @@ def test_a_dir_that_is_not_a_checkout_is_refused_in_one_line(tmp_path, what):
     r = _bench("--against", str(d), "--repeats", "1", timeout_s=60)
     assert r.returncode == 2 and r.stdout == "", r.stdout + r.stderr
     why = ("no such folder" if what == "missing" else "not a checkout of hauv-sitl (no "
-           + ("sitl/bench.py, " if what == "empty" else "")
+           + ("sitl/bench/cli.py or sitl/bench.py, " if what == "empty" else "")
            + "sitl/cli.py, sitl/launcher.py, autopilot/cli.py, sim/cli.py there)")
     assert r.stderr == f"hauv-sitl bench: --against {d}: {why}\n"
 
@@ -134,7 +134,7 @@ def test_json_alone_is_refused():
 
 
 def test_the_summary_gives_the_ratios_and_says_when_the_machine_moved_too_much():
-    from sitl.benchab import summary
+    from sitl.bench.ab import summary
     a = {"stack fps": 6000.0, "air fps": 6600.0, "tick total": 120.0, "floor": 9000.0,
          "stack ratio": 0.6, "stack autopilot cpu us": 50.0}
     b = {"stack fps": 5000.0, "air fps": 6000.0, "tick total": 150.0, "floor": 9100.0,

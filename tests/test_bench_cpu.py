@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from sitl.benchflights import cpu_us_a_frame
+from sitl.bench.flights import cpu_us_a_frame
 from sitl.launcher import Options, Sitl, proc_cpu_s, stat_cpu_s
 
 SPIN = ("import time\nt = time.process_time()\nwhile time.process_time() - t < {s}:\n    pass\n")

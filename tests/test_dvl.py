@@ -355,7 +355,7 @@ def test_the_declarations_are_ordinary_ones():
     """hauv-sitl sweep --vary takes them as any declared name; hauv-sim --help names what they
     send."""
     from sim.cli import parser
-    from sitl.sweep import parse_vary
+    from sitl.sweep.cli import parse_vary
     dvl_on, fix_on = parse_vary(["dvl_enabled=1:1", "usbl_enabled=0:1"])
     assert (dvl_on.name, dvl_on.lo, dvl_on.hi, dvl_on.file) == ("dvl_enabled", 1, 1, "vehicle")
     assert fix_on.file == "vehicle"

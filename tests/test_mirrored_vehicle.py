@@ -12,7 +12,7 @@ import pytest
 
 import missions
 import vehicles
-from sitl.campaign import RunSpec, fly
+from sitl.sweep.campaign import RunSpec, fly
 
 MIRRORED = "base: naviator\nrotors:\n" + "".join(
     f"  - {{arm_deg: {deg}, layer: {layer}, spin: {spin}}}\n"

@@ -19,7 +19,7 @@ import missions
 from autopilot import paramtable
 from autopilot import schedule as sch
 from autopilot.loop import Autopilot
-from sitl import campaign
+from sitl.sweep import campaign
 from tests.helpers.flight import Flight
 
 DEFAULT = paramtable.load().values

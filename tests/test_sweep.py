@@ -15,10 +15,10 @@ from pathlib import Path
 
 import pytest
 
-from sitl import sweep
-from sitl.campaign import RunSpec, Vary, draw, fly
 from sitl.launcher import free_tcp_port
-from sitl.truthtrack import TruthTrack, from_log
+from sitl.sweep import cli as sweep
+from sitl.sweep.campaign import RunSpec, Vary, draw, fly
+from sitl.sweep.truthtrack import TruthTrack, from_log
 from tests.helpers.sitlproc import end, free_instance
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -144,7 +144,7 @@ def test_the_runs_own_summary_counts_crossings_as_the_sweep_does(tmp_path):
 def test_flight_draws_turn_the_mission_and_set_its_depth():
     from hauv import mission as msn
     from hauv import missionfile as mf
-    from sitl.flightdraws import shape
+    from sitl.sweep.draws import shape
     site = msn.Site(40.5215, -74.4613, 20.0)
     items = mf.parse_yaml(SHORT, site)
     out = shape(items, site, {"mission_bearing_deg": 90.0, "mission_depth_m": 1.7})
@@ -158,9 +158,9 @@ def test_flight_draws_turn_the_mission_and_set_its_depth():
 
 def two_rows():
     """A campaign of five runs varying the mass, and two rows of it (one failed)."""
-    from sitl import sweepout as so
-    from sitl.campaign import RunRow
-    from sitl.truthtrack import Figures
+    from sitl.sweep import out as so
+    from sitl.sweep.campaign import RunRow
+    from sitl.sweep.truthtrack import Figures
     mass = Vary("mass_kg", 1.8, 2.2, "vehicle")
     c = so.Campaign("m.yaml", 5, 3, (mass,), 150.0, "hauv-sitl sweep m.yaml")
     rows = [RunRow(0, 11, True, "", Figures(0.4125, 0.46, 1.25, 2.5, 1.3755, 4.5), 66.1, 9.5,
@@ -172,7 +172,7 @@ def two_rows():
 
 
 def test_a_stopped_campaign_is_read_back_to_resume_it(tmp_path):
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     c, rows = two_rows()
     so.write_csv(tmp_path / "runs.csv", rows, c.vary)
     so.write_json(tmp_path / "summary.json", so.summary(rows, c, 30.0, "2 workers", True))
@@ -186,8 +186,8 @@ def test_a_second_stop_while_the_outputs_are_written_loses_no_row(tmp_path, monk
                                                                   capsys):
     """Ctrl-C (or SIGTERM) while runs.csv is written waits for it and skips the plot; while
     the plot is drawn, skips the plot: the rows and the summary are written, exit 130."""
-    import sitl.sweepplot
-    from sitl import sweepout as so
+    import sitl.sweep.plot
+    from sitl.sweep import out as so
     c, rows = two_rows()
     write_csv = so.write_csv
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -204,7 +204,7 @@ def test_a_second_stop_while_the_outputs_are_written_loses_no_row(tmp_path, monk
 
     def ctrl_c(*_args):
         raise KeyboardInterrupt
-    monkeypatch.setattr(sitl.sweepplot, "plot", ctrl_c)
+    monkeypatch.setattr(sitl.sweep.plot, "plot", ctrl_c)
     out = tmp_path / "plot"
     assert sweep.write_outputs(rows, c, 30.0, "1 local worker", False, out) == 130
     assert "stopped while drawing summary.png: not drawn" in capsys.readouterr().err
@@ -289,7 +289,7 @@ def test_runs_are_identical_on_one_local_worker_and_on_an_existing_two_worker_cl
         for p in procs:
             end(p, 10.0)
     one = csv_rows(tmp_path / "w1" / "runs.csv")
-    from sitl.sweepout import NAV_FIGURES  # the figures added after the older columns
+    from sitl.sweep.out import NAV_FIGURES  # the figures added after the older columns
     assert list(one[0])[-8:] == ["sim_s", "wall_s", *NAV_FIGURES, "mass_kg"]
     assert all(r["completed"] == "1" for r in one)
     assert but_wall(csv_rows(tmp_path / "ext" / "runs.csv")) == but_wall(one)

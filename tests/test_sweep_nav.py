@@ -13,9 +13,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from sitl import sweep
-from sitl.campaign import RunSpec, aiding, build, draw, fly
-from sitl.truthtrack import Figures, TruthTrack
+from sitl.sweep import cli as sweep
+from sitl.sweep.campaign import RunSpec, aiding, build, draw, fly
+from sitl.sweep.truthtrack import Figures, TruthTrack
 from tests.test_sweep import SHORT  # a dive 2 m off the pad and back
 from tests.test_sweep_out import MISSION, Stand, stand, swept  # noqa: F401 - a fixture
 
@@ -134,7 +134,7 @@ def test_an_aid_is_in_use_as_long_as_the_estimator_keeps_its_source():
 
 
 def test_the_nav_columns_come_after_the_older_ones_and_read_back(tmp_path):
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     assert (*OLDER, *NAV) == so.COLUMNS  # the older ones where they were
     c = so.Campaign("m.yaml", 2, 0, (), 300.0, "hauv-sitl sweep m.yaml")
     f = Figures(0.4, 0.5, 1.0, 2.0, 1.4, 4.5, (), 0.0, 0.0, 0.9, 0.8, 0.2, 0.125, 41.25,

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from sitl import sweep
-from sitl.campaign import RunRow, RunSpec, Vary, draw
-from sitl.truthtrack import Figures
+from sitl.sweep import cli as sweep
+from sitl.sweep.campaign import RunRow, RunSpec, Vary, draw
+from sitl.sweep.truthtrack import Figures
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = str(ROOT / "missions" / "naviator.yaml")
@@ -47,8 +47,8 @@ class Stand:
 @pytest.fixture
 def stand(monkeypatch):
     """The stand-in engine in the sweep's place; the SIGTERM handler main() sets, put back."""
-    import sitl.sweepengine
-    monkeypatch.setattr(sitl.sweepengine, "Engine", Stand)
+    import sitl.sweep.engine
+    monkeypatch.setattr(sitl.sweep.engine, "Engine", Stand)
     Stand.made = []
     term = signal.getsignal(signal.SIGTERM)
     yield Stand
@@ -97,9 +97,9 @@ def test_a_bad_out_is_refused_in_under_a_second_with_nothing_flown(tmp_path, sta
 
 
 def test_a_rerun_into_a_bad_out_is_refused_before_it_flies(tmp_path, monkeypatch, capsys):
-    import sitl.sweeptools
+    import sitl.sweep.tools
     flown = []
-    monkeypatch.setattr(sitl.sweeptools, "fly", lambda *a, **k: flown.append(a))
+    monkeypatch.setattr(sitl.sweep.tools, "fly", lambda *a, **k: flown.append(a))
     afile = tmp_path / "afile"
     afile.write_text("")
     try:
@@ -158,7 +158,7 @@ def test_changed_declarations_and_foreign_or_older_folders(tmp_path, stand, caps
     not replaced; an older sweep's folder (summary.json, no campaign.json) still resumes."""
     import json
 
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     out = tmp_path / "c"
     args = ["--runs", "2", "--seed", "3", "--out", str(out)]
     assert swept(capsys, *args)[0] == 0
@@ -190,7 +190,7 @@ def test_a_campaign_killed_before_its_first_row_resumes_from_its_record(tmp_path
                                                                         monkeypatch, capsys):
     """campaign.json is written before the first run: a campaign killed before it wrote any
     row is still this folder's, and resumed from nothing."""
-    import sitl.sweepengine
+    import sitl.sweep.engine
     out = tmp_path / "killed"
     args = [MISSION, "--no-progress", "--no-plot", "--runs", "3", "--seed", "2", "--out",
             str(out)]
@@ -200,11 +200,11 @@ def test_a_campaign_killed_before_its_first_row_resumes_from_its_record(tmp_path
     class KilledAtOnce(Stand):
         def run(self, specs, on_row):
             raise Killed
-    monkeypatch.setattr(sitl.sweepengine, "Engine", KilledAtOnce)
+    monkeypatch.setattr(sitl.sweep.engine, "Engine", KilledAtOnce)
     with pytest.raises(Killed):
         sweep.main(args)
     assert sorted(p.name for p in out.iterdir()) == ["campaign.json"]
-    monkeypatch.setattr(sitl.sweepengine, "Engine", Stand)
+    monkeypatch.setattr(sitl.sweep.engine, "Engine", Stand)
     assert sweep.main(args) == 2
     assert "holds this campaign already (0 of 3 runs flown)" in capsys.readouterr().err
     Stand.made = []
@@ -214,7 +214,7 @@ def test_a_campaign_killed_before_its_first_row_resumes_from_its_record(tmp_path
 
 
 def sweep_rows(out: Path) -> list[dict[str, str]]:
-    from sitl.sweepout import read_csv
+    from sitl.sweep.out import read_csv
     return read_csv(out / "runs.csv")
 
 
@@ -237,7 +237,7 @@ def test_summary_png_names_the_varied_values_and_counts_in_whole_runs(tmp_path, 
     pytest.importorskip("matplotlib")
     from matplotlib.figure import Figure
 
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     drawn = []
 
     def drawn_only(fig, *_a, **_k):  # laid out as saved, not written
@@ -284,7 +284,7 @@ def test_a_campaign_of_another_vehicle_is_refused_naming_it(tmp_path, stand, cap
     another name are the same one; the summary names the vehicle."""
     import json
 
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     out = tmp_path / "c"
     first = ["--runs", "2", "--seed", "0", "--out", str(out)]
     rc, err, _ = swept(capsys, *first, "--vehicle", "flatquad")
@@ -305,7 +305,7 @@ def test_a_campaign_of_another_vehicle_is_refused_naming_it(tmp_path, stand, cap
         if stand.made or wall_s >= 1.0:
             problems.append(f"{vehicle}: flown ({wall_s:.2f} s)")
     assert not problems, "\n".join(problems)
-    same = str(Path(so.__file__).resolve().parents[1] / "vehicles" / "flatquad.yaml")
+    same = str(Path(so.__file__).resolve().parents[2] / "vehicles" / "flatquad.yaml")
     rc, err, _ = swept(capsys, *first, "--vehicle", same)  # the same files, by path
     assert rc == 2 and "holds this campaign already (2 of 2 runs flown)" in err
     assert swept(capsys, *first, "--vehicle", same, "--resume")[0] == 0
@@ -328,7 +328,7 @@ def test_a_record_of_before_vehicles_was_the_naviators(tmp_path, stand, capsys):
     naviator's, and refuse another vehicle."""
     import json
 
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     out = tmp_path / "c"
     args = ["--runs", "2", "--seed", "0", "--out", str(out)]
     assert swept(capsys, *args)[0] == 0
@@ -343,7 +343,7 @@ def test_a_record_of_before_vehicles_was_the_naviators(tmp_path, stand, capsys):
 
 
 def test_the_summary_and_its_title_name_the_vehicle(tmp_path, monkeypatch, capsys):
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     c = so.Campaign("naviator.yaml", 8, 0, (), 300.0, "hauv-sitl sweep naviator.yaml",
                     vehicle="/home/me/quads/my.yaml")
     assert c.title() == "naviator.yaml on my.yaml, seed 0"

@@ -10,9 +10,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from sitl import sweep
-from sitl.campaign import RunSpec, Vary, build, draw, fly
-from sitl.truthtrack import TruthTrack
+from sitl.sweep import cli as sweep
+from sitl.sweep.campaign import RunSpec, Vary, build, draw, fly
+from sitl.sweep.truthtrack import TruthTrack
 from tests.test_sweep import SHORT  # a dive and a breach 2 m off the pad
 
 
@@ -175,7 +175,7 @@ def test_the_story_of_a_breach_that_fell_back():
 def test_a_failsafe_out_of_auto_ends_the_run_failed_with_its_text():
     """As hauv-sitl --auto does: the flat quad's breach, sent back under water by the crossing
     timeout, ends its run there (it held DEPTH_HOLD to the sim limit, 245 s more a run)."""
-    from sitl.campaign import Script
+    from sitl.sweep.campaign import Script
 
     class Gcs(SimpleNamespace):
         def tick(self) -> None: ...

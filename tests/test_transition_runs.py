@@ -34,8 +34,8 @@ from __future__ import annotations
 import pytest
 
 import missions
-from sitl.campaign import UNTIL_REASON, RunSpec, Vary, fly
-from sitl.flightdraws import FLIGHT
+from sitl.sweep.campaign import UNTIL_REASON, RunSpec, Vary, fly
+from sitl.sweep.draws import FLIGHT
 
 pytestmark = pytest.mark.sitl
 

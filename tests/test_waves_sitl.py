@@ -16,7 +16,7 @@ from sim.plot import main as plot_main
 from sim.plot import plot
 from sim.simulator import Simulator
 from sim.truthlog import TruthLog, read
-from sitl.campaign import RunSpec, Vary, fly
+from sitl.sweep.campaign import RunSpec, Vary, fly
 from tests.helpers.flight import frame
 
 pytestmark = pytest.mark.sitl

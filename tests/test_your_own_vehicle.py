@@ -55,7 +55,7 @@ def test_the_example_flies_the_five_stages(tmp_path):
     from sim.model import load_config
     from sim.truthlog import pad_reach_m, read
     from sitl.harness import HauvSitl
-    from sitl.truthtrack import from_log
+    from sitl.sweep.truthtrack import from_log
     six = example(tmp_path)
     with HauvSitl(tmp_path / "sitl", seed=2, vehicle=six) as sitl:
         v = sitl.vehicle

@@ -7,7 +7,7 @@ A run is a pure function of its RunSpec: the campaign seed and run index seed th
 generator, which draws the sensor-noise seed, the moment the mission is started and each
 varied parameter. The ground station's actions (the mission upload, MISSION_START, its 1 Hz
 heartbeat) are scheduled in sim time, and the GCS link's clock is the sim clock. The figures
-come from the simulated truth (sitl.truthtrack); the autopilot flies on its sensors.
+come from the simulated truth (sitl.sweep.truthtrack); the autopilot flies on its sensors.
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from sitl.flightdraws import FLIGHT, shape
-from sitl.groundstation import RunError
-from sitl.truthtrack import Figures, TruthTrack
+from sitl.sweep.draws import FLIGHT, shape
+from sitl.sweep.groundstation import RunError
+from sitl.sweep.truthtrack import Figures, TruthTrack
 
 START_WINDOW_S = (2.0, 6.0)  # MISSION_START is first sent at a sim time drawn uniformly here
 UPLOAD_AT_S = 0.5  # the upload, once the link has said its first heartbeat
@@ -44,7 +44,7 @@ UNTIL_REASON = "ended where asked"
 class Vary:
     """A declared parameter drawn uniformly in [lo, hi] per run (a whole number for an int
     one); `file` is its params/ file: vehicle or world change the sim, autopilot the
-    autopilot; or a draw of where the mission is flown (file "flight", sitl.flightdraws)."""
+    autopilot; or a draw of where the mission is flown (file "flight", sitl.sweep.draws)."""
 
     name: str
     lo: float
@@ -186,7 +186,7 @@ def _fly(spec: RunSpec, d: Draw, track: TruthTrack, watch: Watch | None,
     from autopilot.link.gcs_link import GcsLink
     from autopilot.link.sim_link import SimLink
     from sim.hil import HilCodec
-    from sitl.groundstation import GroundStation
+    from sitl.sweep.groundstation import GroundStation
 
     sim, ap, flight = build(spec, d)
     codec = HilCodec()
@@ -257,7 +257,7 @@ class Script:
 
     def __init__(self, gcs, spec: RunSpec, start_s: float,
                  flight: dict[str, float] | None = None) -> None:
-        """flight: the run's draws of where the mission is flown (sitl.flightdraws)."""
+        """flight: the run's draws of where the mission is flown (sitl.sweep.draws)."""
         self.gcs, self.spec, self.flight = gcs, spec, flight or {}
         self.first_start_s = self.start_s = start_s  # the drawn moment; the next try
         self.uploaded = False

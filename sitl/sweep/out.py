@@ -12,7 +12,7 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sitl.campaign import RunRow, Vary
+from sitl.sweep.campaign import RunRow, Vary
 
 NAV_FIGURES = ("est_drift_m", "under_water_s", "aid_vel_s", "aid_pos_s", "dvl_lock_frac")
 FIGURES = ("dive_crossing_s", "breach_crossing_s", "dive_tilt_deg", "breach_tilt_deg",
@@ -43,7 +43,7 @@ class Campaign:
     mission file's text; declared: params/ file -> name -> the value the runs start from
     (what --vary does not draw: the vehicle's, for the vehicle declarations); vehicle: what
     they fly (a shipped vehicle's name or a vehicle file's absolute path, as the runs get it)
-    and vehicle_sha256: of the files it was resolved from (sitl.sweep.vehicle_sha256)."""
+    and vehicle_sha256: of the files it was resolved from (sitl.sweep.cli.vehicle_sha256)."""
 
     mission: str
     runs: int
@@ -269,7 +269,7 @@ def read_rows(out: Path, c: Campaign) -> tuple[list[RunRow], float]:
     """The rows of a stopped campaign in out and the wall seconds it took, to go on with it
     (--resume): none if it was stopped before writing any; ValueError if out holds another
     campaign (see Campaign.identity) or none."""
-    from sitl.truthtrack import Figures
+    from sitl.sweep.truthtrack import Figures
     try:
         theirs = recorded(out)
     except ValueError as exc:
@@ -324,7 +324,7 @@ def code_version() -> dict[str, object]:
     """The commit the campaign ran on and how many files differed from it (git, read only),
     so that a campaign can be flown again on the same code."""
     import subprocess
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                               text=True, timeout=10)

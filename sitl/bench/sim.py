@@ -152,7 +152,7 @@ def responder(port: int, idle_s: float) -> None:
 def _start_responder(cpu: int | None, idle_s: float) -> tuple[subprocess.Popen, int]:
     from sitl.launcher import free_udp_port
     port = free_udp_port()
-    proc = subprocess.Popen([sys.executable, "-m", "sitl.simbench", "--role", "responder",
+    proc = subprocess.Popen([sys.executable, "-m", "sitl.bench.sim", "--role", "responder",
                              "--port", str(port), "--idle", str(idle_s)],
                             stdout=subprocess.PIPE, text=True)
     _pin(proc.pid, cpu)
@@ -190,7 +190,7 @@ def pinger(port: int, round_trips: int) -> None:
 def echo_floor(round_trips: int, cpu: int | None) -> float:
     """Round trips per second of the bare pymavlink HIL ping-pong (two fresh processes)."""
     proc, port = _start_responder(cpu, idle_s=0.5)
-    ping = subprocess.Popen([sys.executable, "-m", "sitl.simbench", "--role", "pinger",
+    ping = subprocess.Popen([sys.executable, "-m", "sitl.bench.sim", "--role", "pinger",
                              "--port", str(port), "--count", str(round_trips)],
                             stdout=subprocess.PIPE, text=True)
     _pin(ping.pid, cpu)

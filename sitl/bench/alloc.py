@@ -9,7 +9,7 @@ import statistics
 import time
 from pathlib import Path
 
-CORPUS = Path(__file__).resolve().parents[1] / "tests" / "data" / "allocation_corpus.npz"
+CORPUS = Path(__file__).resolve().parents[2] / "tests" / "data" / "allocation_corpus.npz"
 TARGET_MEDIAN_US, TARGET_P99_US = 25.0, 120.0
 
 

@@ -30,7 +30,9 @@ from pathlib import Path
 COMPARED = ("1", "2", "3", "7")  # the speed parts; 4 (paced), 5 (crossings), 6 (upload) are not
 ALL_PARTS = ("1", "2", "3", "4", "5", "6", "7")
 PACKAGES = ("params", "hauv", "missions", "vehicles", "sim", "autopilot", "gcs", "sitl")
-MARKERS = ("sitl/bench.py", "sitl/cli.py", "sitl/launcher.py", "autopilot/cli.py", "sim/cli.py")
+# the bench: sitl/bench/cli.py, or sitl/bench.py in a checkout from before it moved
+MARKERS = (("sitl/bench/cli.py", "sitl/bench.py"), ("sitl/cli.py",), ("sitl/launcher.py",),
+           ("autopilot/cli.py",), ("sim/cli.py",))
 RUN_TIMEOUT_S = 1800.0  # one side's one run of every part compared, on a loaded machine
 PROBE_TIMEOUT_S = 60.0
 
@@ -99,7 +101,7 @@ def parse(text: str) -> tuple[dict[str, float], list[str]]:
 
 # --- the sides ----------------------------------------------------------------------------------
 def this_root() -> Path:
-    return Path(__file__).resolve().parent.parent
+    return Path(__file__).resolve().parents[2]
 
 
 def side_env(root: Path) -> dict[str, str]:
@@ -142,7 +144,8 @@ def probe(side: Side) -> None:
     root = side.root
     if not root.is_dir():
         raise AgainstError(f"--against {root}: no such folder")
-    missing = [f for f in MARKERS if not (root / f).is_file()]
+    missing = [" or ".join(alts) for alts in MARKERS
+               if not any((root / f).is_file() for f in alts)]
     if missing:
         raise AgainstError(f"--against {root}: not a checkout of hauv-sitl (no "
                            f"{', '.join(missing)} there)")

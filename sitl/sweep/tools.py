@@ -8,7 +8,7 @@ import statistics
 import time
 from pathlib import Path
 
-from sitl.campaign import RunRow, RunSpec, fly
+from sitl.sweep.campaign import RunRow, RunSpec, fly
 
 SCALING_TARGET = 0.8  # W workers give at least this times W times one worker's runs per second
 
@@ -32,7 +32,7 @@ def rerun(spec: RunSpec, out: Path) -> int:
         if log is not None:
             log.close()
     f = row.figures
-    from sitl.sweepout import vehicle_name
+    from sitl.sweep.out import vehicle_name
     flown = vehicle_name(spec.vehicle or "naviator")
     print(f"run {row.run} of seed {spec.campaign_seed} on {flown}: sim seed {row.seed}, "
           + ("completed" if row.completed else f"FAILED: {row.reason}")
@@ -74,7 +74,7 @@ def navigation(f) -> str:
 def _timed(specs: list[RunSpec], workers: int) -> tuple[float, list[RunRow]]:
     """Runs per wall second on a fresh local cluster of `workers` (started and warmed up
     before the clock starts), and the rows."""
-    from sitl.sweepengine import Engine
+    from sitl.sweep.engine import Engine
     engine = Engine(workers)
     try:
         engine.warm()
@@ -117,7 +117,7 @@ def bench(specs: list[RunSpec], workers: int, repeats: int = 2) -> int:
     campaign gave the same rows."""
     import os
 
-    from sitl.bench import machine
+    from sitl.bench.cli import machine
     print(f"machine: {machine()}")
     print(f"sweep bench: {len(specs)} runs of {specs[0].mission_name} (seed "
           f"{specs[0].campaign_seed}) with 1 worker and with {workers}, "

@@ -10,8 +10,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from sitl.campaign import RunRow, Vary
-from sitl.sweepout import figure
+from sitl.sweep.campaign import RunRow, Vary
+from sitl.sweep.out import figure
 
 OK_DIVE, OK_BREACH, FAILED = "#1f77b4", "#ff7f0e", "#d62728"
 TITLE_CHARS = 150  # a longer title (many --vary) goes on more lines

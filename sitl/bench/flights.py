@@ -1,4 +1,4 @@
-"""The flights of hauv-sitl bench (sitl.bench): the full stack in lockstep over a mission with
+"""The flights of hauv-sitl bench (sitl.bench.cli): the full stack in lockstep over a mission with
 its CPU a frame (part 2), the paced run (4), the demo mission's crossings with the cut and
 without (5), the 100-item upload (6). Each run picks its own ports and sends to no ground
 station but the bench's own."""

@@ -1,6 +1,6 @@
 """hauv-sitl sweep: a seeded Monte Carlo campaign of one mission, on a Dask cluster.
 
-Each run is seeded and flown in one process (sitl.campaign), its simulator and autopilot both
+Each run is seeded and flown in one process (sitl.sweep.campaign), its simulator and autopilot both
 built from --vehicle (a shipped vehicle or a vehicle file; the naviator by default), on a local
 cluster with one worker process per core, or on an existing one (`--scheduler
 tcp://HOST:8786`, started with `dask scheduler` and `dask worker`). Same (mission, vehicle,
@@ -32,11 +32,11 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sitl.campaign import FILES, RunRow, RunSpec, Vary
-from sitl.flightdraws import DRAWS, FLIGHT
+from sitl.sweep.campaign import FILES, RunRow, RunSpec, Vary
+from sitl.sweep.draws import DRAWS, FLIGHT
 
 if TYPE_CHECKING:
-    from sitl.sweepout import Campaign
+    from sitl.sweep.out import Campaign
     from vehicles import Vehicle
 
 
@@ -88,7 +88,7 @@ def parse_vary(texts: list[str], vehicle: Vehicle | None = None) -> tuple[Vary, 
         lo_s, colon, hi_s = rng.partition(":")
         if not eq or not colon or not name:
             raise UsageError(f"--vary {text}: expected NAME=LO:HI")
-        if name in DRAWS:  # where and how the mission is flown (sitl.flightdraws)
+        if name in DRAWS:  # where and how the mission is flown (sitl.sweep.draws)
             fd = DRAWS[name]
             try:
                 lo, hi = float(lo_s), float(hi_s)
@@ -214,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as exc:
         print(f"hauv-sitl sweep: {exc}", file=sys.stderr)
         return 2
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     name = Path(args.mission).name
     if args.runs is None:
         args.runs = 4 * workers if args.bench else 100
@@ -222,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
              for k in range(args.runs)]
     out = Path(args.out or Path("hauv-sweeps") / time.strftime("%Y%m%d-%H%M%S"))
     if args.bench:
-        from sitl.sweeptools import bench
+        from sitl.sweep.tools import bench
         return bench(specs, workers)
     command = shlex.join(["hauv-sitl", "sweep", *(sys.argv[1:] if argv is None else argv)])
     c = so.Campaign(name, len(specs), args.seed, vary, args.sim_limit, command,
@@ -243,7 +243,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hauv-sitl sweep: {exc}", file=sys.stderr)
         return 2
     if args.rerun is not None:
-        from sitl.sweeptools import rerun
+        from sitl.sweep.tools import rerun
         return rerun(RunSpec(text, name, args.seed, args.rerun, vary, args.sim_limit,
                              vehicle_spec), out)
 
@@ -261,7 +261,7 @@ def campaign(specs: list[RunSpec], c: Campaign, workers: int, scheduler: str | N
     """Fly the runs (but those in `done`: a stopped campaign's rows and wall s), write the
     outputs (also after Ctrl-C: the rows finished), print the summary; 0 when every run was
     flown (completed or failed), 1 if the cluster failed, 130 on Ctrl-C."""
-    from sitl.sweepengine import Engine, Progress
+    from sitl.sweep.engine import Engine, Progress
     rows: list[RunRow] = list(done[0])
     have = {r.run for r in rows}
     todo = [s for s in specs if s.run not in have]
@@ -299,7 +299,7 @@ def write_outputs(rows: list[RunRow], c: Campaign, wall_s: float, label: str,
     """runs.csv and summary.json in out (a Ctrl-C or SIGTERM meanwhile waits until they are
     written, then skips the plot), summary.png (a Ctrl-C while it is drawn skips it), and
     the summary printed: 130 if the campaign or the writing was stopped, else 0."""
-    from sitl import sweepout as so
+    from sitl.sweep import out as so
     out.mkdir(parents=True, exist_ok=True)
     with held_signals(f"hauv-sitl sweep: writing the {len(rows)} rows first") as late:
         doc = so.summary(rows, c, wall_s, label, interrupted)
@@ -309,7 +309,7 @@ def write_outputs(rows: list[RunRow], c: Campaign, wall_s: float, label: str,
     png: Path | None = None
     if plot and not late:
         try:
-            from sitl.sweepplot import plot as draw_png
+            from sitl.sweep.plot import plot as draw_png
             draw_png(rows, c.vary, out / "summary.png", c.title())
             png = out / "summary.png"
         except ImportError:

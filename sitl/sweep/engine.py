@@ -1,5 +1,5 @@
 """The sweep's engine: a Dask client on a local cluster started here or on an existing
-scheduler, each run a task (sitl.campaign.fly); a task lost with its worker is a failed row;
+scheduler, each run a task (sitl.sweep.campaign.fly); a task lost with its worker is a failed row;
 and the terminal's progress bar."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from sitl.campaign import RunRow, RunSpec, draw
-from sitl.truthtrack import Figures
+from sitl.sweep.campaign import RunRow, RunSpec, draw
+from sitl.sweep.truthtrack import Figures
 
 NO_FIGURES = Figures(None, None, None, None, 0.0, None)
 WORKER_WAIT_S = 60.0  # an existing cluster gets this long to have a worker
@@ -54,7 +54,7 @@ class Engine:
         (the rows finished so far have been given to on_row)."""
         from distributed import as_completed
 
-        from sitl.campaign import fly
+        from sitl.sweep.campaign import fly
         futures = self.client.map(fly, specs, key=[f"hauv-run-{s.campaign_seed}-{s.run}-"
                                                    f"{time.monotonic_ns()}" for s in specs])
         by_key = {f.key: s for f, s in zip(futures, specs)}
@@ -89,7 +89,7 @@ def _ignore_ctrl_c() -> None:
 
 
 def _warm() -> bool:
-    import sitl.campaign  # noqa: F401
+    import sitl.sweep.campaign  # noqa: F401
     from autopilot.link import gcs_link  # noqa: F401
     from sim import simulator  # noqa: F401
     return True

@@ -3,7 +3,7 @@ in one run, with the per-tick budget, a paced real-time run, the transitions' qu
 100-item upload. Medians over repeats; the machine is described in the output.
 
   1. The floor: a bare pymavlink HIL_SENSOR / HIL_ACTUATOR_CONTROLS ping-pong between two
-     processes (sitl.simbench), no physics, no control.
+     processes (sitl.bench.sim), no physics, no control.
   2. The full stack: hauv-sim and hauv-autopilot in lockstep at 400 Hz, the estimator, the
      whole cascade, the allocation and the default streams to a GCS socket, over a fixed
      mission (takeoff, a dive, a breach, RTL), and an air-only one: real-time factor, its
@@ -17,12 +17,12 @@ in one run, with the per-tick budget, a paced real-time run, the transitions' qu
      reversal and attitude excursion; the peak current of a wetting rotor and the peak
      vertical acceleration at the first crossing, and their ratios.
   6. Time to upload a 100-item mission on loopback.
-  7. The allocator alone over the recorded corpus of the demo mission's calls (sitl.allocbench):
+  7. The allocator alone over the recorded corpus of the demo mission's calls (sitl.bench.alloc):
      median and p99 microseconds a call.
 Both lockstep processes are pinned to one CPU by default (--no-pin: the scheduler decides).
 --vehicle NAME|FILE: what (2)-(6) fly (default: the naviator); a mission it cannot complete is
 said so in its part, and (7)'s recorded corpus stays the naviator's.
---against DIR: parts 1, 2, 3 and 7 of this checkout and of another (sitl.benchab), alternately.
+--against DIR: parts 1, 2, 3 and 7 of this checkout and of another (sitl.bench.ab), alternately.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from sitl import benchflights as bf
-from sitl.benchflights import BenchError, StackRun
+from sitl.bench import flights as bf
+from sitl.bench.flights import BenchError, StackRun
 
 TARGETS = {"rtf": 15.0, "air_rtf": 15.0, "ratio": 0.5, "rate_err": 0.01, "late": 0.01,
            "cross_s": 1.5, "reversal_m": 0.2, "tilt_deg": 10.0, "cut_ratio": 3.0, "upload_s": 1.0}
@@ -44,7 +44,7 @@ TARGETS = {"rtf": 15.0, "air_rtf": 15.0, "ratio": 0.5, "rate_err": 0.01, "late":
 def machine() -> str:
     import pymavlink
 
-    from sitl.simbench import cpu_name
+    from sitl.bench.sim import cpu_name
     try:
         import fastcrc  # noqa: F401
         crc = "native CRC (fastcrc)"
@@ -177,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="with --against: also write every run, the medians and the ratios here")
     args = ap.parse_args(argv)
     if args.against is not None:
-        from sitl.benchab import main as against
+        from sitl.bench.ab import main as against
         return against(args)
     if args.json is not None:
         print("hauv-sitl bench: --json needs --against DIR", file=sys.stderr)
@@ -202,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     pin = f"pinned to CPU {cpu}" if cpu is not None else "unpinned"
     print(f"vehicle: {Path(vehicle).name if vehicle else 'naviator'} ({n_rotors} rotors)")
     print(f"lockstep processes: {pin}; repeats {args.repeats}, medians shown\n", flush=True)
-    from sitl.simbench import echo_floor
+    from sitl.bench.sim import echo_floor
     T = TARGETS
     with tempfile.TemporaryDirectory(prefix="hauv-bench-") as d:
         tmp = Path(args.keep or d)
@@ -300,11 +300,11 @@ def main(argv: list[str] | None = None) -> int:
                   + " ".join(f"{x * 1000:.0f}" for x in times)
                   + f"   (target < 1 s: {_verdict(med < T['upload_s'])})", flush=True)
     if "7" not in skip:
-        from sitl import allocbench as ab
-        if not ab.CORPUS.exists():
-            print(f"7. allocation over the corpus: skipped, no {ab.CORPUS}")
+        from sitl.bench import alloc
+        if not alloc.CORPUS.exists():
+            print(f"7. allocation over the corpus: skipped, no {alloc.CORPUS}")
             return 0
-        n, runs = ab.corpus_timing(args.repeats)
+        n, runs = alloc.corpus_timing(args.repeats)
         med = statistics.median(r[0] for r in runs)
         p99 = statistics.median(r[1] for r in runs)
         print(("\n" if "6" not in skip else "")
@@ -312,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
               + ("; the naviator's, whatever --vehicle" if vehicle else "") + "):"
               f" median {med:.1f} us, p99 {p99:.1f} us a call   runs: "
               + " ".join(f"{a:.1f}/{b:.1f}" for a, b in runs))
-        print(f"   targets median <= {ab.TARGET_MEDIAN_US:.0f} us "
-              f"{_verdict(med <= ab.TARGET_MEDIAN_US)}, p99 <= {ab.TARGET_P99_US:.0f} us "
-              f"{_verdict(p99 <= ab.TARGET_P99_US)}")
+        print(f"   targets median <= {alloc.TARGET_MEDIAN_US:.0f} us "
+              f"{_verdict(med <= alloc.TARGET_MEDIAN_US)}, p99 <= {alloc.TARGET_P99_US:.0f} us "
+              f"{_verdict(p99 <= alloc.TARGET_P99_US)}")
     return 0
