@@ -1,7 +1,7 @@
 """A ground station's connection to one vehicle (the first autopilot heard, or system `sysid`;
 component 1), over pymavlink: receiving and bounded waits, commands with their acks and
-refusal reasons, modes by name (from AVAILABLE_MODES), the rotor count; the parameter and
-mission protocols are gcs.parameters and gcs.missions, the link gcs.link. The CLI
+refusal reasons, message requests, the rotor count; modes by name are gcs.flightmodes, the
+parameter and mission protocols gcs.parameters and gcs.missions, the link gcs.link. The CLI
 (gcs/cli.py) is a thin shell over it.
 """
 
@@ -17,6 +17,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import development as mav
 
 from gcs.errors import GcsError
+from gcs.flightmodes import Modes
 from gcs.link import open_link
 from gcs.missions import Missions
 from gcs.parameters import Param, Parameters
@@ -78,12 +79,6 @@ def floor_m(v) -> float | None:
     return d.current_distance * 0.01
 
 
-def _mode_key(name: str) -> str:
-    """A mode name as it is matched: upper case, a space as an underscore (PX4's "Depth
-    Hold" is our DEPTH_HOLD)."""
-    return name.strip().upper().replace(" ", "_")
-
-
 class Vehicle:
     """The vehicle at `url` (one of LINKS: udpin:HOST:PORT, a serial device, ...); with a
     signing key (hauv.signing) every message is signed and only signed ones taken."""
@@ -103,7 +98,6 @@ class Vehicle:
         self.last: dict[str, object] = {}
         self.texts: list[str] = []  # every STATUSTEXT, in order
         self.listeners: list[Callable[[object], None]] = []
-        self._modes: dict[str, int] | None = None
         self._chunks: dict[int, dict[int, str]] = {}
         self._hb_due = 0.0
         self.named: dict[str, int] = {}  # the latest NAMED_VALUE_INT by name (MEDIUM, ...)
@@ -115,6 +109,7 @@ class Vehicle:
         self._rotors: int | None = None  # rotor_count(), once known
         self.parameters = Parameters(self, RESEND_MIN_S)
         self.missions = Missions(self)
+        self.flight_modes = Modes(self, RESEND_S)
 
     def close(self) -> None:
         self.conn.close()
@@ -295,70 +290,22 @@ class Vehicle:
             raise GcsError(f"{name}: {result_name(result)}" + (f": {why[-1]}" if why else ""))
         return result
 
-    # modes
+    # modes (gcs.flightmodes)
     def modes(self) -> dict[str, int]:
         """Mode name -> custom_mode, from AVAILABLE_MODES (asked for once)."""
-        if self._modes is None:
-            got: dict[int, tuple[str, int]] = {}
-            total = [0]
-
-            def take(m) -> None:
-                if m.get_type() == "AVAILABLE_MODES":
-                    got[m.mode_index] = (m.mode_name, m.custom_mode)
-                    total[0] = m.number_modes
-
-            self.listeners.append(take)
-            try:
-                self.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0)
-                self.wait(lambda: total[0] > 0 and len(got) >= total[0], "AVAILABLE_MODES",
-                          each=self._again(lambda: self.conn.mav.command_long_send(
-                              *self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0,
-                              mav.MAVLINK_MSG_ID_AVAILABLE_MODES, 0, 0, 0, 0, 0, 0)),
-                          every_s=max(RESEND_S, self.resend_s))
-            finally:
-                self.listeners.remove(take)
-            self._modes = {name: number for name, number in got.values()}
-        return self._modes
+        return self.flight_modes.listed()
 
     def mode_name(self, number: int) -> str:
-        """The mode of a custom_mode: ours (the registry's name) for a vehicle presenting
-        PX4's identity, else the vehicle's AVAILABLE_MODES name."""
-        if self.identity == modes.PX4 and (f := modes.decode(number, modes.PX4)) is not None:
-            return f.mode
-        return self.listed_name(number)
+        """The mode of a custom_mode: ours under PX4's identity, else the vehicle's name."""
+        return self.flight_modes.name(number)
 
     def listed_name(self, number: int) -> str:
         """The vehicle's AVAILABLE_MODES name of a custom_mode (PX4's, under px4)."""
-        names = {n: name for name, n in self.modes().items()}
-        return names.get(number, f"Mode({number})")
+        return self.flight_modes.listed_name(number)
 
     def set_mode(self, mode: str | int) -> str:
-        """Switch to a mode by name (any case; a space as an underscore) or by custom_mode
-        number (MAVProxy's `mode 4`), either one of the vehicle's AVAILABLE_MODES (GcsError
-        exit 2 listing them) or, under px4, one of ours by the registry's name; returns its
-        name (ours under px4)."""
-        listed = self.modes()
-        px4 = self.identity == modes.PX4
-        number: int | None = None
-        if isinstance(mode, int):
-            number = mode if mode in listed.values() else None
-        else:
-            key = _mode_key(mode)
-            number = next((n for k, n in listed.items() if _mode_key(k) == key), None)
-            if number is None and px4 and key in modes.BY_NAME:
-                number = modes.custom_mode(modes.BY_NAME[key], modes.PX4)
-        if number is None:
-            listed_s = ", ".join(f"{k} ({n})" for k, n in listed.items())
-            raise GcsError(f"no mode {mode!r}; modes: {listed_s}", 2)
-        name = self.mode_name(number)
-        if px4:  # PX4's DO_SET_MODE: the main mode in param2, the sub mode in param3
-            self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                         *modes.px4_main_sub(number))
-        else:
-            self.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
-        self.wait(lambda: self.last["HEARTBEAT"].custom_mode == number, f"mode {name}",
-                  timeout_s=3.0)
-        return name
+        """Switch to a mode by name or custom_mode number; returns its name (gcs.flightmodes)."""
+        return self.flight_modes.set(mode)
 
     # the vehicle's rotors
     def rotor_count(self) -> int:
@@ -433,23 +380,23 @@ class Vehicle:
         self.last.pop(name, None)
         self.command(mav.MAV_CMD_REQUEST_MESSAGE, msg_id)
         self.wait(lambda: name in self.last, name, timeout_s=timeout_s,
-                  each=self._again(lambda: self.conn.mav.command_long_send(
+                  each=self.again(lambda: self.conn.mav.command_long_send(
                       *self.ids, mav.MAV_CMD_REQUEST_MESSAGE, 0, msg_id, 0, 0, 0, 0, 0, 0)),
                   every_s=self.resend_s)
         return self.last[name]
 
     @staticmethod
-    def _again(send: Callable[[], None]) -> Callable[[], None]:
+    def again(send: Callable[[], None]) -> Callable[[], None]:
         """A wait's `each` for what an acked command asked for: nothing at once (the command
         was the first ask, and its ack may come before what it asked for), send() on every
         later call, once a resend interval has gone by without it."""
         calls = [0]
 
-        def again() -> None:
+        def later() -> None:
             calls[0] += 1
             if calls[0] > 1:
                 send()
-        return again
+        return later
 
     def nav_sources(self, timeout_s: float = NAV_WAIT_S) -> int | None:
         """NAVSRC's bits (hauv.navsource): the latest heard, else asked for with
